@@ -1,0 +1,1 @@
+"""quadblock: automatic quadrilateral multiblock decomposition of 2D domains."""

@@ -1,0 +1,46 @@
+"""The exceptions quadblock raises: one base class, a few precise kinds.
+
+The command-line interface maps :class:`InputError` (and its subclasses) to exit status 2 and
+every other :class:`QuadblockError` to exit status 1. Messages are one line and say where the
+problem is: ``loop 2 crosses itself near (3.1, 0.4)``.
+"""
+
+from __future__ import annotations
+
+
+class QuadblockError(Exception):
+    """Base class of every error quadblock raises on purpose."""
+
+
+class InputError(QuadblockError):
+    """The input (a file, a domain, an option) is wrong; the user can fix it."""
+
+
+class ReadError(InputError):
+    """A file is missing, empty, truncated, or not of the format its extension says."""
+
+
+class UnsupportedEntityError(InputError):
+    """A file holds an entity that cannot be turned into a boundary curve."""
+
+
+class InvalidGeometryError(InputError):
+    """The curves do not bound a valid region: crossings, open chains, zero area, NaN, ..."""
+
+
+class OptionError(InputError, ValueError):
+    """An option has a value outside its valid choices."""
+
+
+class MissingDependencyError(QuadblockError, ImportError):
+    """An optional dependency is not installed; the message names the extra to install."""
+
+
+class InternalError(QuadblockError):
+    """An invariant the code guarantees did not hold: a bug, never a user's fault."""
+
+
+def format_point(point) -> str:
+    """``(x, y)`` with four significant digits, the way every message names a place."""
+    x, y = (float(v) for v in point[:2])
+    return f"({x:.4g}, {y:.4g})"

@@ -1,0 +1,226 @@
+"""Loops, corners and domains; the corner classification (eq. 3) and eq. (1).
+
+A :class:`Domain` is one outer loop and any number of holes. Loops are closed chains of
+:mod:`~quadblock.geometry.curves`; orientation is normalised when a domain is built
+(:mod:`quadblock.geometry.build`): the outer loop runs counter-clockwise and holes clockwise,
+so the domain is always on the left of its boundary.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from quadblock.geometry.curves import Curve
+from quadblock.tolerance import Tolerance
+
+
+def elements_at_angle(theta):
+    """Eq. (3): the number of elements wanted at a corner of interior angle ``theta`` (radians).
+
+    ``n = round(2 theta / pi)``: 0 on (0, 45°), 1 on (45°, 135°), 2 on (135°, 225°), 3 on
+    (225°, 315°), 4 on (315°, 360°]. At the critical angles (2M + 1) 45° the classification is
+    undefined; half-way values round up here.
+
+    Examples
+    --------
+    >>> elements_at_angle(math.pi / 2), elements_at_angle(3 * math.pi / 2)
+    (1, 3)
+    """
+    n = np.clip(np.floor(2.0 * np.asarray(theta, dtype=float) / math.pi + 0.5), 0, 4)
+    return int(n) if n.ndim == 0 else n.astype(int)
+
+
+def net_singularities(element_counts: Sequence[int], chi: int) -> int:
+    """Eq. (1): ``N_R = sum_i (2 - n_i) - 4 chi``, the net number of singularities.
+
+    A positive singularity (valence 5) counts +1, a negative one (valence 3) -1.
+
+    Examples
+    --------
+    >>> net_singularities([1, 1, 1], chi=1)  # equilateral triangle
+    -1
+    """
+    return int(sum(2 - int(n) for n in element_counts) - 4 * chi)
+
+
+def signed_area(points) -> float:
+    """Shoelace area of a closed polyline ``points`` ((m, 2) float); positive when CCW."""
+    p = np.asarray(points, dtype=float)
+    x, y = p[:, 0], p[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+@dataclass(frozen=True, eq=False)
+class Loop:
+    """A closed chain of curves, each with an optional patch name.
+
+    Parameters
+    ----------
+    curves : tuple of Curve
+        Consecutive curves; ``curves[i].end`` is ``curves[i + 1].start``, cyclically.
+    names : tuple of (str or None)
+        One patch name per curve (DXF layer, SVG id, JSON name); ``None`` when unnamed.
+    label : str
+        How messages name the loop (``"loop 2"``, ``"path 'hole-a'"``).
+    """
+
+    curves: tuple[Curve, ...]
+    names: tuple[str | None, ...] = ()
+    label: str = "loop"
+
+    def __post_init__(self):
+        object.__setattr__(self, "curves", tuple(self.curves))
+        names = tuple(self.names) if self.names else (None,) * len(self.curves)
+        if len(names) != len(self.curves):
+            raise ValueError("a loop needs one name (or None) per curve")
+        object.__setattr__(self, "names", names)
+
+    def __len__(self) -> int:
+        return len(self.curves)
+
+    def sample(self, max_deviation: float) -> np.ndarray:
+        """The loop as a closed polyline, first point not repeated: ``(m, 2)`` float."""
+        pieces = [c.sample(max_deviation)[:-1] for c in self.curves]
+        return np.concatenate(pieces, axis=0)
+
+    def reversed(self) -> Loop:
+        """The same loop traversed the other way."""
+        return Loop(
+            tuple(c.reversed() for c in reversed(self.curves)),
+            tuple(reversed(self.names)),
+            self.label,
+        )
+
+    def relabelled(self, label: str) -> Loop:
+        return Loop(self.curves, self.names, label)
+
+    @property
+    def length(self) -> float:
+        return float(sum(c.length for c in self.curves))
+
+
+@dataclass(frozen=True)
+class Corner:
+    """A join of two curves that is not tangent-continuous (eq. 3).
+
+    ``loop`` is 0 for the outer loop and ``k`` for hole ``k``; the corner is at the start of
+    curve ``curve`` of that loop (the end of curve ``curve - 1``). ``angle`` is the interior
+    angle in radians, measured inside the domain, and ``n`` the elements it wants.
+    """
+
+    loop: int
+    curve: int
+    point: tuple[float, float]
+    angle: float
+    n: int
+
+    @property
+    def angle_deg(self) -> float:
+        return math.degrees(self.angle)
+
+    @property
+    def is_concave(self) -> bool:
+        """True when the interior angle exceeds 180° (n >= 3 or a reflex 2-element corner)."""
+        return self.angle > math.pi
+
+
+def interior_angle(incoming: np.ndarray, outgoing: np.ndarray) -> float:
+    """Interior angle between unit tangents at a join, the domain lying to the left.
+
+    ``theta = pi - turn`` with ``turn`` the signed turning angle (left turns positive), so a
+    convex corner of a CCW outer loop is below pi and a concave one above.
+    """
+    turn = math.atan2(
+        incoming[0] * outgoing[1] - incoming[1] * outgoing[0], float(np.dot(incoming, outgoing))
+    )
+    return math.pi - turn
+
+
+@dataclass(frozen=True, eq=False)
+class Domain:
+    """A planar region: an outer loop (CCW) and holes (CW). Build it with ``build_domain``.
+
+    Attributes
+    ----------
+    chi : int
+        Euler characteristic, ``1 - len(holes)``.
+    corners : tuple of Corner
+        Every non-smooth join, outer loop first.
+    n_r : int
+        Net number of singularities, eq. (1).
+    """
+
+    outer: Loop
+    holes: tuple[Loop, ...] = ()
+    name: str = ""
+    _tolerance: Tolerance | None = field(default=None, repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "holes", tuple(self.holes))
+
+    @property
+    def loops(self) -> tuple[Loop, ...]:
+        return (self.outer, *self.holes)
+
+    @cached_property
+    def tolerance(self) -> Tolerance:
+        if self._tolerance is not None:
+            return self._tolerance
+        pts = np.concatenate([c.sample(np.inf) for c in self.outer.curves])
+        coarse = Tolerance.for_points(pts)
+        return Tolerance.for_points(self.outer.sample(coarse.sample))
+
+    @property
+    def chi(self) -> int:
+        """Euler characteristic of the region: ``1 - holes``."""
+        return 1 - len(self.holes)
+
+    @cached_property
+    def corners(self) -> tuple[Corner, ...]:
+        smooth = self.tolerance.smooth_angle
+        found = []
+        for loop_index, loop in enumerate(self.loops):
+            count = len(loop.curves)
+            for i, curve in enumerate(loop.curves):
+                previous = loop.curves[i - 1] if count > 1 else curve
+                theta = interior_angle(previous.end_tangent, curve.start_tangent)
+                if abs(theta - math.pi) <= smooth:
+                    continue
+                p = curve.start
+                found.append(
+                    Corner(
+                        loop_index, i, (float(p[0]), float(p[1])), theta, elements_at_angle(theta)
+                    )
+                )
+        return tuple(found)
+
+    @property
+    def n_r(self) -> int:
+        """Eq. (1): net number of singularities."""
+        return net_singularities([c.n for c in self.corners], self.chi)
+
+    @cached_property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """``(xmin, ymin, xmax, ymax)`` of the sampled outer loop."""
+        pts = self.outer.sample(self.tolerance.sample)
+        (x0, y0), (x1, y1) = pts.min(axis=0), pts.max(axis=0)
+        return float(x0), float(y0), float(x1), float(y1)
+
+    def polygon(self, max_deviation: float | None = None):
+        """The domain as a shapely Polygon of sampled loops."""
+        from shapely.geometry import Polygon
+
+        dev = self.tolerance.sample if max_deviation is None else max_deviation
+        return Polygon(self.outer.sample(dev), [h.sample(dev) for h in self.holes])
+
+    @cached_property
+    def area(self) -> float:
+        return float(self.polygon().area)
+
+    def curve_count(self) -> int:
+        return sum(len(loop) for loop in self.loops)

@@ -1,0 +1,62 @@
+"""Every tolerance quadblock uses, in one place, relative to the domain's size.
+
+A font glyph is 100 units wide, a machined part may be 0.01 m: absolute tolerances would be
+wrong for one of them. :class:`Tolerance` scales every length by the diagonal of the domain's
+bounding box.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+#: Two points closer than this fraction of the diagonal are the same point (chaining, duplicates).
+MERGE_RELATIVE = 1e-7
+#: A polyline that stands in for a curve deviates from it by at most this fraction of the diagonal.
+SAMPLE_RELATIVE = 2e-4
+#: End points of loose entities (DXF, SVG subpaths) this far apart still chain into one loop.
+CHAIN_RELATIVE = 1e-6
+#: Two curves meeting with tangents closer than this (radians) join smoothly: not a corner.
+SMOOTH_ANGLE = math.radians(1.0)
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """Lengths and angles that decide equality, scaled to a domain of diagonal ``diagonal``.
+
+    Parameters
+    ----------
+    diagonal : float
+        Length of the diagonal of the domain's bounding box.
+    """
+
+    diagonal: float
+
+    @property
+    def merge(self) -> float:
+        """Distance under which two points are one."""
+        return MERGE_RELATIVE * self.diagonal
+
+    @property
+    def chain(self) -> float:
+        """Distance under which two curve ends are joined into one chain."""
+        return CHAIN_RELATIVE * self.diagonal
+
+    @property
+    def sample(self) -> float:
+        """Largest distance between a curve and the polyline that samples it."""
+        return SAMPLE_RELATIVE * self.diagonal
+
+    @property
+    def smooth_angle(self) -> float:
+        """Largest tangent jump (radians) at a smooth join."""
+        return SMOOTH_ANGLE
+
+    @classmethod
+    def for_points(cls, points) -> Tolerance:
+        """The tolerance of a domain whose points are ``points`` ((n, 2) float)."""
+        import numpy as np
+
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        diagonal = float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+        return cls(diagonal if diagonal > 0 else 1.0)
