@@ -97,3 +97,28 @@ CANONICAL = (
     PLATE_WITH_HOLE,
     BEZIER_TANGENT,
 )
+
+
+def corner_signature(domain: Domain, digits: int = 6) -> list[tuple[float, float, float, int]]:
+    """Corners as sorted ``(x, y, angle_deg, n)``, rounded, to compare readings of one shape."""
+    return sorted(
+        (round(c.point[0], digits), round(c.point[1], digits), round(c.angle_deg, 3), c.n)
+        for c in domain.corners
+    )
+
+
+def assert_same_domain(a: Domain, b: Domain, rel: float = 1e-6) -> None:
+    """Two readings of one shape: same chi, N_R, corners, area and hole count."""
+    import numpy as np
+
+    scale = a.tolerance.diagonal
+    assert a.chi == b.chi
+    assert a.n_r == b.n_r
+    assert len(a.holes) == len(b.holes)
+    ca, cb = corner_signature(a), corner_signature(b)
+    assert len(ca) == len(cb)
+    for (xa, ya, ta, na), (xb, yb, tb, nb) in zip(ca, cb, strict=True):
+        assert na == nb
+        assert abs(ta - tb) < 1e-3
+        assert np.hypot(xa - xb, ya - yb) <= rel * scale * 10
+    assert abs(a.area - b.area) <= 1e-3 * abs(a.area)
