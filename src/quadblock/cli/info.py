@@ -1,0 +1,104 @@
+"""Describe a domain: its loops, curves, corners (eq. 3), chi and N_R (eq. 1).
+
+Prints a table, or JSON with --json; --plot draws the domain with each corner labelled by n.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from quadblock.cli.common import add_input_arguments, emit_json, read_domains
+from quadblock.geometry.domain import Domain
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_input_arguments(parser)
+    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.add_argument("--plot", metavar="PNG", help="draw the domain and its corners")
+
+
+def domain_summary(domain: Domain) -> dict:
+    """The JSON description of one domain (keys documented in docs/cli.md)."""
+    loops = []
+    for index, loop in enumerate(domain.loops):
+        loops.append(
+            {
+                "index": index,
+                "role": "outer" if index == 0 else "hole",
+                "label": loop.label,
+                "length": loop.length,
+                "curves": [
+                    {
+                        "kind": curve.kind,
+                        "name": name,
+                        "length": curve.length,
+                        "start": curve.start.tolist(),
+                        "end": curve.end.tolist(),
+                    }
+                    for curve, name in zip(loop.curves, loop.names, strict=True)
+                ],
+            }
+        )
+    return {
+        "name": domain.name,
+        "chi": domain.chi,
+        "n_r": domain.n_r,
+        "holes": len(domain.holes),
+        "area": domain.area,
+        "bounds": list(domain.bounds),
+        "corners": [
+            {
+                "x": c.point[0],
+                "y": c.point[1],
+                "angle_deg": c.angle_deg,
+                "n": c.n,
+                "loop": c.loop,
+                "curve": c.curve,
+            }
+            for c in domain.corners
+        ],
+        "loops": loops,
+    }
+
+
+def _table(domain: Domain, title: str) -> str:
+    lines = [title, f"  chi = {domain.chi}   N_R = {domain.n_r}   area = {domain.area:.6g}"]
+    for index, loop in enumerate(domain.loops):
+        role = "outer" if index == 0 else f"hole {index}"
+        lines.append(f"  {role} ({loop.label}): {len(loop)} curves, length {loop.length:.6g}")
+        for k, (curve, name) in enumerate(zip(loop.curves, loop.names, strict=True), 1):
+            x0, y0 = curve.start
+            named = f"  [{name}]" if name else ""
+            lines.append(
+                f"    {k:4d}  {curve.kind:<15s} from ({x0:.6g}, {y0:.6g})  "
+                f"length {curve.length:.6g}{named}"
+            )
+    lines.append(f"  corners: {len(domain.corners)}")
+    if domain.corners:
+        lines.append(f"    {'loop':>4s} {'x':>12s} {'y':>12s} {'angle':>9s} {'n':>2s}")
+        for c in domain.corners:
+            lines.append(
+                f"    {c.loop:4d} {c.point[0]:12.6g} {c.point[1]:12.6g} {c.angle_deg:9.3f} {c.n:2d}"
+            )
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    domains = read_domains(args)
+    if args.plot:
+        from quadblock.plotting.domain import plot_domains
+
+        plot_domains(domains, args.plot, title=args.file.name)
+    if args.json:
+        summaries = [domain_summary(d) for d in domains]
+        data = {"file": str(args.file), "regions": len(domains), **summaries[0]}
+        if len(domains) > 1:
+            data["domains"] = summaries
+        emit_json(data)
+    else:
+        for k, d in enumerate(domains, 1):
+            title = f"{args.file.name}" + (
+                f", region {k} of {len(domains)}" if len(domains) > 1 else ""
+            )
+            print(_table(d, title))
+    return 0
