@@ -79,10 +79,12 @@ def _check_simple(loop: Loop, ring: np.ndarray, tol: Tolerance) -> None:
     import shapely
     from shapely.geometry import LinearRing, Polygon
 
-    area = abs(signed_area(ring))
+    simple = LinearRing(ring).is_simple
+    # A bow tie has zero signed area but is not degenerate: measure the area it really covers.
+    area = abs(signed_area(ring)) if simple else shapely.make_valid(Polygon(ring)).area
     if area <= tol.merge * tol.diagonal:
         raise InvalidGeometryError(f"{loop.label} has zero area near {format_point(ring[0])}")
-    if not LinearRing(ring).is_simple:
+    if not simple:
         reason = shapely.is_valid_reason(Polygon(ring))
         raise InvalidGeometryError(f"{loop.label} crosses itself near {_where(reason, ring[0])}")
 

@@ -24,6 +24,17 @@ _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(8)
 _LENGTH_INTERVALS = 64
 
 
+def _angular_params(sweep: float, radius: float, max_deviation: float, closed: bool):
+    """Uniform parameters for an arc of ``sweep`` radians whose tightest radius is ``radius``.
+
+    The chord of an arc of angle ``a`` deviates from it by ``radius (1 - cos(a / 2))``.
+    """
+    ratio = min(max(1.0 - max_deviation / radius, -1.0), 1.0)
+    max_step = max(2.0 * math.acos(ratio), 1e-3)
+    count = max(math.ceil(abs(sweep) / max_step), 4 if closed else 1)
+    return np.linspace(0.0, 1.0, count + 1)
+
+
 def _as_point(p) -> np.ndarray:
     arr = np.asarray(p, dtype=float).reshape(2)
     arr.setflags(write=False)
@@ -107,6 +118,17 @@ class Curve:
         speed = np.linalg.norm(self.derivative(ts), axis=1).reshape(-1, _GL_NODES.size)
         pieces = (speed * _GL_WEIGHTS[None, :]).sum(axis=1) * half
         return edges, np.concatenate([[0.0], np.cumsum(pieces)])
+
+    @cached_property
+    def area_integral(self) -> float:
+        """Half the integral of (x dy - y dx) along the curve: its share of the loop area."""
+        edges = np.linspace(0.0, 1.0, _LENGTH_INTERVALS + 1)
+        half = 0.5 * (edges[1:] - edges[:-1])
+        mid = 0.5 * (edges[1:] + edges[:-1])
+        ts = (mid[:, None] + half[:, None] * _GL_NODES[None, :]).ravel()
+        p, d = self.point(ts), self.derivative(ts)
+        integrand = (p[:, 0] * d[:, 1] - p[:, 1] * d[:, 0]).reshape(-1, _GL_NODES.size)
+        return 0.5 * float(((integrand * _GL_WEIGHTS).sum(axis=1) * half).sum())
 
     @cached_property
     def length(self) -> float:
@@ -241,11 +263,7 @@ class CircularArc(Curve):
         return np.asarray(s, dtype=float) / self.length
 
     def sample_params(self, max_deviation: float) -> np.ndarray:
-        # Chord deviation of an arc of angle a is r (1 - cos(a/2)).
-        ratio = min(max(1.0 - max_deviation / self.radius, -1.0), 1.0)
-        max_step = max(2.0 * math.acos(ratio), 1e-3)
-        count = max(int(math.ceil(abs(self.sweep) / max_step)), 4 if self.is_closed else 1)
-        return np.linspace(0.0, 1.0, count + 1)
+        return _angular_params(self.sweep, self.radius, max_deviation, self.is_closed)
 
     def reversed(self) -> CircularArc:
         return CircularArc(self.center, self.radius, self.start_angle + self.sweep, -self.sweep)
@@ -312,14 +330,10 @@ class EllipticalArc(Curve):
         )
 
     def sample_params(self, max_deviation: float) -> np.ndarray:
-        # The osculating circle is tightest at the major-axis ends, radius b^2 / a.
+        # With a step du the chord deviates by speed^2 du^2 / (8 rho): at the major-axis ends
+        # speed b and rho = b^2 / a give a du^2 / 8, the worst case: the circle of radius a.
         a = float(np.hypot(*self.major_axis))
-        b = abs(self.ratio) * a
-        tightest = min(b * b / a, a * a / b) if b > 0 else a
-        ratio = min(max(1.0 - max_deviation / tightest, -1.0), 1.0)
-        max_step = max(2.0 * math.acos(ratio), 1e-3)
-        count = max(int(math.ceil(abs(self.sweep) / max_step)), 4 if self.is_closed else 1)
-        return np.linspace(0.0, 1.0, count + 1)
+        return _angular_params(self.sweep, a, max_deviation, self.is_closed)
 
     def reversed(self) -> EllipticalArc:
         # Reversing the sweep keeps the same axes: u runs backwards from the end parameter.
@@ -351,7 +365,8 @@ def _adaptive_params(curve: Curve, max_deviation: float, initial: int = 8) -> np
         chord = pb - pa
         chord_len = float(np.hypot(*chord))
         if chord_len > 0:
-            dev = np.abs(np.cross(chord, pts - pa)) / chord_len
+            rel = pts - pa
+            dev = np.abs(chord[0] * rel[:, 1] - chord[1] * rel[:, 0]) / chord_len
         else:
             dev = np.linalg.norm(pts - pa, axis=1)
         if dev.max() > max_deviation and (b - a) > 1e-9:

@@ -103,6 +103,11 @@ class Loop:
     def length(self) -> float:
         return float(sum(c.length for c in self.curves))
 
+    @property
+    def signed_area(self) -> float:
+        """Area enclosed, positive when counter-clockwise, from the true curves."""
+        return float(sum(c.area_integral for c in self.curves))
+
 
 @dataclass(frozen=True)
 class Corner:
@@ -220,7 +225,8 @@ class Domain:
 
     @cached_property
     def area(self) -> float:
-        return float(self.polygon().area)
+        """Exact area, by Green's theorem on the true curves (holes are clockwise)."""
+        return float(sum(loop.signed_area for loop in self.loops))
 
     def curve_count(self) -> int:
         return sum(len(loop) for loop in self.loops)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from quadblock.errors import InvalidGeometryError, ReadError
+from quadblock.errors import InvalidGeometryError, ReadError, UnsupportedEntityError
 from quadblock.geometry.build import build_domain, polygon_loop
 from quadblock.geometry.curves import CURVE_KINDS, curve_from_dict
 from quadblock.geometry.domain import Domain, Loop
@@ -28,7 +28,7 @@ def _loop(data, label: str) -> Loop:
         where = f"{label}, curve {i + 1}"
         if not isinstance(item, dict) or item.get("type") not in CURVE_KINDS:
             kind = item.get("type") if isinstance(item, dict) else type(item).__name__
-            raise InvalidGeometryError(
+            raise UnsupportedEntityError(
                 f"{where}: unknown curve type {kind!r} (known: {', '.join(CURVE_KINDS)})"
             )
         try:
