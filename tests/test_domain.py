@@ -4,8 +4,8 @@ import math
 
 import numpy as np
 import pytest
-from canonical import BEZIER_TANGENT, CANONICAL, DISC, L_SHAPE, THIN_TRIANGLE
 
+from canonical import BEZIER_TANGENT, CANONICAL, DISC, L_SHAPE, THIN_TRIANGLE
 from quadblock.geometry.domain import elements_at_angle, net_singularities
 
 

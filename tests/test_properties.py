@@ -3,13 +3,13 @@
 import math
 
 import numpy as np
-from canonical import assert_same_domain
 from hypothesis import HealthCheck, assume, given, settings
-from strategies import polygon_with_holes
 
+from canonical import assert_same_domain
 from quadblock.readers import read
 from quadblock.readers.json_format import domains_from_dict
 from quadblock.writers.json_format import write_json
+from strategies import polygon_with_holes
 
 SETTINGS = settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
