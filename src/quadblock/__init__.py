@@ -1,3 +1,43 @@
-"""quadblock: automatic quadrilateral multiblock decomposition of 2D domains."""
+"""quadblock: automatic quadrilateral multiblock decomposition of 2D domains.
+
+Implements Sun, Armstrong, Robinson & Papadimitrakis, "Quadrilateral multiblock decomposition
+via auxiliary subdivision", J. Comput. Des. Eng. 8(3), 2021.
+
+>>> import quadblock
+>>> from quadblock.readers.json_format import domains_from_dict
+>>> (square,) = domains_from_dict({"outer": [[0, 0], [1, 0], [1, 1], [0, 1]]})
+>>> square.chi, square.n_r, [c.n for c in square.corners]
+(1, 0, [1, 1, 1, 1])
+"""
+
+from quadblock import errors
+from quadblock.geometry.build import build_domain, domains_from_loops
+from quadblock.geometry.curves import (
+    BezierCurve,
+    BSplineCurve,
+    CircularArc,
+    EllipticalArc,
+    LineSegment,
+)
+from quadblock.geometry.domain import Corner, Domain, Loop
+from quadblock.readers import read
+from quadblock.writers.json_format import write_json
 
 __version__ = "0.1.0"
+
+__all__ = [
+    "BSplineCurve",
+    "BezierCurve",
+    "CircularArc",
+    "Corner",
+    "Domain",
+    "EllipticalArc",
+    "LineSegment",
+    "Loop",
+    "__version__",
+    "build_domain",
+    "domains_from_loops",
+    "errors",
+    "read",
+    "write_json",
+]

@@ -1,0 +1,92 @@
+"""The quad mesh every writer and the quality code read.
+
+Array convention: ``points (n, 2) float64``, ``quads (m, 4) int64`` counter-clockwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+def _frozen(a, dtype) -> np.ndarray:
+    arr = np.array(a, dtype=dtype)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class QuadMesh:
+    """A conforming, block-structured all-quad mesh.
+
+    Attributes
+    ----------
+    points : (n, 2) float
+    quads : (m, 4) int
+        Node indices of each quad, counter-clockwise.
+    block_ids : (m,) int
+        The layout block each quad belongs to.
+    block_nodes : tuple of (nj + 1, ni + 1) int arrays
+        For each block, the global node index at structured position ``[j, i]``; quads of the
+        block are ``[j, i], [j, i+1], [j+1, i+1], [j+1, i]``. Writers of structured formats
+        (Plot3D, CGNS, VTK .vts) read this.
+    boundary_edges : (k, 2) int
+        Node pairs of the boundary edges, oriented with the domain on their left.
+    boundary_patches : (k,) int
+        Index into ``patch_names`` of each boundary edge.
+    patch_names : tuple of str
+        Boundary patch names (a loop, or the curves the input names alike).
+    node_curve : (n, 2) int
+        For each node, ``(loop, curve)`` of the domain curve it lies on, ``(-1, -1)`` for an
+        interior node; a node at a join of two curves names the curve that starts there.
+    node_param : (n,) float
+        Parameter ``t`` on that curve of each boundary node (NaN for interior nodes).
+    """
+
+    points: np.ndarray
+    quads: np.ndarray
+    block_ids: np.ndarray
+    block_nodes: tuple[np.ndarray, ...] = ()
+    boundary_edges: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), int))
+    boundary_patches: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    patch_names: tuple[str, ...] = ()
+    node_curve: np.ndarray | None = None
+    node_param: np.ndarray | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "points", _frozen(self.points, np.float64).reshape(-1, 2))
+        object.__setattr__(self, "quads", _frozen(self.quads, np.int64).reshape(-1, 4))
+        object.__setattr__(self, "block_ids", _frozen(self.block_ids, np.int64))
+        object.__setattr__(
+            self, "block_nodes", tuple(_frozen(b, np.int64) for b in self.block_nodes)
+        )
+        object.__setattr__(
+            self, "boundary_edges", _frozen(self.boundary_edges, np.int64).reshape(-1, 2)
+        )
+        object.__setattr__(self, "boundary_patches", _frozen(self.boundary_patches, np.int64))
+        object.__setattr__(self, "patch_names", tuple(self.patch_names))
+        if self.node_curve is not None:
+            object.__setattr__(
+                self, "node_curve", _frozen(self.node_curve, np.int64).reshape(-1, 2)
+            )
+        if self.node_param is not None:
+            object.__setattr__(self, "node_param", _frozen(self.node_param, np.float64))
+
+    @property
+    def n_points(self) -> int:
+        return len(self.points)
+
+    @property
+    def n_quads(self) -> int:
+        return len(self.quads)
+
+    @property
+    def n_blocks(self) -> int:
+        return len(self.block_nodes)
+
+    def with_points(self, points) -> QuadMesh:
+        """A copy with moved nodes (smoothing returns these)."""
+        from dataclasses import replace
+
+        return replace(self, points=points)
