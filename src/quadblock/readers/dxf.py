@@ -1,0 +1,507 @@
+"""DXF drawings, read with ezdxf.
+
+The boundary is read from the entities of modelspace; paper space and layouts are not looked
+at. Coordinates are taken as they are (``$INSUNITS`` is not applied), projected on the XY
+plane; an entity that does not lie in a plane parallel to XY cannot be used.
+
+======================  =====================================================================
+entity                  becomes
+======================  =====================================================================
+LINE                    :class:`~quadblock.geometry.curves.LineSegment`
+ARC, CIRCLE             :class:`~quadblock.geometry.curves.CircularArc` (OCS respected: an
+                        extrusion of (0, 0, -1) mirrors the entity)
+LWPOLYLINE, POLYLINE    line segments, and a CircularArc for every bulge (2D polylines in
+                        their OCS; 3D polylines only when flat)
+SPLINE                  :class:`~quadblock.geometry.curves.BSplineCurve` with the entity's
+                        degree, knots, control points and weights; a SPLINE given only by fit
+                        points gets the control points a CAD program would compute
+ELLIPSE                 :func:`~quadblock.geometry.curves.elliptical_arc` (a CircularArc when
+                        the axes are equal)
+INSERT, MINSERT         the block's entities, placed where the reference puts them,
+                        recursively; entities on layer ``0`` take the layer of the reference
+======================  =====================================================================
+
+Every curve is named after its entity's layer (the patch name). Closed entities (CIRCLE,
+closed polylines and splines, full ellipses) are loops by themselves; all other curves are
+chained end to end into loops (:func:`~quadblock.geometry.build.chain_curves`) within a
+tolerance relative to the size of the drawing. Loops are then grouped into domains by nesting.
+
+Annotation (text, dimensions, leaders, hatches, points, images, viewports) and infinite
+construction lines (XLINE, RAY) are ignored. Anything else that is geometry but cannot bound
+a region (faces, meshes, solids, non-planar curves) raises
+:class:`~quadblock.errors.UnsupportedEntityError` naming the entity, its handle and layer.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import ezdxf
+import numpy as np
+from ezdxf import recover
+from ezdxf.lldxf.const import DXFError, DXFStructureError
+from ezdxf.math import arc_angle_span_deg, bulge_to_arc, ellipse_param_span
+
+from quadblock.errors import InvalidGeometryError, ReadError, UnsupportedEntityError
+from quadblock.geometry.build import chain_curves, domains_from_loops
+from quadblock.geometry.curves import BSplineCurve, CircularArc, Curve, LineSegment, elliptical_arc
+from quadblock.geometry.domain import Domain, Loop
+from quadblock.tolerance import MERGE_RELATIVE, Tolerance
+
+#: Entities that are not geometry of the part (annotation, fills, construction aids).
+IGNORED = frozenset(
+    {
+        "ACAD_TABLE",
+        "ARC_DIMENSION",
+        "ATTDEF",
+        "ATTRIB",
+        "DGNUNDERLAY",
+        "DIMENSION",
+        "DWFUNDERLAY",
+        "HATCH",
+        "IMAGE",
+        "LARGE_RADIAL_DIMENSION",
+        "LEADER",
+        "LIGHT",
+        "MLEADER",
+        "MPOLYGON",
+        "MTEXT",
+        "MULTILEADER",
+        "OLE2FRAME",
+        "PDFUNDERLAY",
+        "POINT",
+        "RAY",
+        "SHAPE",
+        "TEXT",
+        "TOLERANCE",
+        "VIEWPORT",
+        "WIPEOUT",
+        "XLINE",
+    }
+)
+
+#: Why the geometry entities quadblock knows but cannot use are refused.
+_REFUSED = {
+    "3DFACE": "a 3D face is a surface, not a boundary curve",
+    "SOLID": "a filled 2D solid is an area, not a boundary curve; draw its outline",
+    "TRACE": "a filled trace is an area, not a boundary curve; draw its outline",
+    "MESH": "a mesh is a surface, not a boundary curve",
+    "3DSOLID": "ACIS solid data cannot be read",
+    "BODY": "ACIS body data cannot be read",
+    "REGION": "ACIS region data cannot be read; explode the region into curves",
+    "SURFACE": "ACIS surface data cannot be read",
+    "EXTRUDEDSURFACE": "ACIS surface data cannot be read",
+    "LOFTEDSURFACE": "ACIS surface data cannot be read",
+    "REVOLVEDSURFACE": "ACIS surface data cannot be read",
+    "SWEPTSURFACE": "ACIS surface data cannot be read",
+    "PLANESURFACE": "ACIS surface data cannot be read",
+    "HELIX": "a helix is not a planar curve",
+    "MLINE": "explode the multiline into lines first",
+    "ACAD_PROXY_ENTITY": "a proxy of another application's object; explode it in that program",
+}
+
+# Extrusion vectors from transformed blocks carry rounding noise of this order.
+_EXTRUSION_TOL = 1e-9
+# A 2D or 3D POLYLINE vertex with this flag is a spline frame control point, not on the curve.
+_VTX_SPLINE_FRAME_CONTROL_POINT = 16
+
+
+class _Unusable(Exception):
+    """An entity that is geometry but cannot become a boundary curve (the reason why)."""
+
+
+@dataclass
+class _Drawing:
+    """What the walk over modelspace collects."""
+
+    loose: list[tuple[Curve, str, str]] = field(default_factory=list)
+    loops: list[Loop] = field(default_factory=list)
+
+
+def _fmt(values) -> str:
+    return "(" + ", ".join(f"{float(v):.4g}" for v in values) + ")"
+
+
+def _flat(points: np.ndarray) -> bool:
+    """True when 3D ``points`` ((m, 3) float) lie in one plane parallel to XY."""
+    extent = float(np.linalg.norm(np.ptp(points, axis=0)))
+    scale = float(np.abs(points).max(initial=0.0))
+    # Relative to the entity itself, plus rounding noise of the absolute coordinates.
+    return float(np.ptp(points[:, 2])) <= MERGE_RELATIVE * extent + 1e-12 * scale
+
+
+def _require_flat(points, what: str) -> np.ndarray:
+    pts = np.asarray([tuple(p) for p in points], dtype=float).reshape(-1, 3)
+    if len(pts) == 0:
+        return pts[:, :2]
+    if not np.all(np.isfinite(pts)):
+        raise _Unusable(f"non-finite {what}")
+    if not _flat(pts):
+        z = pts[:, 2]
+        raise _Unusable(
+            f"its {what} are not in one XY plane: z from {z.min():.4g} to {z.max():.4g}"
+        )
+    return pts[:, :2]
+
+
+def _extrusion_sign(entity) -> float:
+    """+1 or -1: the sign of the entity's extrusion, which must be along the Z axis.
+
+    Only an extrusion along +Z or -Z keeps an OCS entity in a plane parallel to XY.
+    """
+    extrusion = entity.dxf.get("extrusion", (0.0, 0.0, 1.0))
+    ez = np.asarray(tuple(extrusion), dtype=float)
+    norm = float(np.linalg.norm(ez))
+    if norm == 0 or not np.isfinite(norm):
+        raise _Unusable(f"invalid extrusion {_fmt(ez)}")
+    if abs(ez[0]) > _EXTRUSION_TOL * norm or abs(ez[1]) > _EXTRUSION_TOL * norm:
+        raise _Unusable(f"its plane (extrusion {_fmt(ez / norm)}) is not parallel to XY")
+    return 1.0 if ez[2] > 0 else -1.0
+
+
+def _ocs_matrix(entity) -> np.ndarray:
+    """The 2x2 map from the entity's OCS x, y to WCS x, y: the identity or a mirror in x.
+
+    With the extrusion along -Z the arbitrary axis algorithm makes OCS x the WCS -x axis.
+    """
+    _extrusion_sign(entity)
+    ocs = entity.ocs()
+    ux, uy = ocs.ux, ocs.uy
+    return np.array([[ux.x, uy.x], [ux.y, uy.y]], dtype=float)
+
+
+def _arc(matrix: np.ndarray, center, radius: float, start: float, sweep: float) -> CircularArc:
+    """A circular arc given in OCS (counter-clockwise there when ``sweep > 0``), in WCS."""
+    c = matrix @ np.asarray(center, dtype=float)[:2]
+    direction = matrix @ np.array([math.cos(start), math.sin(start)])
+    # A mirror (determinant -1) turns a counter-clockwise sweep clockwise.
+    det = float(np.sign(np.linalg.det(matrix)))
+    return CircularArc(c, radius, math.atan2(direction[1], direction[0]), det * sweep)
+
+
+def _line(entity) -> tuple[list[Curve], bool]:
+    pts = _require_flat([entity.dxf.start, entity.dxf.end], "end points")
+    return [LineSegment(pts[0], pts[1])], False
+
+
+def _positive_radius(entity) -> float:
+    radius = float(entity.dxf.radius)
+    if not (math.isfinite(radius) and radius > 0):
+        raise _Unusable(f"radius {radius:g}")
+    return radius
+
+
+def _circle(entity) -> tuple[list[Curve], bool]:
+    matrix = _ocs_matrix(entity)
+    radius = _positive_radius(entity)
+    center = entity.dxf.center
+    return [_arc(matrix, (center.x, center.y), radius, 0.0, 2 * math.pi)], True
+
+
+def _arc_entity(entity) -> tuple[list[Curve], bool]:
+    matrix = _ocs_matrix(entity)
+    radius = _positive_radius(entity)
+    start, end = float(entity.dxf.start_angle), float(entity.dxf.end_angle)
+    span = arc_angle_span_deg(start, end)
+    if span == 0:
+        # Equal start and end angles: a degenerate arc of zero length, nothing to bound.
+        return [], False
+    center = entity.dxf.center
+    curve = _arc(matrix, (center.x, center.y), radius, math.radians(start), math.radians(span))
+    return [curve], curve.is_closed
+
+
+def _ellipse(entity) -> tuple[list[Curve], bool]:
+    # ELLIPSE is a WCS entity (ezdxf gives it no OCS): the extrusion only orients the minor
+    # axis, which is (extrusion x major) scaled by the ratio.
+    mirrored = _extrusion_sign(entity) < 0
+    center = np.asarray(tuple(entity.dxf.center), dtype=float)[:2]
+    major3 = np.asarray(tuple(entity.dxf.major_axis), dtype=float)
+    major = major3[:2]
+    ratio = float(entity.dxf.ratio)
+    if not np.all(np.isfinite(center)):
+        raise _Unusable(f"center {_fmt(center)}")
+    if not (np.all(np.isfinite(major3)) and np.hypot(*major) > 0):
+        raise _Unusable(f"major axis {_fmt(major3)}")
+    if abs(major3[2]) > MERGE_RELATIVE * float(np.linalg.norm(major3)):
+        raise _Unusable(f"its major axis {_fmt(major3)} is not parallel to XY")
+    if not (math.isfinite(ratio) and ratio > 0):
+        raise _Unusable(f"axis ratio {ratio:g}")
+    start = float(entity.dxf.start_param)
+    span = ellipse_param_span(start, float(entity.dxf.end_param))
+    if span == 0:
+        return [], False
+    if mirrored:
+        # With extrusion -Z the minor axis is (-Z) x major = -rot90(major): the same points
+        # are reached with the parameter negated and the usual minor axis rot90(major).
+        curve = elliptical_arc(center, major, ratio, -start, -span)
+    else:
+        curve = elliptical_arc(center, major, ratio, start, span)
+    return [curve], curve.is_closed
+
+
+def _bulge_curves(matrix: np.ndarray, vertices: list[tuple[float, float, float]], closed: bool):
+    """Segments of a 2D polyline given by OCS ``(x, y, bulge)`` vertices, in WCS."""
+    curves: list[Curve] = []
+    count = len(vertices)
+    for i in range(count if closed else count - 1):
+        x0, y0, bulge = vertices[i]
+        x1, y1, _ = vertices[(i + 1) % count]
+        if (x0, y0) == (x1, y1):
+            # A repeated vertex: no segment (and bulge_to_arc would divide by zero).
+            continue
+        if bulge == 0:
+            p0 = matrix @ np.array([x0, y0])
+            p1 = matrix @ np.array([x1, y1])
+            curves.append(LineSegment(p0, p1))
+            continue
+        center, _, _, radius = bulge_to_arc((x0, y0), (x1, y1), bulge)
+        start = math.atan2(y0 - center.y, x0 - center.x)
+        # The included angle of a bulge is 4 atan(bulge), positive counter-clockwise.
+        curves.append(_arc(matrix, (center.x, center.y), radius, start, 4.0 * math.atan(bulge)))
+    return curves
+
+
+def _lwpolyline(entity) -> tuple[list[Curve], bool]:
+    matrix = _ocs_matrix(entity)
+    vertices = [(float(x), float(y), float(b)) for x, y, b in entity.get_points("xyb")]
+    if not np.all(np.isfinite(np.asarray(vertices, dtype=float))):
+        raise _Unusable("non-finite vertices")
+    closed = bool(entity.closed)
+    curves = _bulge_curves(matrix, vertices, closed)
+    return curves, closed and bool(curves)
+
+
+def _polyline(entity) -> tuple[list[Curve], bool]:
+    if entity.is_polygon_mesh or entity.is_poly_face_mesh:
+        raise _Unusable("a polygon or polyface mesh is a surface, not a boundary curve")
+    closed = bool(entity.is_closed)
+    # Frame control points of a spline-fit polyline steer the fit but are not on the curve.
+    vertices = [v for v in entity.vertices if not v.dxf.flags & _VTX_SPLINE_FRAME_CONTROL_POINT]
+    if entity.is_2d_polyline:
+        matrix = _ocs_matrix(entity)
+        data = [
+            (float(v.dxf.location[0]), float(v.dxf.location[1]), float(v.dxf.get("bulge", 0.0)))
+            for v in vertices
+        ]
+        if not np.all(np.isfinite(np.asarray(data, dtype=float))):
+            raise _Unusable("non-finite vertices")
+        curves = _bulge_curves(matrix, data, closed)
+        return curves, closed and bool(curves)
+    pts = _require_flat([v.dxf.location for v in vertices], "vertices")
+    count = len(pts)
+    curves = [
+        LineSegment(pts[i], pts[(i + 1) % count])
+        for i in range(count if closed else count - 1)
+        if not np.array_equal(pts[i], pts[(i + 1) % count])
+    ]
+    return curves, closed and bool(curves)
+
+
+def _spline(entity) -> tuple[list[Curve], bool]:
+    if entity.control_point_count() == 0 and entity.fit_point_count() == 0:
+        raise _Unusable("it has neither control points nor fit points")
+    try:
+        # Control points as given, or those a CAD program computes from the fit points.
+        tool = entity.construction_tool()
+    except (ValueError, ArithmeticError) as exc:
+        raise _Unusable(_reason(exc)) from exc
+    points = _require_flat(tool.control_points, "control points")
+    weights = np.asarray(tool.weights(), dtype=float) if tool.is_rational else None
+    if weights is not None and not (np.all(np.isfinite(weights)) and np.all(weights > 0)):
+        raise _Unusable("its weights must be positive")
+    knots = np.asarray(tool.knots(), dtype=float)
+    try:
+        curve = BSplineCurve(tool.degree, knots, points, weights)
+    except ValueError as exc:
+        raise _Unusable(_reason(exc)) from exc
+    return [curve], bool(entity.closed)
+
+
+_HANDLERS = {
+    "LINE": _line,
+    "ARC": _arc_entity,
+    "CIRCLE": _circle,
+    "ELLIPSE": _ellipse,
+    "LWPOLYLINE": _lwpolyline,
+    "POLYLINE": _polyline,
+    "SPLINE": _spline,
+}
+
+
+def _describe(entity, layer: str, context: str) -> str:
+    """How messages name an entity: ``LINE #2A on layer 'outline'``."""
+    handle = entity.dxf.get("handle")
+    tag = f" #{handle}" if handle and not context else ""
+    return f"{entity.dxftype()}{tag} on layer '{layer}'{context}"
+
+
+class _Walker:
+    """Turns entities into curves and loops, descending into block references."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.drawing = _Drawing()
+
+    def unusable(self, source: str, reason: str) -> UnsupportedEntityError:
+        return UnsupportedEntityError(f"{self.path}: entity {source} cannot be used ({reason})")
+
+    def walk(
+        self, entities: Iterable, context: str = "", inherited: str | None = None, blocks=()
+    ) -> None:
+        for entity in entities:
+            kind = entity.dxftype()
+            if kind in IGNORED:
+                continue
+            layer = entity.dxf.get("layer", "0")
+            if inherited is not None and layer == "0":
+                # DXF convention: block content on layer 0 belongs to the reference's layer.
+                layer = inherited
+            source = _describe(entity, layer, context)
+            if kind == "INSERT":
+                self.insert(entity, layer, source, context, blocks)
+                continue
+            handler = _HANDLERS.get(kind)
+            if handler is None:
+                reason = _REFUSED.get(kind, f"quadblock does not read {kind} entities")
+                raise self.unusable(source, reason)
+            try:
+                curves, closed = handler(entity)
+            except _Unusable as exc:
+                raise self.unusable(source, str(exc)) from None
+            if closed:
+                self.drawing.loops.append(Loop(tuple(curves), (layer,) * len(curves), source))
+            else:
+                self.drawing.loose.extend((c, layer, source) for c in curves)
+
+    def insert(self, entity, layer: str, source: str, context: str, blocks) -> None:
+        name = entity.dxf.name
+        if name in blocks:
+            raise ReadError(
+                f"{self.path}: not a readable DXF (block '{name}' contains a reference to itself)"
+            )
+        if context:
+            inner = f" in block '{name}'{context}"
+        else:
+            inner = f" in block '{name}' of INSERT #{entity.dxf.get('handle', '?')}"
+        skipped: list[tuple[object, str]] = []
+
+        def on_skip(sub, reason: str) -> None:
+            skipped.append((sub, reason))
+
+        references = entity.multi_insert() if entity.mcount > 1 else (entity,)
+        for reference in references:
+            try:
+                parts = list(reference.virtual_entities(skipped_entity_callback=on_skip))
+            except DXFError as exc:  # a reference to a block that is not defined
+                raise ReadError(
+                    f"{self.path}: not a readable DXF ({source}: {_reason(exc)})"
+                ) from exc
+            for sub, reason in skipped:
+                if sub.dxftype() not in IGNORED:
+                    sub_layer = sub.dxf.get("layer", "0")
+                    raise self.unusable(
+                        _describe(sub, layer if sub_layer == "0" else sub_layer, inner),
+                        f"its block reference cannot be transformed: {reason}",
+                    )
+            skipped.clear()
+            self.walk(parts, inner, layer, (*blocks, name))
+
+
+def _reason(exc: Exception) -> str:
+    """An ezdxf exception as a short clause for a one-line message."""
+    text = " ".join(str(exc).split())
+    for prefix in ("DXFStructureError:", "DXFError:"):
+        if text.startswith(prefix):
+            text = text[len(prefix) :].strip()
+    if isinstance(exc, OSError) and "is not a DXF file" in text:
+        text = "it does not start with DXF group codes"
+    return text.rstrip(".") or type(exc).__name__
+
+
+def _ends_with_eof(path: Path) -> bool:
+    """True when the file ends with the EOF marker (ASCII or binary DXF)."""
+    with open(path, "rb") as stream:
+        stream.seek(0, 2)
+        size = stream.tell()
+        stream.seek(max(0, size - 64))
+        tail = stream.read()
+    return tail.rstrip(b"\x00 \t\r\n").endswith(b"EOF")
+
+
+def _open(path: Path):
+    """The ezdxf document, falling back to ezdxf's recover mode for damaged structure."""
+    try:
+        return ezdxf.readfile(path)
+    except DXFStructureError as exc:
+        first = exc
+    except (OSError, UnicodeError, ValueError, DXFError) as exc:
+        raise ReadError(f"{path}: not a readable DXF ({_reason(exc)})") from exc
+    # Recover mode would make a truncated file look like a smaller drawing: refuse it.
+    if not _ends_with_eof(path):
+        raise ReadError(
+            f"{path}: not a readable DXF (the file is truncated: no EOF at its end;"
+            f" {_reason(first)})"
+        ) from first
+    try:
+        doc, auditor = recover.readfile(path)
+    except (OSError, UnicodeError, ValueError, DXFError) as exc:
+        raise ReadError(f"{path}: not a readable DXF ({_reason(first)})") from exc
+    if auditor.has_errors:
+        raise ReadError(
+            f"{path}: not a readable DXF ({_reason(first)}; {auditor.errors[0].message})"
+        ) from first
+    return doc
+
+
+def _sample_points(curves: Iterable[Curve]) -> Iterator[np.ndarray]:
+    for curve in curves:
+        yield curve.point(np.linspace(0.0, 1.0, 9))
+
+
+def read_dxf(path: Path) -> list[Domain]:
+    """Read the domains a DXF drawing's modelspace bounds.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+
+    Returns
+    -------
+    list of Domain
+        One per region (even-odd nesting of the loops), largest first, named after the file.
+
+    Raises
+    ------
+    ReadError
+        The file is not a DXF file, is truncated or damaged beyond recovery.
+    UnsupportedEntityError
+        An entity is geometry that cannot bound a region (a 3DFACE, a non-planar curve, ...).
+    InvalidGeometryError
+        No boundary curves, a chain of curves that does not close, crossings, ...
+    """
+    path = Path(path)
+    doc = _open(path)
+    walker = _Walker(path)
+    walker.walk(doc.modelspace())
+    drawing = walker.drawing
+    every_curve = [c for c, _, _ in drawing.loose] + [c for lp in drawing.loops for c in lp.curves]
+    if not every_curve:
+        raise InvalidGeometryError(f"{path}: no boundary curves found")
+    # One tolerance for the whole drawing, so that chaining is relative to its size.
+    tolerance = Tolerance.for_points(np.concatenate(list(_sample_points(every_curve))))
+    try:
+        chained = []
+        if drawing.loose:
+            curves, names, sources = zip(*drawing.loose, strict=True)
+            origin = {id(c): s for c, s in zip(curves, sources, strict=True)}
+            for loop in chain_curves(curves, names, sources, tolerance):
+                # The first curve of a chain is never reversed: it names the loop.
+                first = origin.get(id(loop.curves[0]), loop.label)
+                chained.append(loop.relabelled(f"the loop through {first}"))
+        return domains_from_loops([*drawing.loops, *chained], name=path.stem)
+    except InvalidGeometryError as exc:
+        raise InvalidGeometryError(f"{path}: {exc}") from exc
