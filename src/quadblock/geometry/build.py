@@ -79,6 +79,8 @@ def _check_simple(loop: Loop, ring: np.ndarray, tol: Tolerance) -> None:
     import shapely
     from shapely.geometry import LinearRing, Polygon
 
+    if len(ring) < 3:
+        raise InvalidGeometryError(f"{loop.label} has zero area near {format_point(ring[0])}")
     simple = LinearRing(ring).is_simple
     # A bow tie has zero signed area but is not degenerate: measure the area it really covers.
     area = abs(signed_area(ring)) if simple else shapely.make_valid(Polygon(ring)).area

@@ -21,7 +21,7 @@ import importlib
 import os
 from pathlib import Path
 
-from quadblock.errors import ReadError
+from quadblock.errors import InputError, ReadError
 from quadblock.geometry.domain import Domain
 
 #: extension -> (module, function) of the reader; modules are imported when first used.
@@ -61,10 +61,17 @@ def read(path: str | os.PathLike) -> list[Domain]:
     suffix = path.suffix.lower()
     if suffix not in READERS:
         known = ", ".join(sorted(READERS))
-        raise ReadError(f"{path.name}: unknown file type '{suffix}' (known: {known})")
+        raise ReadError(f"{path}: unknown file type '{suffix}' (known: {known})")
     if not path.is_file():
         raise ReadError(f"{path}: no such file")
     if path.stat().st_size == 0:
         raise ReadError(f"{path}: the file is empty")
     module, function = READERS[suffix]
-    return getattr(importlib.import_module(module), function)(path)
+    try:
+        return getattr(importlib.import_module(module), function)(path)
+    except InputError as exc:
+        # Every message names the file first, whichever reader raised it.
+        message = str(exc)
+        if message.startswith(str(path)):
+            raise
+        raise type(exc)(f"{path}: {message}") from exc
