@@ -22,8 +22,10 @@ quadratic or cubic Bézier a :class:`~quadblock.geometry.curves.BezierCurve`, an
 
 Coordinates are the user units of the root ``<svg>`` element, the numbers written in the file:
 the scaling of its ``viewBox`` to ``width`` and ``height`` (and any transform on the root
-element) is undone. The y axis is turned up (``y -> y_min + y_max - y`` within the viewBox, ``-y`` without one) so that the picture keeps its look in
-mathematical axes. Each curve's patch name is the ``id`` of its element, or its ``class`` when
+element) is undone. The y axis is turned up, mirrored within the viewBox
+(``y -> y_min + y_max - y``; ``-y`` without a viewBox), so that the drawing keeps its look and
+its place in mathematical axes. Each curve's patch name is the ``id`` of its element, or
+its ``class`` when
 it has no id.
 """
 
