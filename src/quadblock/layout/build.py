@@ -1,0 +1,330 @@
+"""Build the block layout: the planar subdivision of the domain by its partition lines.
+
+The boundary loops are split at the domain's corners, where partition lines land, and where
+the patch name changes; the partition lines are split where other lines end on them
+(T-junctions). The result is stored as a half-edge structure whose bounded faces are the
+blocks. A face's corners are the vertices where its boundary turns by more than 45° (eq. 3
+applied to the face's own angle: one element there); T-junctions and points on a smooth curve
+turn by nearly 0 and are not corners. Every face must have exactly four corners.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from quadblock.errors import InternalError, format_point
+from quadblock.geometry.domain import Domain, interior_angle
+from quadblock.layout.model import (
+    Block,
+    BlockLayout,
+    BoundaryPiece,
+    LayoutEdge,
+    LayoutVertex,
+    SideRef,
+)
+from quadblock.partition.crossfield import BoundaryIndex
+from quadblock.partition.trace import (
+    END_BOUNDARY,
+    END_JUNCTION,
+    SOURCE_CORNER,
+    SOURCE_SINGULARITY,
+    PartitionLine,
+)
+
+#: A face vertex turning by more than this is a block corner (degrees).
+MIN_CORNER_TURN_DEG = 20.0
+#: A fifth vertex turning by more than this means the face has five corners (degrees).
+MAX_SIDE_TURN_DEG = 60.0
+#: A face may bend backwards by at most this at a vertex (degrees).
+MAX_REFLEX_TURN_DEG = 45.0
+
+
+@dataclass
+class _BoundaryStop:
+    loop: int
+    curve: int
+    t: float
+    vertex: int
+
+
+def _project_on_curve(curve, t0: float, point: np.ndarray) -> tuple[float, np.ndarray]:
+    """Newton iterations for the parameter of ``point`` on ``curve`` starting from ``t0``."""
+    t = float(t0)
+    for _ in range(8):
+        c = curve.point(t)
+        d = curve.derivative(t)
+        denom = float(np.dot(d, d))
+        if denom <= 0:
+            break
+        t = min(max(t - float(np.dot(c - point, d)) / denom, 0.0), 1.0)
+    return t, curve.point(t)
+
+
+class _Vertices:
+    def __init__(self, merge: float):
+        self.items: list[LayoutVertex] = []
+        self.merge = merge
+
+    def add(self, point, kind: str, index: int = 0, n: int = 0) -> int:
+        p = np.asarray(point, float)
+        for k, v in enumerate(self.items):
+            if math.hypot(v.point[0] - p[0], v.point[1] - p[1]) <= self.merge:
+                return k
+        self.items.append(LayoutVertex((float(p[0]), float(p[1])), kind, index, n))
+        return len(self.items) - 1
+
+
+def _boundary_edges(domain, stops: list[_BoundaryStop], vertices, sample_dev):
+    """Split every loop at its stops into edges following the true curves."""
+    edges = []
+    for li, loop in enumerate(domain.loops):
+        mine = sorted((s for s in stops if s.loop == li), key=lambda s: (s.curve, s.t))
+        if not mine:
+            raise InternalError(
+                f"block layout: {loop.label} has no vertex; nothing cuts the region around it"
+            )
+        count = len(loop.curves)
+        for k, a in enumerate(mine):
+            b = mine[(k + 1) % len(mine)]
+            pieces = []
+            c, t = a.curve, a.t
+            # Walk forward along the loop from a to b, curve by curve.
+            for _ in range(count + 1):
+                if c == b.curve and (b.t > t or (b.t == t and pieces)):
+                    if b.t > t:
+                        pieces.append(BoundaryPiece(li, c, t, b.t))
+                    break
+                if t < 1.0:
+                    pieces.append(BoundaryPiece(li, c, t, 1.0))
+                c, t = (c + 1) % count, 0.0
+                if len(mine) == 1 and c == b.curve and t >= b.t and pieces:
+                    if b.t > 0:
+                        pieces.append(BoundaryPiece(li, c, 0.0, b.t))
+                    break
+            pts = []
+            for piece in pieces:
+                curve = loop.curves[piece.curve]
+                ts = curve.sample_params(sample_dev)
+                ts = ts[(ts > piece.t0) & (ts < piece.t1)]
+                seg = curve.point(np.concatenate([[piece.t0], ts, [piece.t1]]))
+                pts.append(seg if not pts else seg[1:])
+            points = np.concatenate(pts)
+            names = {loop.names[p.curve] for p in pieces}
+            patch = next(iter(names)) if len(names) == 1 else None
+            edges.append(LayoutEdge(a.vertex, b.vertex, points, tuple(pieces), patch))
+    return edges
+
+
+def _departure(points: np.ndarray) -> float:
+    """Angle of the direction in which a polyline leaves its first point."""
+    span = np.linalg.norm(points[1:] - points[0], axis=1)
+    total = span[-1] if len(span) else 0.0
+    # Look a little way along the line, so that a tiny first segment does not decide.
+    k = int(np.searchsorted(span, 0.05 * total)) if total > 0 else 0
+    k = min(max(k, 0), len(points) - 2)
+    d = points[k + 1] - points[0]
+    return math.atan2(d[1], d[0])
+
+
+def build_layout(
+    domain: Domain,
+    lines: Sequence[PartitionLine],
+    singularity_index: Sequence[int],
+    method: str,
+    boundary: BoundaryIndex | None = None,
+    notes: Sequence[str] = (),
+) -> BlockLayout:
+    """The block layout of ``domain`` cut by ``lines``.
+
+    Parameters
+    ----------
+    domain : Domain
+    lines : sequence of PartitionLine
+    singularity_index : sequence of int
+        Index (+1 / -1) of each singularity a line may start or end at.
+    method : str
+        Recorded in the layout (``"ma"`` or ``"offset"``).
+
+    Raises
+    ------
+    InternalError
+        When a face does not have four corners; the message says where.
+    """
+    boundary = boundary or BoundaryIndex.of(domain)
+    tol = domain.tolerance
+    vertices = _Vertices(10 * tol.chain)
+    stops: list[_BoundaryStop] = []
+    corner_vertex = {}
+    for ci, c in enumerate(domain.corners):
+        v = vertices.add(c.point, "corner", n=c.n)
+        corner_vertex[ci] = v
+        stops.append(_BoundaryStop(c.loop, c.curve, 0.0, v))
+    # Patch changes along a loop split it too.
+    for li, loop in enumerate(domain.loops):
+        for k in range(len(loop.curves)):
+            if len(loop.curves) > 1 and loop.names[k] != loop.names[k - 1]:
+                v = vertices.add(loop.curves[k].start, "boundary", n=2)
+                if not any(s.vertex == v for s in stops):
+                    stops.append(_BoundaryStop(li, k, 0.0, v))
+    line_points = [np.array(line.points, dtype=float) for line in lines]
+
+    def endpoint_vertex(end, line_id: int, at_start: bool) -> int | None:
+        if end.kind == SOURCE_SINGULARITY:
+            return vertices.add(end.point, "singularity", index=singularity_index[end.ref])
+        if end.kind == SOURCE_CORNER:
+            return corner_vertex[end.ref]
+        if end.kind == END_BOUNDARY:
+            li, ci = boundary.curve_of[end.ref]
+            t0, t1 = boundary.params[end.ref]
+            a, b = boundary.segments[end.ref]
+            ab = b - a
+            f = float(
+                np.clip(np.dot(np.asarray(end.point) - a, ab) / max(np.dot(ab, ab), 1e-300), 0, 1)
+            )
+            curve = domain.loops[li].curves[ci]
+            t, on_curve = _project_on_curve(curve, t0 + f * (t1 - t0), np.asarray(end.point))
+            # The line ends exactly on the true curve.
+            pts = line_points[line_id]
+            pts[0 if at_start else -1] = on_curve
+            if t >= 1.0 - 1e-12:
+                ci, t = (ci + 1) % len(domain.loops[li].curves), 0.0
+            v = vertices.add(on_curve, "boundary", n=2)
+            if not any(s.vertex == v for s in stops):
+                stops.append(_BoundaryStop(int(li), int(ci), float(t), v))
+            return v
+        return None  # a junction: resolved below
+
+    starts, ends = [], []
+    for k, line in enumerate(lines):
+        starts.append(endpoint_vertex(line.start, k, True))
+        ends.append(endpoint_vertex(line.end, k, False))
+    # Junctions: a line ending on another splits that other line.
+    splits: dict[int, list[tuple[float, int]]] = {k: [] for k in range(len(lines))}
+    for k, line in enumerate(lines):
+        if line.end.kind == END_JUNCTION:
+            v = vertices.add(line_points[k][-1], "junction", n=2)
+            ends[k] = v
+            splits[line.end.ref].append((line.end.at, v))
+    edges: list[LayoutEdge] = []
+    for k in range(len(lines)):
+        pts = line_points[k]
+        cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        cuts = sorted(splits[k])
+        previous_vertex, previous_at = starts[k], 0.0
+        for at, v in [*cuts, (cum[-1], ends[k])]:
+            piece = _polyline_between(pts, cum, previous_at, at)
+            if previous_vertex != v and len(piece) >= 2:
+                piece[0] = vertices.items[previous_vertex].point
+                piece[-1] = vertices.items[v].point
+                edges.append(LayoutEdge(previous_vertex, v, piece))
+            previous_vertex, previous_at = v, at
+    edges = _boundary_edges(domain, stops, vertices, tol.sample) + edges
+    blocks = _faces_to_blocks(domain, vertices.items, edges)
+    return BlockLayout(
+        domain, tuple(vertices.items), tuple(edges), tuple(blocks), method, tuple(notes)
+    )
+
+
+def _polyline_between(points, cum, a: float, b: float) -> np.ndarray:
+    inner = points[(cum > a) & (cum < b)]
+    pa = np.array([np.interp(a, cum, points[:, 0]), np.interp(a, cum, points[:, 1])])
+    pb = np.array([np.interp(b, cum, points[:, 0]), np.interp(b, cum, points[:, 1])])
+    return np.vstack([pa, inner, pb])
+
+
+def _faces_to_blocks(domain: Domain, vertices, edges) -> list[Block]:
+    """Trace the faces of the half-edge structure and cut each into its four sides."""
+    count = len(edges)
+    # Half-edge 2e runs along edge e, 2e + 1 against it.
+    tail = np.empty(2 * count, int)
+    head = np.empty(2 * count, int)
+    angle = np.empty(2 * count)
+    for e, edge in enumerate(edges):
+        tail[2 * e], head[2 * e] = edge.start, edge.end
+        tail[2 * e + 1], head[2 * e + 1] = edge.end, edge.start
+        angle[2 * e] = _departure(edge.points)
+        angle[2 * e + 1] = _departure(edge.points[::-1])
+    around: dict[int, list[int]] = {}
+    for h in range(2 * count):
+        around.setdefault(int(tail[h]), []).append(h)
+    for v in around:
+        around[v].sort(key=lambda h: angle[h])
+    nxt = np.empty(2 * count, int)
+    for h in range(2 * count):
+        twin = h ^ 1
+        ring = around[int(head[h])]
+        # The next half-edge of the face on h's left is the one just clockwise of twin(h).
+        nxt[h] = ring[(ring.index(twin) - 1) % len(ring)]
+    exterior = {2 * e + 1 for e, edge in enumerate(edges) if edge.on_boundary}
+    seen = np.zeros(2 * count, bool)
+    blocks = []
+    for h0 in range(2 * count):
+        if seen[h0] or h0 in exterior:
+            continue
+        cycle = []
+        h = h0
+        while not seen[h]:
+            seen[h] = True
+            cycle.append(h)
+            h = int(nxt[h])
+        if any(x in exterior for x in cycle):
+            raise InternalError("block layout: a face runs outside the domain (crossing lines)")
+        blocks.append(_block_of_cycle(domain, vertices, edges, cycle, tail, angle))
+    return blocks
+
+
+def _arrival(edges, h: int) -> np.ndarray:
+    e = edges[h >> 1]
+    pts = e.points if h % 2 == 0 else e.points[::-1]
+    back = _departure(pts[::-1])
+    return -np.array([math.cos(back), math.sin(back)])
+
+
+def _block_of_cycle(domain, vertices, edges, cycle, tail, angle) -> Block:
+    pts = np.concatenate(
+        [(edges[h >> 1].points if h % 2 == 0 else edges[h >> 1].points[::-1])[:-1] for h in cycle]
+    )
+    x, y = pts[:, 0], pts[:, 1]
+    area = 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    where = format_point(pts.mean(axis=0))
+    if area <= 0:
+        raise InternalError(
+            f"block layout: the region near {where} is not simply connected (a hole is not cut)"
+        )
+    # The face's four corners are where its boundary turns most (about 90° each; the outer
+    # blocks of an O-grid turn 45° at a singularity); T-junctions and smooth points turn ~0.
+    turning = []
+    for k, h in enumerate(cycle):
+        incoming = _arrival(edges, cycle[k - 1])
+        outgoing = np.array([math.cos(angle[h]), math.sin(angle[h])])
+        turning.append(math.pi - interior_angle(incoming, outgoing))
+    turning = np.array(turning)
+    order = np.argsort(-turning, kind="stable")
+    worst = int(np.argmin(turning))
+    if turning[worst] < -math.radians(MAX_REFLEX_TURN_DEG):
+        raise InternalError(
+            f"block layout: the face near {where} has a reflex angle of "
+            f"{180 - math.degrees(turning[worst]):.1f} deg at "
+            f"{format_point(vertices[int(tail[cycle[worst]])].point)}"
+        )
+    strong = int(np.sum(turning > math.radians(MIN_CORNER_TURN_DEG)))
+    if (
+        len(cycle) < 4
+        or strong < 4
+        or (len(cycle) > 4 and turning[order[4]] > math.radians(MAX_SIDE_TURN_DEG))
+    ):
+        count = max(strong, int(np.sum(turning > math.radians(MAX_SIDE_TURN_DEG))))
+        raise InternalError(
+            f"block layout: the face near {where} has {count} corners (a block needs 4)"
+        )
+    corners = sorted(int(k) for k in order[:4])
+    sides = []
+    for s in range(4):
+        a, b = corners[s], corners[(s + 1) % 4]
+        span = [cycle[(a + i) % len(cycle)] for i in range((b - a) % len(cycle))]
+        sides.append(tuple(SideRef(h >> 1, h % 2 == 0) for h in span))
+    return Block(tuple(sides))

@@ -1,0 +1,358 @@
+"""Partition lines from singularities and concave corners (paper §5.2, §6.2).
+
+Two phases:
+
+1. **Trajectories.** From every singularity (5 directions for +1, 3 for -1: the ideal star,
+   rotated to fit the medial radii best, Fig. 11, each arm snapped to the nearest candidate
+   direction) and every concave corner (n - 1 directions of its fitted cross), a streamline
+   of the boundary-aligned cross field is traced (:mod:`.crossfield`): at each step the line
+   keeps the cross direction closest to its heading, which is the paper's "follow the medial
+   radius or go perpendicular to it" and, across the medial axis, "continue in the far side's
+   direction closest to the current heading". It stops at the boundary or at another
+   singularity or concave corner that it runs into (consuming that source's arm).
+2. **Motorcycle graph.** All lines grow at the same speed from time 0; a line that reaches a
+   point another line passed earlier stops there (a T-junction). Ties go to the lower index.
+
+Lines joining two singularities (or a singularity and a concave corner) directly are
+straightened when the chord stays inside the domain: the block corners at their ends then get
+the angles the key points give (the paper joins key points by straight lines, Fig. 12a).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from quadblock.errors import InternalError, format_point
+from quadblock.geometry.domain import Domain
+from quadblock.partition.crossfield import (
+    BoundaryIndex,
+    closest_cross_direction,
+    fitted_cross_angle,
+)
+
+#: Kinds of line end.
+SOURCE_SINGULARITY = "singularity"
+SOURCE_CORNER = "corner"
+#: A cut from a boundary point (``ref`` is the boundary segment id); it ends like a landing.
+SOURCE_BOUNDARY = "boundary"
+END_BOUNDARY = "boundary"
+END_JUNCTION = "junction"
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    """Where a partition line starts or ends.
+
+    ``kind`` is ``"singularity"`` or ``"corner"`` (``ref`` indexes the singularity or the
+    domain corner), ``"boundary"`` (``ref`` is the boundary segment id of the landing point)
+    or ``"junction"`` (``ref`` is the line it ends on, ``at`` the arc length along that line).
+    """
+
+    kind: str
+    ref: int
+    point: tuple[float, float]
+    at: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class PartitionLine:
+    """A traced partition line: a polyline ``points`` ((k, 2) float) from ``start`` to ``end``."""
+
+    points: np.ndarray
+    start: Endpoint
+    end: Endpoint
+
+    @property
+    def length(self) -> float:
+        return float(np.linalg.norm(np.diff(self.points, axis=0), axis=1).sum())
+
+
+@dataclass(frozen=True)
+class Source:
+    """A point partition lines start from, with the unit directions of its arms."""
+
+    kind: str
+    ref: int
+    point: tuple[float, float]
+    directions: tuple[tuple[float, float], ...]
+
+
+def _angle(v) -> float:
+    return math.atan2(v[1], v[0])
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def singularity_arms(point, index: int, radii, boundary: BoundaryIndex) -> list[np.ndarray]:
+    """Start directions at a singularity (§5.2, Fig. 11).
+
+    The ideal star of ``4 + index`` equal angles is rotated to minimise the largest angle
+    between a medial radius and its nearest arm; each arm is then snapped to the nearest
+    candidate direction: a medial radius, its perpendicular, or the bisector of two radii.
+    """
+    count = 4 + index
+    radii = [np.asarray(r, float) / max(np.hypot(*r), 1e-300) for r in radii]
+    if not radii:
+        phi = float(boundary.cross_angle([point])[0])
+        radii = [np.array([math.cos(phi), math.sin(phi)])]
+    radius_angles = np.array([_angle(r) for r in radii])
+    sector = 2 * math.pi / count
+    best, best_rotation = math.inf, 0.0
+    for rotation in np.linspace(0, sector, 361, endpoint=False):
+        offsets = np.mod(radius_angles - rotation + sector / 2, sector) - sector / 2
+        worst = float(np.max(np.abs(offsets)))
+        if worst < best - 1e-12:
+            best, best_rotation = worst, rotation
+    ideal = [best_rotation + k * sector for k in range(count)]
+    candidates = []
+    for a in radius_angles:
+        candidates.extend([a, a + math.pi / 2, a - math.pi / 2])
+    for i in range(len(radius_angles)):
+        for j in range(i + 1, len(radius_angles)):
+            mid = _angle(radii[i] + radii[j]) if np.hypot(*(radii[i] + radii[j])) > 1e-9 else None
+            if mid is not None:
+                candidates.extend([mid, mid + math.pi])
+    candidates = np.array(candidates)
+    arms, taken = [], []
+    # Assign each ideal arm its closest free candidate, best matches first.
+    pairs = sorted(
+        (abs(_wrap(c - a)), k, m) for k, a in enumerate(ideal) for m, c in enumerate(candidates)
+    )
+    chosen: dict[int, float] = {}
+    for gap, k, m in pairs:
+        if k in chosen or gap > sector / 2:
+            continue
+        c = candidates[m]
+        if any(abs(_wrap(c - t)) < 1e-6 for t in taken):
+            continue
+        chosen[k] = c
+        taken.append(c)
+    for k, a in enumerate(ideal):
+        c = chosen.get(k, a)
+        arms.append(np.array([math.cos(c), math.sin(c)]))
+    return arms
+
+
+def corner_arms(domain: Domain, corner_index: int) -> list[np.ndarray]:
+    """The ``n - 1`` directions of a concave corner's cross that split it into n parts."""
+    corner = domain.corners[corner_index]
+    loop = domain.loops[corner.loop]
+    outgoing = loop.curves[corner.curve].start_tangent
+    phi = fitted_cross_angle(domain, corner)
+    start = _angle(outgoing)
+    arms = []
+    for k in range(1, corner.n):
+        # Counter-clockwise from the outgoing edge lies the domain (it is on the left).
+        ideal = start + k * corner.angle / corner.n
+        arms.append(closest_cross_direction(phi, np.array([math.cos(ideal), math.sin(ideal)])))
+    return arms
+
+
+def _segment_hits(p, q, a, b):
+    """Parameters (s along p->q, u along a->b) of crossings of p->q with segments a->b."""
+    d = q - p
+    e = b - a
+    denom = d[0] * e[:, 1] - d[1] * e[:, 0]
+    w = a - p
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / denom
+        u = (w[:, 0] * d[1] - w[:, 1] * d[0]) / denom
+    ok = (np.abs(denom) > 1e-300) & (s >= 0) & (s <= 1) & (u >= 0) & (u <= 1)
+    return s, u, ok
+
+
+@dataclass
+class _Trajectory:
+    source: int
+    arm: int
+    points: list
+    end: Endpoint | None = None
+    end_source: int | None = None
+
+
+def _trace(
+    source_index: int,
+    arm: int,
+    sources: Sequence[Source],
+    boundary: BoundaryIndex,
+    step: float,
+    snap: float,
+    max_length: float,
+) -> _Trajectory:
+    src = sources[source_index]
+    p = np.array(src.point, dtype=float)
+    heading = np.array(src.directions[arm], dtype=float)
+    traj = _Trajectory(source_index, arm, [p.copy()])
+    segs = boundary.segments
+    travelled = 0.0
+    # The first step follows the arm exactly: at the source the field is singular.
+    direction = heading
+    while travelled < max_length:
+        if travelled > 0:
+            phi = float(boundary.cross_angle([p])[0])
+            direction = closest_cross_direction(phi, heading)
+            mid = p + 0.5 * step * direction
+            phi_mid = float(boundary.cross_angle([mid])[0])
+            direction = closest_cross_direction(phi_mid, direction)
+        q = p + step * direction
+        # Another source straight ahead: end there.
+        for k, other in enumerate(sources):
+            if other.kind == SOURCE_BOUNDARY or (k == source_index and travelled < 4 * step):
+                continue
+            o = np.array(other.point)
+            rel = o - p
+            along = float(np.dot(rel, direction))
+            if 0 <= along <= step + snap:
+                off = abs(rel[0] * direction[1] - rel[1] * direction[0])
+                if off <= snap and math.hypot(*rel) <= step + snap:
+                    traj.points.append(o)
+                    traj.end = Endpoint(other.kind, other.ref, (float(o[0]), float(o[1])))
+                    traj.end_source = k
+                    return traj
+        # The boundary: the first crossing of this step.
+        if boundary.distance([p])[0] <= 2 * step:
+            s, _, ok = _segment_hits(p, q, segs[:, 0], segs[:, 1])
+            if travelled == 0 and src.kind in (SOURCE_CORNER, SOURCE_BOUNDARY):
+                ok &= s > 1e-6
+            if ok.any():
+                first = int(np.argmin(np.where(ok, s, np.inf)))
+                hit = p + s[first] * (q - p)
+                traj.points.append(hit)
+                traj.end = Endpoint(END_BOUNDARY, first, (float(hit[0]), float(hit[1])))
+                return traj
+        traj.points.append(q)
+        heading = direction
+        p = q
+        travelled += step
+    raise InternalError(
+        f"a partition line from {src.kind} at {format_point(src.point)} did not reach the "
+        f"boundary within {max_length:.4g}"
+    )
+
+
+def _inside(domain_polygon, a, b) -> bool:
+    from shapely.geometry import LineString
+
+    return domain_polygon.buffer(1e-9 * domain_polygon.length).covers(LineString([a, b]))
+
+
+def _motorcycle(trajectories: list[np.ndarray], starts, merge_tol: float):
+    """Cut trajectories where they run into a line that passed there earlier.
+
+    Returns, per trajectory, its cut length, and for a cut one ``(other, at_other)``.
+    """
+    cum = [
+        np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(t, axis=0), axis=1))])
+        for t in trajectories
+    ]
+    events = []
+    for a, ta in enumerate(trajectories):
+        for b, tb in enumerate(trajectories):
+            if a == b:
+                continue
+            A0, A1 = ta[:-1], ta[1:]
+            B0, B1 = tb[:-1], tb[1:]
+            for i in range(len(A0)):
+                s, u, ok = _segment_hits(A0[i], A1[i], B0, B1)
+                for j in np.flatnonzero(ok):
+                    time_a = cum[a][i] + s[j] * (cum[a][i + 1] - cum[a][i])
+                    time_b = cum[b][j] + u[j] * (cum[b][j + 1] - cum[b][j])
+                    # Lines leaving one source touch at time 0: not a crash.
+                    if time_a <= merge_tol and time_b <= merge_tol:
+                        continue
+                    events.append((time_a, a, b, time_b))
+    events.sort()
+    cut = [c[-1] for c in cum]
+    crash: list[tuple[int, float] | None] = [None] * len(trajectories)
+    for time_a, a, b, time_b in events:
+        if time_a >= cut[a] - 1e-12 or time_b > cut[b] + 1e-12:
+            continue
+        if time_b > time_a or (time_b == time_a and b > a):
+            continue
+        cut[a] = time_a
+        crash[a] = (b, time_b)
+    return cut, crash, cum
+
+
+def _truncate(points: np.ndarray, cum: np.ndarray, length: float) -> np.ndarray:
+    k = int(np.searchsorted(cum, length, side="right"))
+    k = min(max(k, 1), len(points) - 1)
+    seg = cum[k] - cum[k - 1]
+    f = 0.0 if seg <= 0 else (length - cum[k - 1]) / seg
+    end = points[k - 1] + f * (points[k] - points[k - 1])
+    return np.vstack([points[:k], end[None, :]])
+
+
+def trace_partition_lines(
+    domain: Domain,
+    sources: Sequence[Source],
+    size: float,
+    boundary: BoundaryIndex | None = None,
+) -> list[PartitionLine]:
+    """Trace every arm of every source and cut the lines into a motorcycle graph.
+
+    Parameters
+    ----------
+    domain : Domain
+    sources : sequence of Source
+        Singularities and concave corners with their arm directions.
+    size : float
+        Target element size h; the tracing step is a fraction of it.
+
+    Returns
+    -------
+    list of PartitionLine
+    """
+    boundary = boundary or BoundaryIndex.of(domain)
+    diag = domain.tolerance.diagonal
+    step = min(size / 4, diag / 150)
+    snap = max(1.5 * step, 0.2 * size)
+    max_length = 4 * diag
+    raw = []
+    for k, src in enumerate(sources):
+        for arm in range(len(src.directions)):
+            raw.append(_trace(k, arm, sources, boundary, step, snap, max_length))
+    # A line that ran into another source consumes that source's arm closest to its
+    # arrival; the trajectory of that arm is the same path backwards and is dropped.
+    dropped = set()
+    polygon = domain.polygon()
+    for i, t in enumerate(raw):
+        if i in dropped or t.end_source is None:
+            continue
+        arrival = np.asarray(t.points[-1]) - np.asarray(t.points[-2])
+        back = -arrival / max(np.hypot(*arrival), 1e-300)
+        target = t.end_source
+        candidates = [
+            (float(np.dot(back, sources[target].directions[m])), j)
+            for j, u in enumerate(raw)
+            for m in [u.arm]
+            if u.source == target and j not in dropped and j != i
+        ]
+        if candidates:
+            best_dot, j = max(candidates)
+            if best_dot > math.cos(math.radians(50)):
+                dropped.add(j)
+        a, b = np.asarray(t.points[0]), np.asarray(t.points[-1])
+        if _inside(polygon, a, b):
+            t.points = [a, b]
+    kept = [t for i, t in enumerate(raw) if i not in dropped]
+    arrays = [np.asarray(t.points, dtype=float) for t in kept]
+    cut, crash, cum = _motorcycle(arrays, None, 1e-9 * diag)
+    lines = []
+    for k, t in enumerate(kept):
+        src = sources[t.source]
+        start = Endpoint(src.kind, src.ref, src.point)
+        pts = arrays[k]
+        end = t.end
+        if crash[k] is not None:
+            other, at = crash[k]
+            pts = _truncate(pts, cum[k], cut[k])
+            end = Endpoint(END_JUNCTION, other, (float(pts[-1][0]), float(pts[-1][1])), at)
+        lines.append(PartitionLine(pts, start, end))
+    return lines

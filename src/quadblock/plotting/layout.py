@@ -1,0 +1,61 @@
+"""Draw a block layout: blocks, partition lines, singularities (like the paper's Fig. 12)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from quadblock.layout.model import BlockLayout
+from quadblock.layout.validate import block_polygon
+from quadblock.plotting import figure, save_figure
+from quadblock.plotting.domain import draw_domain
+
+SINGULARITY_STYLE = {1: ("*", "#1f6fd1", "+1 (valence 5)"), -1: ("v", "#d1321f", "-1 (valence 3)")}
+
+
+def draw_layout(ax, layout: BlockLayout, label_blocks: bool = True) -> None:
+    """Draw ``layout`` on the matplotlib axes ``ax``."""
+    import matplotlib.cm as cm
+
+    draw_domain(ax, layout.domain, corners=False, fill=False)
+    colours = cm.get_cmap("Pastel1", max(len(layout.blocks), 1))
+    for b in range(len(layout.blocks)):
+        outline = block_polygon(layout, b)
+        ax.fill(outline[:, 0], outline[:, 1], color=colours(b % colours.N), alpha=0.8, lw=0)
+        if label_blocks:
+            c = outline.mean(axis=0)
+            ax.text(c[0], c[1], str(b), fontsize=7, ha="center", va="center", color="#555")
+    for edge in layout.edges:
+        if not edge.on_boundary:
+            ax.plot(edge.points[:, 0], edge.points[:, 1], color="#222", lw=1.2)
+    seen = set()
+    for v in layout.vertices:
+        if v.kind == "singularity":
+            marker, colour, label = SINGULARITY_STYLE.get(np.sign(v.index), ("o", "k", "?"))
+            ax.plot(
+                *v.point,
+                marker,
+                color=colour,
+                ms=11,
+                mec="k",
+                mew=0.6,
+                label=None if label in seen else label,
+                zorder=5,
+            )
+            seen.add(label)
+        elif v.kind in ("junction", "boundary"):
+            ax.plot(*v.point, "o", color="#444", ms=2.5, zorder=4)
+    ax.set_aspect("equal")
+
+
+def plot_layout(layout: BlockLayout, path, title: str = "") -> None:
+    """Write a picture of the blocks and their partition lines."""
+    fig, ax = figure()
+    draw_layout(ax, layout)
+    d = layout.domain
+    text = f"{len(layout.blocks)} blocks, χ = {d.chi}, N_R = {d.n_r} ({layout.method})"
+    ax.set_title(f"{title}\n{text}" if title else text)
+    handles, _ = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(loc="best", fontsize=7)
+    ax.autoscale_view()
+    save_figure(fig, path)
