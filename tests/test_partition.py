@@ -9,8 +9,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
-from canonical import ANNULUS, DISC, L_SHAPE, PENTAGON, SQUARE, TRIANGLE
 
+from canonical import ANNULUS, DISC, L_SHAPE, PENTAGON, SQUARE, TRIANGLE
 from quadblock.errors import InternalError
 from quadblock.layout.io import layout_to_dict
 from quadblock.layout.validate import validate_layout
