@@ -1,0 +1,127 @@
+"""Abaqus input files (``.inp``): CPS4 plane-stress quads with node, element and surface sets.
+
+What is written::
+
+    *HEADING
+    *NODE, NSET=NALL                  node k is mesh node k - 1, "k, x, y"
+    *ELEMENT, TYPE=CPS4, ELSET=EALL   element k is quad k - 1, nodes counter-clockwise
+    *ELSET, ELSET=BLOCK_<b>           the quads of each layout block
+    *NSET, NSET=<patch>               the nodes of each boundary patch
+    *ELSET, ELSET=<patch>_S<f>        the quads with face f (1: nodes 1-2, ... 4: nodes 4-1)
+    *SURFACE, TYPE=ELEMENT, NAME=<patch>   on the patch
+    <patch>_S<f>, S<f>
+
+Abaqus names start with a letter, hold letters, digits and underscores, and are not
+case-sensitive; a patch name that does not fit is changed (``inlet-1`` to ``inlet_1``,
+``2nd`` to ``P_2nd``, a clash gets a number) and a comment line ``** patch 'inlet-1' is set
+INLET_1`` records the change. Meshio's writer is not used: it writes no element-face surfaces.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+
+import numpy as np
+
+from quadblock.errors import InternalError
+from quadblock.writers import atomic_path
+
+ELEMENT_TYPE = "CPS4"
+_PER_LINE = 16  # Abaqus reads at most 16 entries on a data line of a set
+
+
+def abaqus_names(names) -> list[str]:
+    """Valid, distinct (case-insensitively) Abaqus set names for ``names``."""
+    out, seen = [], set()
+    for name in names:
+        clean = re.sub(r"[^A-Za-z0-9_]", "_", name) or "PATCH"
+        if not clean[0].isalpha():
+            clean = "P_" + clean
+        clean = clean[:70]
+        candidate, k = clean, 1
+        while candidate.upper() in seen:
+            k += 1
+            candidate = f"{clean}_{k}"
+        seen.add(candidate.upper())
+        out.append(candidate)
+    return out
+
+
+def _rows(ids) -> list[str]:
+    ids = [str(int(i)) for i in ids]
+    return [", ".join(ids[k : k + _PER_LINE]) for k in range(0, len(ids), _PER_LINE)]
+
+
+def edge_faces(mesh) -> tuple[np.ndarray, np.ndarray]:
+    """The element and face (1..4) of each boundary edge.
+
+    A boundary edge ``a -> b`` has the domain on its left, so it is the counter-clockwise
+    edge ``quad[k] -> quad[k + 1]`` of exactly one quad: face ``k + 1`` of that element.
+
+    Returns
+    -------
+    element : (k,) int
+        0-based quad index.
+    face : (k,) int
+        1..4.
+    """
+    n = max(mesh.n_points, 1)
+    q = np.asarray(mesh.quads)
+    keys = (q * n + np.roll(q, -1, axis=1)).ravel()
+    order = np.argsort(keys)
+    edges = np.asarray(mesh.boundary_edges)
+    wanted = edges[:, 0] * n + edges[:, 1]
+    at = np.clip(np.searchsorted(keys[order], wanted), 0, max(len(keys) - 1, 0))
+    if len(wanted) and not (keys[order][at] == wanted).all():
+        raise InternalError("a boundary edge is not a counter-clockwise edge of any quad")
+    flat = order[at]
+    return flat // 4, flat % 4 + 1
+
+
+def abaqus_text(mesh, heading: str = "quadblock mesh") -> str:
+    """The ``.inp`` text of ``mesh`` (see the module docstring)."""
+    lines = ["*HEADING", heading, f"** {mesh.n_points} nodes, {mesh.n_quads} {ELEMENT_TYPE}"]
+    lines.append("*NODE, NSET=NALL")
+    lines += [f"{k + 1}, {x:.17g}, {y:.17g}" for k, (x, y) in enumerate(mesh.points)]
+    lines.append(f"*ELEMENT, TYPE={ELEMENT_TYPE}, ELSET=EALL")
+    quads = np.asarray(mesh.quads) + 1
+    lines += [f"{k + 1}, {a}, {b}, {c}, {d}" for k, (a, b, c, d) in enumerate(quads)]
+    block_ids = np.asarray(mesh.block_ids)
+    for b in np.unique(block_ids):
+        lines.append(f"*ELSET, ELSET=BLOCK_{int(b) + 1}")
+        lines += _rows(np.flatnonzero(block_ids == b) + 1)
+    names = abaqus_names(mesh.patch_names)
+    element, face = edge_faces(mesh)
+    edges = np.asarray(mesh.boundary_edges)
+    patches = np.asarray(mesh.boundary_patches)
+    for k, (name, set_name) in enumerate(zip(mesh.patch_names, names, strict=True)):
+        on = patches == k
+        if name != set_name:
+            shown = name.encode("ascii", "backslashreplace").decode("ascii")
+            lines.append(f"** patch {shown!r} is set {set_name}")
+        lines.append(f"*NSET, NSET={set_name}")
+        lines += _rows(np.unique(edges[on]) + 1)
+        surface = []
+        for f in range(1, 5):
+            elements = np.unique(element[on & (face == f)]) + 1
+            if len(elements):
+                lines.append(f"*ELSET, ELSET={set_name}_S{f}")
+                lines += _rows(elements)
+                surface.append(f"{set_name}_S{f}, S{f}")
+        lines.append(f"*SURFACE, TYPE=ELEMENT, NAME={set_name}")
+        lines += surface
+    return "\n".join(lines) + "\n"
+
+
+def write_abaqus(path: str | os.PathLike, mesh) -> None:
+    """Write ``mesh`` as an Abaqus ``.inp`` file; the file appears whole or not at all.
+
+    Parameters
+    ----------
+    path : path ending in ``.inp``
+    mesh : QuadMesh
+    """
+    text = abaqus_text(mesh)
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="ascii")

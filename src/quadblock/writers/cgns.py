@@ -1,0 +1,169 @@
+"""CGNS files (HDF5): one structured zone per block, 1-to-1 interfaces, named boundaries.
+
+The tree follows the SIDS:
+
+* ``CGNSBase_t`` ``Base`` with cell and physical dimension 2;
+* a ``Family_t`` per boundary patch (``FamilyBC`` ``UserDefined``), so that the patch name
+  survives any renaming of the BC nodes;
+* a ``Zone_t`` ``block_<k>`` (``Structured``) per layout block, from
+  :attr:`QuadMesh.block_nodes`: coordinates ``CoordinateX``/``CoordinateY`` of shape
+  ``(ni, nj)`` (Fortran order, ``i`` fastest); ``ZoneGridConnectivity`` with a
+  ``GridConnectivity1to1_t`` for every stretch of a block face shared with another zone
+  (``PointRange``, ``PointRangeDonor`` and ``Transform``); ``ZoneBC`` with a ``BC_t`` per
+  stretch of a face on one patch, named after the patch (``name``, ``name.2``, ... when a zone
+  has several), ``BCType`` ``FamilySpecified`` and ``FamilyName`` the patch.
+
+Patch names longer than CGNS allows, or holding a ``/``, are shortened or changed
+(:func:`cgns_names`). The file says ``CGNSLibraryVersion`` 3.4: nothing newer is used, every
+CGNS library since 3.4 reads it, and pyCGNS's own checker refuses later versions.
+
+Vertex index ranges are 1-based. Needs pyCGNS (``pip install pycgns``).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from quadblock.errors import MissingDependencyError
+from quadblock.writers import atomic_path
+from quadblock.writers.structured import face_range, face_runs
+
+BASE_NAME = "Base"
+
+# The index axis (0 = i, 1 = j) normal to each face, and which way is out of the zone.
+_NORMAL = {"imin": (0, -1), "imax": (0, 1), "jmin": (1, -1), "jmax": (1, 1)}
+
+
+def _pycgns():
+    try:
+        import CGNS.MAP as cgns_map
+        import CGNS.PAT.cgnskeywords as keywords
+        import CGNS.PAT.cgnslib as cgnslib
+    except ImportError as exc:
+        raise MissingDependencyError(
+            "writing .cgns files needs pyCGNS: pip install pycgns (the quadblock[cgns] extra)"
+        ) from exc
+    return cgns_map, cgnslib, keywords
+
+
+#: Longest CGNS node name.
+NAME_LENGTH = 32
+
+
+def cgns_names(names) -> list[str]:
+    """Valid, distinct CGNS node names for the patch names ``names``.
+
+    A CGNS name has at most 32 characters and no ``/``; room is left for the ``.2`` that tells
+    apart several BC nodes of one patch in one zone.
+    """
+    out: list[str] = []
+    for name in names:
+        clean = name.replace("/", "_").strip()
+        if clean in ("", ".", ".."):
+            clean = "patch"
+        clean = clean[: NAME_LENGTH - 4]
+        candidate, k = clean, 1
+        while candidate in out:
+            k += 1
+            candidate = f"{clean[: NAME_LENGTH - 8]}_{k}"
+        out.append(candidate)
+    return out
+
+
+def zone_name(block: int) -> str:
+    """The name of the zone of block ``block`` (0-based): ``block_1``, ``block_2``, ..."""
+    return f"block_{block + 1}"
+
+
+def _transform(run) -> list[int]:
+    """The CGNS ``Transform`` of an interface: donor axis (1 = i, 2 = j, signed) per axis.
+
+    Along the face, our free index maps onto the donor face's free index, forwards or not.
+    Across it, leaving our zone is entering the donor's, so our outward direction is the
+    donor's inward one.
+    """
+    ours_normal, ours_out = _NORMAL[run.face]
+    donor_normal, donor_out = _NORMAL[run.donor_face]
+    along_sign = 1 if run.donor_last > run.donor_first else -1
+    transform = [0, 0]
+    transform[1 - ours_normal] = along_sign * (1 - donor_normal + 1)
+    transform[ours_normal] = (ours_out * -donor_out) * (donor_normal + 1)
+    return transform
+
+
+def cgns_tree(mesh):
+    """The CGNS/Python tree of ``mesh`` (see the module docstring)."""
+    _, cgnslib, ck = _pycgns()
+    tree = cgnslib.newCGNSTree(version=3.4)
+    base = cgnslib.newCGNSBase(tree, BASE_NAME, 2, 2)
+    names = cgns_names(mesh.patch_names)
+    for name in names:
+        family = cgnslib.newFamily(base, name)
+        cgnslib.newFamilyBC(family, ck.UserDefined_s)
+    runs = face_runs(mesh)
+    for b, grid in enumerate(mesh.block_nodes):
+        nj, ni = grid.shape[0] - 1, grid.shape[1] - 1
+        size = np.array([[ni + 1, ni, 0], [nj + 1, nj, 0]], dtype=np.int32, order="F")
+        zone = cgnslib.newZone(base, zone_name(b), size, ck.Structured_s)
+        xy = mesh.points[grid.T]  # [i, j]
+        for axis, name in enumerate((ck.CoordinateX_s, ck.CoordinateY_s)):
+            cgnslib.newCoordinates(zone, name, np.asfortranarray(xy[..., axis]))
+        mine = [r for r in runs if r.block == b]
+        connections = [r for r in mine if not r.is_boundary]
+        if connections:
+            zgc = cgnslib.newZoneGridConnectivity(zone)
+            used: dict[str, int] = {}
+            for run in connections:
+                lo, hi = sorted((run.donor_first, run.donor_last))
+                donor_window = face_range(mesh.block_nodes[run.donor], run.donor_face, lo, hi)
+                if run.donor_first > run.donor_last:
+                    donor_window = donor_window[:, ::-1]
+                name = _unique(
+                    f"{zone_name(b)}_{run.face}_to_{zone_name(run.donor)}_{run.donor_face}", used
+                )
+                cgnslib.newGridConnectivity1to1(
+                    zgc,
+                    name,
+                    zone_name(run.donor),
+                    face_range(grid, run.face, run.first, run.last),
+                    donor_window,
+                    _transform(run),
+                )
+        boundary = [r for r in mine if r.is_boundary]
+        if boundary:
+            zbc = cgnslib.newZoneBC(zone)
+            used = {}
+            for run in boundary:
+                patch = names[run.patch]
+                window = face_range(grid, run.face, run.first, run.last)
+                cgnslib.newBC(
+                    zbc,
+                    _unique(patch, used),
+                    window.tolist(),
+                    btype=ck.FamilySpecified_s,
+                    family=patch,
+                )
+    return tree
+
+
+def _unique(name: str, used: dict[str, int]) -> str:
+    count = used.get(name, 0) + 1
+    used[name] = count
+    return name if count == 1 else f"{name}.{count}"
+
+
+def write_cgns(path: str | os.PathLike, mesh) -> None:
+    """Write ``mesh`` as a structured multi-zone CGNS/HDF5 file, whole or not at all.
+
+    Parameters
+    ----------
+    path : path ending in ``.cgns``
+    mesh : QuadMesh
+        With ``block_nodes``.
+    """
+    cgns_map, _, _ = _pycgns()
+    tree = cgns_tree(mesh)
+    with atomic_path(path) as tmp:
+        cgns_map.save(str(tmp), tree)

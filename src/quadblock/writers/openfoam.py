@@ -1,0 +1,561 @@
+"""OpenFOAM ``blockMeshDict``: the block layout as a one-cell-thick 2D case for blockMesh.
+
+blockMesh meshes the blocks itself, so what is written is the layout, not the quad mesh: the
+vertices of every block at ``z = 0`` and ``z = thickness``, one ``hex`` per block with its cell
+counts, the curved block edges, and the boundary patches. The front and back planes are one
+``empty`` patch, ``frontAndBack``; every other boundary face is in the patch its layout edge
+names (``boundary`` when it names none).
+
+Conventions
+-----------
+* A block's corners are counter-clockwise seen from +z, so ``hex (c0 c1 c2 c3 c0' c1' c2'
+  c3')`` with primes at ``z = thickness`` is right-handed: blockMesh's ``x1`` runs along block
+  side 0 (``i``), ``x2`` along side 3 reversed (``j``), ``x3`` along +z.
+* Curved edges: ``arc`` through the mid-point of a piece of a circular arc; ``polyLine``
+  through points of the true curve, or of the edge's polyline, otherwise; no entry for a
+  straight edge. blockMesh spreads nodes uniformly by length along all three, as
+  :func:`edge_point` does, so that the nodes on the layout edges are the same as those of a
+  mesh made from the same intervals.
+* Boundary faces are listed outward (``a b b' a'`` for a side ``a -> b`` with the domain on its
+  left).
+
+T-junctions
+-----------
+blockMesh joins blocks only through whole faces with the same four vertices. Where a block side
+is a chain of several layout edges (a T-junction on it), the block is split along the grid line
+through each intermediate vertex, and the cut is carried across the block to its opposite side,
+where it may split the neighbouring block in turn; this repeats until every block's side
+vertices match its neighbours' (a fix-point over the layout's chords, which always ends because
+cuts are only added at interval positions). The result is conforming, so blockMesh's default
+topological merge works: ``mergeType points`` (geometric merging) is not needed, and nothing
+depends on a merge tolerance. The cell count and every node on a layout edge are unchanged by
+the splitting.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from quadblock.errors import InputError, InternalError
+from quadblock.writers import atomic_path
+
+EMPTY_PATCH = "frontAndBack"
+DEFAULT_PATCH = "boundary"
+
+_HEADER = """\
+/*--------------------------------*- C++ -*----------------------------------*\\
+  Written by quadblock: a block-structured 2D mesh, one cell thick in z.
+\\*---------------------------------------------------------------------------*/
+FoamFile
+{
+    version     2.0;
+    format      ascii;
+    class       dictionary;
+    object      blockMeshDict;
+}
+"""
+
+
+def foam_names(names: Sequence[str], reserved: Sequence[str] = (EMPTY_PATCH,)) -> list[str]:
+    """Valid, distinct OpenFOAM patch names (letters, digits, ``_``; starting with a letter)."""
+    out: list[str] = []
+    seen = set(reserved)
+    for name in names:
+        clean = re.sub(r"[^A-Za-z0-9_]", "_", name) or "patch"
+        if not clean[0].isalpha():
+            clean = "patch_" + clean
+        candidate, k = clean, 1
+        while candidate in seen:
+            k += 1
+            candidate = f"{clean}_{k}"
+        seen.add(candidate)
+        out.append(candidate)
+    return out
+
+
+# -- geometry of layout edges ----------------------------------------------------------------
+
+
+def _polyline_at(points: np.ndarray, fractions) -> np.ndarray:
+    """Points at arc-length fractions of a polyline: ``(k, 2)`` float."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    target = np.asarray(fractions, dtype=float) * s[-1]
+    return np.column_stack([np.interp(target, s, points[:, k]) for k in range(2)])
+
+
+def _single_curve(layout, e: int):
+    """``(curve, t0, t1)`` when edge ``e`` follows one domain curve, else ``None``."""
+    edge = layout.edges[e]
+    if len(edge.boundary) != 1:
+        return None
+    piece = edge.boundary[0]
+    return layout.domain.loops[piece.loop].curves[piece.curve], piece.t0, piece.t1
+
+
+def edge_point(layout, e: int, fractions) -> np.ndarray:
+    """Points of layout edge ``e`` at arc-length fractions (0 at its start): ``(k, 2)``.
+
+    An edge along one domain curve is evaluated on the true curve, any other on its polyline.
+    """
+    fractions = np.atleast_1d(np.asarray(fractions, dtype=float))
+    found = _single_curve(layout, e)
+    if found is None:
+        pts = _polyline_at(layout.edges[e].points, fractions)
+    else:
+        curve, t0, t1 = found
+        s0, s1 = curve.length_at(t0), curve.length_at(t1)
+        pts = np.asarray(curve.point(curve.param_at_length(s0 + fractions * (s1 - s0))))
+        pts = pts.reshape(-1, 2)
+    edge = layout.edges[e]
+    pts = np.array(pts, dtype=float)
+    pts[fractions <= 0.0] = layout.vertices[edge.start].point
+    pts[fractions >= 1.0] = layout.vertices[edge.end].point
+    return pts
+
+
+def _is_straight(points: np.ndarray, rel: float = 1e-9) -> bool:
+    chord = points[-1] - points[0]
+    length = float(np.hypot(*chord))
+    if length == 0.0:
+        return False
+    rel_pts = points - points[0]
+    dev = np.abs(chord[0] * rel_pts[:, 1] - chord[1] * rel_pts[:, 0]) / length
+    return bool(dev.max() <= rel * length)
+
+
+def _edge_shape(layout, e: int, f0: float, f1: float, cells: int):
+    """How blockMesh should draw the part ``[f0, f1]`` of edge ``e`` (fractions, any order).
+
+    Returns ``None`` (straight), ``("arc", mid)`` or ``("polyLine", points)`` with ``points``
+    ``(k, 2)`` strictly between the two ends.
+    """
+    found = _single_curve(layout, e)
+    if found is not None:
+        curve = found[0]
+        if curve.kind == "line":
+            return None
+        if curve.kind == "arc":
+            return ("arc", edge_point(layout, e, [(f0 + f1) / 2])[0])
+        count = max(8, 4 * cells)
+        inner = edge_point(layout, e, np.linspace(f0, f1, count + 1)[1:-1])
+        return ("polyLine", inner)
+    pts = layout.edges[e].points
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)]) / max(seg.sum(), 1e-300)
+    lo, hi = min(f0, f1), max(f0, f1)
+    inner = pts[(s > lo + 1e-12) & (s < hi - 1e-12)]
+    if f0 > f1:
+        inner = inner[::-1]
+    ends = edge_point(layout, e, [f0, f1])
+    if _is_straight(np.concatenate([ends[:1], inner, ends[1:]])):
+        return None
+    return ("polyLine", inner)
+
+
+# -- the blocks blockMesh gets -----------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Entry:
+    """One edge of a block side: ``offset`` intervals from the side's first corner."""
+
+    edge: int
+    forward: bool
+    offset: int
+    count: int
+
+
+def _check_intervals(layout, intervals) -> list[int]:
+    if isinstance(intervals, Mapping):
+        intervals = [intervals.get(e) for e in range(len(layout.edges))]
+    counts = list(intervals)
+    if len(counts) != len(layout.edges):
+        raise InputError(
+            f"intervals: {len(counts)} counts given for a layout of {len(layout.edges)} edges"
+        )
+    for e, n in enumerate(counts):
+        if n is None or int(n) != n or n < 1:
+            raise InputError(f"intervals: edge {e} needs a whole number >= 1, got {n!r}")
+    return [int(n) for n in counts]
+
+
+def _sides(layout, counts: list[int]) -> list[list[list[_Entry]]]:
+    out = []
+    for b, block in enumerate(layout.blocks):
+        sides = []
+        for side in block.sides:
+            entries, offset = [], 0
+            for ref in side:
+                entries.append(_Entry(ref.edge, ref.forward, offset, counts[ref.edge]))
+                offset += counts[ref.edge]
+            sides.append(entries)
+        lengths = [sum(x.count for x in s) for s in sides]
+        if lengths[0] != lengths[2] or lengths[1] != lengths[3]:
+            raise InputError(
+                f"intervals: block {b} has {lengths[0]} and {lengths[2]} intervals on sides 0 "
+                f"and 2, {lengths[1]} and {lengths[3]} on sides 1 and 3; opposite sides must match"
+            )
+        out.append(sides)
+    return out
+
+
+def _locate(entries: list[_Entry], p: int) -> tuple[int, int, int]:
+    """``(edge, local forward position, count)`` of position ``p`` along a side."""
+    for x in entries:
+        if x.offset <= p <= x.offset + x.count:
+            local = p - x.offset
+            return x.edge, (local if x.forward else x.count - local), x.count
+    raise InternalError(f"position {p} is past the end of a block side")
+
+
+def _split(layout, sides, counts) -> list[tuple[list[int], list[int]]]:
+    """The cut positions of every block: ``(i_cuts, j_cuts)``, ends included, sorted.
+
+    See the module docstring (T-junctions).
+    """
+    cuts: list[set[int]] = [set() for _ in layout.edges]
+
+    def positions(entries: list[_Entry]) -> set[int]:
+        out = set()
+        for x in entries:
+            out.update((x.offset, x.offset + x.count))
+            for c in cuts[x.edge]:
+                out.add(x.offset + (c if x.forward else x.count - c))
+        return out
+
+    def union(b: int, a: int, c: int) -> set[int]:
+        length = sum(x.count for x in sides[b][a])
+        return positions(sides[b][a]) | {length - p for p in positions(sides[b][c])}
+
+    changed = True
+    while changed:
+        changed = False
+        for b in range(len(layout.blocks)):
+            for a, c in ((0, 2), (1, 3)):
+                length = sum(x.count for x in sides[b][a])
+                for idx in union(b, a, c):
+                    for side, p in ((a, idx), (c, length - idx)):
+                        e, local, n = _locate(sides[b][side], p)
+                        if 0 < local < n and local not in cuts[e]:
+                            cuts[e].add(local)
+                            changed = True
+    return [(sorted(union(b, 0, 2)), sorted(union(b, 1, 3))) for b in range(len(layout.blocks))]
+
+
+@dataclass
+class FoamBlocks:
+    """The blockMesh description of a layout: 2D vertices, hexes, curved edges, patches.
+
+    Attributes
+    ----------
+    points : (v, 2) float
+        The vertices at ``z = 0`` (the same again at ``z = thickness``).
+    hexes : list of ((4,) int, (ni, nj), layout block)
+        Bottom corners counter-clockwise, and the cell counts.
+    edges : dict
+        ``(a, b) -> ("arc", mid (2,))`` or ``("polyLine", points (k, 2))``, ``a -> b``.
+    patches : dict
+        Patch name -> list of ``(a, b)`` bottom vertex pairs, the domain on the left of ``a -> b``.
+    """
+
+    points: np.ndarray
+    hexes: list
+    edges: dict
+    patches: dict
+
+
+def foam_blocks(layout, intervals) -> FoamBlocks:
+    """Split the layout where blockMesh needs it and number its vertices (module docstring).
+
+    Parameters
+    ----------
+    layout : BlockLayout
+    intervals : sequence of int, or mapping edge -> int
+        The cell count along each layout edge; opposite block sides must add up alike.
+
+    Raises
+    ------
+    InputError
+        When a count is missing or not a positive integer, or opposite sides differ.
+    """
+    counts = _check_intervals(layout, intervals)
+    sides = _sides(layout, counts)
+    cuts = _split(layout, sides, counts)
+    keys: dict[tuple, int] = {}
+    coords: list[np.ndarray] = []
+
+    def vertex(key: tuple, point_of) -> int:
+        if key not in keys:
+            keys[key] = len(coords)
+            coords.append(np.asarray(point_of(), dtype=float))
+        return keys[key]
+
+    def side_key(b: int, side: int, p: int) -> tuple:
+        e, local, n = _locate(sides[b][side], p)
+        edge = layout.edges[e]
+        if local == 0:
+            return ("v", edge.start)
+        if local == n:
+            return ("v", edge.end)
+        return ("e", e, local)
+
+    def key_point(key: tuple) -> np.ndarray:
+        if key[0] == "v":
+            return np.asarray(layout.vertices[key[1]].point, dtype=float)
+        _, e, local = key
+        return edge_point(layout, e, [local / counts[e]])[0]
+
+    def boundary_key(b: int, i: int, j: int, ni: int, nj: int) -> tuple | None:
+        if j == 0:
+            return side_key(b, 0, i)
+        if i == ni:
+            return side_key(b, 1, j)
+        if j == nj:
+            return side_key(b, 2, ni - i)
+        if i == 0:
+            return side_key(b, 3, nj - j)
+        return None
+
+    def tfi(b: int, i: int, j: int, ni: int, nj: int) -> np.ndarray:
+        s, t = i / ni, j / nj
+        bottom = key_point(boundary_key(b, i, 0, ni, nj))
+        top = key_point(boundary_key(b, i, nj, ni, nj))
+        left = key_point(boundary_key(b, 0, j, ni, nj))
+        right = key_point(boundary_key(b, ni, j, ni, nj))
+        c = [key_point(boundary_key(b, *ij, ni, nj)) for ij in ((0, 0), (ni, 0), (0, nj))]
+        c.append(key_point(boundary_key(b, ni, nj, ni, nj)))
+        return (
+            (1 - t) * bottom
+            + t * top
+            + (1 - s) * left
+            + s * right
+            - (1 - s) * (1 - t) * c[0]
+            - s * (1 - t) * c[1]
+            - (1 - s) * t * c[2]
+            - s * t * c[3]
+        )
+
+    def grid_vertex(b: int, i: int, j: int, ni: int, nj: int) -> int:
+        key = boundary_key(b, i, j, ni, nj)
+        if key is None:
+            return vertex(("b", b, i, j), lambda: tfi(b, i, j, ni, nj))
+        return vertex(key, lambda: key_point(key))
+
+    names = [e.patch or DEFAULT_PATCH for e in layout.edges if e.on_boundary]
+    unique = list(dict.fromkeys(names))
+    foam = dict(zip(unique, foam_names(unique), strict=True))
+    hexes: list = []
+    edges: dict = {}
+    patches: dict = {foam[n]: [] for n in unique}
+
+    for b, (icuts, jcuts) in enumerate(cuts):
+        ni, nj = icuts[-1], jcuts[-1]
+        for j0, j1 in itertools.pairwise(jcuts):
+            for i0, i1 in itertools.pairwise(icuts):
+                corners = [(i0, j0), (i1, j0), (i1, j1), (i0, j1)]
+                ids = [grid_vertex(b, i, j, ni, nj) for i, j in corners]
+                hexes.append((ids, (i1 - i0, j1 - j0), b))
+                for k in range(4):
+                    (ia, ja), (ib, jb) = corners[k], corners[(k + 1) % 4]
+                    a, c = ids[k], ids[(k + 1) % 4]
+                    on = _on_side(ia, ja, ib, jb, ni, nj)
+                    if on is None:
+                        if (a, c) not in edges and (c, a) not in edges:
+                            line = [tfi(b, i, j, ni, nj) for i, j in _grid_line(ia, ja, ib, jb)]
+                            shape = _interior_shape(np.array(line))
+                            if shape is not None:
+                                edges[(a, c)] = shape
+                        continue
+                    side, pa, pb = on
+                    e, la, lb = _same_edge(sides[b][side], pa, pb)
+                    if (a, c) not in edges and (c, a) not in edges:
+                        shape = _edge_shape(layout, e, la / counts[e], lb / counts[e], abs(lb - la))
+                        if shape is not None:
+                            edges[(a, c)] = shape
+                    edge = layout.edges[e]
+                    if edge.on_boundary:
+                        patches[foam[edge.patch or DEFAULT_PATCH]].append((a, c))
+    return FoamBlocks(np.array(coords).reshape(-1, 2), hexes, edges, patches)
+
+
+def _on_side(ia: int, ja: int, ib: int, jb: int, ni: int, nj: int):
+    """``(side, position a, position b)`` when the segment lies on a block side, else None."""
+    if ja == jb == 0:
+        return 0, ia, ib
+    if ia == ib == ni:
+        return 1, ja, jb
+    if ja == jb == nj:
+        return 2, ni - ia, ni - ib
+    if ia == ib == 0:
+        return 3, nj - ja, nj - jb
+    return None
+
+
+def _same_edge(entries: list[_Entry], pa: int, pb: int) -> tuple[int, int, int]:
+    """The layout edge holding side positions ``pa..pb``, and their forward local positions."""
+    lo, hi = min(pa, pb), max(pa, pb)
+    for x in entries:
+        if x.offset <= lo and hi <= x.offset + x.count:
+
+            def local(p: int, x=x) -> int:
+                return p - x.offset if x.forward else x.count - (p - x.offset)
+
+            return x.edge, local(pa), local(pb)
+    raise InternalError(f"side positions {pa}..{pb} span two layout edges")
+
+
+def _grid_line(ia: int, ja: int, ib: int, jb: int) -> list[tuple[int, int]]:
+    """Integer grid points from ``(ia, ja)`` to ``(ib, jb)`` along one index."""
+    if ja == jb:
+        step = 1 if ib > ia else -1
+        return [(i, ja) for i in range(ia, ib + step, step)]
+    step = 1 if jb > ja else -1
+    return [(ia, j) for j in range(ja, jb + step, step)]
+
+
+def _interior_shape(points: np.ndarray):
+    """``None`` for a straight cut line, else ``("polyLine", inner points)``."""
+    if len(points) < 3 or _is_straight(points):
+        return None
+    return ("polyLine", points[1:-1])
+
+
+# -- the file ----------------------------------------------------------------------------------
+
+
+def _default_thickness(layout, counts: list[int]) -> float:
+    """The mean cell size: the layout's edge length over its interval count."""
+    total = sum(edge.length for edge in layout.edges)
+    return total / max(sum(counts), 1) if total > 0 else 1.0
+
+
+def _vec(x: float, y: float, z: float) -> str:
+    return f"({_num(x)} {_num(y)} {_num(z)})"
+
+
+def _num(x: float) -> str:
+    x = float(x)
+    if x == 0.0:
+        return "0"
+    return repr(x)
+
+
+def blockmeshdict_text(layout, intervals, thickness: float | None = None) -> str:
+    """The text of the ``blockMeshDict`` of ``layout`` (see the module docstring).
+
+    Parameters
+    ----------
+    layout : BlockLayout
+    intervals : sequence of int, or mapping edge -> int
+        Cells along each layout edge.
+    thickness : float, optional
+        Extent in z; the mean cell size when not given (keeps checkMesh's aspect ratio sane).
+    """
+    counts = _check_intervals(layout, intervals)
+    fb = foam_blocks(layout, counts)
+    dz = _default_thickness(layout, counts) if thickness is None else float(thickness)
+    if not (dz > 0 and math.isfinite(dz)):
+        raise InputError(f"thickness must be a positive length, got {thickness!r}")
+    nv = len(fb.points)
+    out = [_HEADER, "scale 1;", "", "vertices", "("]
+    for z in (0.0, dz):
+        for k, (x, y) in enumerate(fb.points):
+            out.append(f"    {_vec(x, y, z)}  // {k + (nv if z else 0)}")
+    out += [");", "", "blocks", "("]
+    for ids, (ni, nj), b in fb.hexes:
+        top = [v + nv for v in ids]
+        corners = " ".join(str(v) for v in (*ids, *top))
+        out.append(f"    hex ({corners}) ({ni} {nj} 1) simpleGrading (1 1 1)  // block {b}")
+    out += [");", "", "edges", "("]
+    for (a, c), (kind, data) in fb.edges.items():
+        for shift, z in ((0, 0.0), (nv, dz)):
+            if kind == "arc":
+                out.append(f"    arc {a + shift} {c + shift} {_vec(data[0], data[1], z)}")
+            else:
+                pts = " ".join(_vec(x, y, z) for x, y in data)
+                out.append(f"    polyLine {a + shift} {c + shift} ({pts})")
+    out += [");", "", "boundary", "("]
+    for name, faces in fb.patches.items():
+        if not faces:
+            continue
+        out += [f"    {name}", "    {", "        type patch;", "        faces", "        ("]
+        for a, c in faces:
+            out.append(f"            ({a} {c} {c + nv} {a + nv})")
+        out += ["        );", "    }"]
+    out += [f"    {EMPTY_PATCH}", "    {", "        type empty;", "        faces", "        ("]
+    for ids, _, _ in fb.hexes:
+        c0, c1, c2, c3 = ids
+        out.append(f"            ({c0} {c3} {c2} {c1})")
+        out.append(f"            ({c0 + nv} {c1 + nv} {c2 + nv} {c3 + nv})")
+    out += ["        );", "    }", ");", "", "mergePatchPairs", "(", ");", ""]
+    return "\n".join(out)
+
+
+def write_blockmeshdict(
+    path: str | os.PathLike, layout, intervals, thickness: float | None = None
+) -> None:
+    """Write the ``blockMeshDict`` of ``layout``; the file appears whole or not at all.
+
+    Parameters
+    ----------
+    path : path whose name ends in ``blockMeshDict``
+        Usually ``<case>/system/blockMeshDict``.
+    layout : BlockLayout
+    intervals : sequence of int, or mapping edge -> int
+        Cells along each layout edge (the interval assignment of §7).
+    thickness : float, optional
+        Extent in z (default: the mean cell size).
+    """
+    text = blockmeshdict_text(layout, intervals, thickness)
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+
+
+def intervals_from_mesh(layout, mesh) -> list[int]:
+    """The cell count along each layout edge, read off a mesh of that layout.
+
+    Block ``b`` of the mesh (``mesh.block_nodes[b]``) is layout block ``b``; along each side,
+    the node nearest to each intermediate layout vertex tells where one edge ends.
+
+    Raises
+    ------
+    InputError
+        When the mesh and the layout do not match (block counts, or an edge counted twice
+        differently).
+    """
+    if len(mesh.block_nodes) != len(layout.blocks):
+        raise InputError(
+            f"the mesh has {len(mesh.block_nodes)} blocks and the layout {len(layout.blocks)}"
+        )
+    counts: list[int | None] = [None] * len(layout.edges)
+    for b, grid in enumerate(mesh.block_nodes):
+        side_nodes = (grid[0, :], grid[:, -1], grid[-1, ::-1], grid[::-1, 0])
+        for k, nodes in enumerate(side_nodes):
+            chain = layout.blocks[b].sides[k]
+            verts = layout.side_vertices(b, k)
+            pts = mesh.points[nodes]
+            where = [0]
+            for v in verts[1:-1]:
+                d = np.linalg.norm(pts - np.asarray(layout.vertices[v].point), axis=1)
+                where.append(int(np.argmin(d)))
+            where.append(len(nodes) - 1)
+            for ref, lo, hi in zip(chain, where[:-1], where[1:], strict=True):
+                n = hi - lo
+                if n < 1 or (counts[ref.edge] is not None and counts[ref.edge] != n):
+                    raise InputError(
+                        f"block {b} side {k}: edge {ref.edge} has {n} intervals in the mesh "
+                        f"here and {counts[ref.edge]} elsewhere"
+                    )
+                counts[ref.edge] = n
+    missing = [e for e, n in enumerate(counts) if n is None]
+    if missing:
+        raise InputError(f"layout edges {missing} are on no block side")
+    return [int(n) for n in counts]

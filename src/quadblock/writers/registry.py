@@ -1,0 +1,172 @@
+"""Mesh writers by file format: :func:`write_mesh` picks one from the path.
+
+=============== =================================== ============================================
+format          path                                module, optional dependency
+=============== =================================== ============================================
+``vtu``         ``*.vtu``                           :mod:`.vtk`, ``quadblock[vtk]``
+``vtm``         ``*.vtm`` (+ folder of ``.vts``)    :mod:`.vtk`, ``quadblock[vtk]``
+``gmsh``        ``*.msh`` (format 4.1)              :mod:`.gmsh_msh`, ``quadblock[cad]``
+``plot3d``      ``*.p3d``, ``*.xyz``                :mod:`.plot3d`
+``cgns``        ``*.cgns``                          :mod:`.cgns`, pyCGNS
+``abaqus``      ``*.inp``                           :mod:`.abaqus`
+``blockmesh``   a name ending in ``blockMeshDict``  :mod:`.openfoam` (needs the layout)
+=============== =================================== ============================================
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from quadblock.errors import InputError, OptionError
+
+#: Format name -> the path endings it is chosen by.
+FORMATS: dict[str, tuple[str, ...]] = {
+    "vtu": (".vtu",),
+    "vtm": (".vtm",),
+    "gmsh": (".msh",),
+    "plot3d": (".p3d", ".xyz"),
+    "cgns": (".cgns",),
+    "abaqus": (".inp",),
+    "blockmesh": ("blockMeshDict",),
+}
+
+
+#: Formats written block by block, from ``QuadMesh.block_nodes``.
+STRUCTURED = ("vtm", "plot3d", "cgns")
+
+
+def format_of(path: str | os.PathLike) -> str:
+    """The format name that ``path`` asks for.
+
+    Raises
+    ------
+    OptionError
+        For a path no writer knows, listing the known endings.
+
+    Examples
+    --------
+    >>> format_of("out/case/system/blockMeshDict"), format_of("wing.XYZ")
+    ('blockmesh', 'plot3d')
+    """
+    name = Path(path).name
+    if name.endswith("blockMeshDict"):
+        return "blockmesh"
+    suffix = Path(name).suffix.lower()
+    for fmt, endings in FORMATS.items():
+        if suffix in endings:
+            return fmt
+    known = ", ".join(e for endings in FORMATS.values() for e in endings)
+    raise OptionError(f"{path}: no mesh writer for this file name (known: {known})")
+
+
+def check_mesh(mesh) -> None:
+    """Refuse a mesh whose arrays do not fit together, before any file is opened.
+
+    Raises
+    ------
+    InputError
+        Naming the first element, edge or block that points outside the mesh.
+    """
+    n = mesh.n_points
+    if not np.isfinite(mesh.points).all():
+        bad = int(np.flatnonzero(~np.isfinite(mesh.points).all(axis=1))[0])
+        raise InputError(f"mesh: node {bad} has a coordinate that is not a finite number")
+    for what, array in (("quad", mesh.quads), ("boundary edge", mesh.boundary_edges)):
+        outside = (array < 0) | (array >= n)
+        if outside.any():
+            row = int(np.flatnonzero(outside.any(axis=1))[0])
+            node = int(array[row][outside[row]][0])
+            raise InputError(f"mesh: {what} {row} names node {node}, but there are {n} nodes")
+    if len(mesh.block_ids) != mesh.n_quads:
+        raise InputError(f"mesh: {len(mesh.block_ids)} block ids for {mesh.n_quads} quads")
+    for b, grid in enumerate(mesh.block_nodes):
+        if grid.ndim != 2 or min(grid.shape) < 2 or grid.min() < 0 or grid.max() >= n:
+            raise InputError(f"mesh: the node grid of block {b} is not a grid of mesh nodes")
+    patches = mesh.boundary_patches
+    if len(patches) != len(mesh.boundary_edges):
+        raise InputError(
+            f"mesh: {len(patches)} patch indices for {len(mesh.boundary_edges)} boundary edges"
+        )
+    count = len(mesh.patch_names)
+    bad = np.flatnonzero((patches < 0) | (patches >= count))
+    if len(bad):
+        k = int(bad[0])
+        raise InputError(
+            f"mesh: boundary edge {k} is in patch {int(patches[k])}, "
+            f"but there are {count} patch name{'s' if count != 1 else ''}"
+        )
+
+
+def write_mesh(
+    path: str | os.PathLike,
+    mesh,
+    layout=None,
+    quality=None,
+    file_format: str | None = None,
+) -> None:
+    """Write ``mesh`` in the format its path names; the file appears whole or not at all.
+
+    Parameters
+    ----------
+    path : str or PathLike
+    mesh : QuadMesh
+    layout : BlockLayout, optional
+        Needed for ``blockMeshDict`` (blockMesh meshes the layout's blocks itself; the cell
+        counts along each layout edge are read off ``mesh``).
+    quality : QualityReport, optional
+        Stored as cell data by the VTK formats; computed there when not given.
+    file_format : str, optional
+        One of :data:`FORMATS`, to override the choice by file name.
+
+    Raises
+    ------
+    OptionError
+        Unknown file name or format.
+    InputError
+        A mesh whose arrays do not fit together (:func:`check_mesh`), ``blockMeshDict``
+        without a layout, or a layout that does not match the mesh.
+    MissingDependencyError
+        When the format's optional dependency is not installed.
+    """
+    if file_format is None:
+        fmt = format_of(path)
+    elif file_format in FORMATS:
+        fmt = file_format
+    else:
+        raise OptionError(f"unknown mesh format {file_format!r} (known: {', '.join(FORMATS)})")
+    check_mesh(mesh)
+    if fmt in STRUCTURED and mesh.n_blocks == 0:
+        raise InputError(f"{path}: the {fmt} format writes blocks, and the mesh has no block_nodes")
+    if fmt == "vtu":
+        from quadblock.writers.vtk import write_vtu
+
+        write_vtu(path, mesh, quality)
+    elif fmt == "vtm":
+        from quadblock.writers.vtk import write_vtm
+
+        write_vtm(path, mesh, quality)
+    elif fmt == "gmsh":
+        from quadblock.writers.gmsh_msh import write_msh
+
+        write_msh(path, mesh)
+    elif fmt == "plot3d":
+        from quadblock.writers.plot3d import write_plot3d
+
+        write_plot3d(path, mesh)
+    elif fmt == "cgns":
+        from quadblock.writers.cgns import write_cgns
+
+        write_cgns(path, mesh)
+    elif fmt == "abaqus":
+        from quadblock.writers.abaqus import write_abaqus
+
+        write_abaqus(path, mesh)
+    else:
+        if layout is None:
+            raise InputError(f"{path}: a blockMeshDict is written from the block layout; pass it")
+        from quadblock.writers.openfoam import intervals_from_mesh, write_blockmeshdict
+
+        write_blockmeshdict(path, layout, intervals_from_mesh(layout, mesh))

@@ -1,0 +1,184 @@
+"""blockMesh builds the blocks of a written blockMeshDict, and checkMesh passes the result.
+
+Runs Debian's OpenFOAM (``.ci/install-openfoam`` installs it); skipped, saying so, only when
+``blockMesh`` is not installed. Debian's binaries are on PATH and only need ``WM_PROJECT_DIR``
+(the folder whose ``etc/controlDict`` they read: ``/usr/share/openfoam``); sourcing its
+``etc/bashrc`` works too, but prints errors about scripts Debian does not ship.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from quadblock.quality import mesh_quality
+from quadblock.writers.openfoam import EMPTY_PATCH, write_blockmeshdict
+from writer_meshes import (
+    annulus_case,
+    curved_t_junction_case,
+    quarter_annulus_case,
+    square_2x2_case,
+    t_junction_case,
+)
+
+pytestmark = pytest.mark.slow
+
+THICKNESS = 0.1
+
+CASES = {
+    "square_2x2": square_2x2_case,
+    "quarter_annulus": quarter_annulus_case,
+    "t_junction": t_junction_case,
+    "curved_t_junction": curved_t_junction_case,
+    "annulus": annulus_case,
+}
+
+_FOAM_HEADER = """FoamFile
+{{
+    version     2.0;
+    format      ascii;
+    class       dictionary;
+    object      {name};
+}}
+"""
+
+CASE_FILES = {
+    "controlDict": """application     blockMesh;
+startFrom       startTime;
+startTime       0;
+stopAt          endTime;
+endTime         1;
+deltaT          1;
+writeControl    timeStep;
+writeInterval   1;
+writeFormat     ascii;
+writePrecision  17;
+writeCompression off;
+timeFormat      general;
+timePrecision   6;
+runTimeModifiable false;
+""",
+    "fvSchemes": """ddtSchemes { default Euler; }
+gradSchemes { default Gauss linear; }
+divSchemes { default none; }
+laplacianSchemes { default Gauss linear corrected; }
+interpolationSchemes { default linear; }
+snGradSchemes { default corrected; }
+""",
+    "fvSolution": """solvers
+{
+}
+""",
+}
+
+
+def _project_dir() -> str | None:
+    """The OpenFOAM installation folder (the one holding ``etc/controlDict``)."""
+    candidates = []
+    if os.environ.get("WM_PROJECT_DIR"):
+        candidates.append(os.environ["WM_PROJECT_DIR"])
+    if shutil.which("dpkg"):
+        listing = subprocess.run(
+            ["dpkg", "-L", "openfoam"], capture_output=True, text=True, check=False
+        ).stdout
+        candidates += [
+            str(Path(line).parent.parent)
+            for line in listing.splitlines()
+            if line.endswith("/etc/bashrc")
+        ]
+    candidates += ["/usr/share/openfoam", *sorted(glob.glob("/usr/lib/openfoam/openfoam*"))]
+    for folder in candidates:
+        if (Path(folder) / "etc" / "controlDict").is_file():
+            return folder
+    return None
+
+
+@pytest.fixture(scope="module")
+def foam_env():
+    if shutil.which("blockMesh") is None or shutil.which("checkMesh") is None:
+        pytest.skip("OpenFOAM's blockMesh is not installed (run .ci/install-openfoam)")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("FOAM_")}
+    project = _project_dir()
+    if project is None:
+        pytest.fail("blockMesh is installed but no OpenFOAM etc/controlDict was found")
+    env.setdefault("WM_PROJECT_DIR", project)
+    return env
+
+
+def _run(app: str, case: Path, env: dict) -> str:
+    run = subprocess.run(
+        [app, "-case", str(case)],
+        cwd=case,
+        env={**env, "PWD": str(case)},
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=300,
+    )
+    output = run.stdout + run.stderr
+    (case / f"log.{app}").write_text(output)
+    assert run.returncode == 0, f"{app} failed:\n{output}"
+    return output
+
+
+def _make_case(folder: Path, case) -> Path:
+    system = folder / "system"
+    system.mkdir(parents=True)
+    for name, body in CASE_FILES.items():
+        (system / name).write_text(_FOAM_HEADER.format(name=name) + body)
+    write_blockmeshdict(system / "blockMeshDict", case.layout, case.intervals, THICKNESS)
+    return folder
+
+
+def _patches(boundary_file: Path) -> dict[str, tuple[str, int]]:
+    """``name -> (type, nFaces)`` from ``constant/polyMesh/boundary``."""
+    text = boundary_file.read_text()
+    found = re.findall(r"(\w+)\s*\{\s*type\s+(\w+);[^}]*?nFaces\s+(\d+);", text)
+    return {name: (kind, int(n)) for name, kind, n in found}
+
+
+def _points(points_file: Path) -> np.ndarray:
+    number = r"[-+0-9.eE]+"
+    found = re.findall(rf"\(({number}) ({number}) ({number})\)", points_file.read_text())
+    return np.array(found, dtype=float)
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_blockmesh_builds_the_layout_and_checkmesh_passes(name, tmp_path, foam_env):
+    case = CASES[name]()
+    mesh = case.mesh
+    folder = _make_case(tmp_path / name, case)
+    _run("blockMesh", folder, foam_env)
+    report = _run("checkMesh", folder, foam_env)
+
+    failed = [line for line in report.splitlines() if "***" in line or "Failed" in line]
+    assert not failed, "\n".join(failed)
+    assert "Mesh OK." in report
+    cells = int(re.search(r"^\s*cells:\s+(\d+)", report, re.MULTILINE).group(1))
+    assert cells == mesh.n_quads
+
+    polymesh = folder / "constant" / "polyMesh"
+    patches = _patches(polymesh / "boundary")
+    assert set(patches) == {*mesh.patch_names, EMPTY_PATCH}  # no defaultFaces
+    assert patches[EMPTY_PATCH] == ("empty", 2 * mesh.n_quads)
+    for k, patch in enumerate(mesh.patch_names):
+        assert patches[patch] == ("patch", int((mesh.boundary_patches == k).sum()))
+
+    # blockMesh spreads the nodes along the layout edges as the mesh does: same nodes there,
+    # so the same boundary polygon and the same area.
+    points = _points(polymesh / "points")
+    assert len(points) == 2 * mesh.n_points
+    bottom = points[np.isclose(points[:, 2], 0.0)][:, :2]
+    assert len(bottom) == mesh.n_points
+    boundary = mesh.points[np.unique(mesh.boundary_edges)]
+    distance = np.min(np.linalg.norm(boundary[:, None, :] - bottom[None, :, :], axis=2), axis=1)
+    assert distance.max() < 1e-9
+    volume = float(re.search(r"Total volume = (\S+)", report).group(1).rstrip("."))
+    assert volume / THICKNESS == pytest.approx(mesh_quality(mesh).signed_area.sum(), rel=1e-5)
