@@ -1,0 +1,197 @@
+"""Interval assignment: how many mesh intervals each layout edge gets (paper §7).
+
+The paper meshes every block by mapping, with "the mesh sizing along each block edge ...
+evenly distributed". A structured block needs equal counts on opposite sides, and the counts
+of one edge are shared by the two blocks on either side of it, so the counts are linked along
+the chords (sheets) of the layout. That is a small integer program (Mitchell, "High fidelity
+interval assignment", 1997):
+
+    minimise    sum_e w_e |x_e - L_e / h|          (w_e = L_e / h: weighted by length)
+    subject to  sum_{side 0} x = sum_{side 2} x,  sum_{side 1} x = sum_{side 3} x  per block
+                x_e >= 1 integer
+
+with the absolute values linearised by one slack variable per edge (``s_e >= +-(x_e - t_e)``).
+A side that T-junctions split into several edges counts the sum of its pieces. HiGHS
+(:func:`scipy.optimize.milp`) solves layouts of thousands of edges in milliseconds.
+
+The equalities are homogeneous, so the integer program is feasible exactly when its linear
+relaxation is (a rational solution with ``x >= 1`` scales to an integer one). An infeasible
+layout is therefore diagnosed with linear programs: a deletion filter over the blocks finds an
+irreducible set of blocks -- the chord that forces an edge to zero intervals -- and the error
+names them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import sparse
+
+from quadblock.errors import InternalError, OptionError
+from quadblock.layout.model import BlockLayout
+
+
+def _check_size(size: float) -> float:
+    try:
+        h = float(size)
+    except (TypeError, ValueError) as exc:
+        raise OptionError(f"size must be a positive number, not {size!r}") from exc
+    if not math.isfinite(h) or h <= 0:
+        raise OptionError(f"size must be a positive number, not {size!r}")
+    return h
+
+
+def side_balance_matrix(layout: BlockLayout) -> sparse.csr_matrix:
+    """The equality constraints of the interval program: ``A x = 0``.
+
+    Row ``2 b`` is side 0 minus side 2 of block ``b``, row ``2 b + 1`` side 1 minus side 3; an
+    edge of a side chain counts once per appearance.
+
+    Returns
+    -------
+    A : (2 * n_blocks, n_edges) sparse int
+    """
+    rows, cols, vals = [], [], []
+    for b, block in enumerate(layout.blocks):
+        for pair in range(2):
+            row = 2 * b + pair
+            for sign, side in ((1, pair), (-1, pair + 2)):
+                for ref in block.sides[side]:
+                    rows.append(row)
+                    cols.append(ref.edge)
+                    vals.append(sign)
+    shape = (2 * len(layout.blocks), len(layout.edges))
+    # Duplicates are summed: an edge on both opposite sides cancels, as it should.
+    return sparse.coo_matrix((vals, (rows, cols)), shape=shape, dtype=float).tocsr()
+
+
+def _lp_feasible(a_eq: sparse.csr_matrix) -> bool:
+    """Is ``{x >= 1 : A x = 0}`` non-empty? (the relaxation; equivalent, see module doc)."""
+    from scipy.optimize import linprog
+
+    n = a_eq.shape[1]
+    res = linprog(
+        np.zeros(n),
+        A_eq=a_eq,
+        b_eq=np.zeros(a_eq.shape[0]),
+        bounds=[(1, None)] * n,
+        method="highs",
+    )
+    return res.status != 2
+
+
+def _block_rows(blocks) -> np.ndarray:
+    blocks = np.asarray(sorted(blocks), dtype=int)
+    return np.concatenate([2 * blocks, 2 * blocks + 1]) if blocks.size else blocks
+
+
+def infeasible_blocks(layout: BlockLayout) -> list[int]:
+    """An irreducible set of blocks whose side equalities admit no counts ``>= 1``.
+
+    Empty when the layout is feasible. The blocks are first grouped into connected sets (two
+    blocks sharing an edge constrain each other), then a deletion filter drops every block
+    whose constraints are not needed for the infeasibility: what remains is the chord (or the
+    few chords) that cannot close.
+
+    Returns
+    -------
+    blocks : list of int
+        Block indices, increasing.
+    """
+    a = side_balance_matrix(layout)
+    n_blocks = len(layout.blocks)
+    if n_blocks == 0 or _lp_feasible(a):
+        return []
+    # Blocks are connected through the edges they share.
+    incidence = sparse.csr_matrix(
+        (np.ones(a.nnz), a.indices, a.indptr), shape=a.shape
+    )  # rows x edges, pattern only
+    block_of_row = np.arange(a.shape[0]) // 2
+    to_block = sparse.csr_matrix(
+        (np.ones(a.shape[0]), (block_of_row, np.arange(a.shape[0]))), shape=(n_blocks, a.shape[0])
+    )
+    block_edges = (to_block @ incidence).tocsr()
+    block_edges.data[:] = 1.0
+    adjacency = block_edges @ block_edges.T
+    _, labels = sparse.csgraph.connected_components(adjacency, directed=False)
+    candidates = None
+    for label in np.unique(labels):
+        members = np.flatnonzero(labels == label)
+        if not _lp_feasible(a[_block_rows(members)]):
+            candidates = list(members)
+            break
+    if candidates is None:  # only the whole layout together is infeasible (cannot happen)
+        candidates = list(range(n_blocks))
+    kept = list(candidates)
+    for b in candidates:
+        trial = [k for k in kept if k != b]
+        if trial and not _lp_feasible(a[_block_rows(trial)]):
+            kept = trial
+    return sorted(int(k) for k in kept)
+
+
+def assign_intervals(layout: BlockLayout, size: float) -> np.ndarray:
+    """Integer interval counts for the edges of ``layout`` (paper §7; Mitchell 1997).
+
+    Opposite sides of every block get equal counts (a side split by T-junctions counts the
+    sum of its edges), and each count is as close as possible to ``length / size``, the
+    deviations weighted by length.
+
+    Parameters
+    ----------
+    layout : BlockLayout
+    size : float
+        Target element size ``h``.
+
+    Returns
+    -------
+    intervals : (n_edges,) int
+        At least 1 per edge.
+
+    Raises
+    ------
+    OptionError
+        When ``size`` is not a positive number.
+    InternalError
+        When no counts satisfy the side equalities; the message names the blocks of the chord
+        that makes the problem infeasible.
+    """
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    h = _check_size(size)
+    n = len(layout.edges)
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    lengths = np.array([e.length for e in layout.edges], dtype=float)
+    target = np.maximum(lengths / h, 1.0)
+    weight = np.maximum(lengths / h, 1e-9)
+    a_eq = side_balance_matrix(layout)
+    eye = sparse.identity(n, format="csr")
+    # Variables z = [x, s]: s_e - x_e >= -t_e and s_e + x_e >= t_e make s_e >= |x_e - t_e|.
+    slack_rows = sparse.vstack([sparse.hstack([-eye, eye]), sparse.hstack([eye, eye])]).tocsr()
+    constraints = [
+        LinearConstraint(slack_rows, np.concatenate([-target, target]), np.inf),
+    ]
+    if a_eq.shape[0]:
+        constraints.append(
+            LinearConstraint(sparse.hstack([a_eq, sparse.csr_matrix((a_eq.shape[0], n))]), 0, 0)
+        )
+    cost = np.concatenate([np.zeros(n), weight])
+    integrality = np.concatenate([np.ones(n), np.zeros(n)])
+    bounds = Bounds(np.concatenate([np.ones(n), np.zeros(n)]), np.inf)
+    res = milp(cost, constraints=constraints, integrality=integrality, bounds=bounds)
+    if res.status == 2 or res.x is None:
+        blocks = infeasible_blocks(layout)
+        if blocks:
+            names = ", ".join(str(b) for b in blocks)
+            raise InternalError(
+                f"interval assignment is infeasible: the side equalities of blocks {names} "
+                "(a chord that does not close) force some edge to 0 intervals"
+            )
+        raise InternalError(f"interval assignment failed: {res.message}")
+    counts = np.rint(res.x[:n]).astype(np.int64)
+    residual = a_eq @ counts if a_eq.shape[0] else np.zeros(0)
+    if np.any(counts < 1) or np.any(residual != 0):
+        raise InternalError("interval assignment returned counts that break a side equality")
+    return counts

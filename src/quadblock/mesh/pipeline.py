@@ -1,0 +1,113 @@
+"""From a block layout to a smoothed, validated quad mesh (paper §7), with stage timings.
+
+intervals (integer program) -> transfinite blocks -> adapted Laplacian -> validation
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from quadblock.layout.model import BlockLayout
+from quadblock.mesh.intervals import assign_intervals
+from quadblock.mesh.model import QuadMesh
+from quadblock.mesh.smooth import DEFAULT_ITERATIONS, check_method, smoothed
+from quadblock.mesh.transfinite import transfinite_mesh, vertex_nodes
+from quadblock.mesh.validate import validate_mesh
+
+
+@dataclass(frozen=True)
+class MeshTimings:
+    """Wall-clock seconds spent in each stage of :func:`mesh_layout`."""
+
+    intervals: float
+    transfinite: float
+    smoothing: float
+    validation: float
+
+    @property
+    def total(self) -> float:
+        return self.intervals + self.transfinite + self.smoothing + self.validation
+
+
+@dataclass(frozen=True, eq=False)
+class MeshResult:
+    """What :func:`mesh_layout` returns.
+
+    Attributes
+    ----------
+    mesh : QuadMesh
+    intervals : (n_edges,) int
+        The interval count of each layout edge.
+    timings : MeshTimings
+    """
+
+    mesh: QuadMesh
+    intervals: np.ndarray
+    timings: MeshTimings
+
+
+def layout_singularities(layout: BlockLayout, mesh: QuadMesh) -> list[tuple[float, float, int]]:
+    """``(x, y, index)`` of the layout's singular vertices at their nodes' place in ``mesh``.
+
+    ``mesh`` must come from :func:`transfinite_mesh` of ``layout`` (smoothed or not: smoothing
+    keeps node ids).
+    """
+    nodes = vertex_nodes(layout)
+    out = []
+    for v, vertex in enumerate(layout.vertices):
+        if vertex.kind == "singularity" and nodes[v] >= 0:
+            x, y = mesh.points[nodes[v]]
+            out.append((float(x), float(y), int(vertex.index)))
+    return out
+
+
+def mesh_layout(
+    layout: BlockLayout,
+    size: float,
+    smooth: str = "laplace",
+    *,
+    iterations: int = DEFAULT_ITERATIONS,
+    validate: bool = True,
+) -> MeshResult:
+    """Mesh ``layout`` with elements of size about ``size`` (paper §7).
+
+    Parameters
+    ----------
+    layout : BlockLayout
+    size : float
+        Target element size ``h``.
+    smooth : {"none", "laplace"}
+        Smoothing method (:data:`~quadblock.mesh.smooth.SMOOTHING_METHODS`).
+    iterations : int
+        Smoothing sweeps.
+    validate : bool
+        Run :func:`~quadblock.mesh.validate.validate_mesh` on the result (with the layout's
+        singular vertices); its time is 0 when skipped.
+
+    Returns
+    -------
+    MeshResult
+        The mesh, the interval counts and the seconds per stage.
+
+    Raises
+    ------
+    OptionError
+        For a bad ``size`` or ``smooth``.
+    InternalError
+        When the layout admits no interval assignment, or the mesh fails validation.
+    """
+    check_method(smooth)
+    t0 = time.perf_counter()
+    counts = assign_intervals(layout, size)
+    t1 = time.perf_counter()
+    mesh = transfinite_mesh(layout, counts)
+    t2 = time.perf_counter()
+    mesh = smoothed(mesh, layout.domain, iterations=iterations, method=smooth)
+    t3 = time.perf_counter()
+    if validate:
+        validate_mesh(mesh, layout.domain, layout_singularities(layout, mesh))
+    t4 = time.perf_counter()
+    return MeshResult(mesh, counts, MeshTimings(t1 - t0, t2 - t1, t3 - t2, t4 - t3))
