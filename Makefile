@@ -12,12 +12,23 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test,cad,vtk,cgns]'
 	touch $(STAMP)
 
+EXAMPLE := examples/plate_with_hole.svg
+OUT := out
+
 demo: $(STAMP)
-	mkdir -p out
-	$(BIN)/quadblock info examples/plate_with_hole.svg
-	$(BIN)/quadblock info examples/plate_with_hole.svg --json > out/plate_with_hole.info.json
-	$(BIN)/quadblock info examples/plate_with_hole.svg --plot out/plate_with_hole.domain.png
-	@echo "demo: wrote out/plate_with_hole.info.json and out/plate_with_hole.domain.png"
+	mkdir -p $(OUT)
+	$(BIN)/quadblock info $(EXAMPLE) --json > $(OUT)/plate_with_hole.info.json
+	$(BIN)/quadblock info $(EXAMPLE) --plot $(OUT)/plate_with_hole.domain.png
+	$(BIN)/quadblock singularities $(EXAMPLE) --method ma --plot $(OUT)/plate_with_hole.singularities.png
+	$(BIN)/quadblock blocks $(EXAMPLE) --method ma --json --plot $(OUT)/plate_with_hole.blocks.png \
+		> $(OUT)/plate_with_hole.layout.json
+	$(BIN)/quadblock mesh $(EXAMPLE) --method ma \
+		-o $(OUT)/plate_with_hole.vtu -o $(OUT)/plate_with_hole.vtm -o $(OUT)/plate_with_hole.msh \
+		-o $(OUT)/plate_with_hole.cgns -o $(OUT)/plate_with_hole.p3d -o $(OUT)/plate_with_hole.inp \
+		-o $(OUT)/plate_with_hole/system/blockMeshDict \
+		--report $(OUT)/plate_with_hole.report.json --plot $(OUT)/plate_with_hole.mesh.png \
+		--plot-blocks $(OUT)/plate_with_hole.mesh-blocks.png --histograms $(OUT)/plate_with_hole.quality.png
+	@echo "demo: mesh files, pictures and the quality report are in $(OUT)/"
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests bench

@@ -12,9 +12,9 @@ import pytest
 
 from canonical import ANNULUS, DISC, L_SHAPE, PENTAGON, SQUARE, TRIANGLE
 from quadblock.errors import InternalError
+from quadblock.layout import block_layout
 from quadblock.layout.io import layout_to_dict
 from quadblock.layout.validate import validate_layout
-from quadblock.partition import partition
 from quadblock.partition.crossfield import BoundaryIndex, fitted_cross_angle
 from quadblock.partition.trace import singularity_arms
 
@@ -65,7 +65,7 @@ def test_valid_layout_from_given_singularities(case):
     shape, make, blocks = CASES[case]
     domain = shape.domain()
     singularities = make(domain)
-    layout = partition(domain, singularities, size=domain.tolerance.diagonal / 20)
+    layout = block_layout(domain, singularities, size=domain.tolerance.diagonal / 20)
     assert len(layout.blocks) == blocks
     validate_layout(layout, singularities)
     data = layout_to_dict(layout)
@@ -78,7 +78,7 @@ def test_block_count_does_not_grow_with_a_finer_size(case):
     shape, make, blocks = CASES[case]
     domain = shape.domain()
     for divisor in (10, 40, 120):
-        layout = partition(domain, make(domain), size=domain.tolerance.diagonal / divisor)
+        layout = block_layout(domain, make(domain), size=domain.tolerance.diagonal / divisor)
         assert len(layout.blocks) == blocks
 
 
@@ -104,7 +104,7 @@ def test_concave_corner_cross_fits_its_edges():
 def test_validation_rejects_a_missing_singularity():
     domain = TRIANGLE.domain()
     singularities = [with_radii(domain, (0, 0), -1)]
-    layout = partition(domain, singularities, size=0.1)
+    layout = block_layout(domain, singularities, size=0.1)
     stray = Given((0.3, -0.2), 1, ())
     with pytest.raises(InternalError, match=r"singularity at \(0.3, -0.2\) is not a block corner"):
         validate_layout(layout, [*singularities, stray])
@@ -112,7 +112,7 @@ def test_validation_rejects_a_missing_singularity():
 
 def test_validation_rejects_a_wrong_singularity_valence():
     domain = TRIANGLE.domain()
-    layout = partition(domain, [with_radii(domain, (0, 0), -1)], size=0.1)
+    layout = block_layout(domain, [with_radii(domain, (0, 0), -1)], size=0.1)
     vertices = list(layout.vertices)
     k = next(i for i, v in enumerate(vertices) if v.kind == "singularity")
     vertices[k] = replace(vertices[k], index=1)
@@ -122,6 +122,6 @@ def test_validation_rejects_a_wrong_singularity_valence():
 
 def test_validation_rejects_missing_blocks():
     domain = L_SHAPE.domain()
-    layout = partition(domain, [], size=0.1)
+    layout = block_layout(domain, [], size=0.1)
     with pytest.raises(InternalError, match="the blocks cover"):
         validate_layout(replace(layout, blocks=layout.blocks[:-1]))

@@ -7,6 +7,7 @@ run exactly the same code.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from quadblock.errors import OptionError
 from quadblock.geometry.domain import Domain
@@ -40,9 +41,144 @@ def decompose(domain: Domain, method: str = "ma", size: float | None = None) -> 
     >>> len(decompose(l_shape).blocks)
     3
     """
-    from quadblock.partition import partition
+    from quadblock.layout import block_layout
     from quadblock.singularities import locate_singularities
 
     h = resolve_size(domain, size)
     found = locate_singularities(domain, method=method, size=h)
-    return partition(domain, found.singularities, h, method=method)
+    return block_layout(domain, found.singularities, h, method=method)
+
+
+@dataclass(frozen=True, eq=False)
+class MeshedDomain:
+    """Everything one run of the pipeline made, immutable.
+
+    Attributes
+    ----------
+    domain : Domain
+    singularities : SingularitySet
+    layout : BlockLayout
+    mesh : QuadMesh
+        ``points (n, 2)``, ``quads (m, 4)`` counter-clockwise, ``block_ids (m,)``, boundary
+        patches; validated before it is returned.
+    intervals : (n_edges,) int
+        Elements along each layout edge.
+    quality : QualityReport
+    seconds : dict of str -> float
+        Wall time of each stage.
+    """
+
+    domain: Domain
+    singularities: object
+    layout: BlockLayout
+    mesh: object
+    intervals: object
+    quality: object
+    seconds: dict
+
+    @property
+    def points(self):
+        return self.mesh.points
+
+    @property
+    def quads(self):
+        return self.mesh.quads
+
+    @property
+    def block_ids(self):
+        return self.mesh.block_ids
+
+    @property
+    def patches(self) -> dict:
+        """Boundary patch name -> ``(k, 2)`` int node pairs of its edges."""
+        return {
+            name: self.mesh.boundary_edges[self.mesh.boundary_patches == k]
+            for k, name in enumerate(self.mesh.patch_names)
+        }
+
+    def report(self) -> dict:
+        """The run's report: counts, quality summary, N_R, singularities, blocks, seconds."""
+        return {
+            "domain": self.domain.name,
+            "method": self.layout.method,
+            "chi": self.domain.chi,
+            "n_r": self.domain.n_r,
+            "singularities": [
+                {"x": s.point[0], "y": s.point[1], "index": s.index, "source": s.source}
+                for s in self.singularities.singularities
+            ],
+            "blocks": len(self.layout.blocks),
+            "points": int(self.mesh.n_points),
+            "quads": int(self.mesh.n_quads),
+            "patches": list(self.mesh.patch_names),
+            "quality": self.quality.summary(),
+            "seconds": dict(self.seconds),
+            "notes": list(self.layout.notes),
+        }
+
+
+def mesh(
+    source,
+    method: str = "ma",
+    size: float | None = None,
+    smooth: str = "laplace",
+    region: int = 1,
+) -> MeshedDomain:
+    """Mesh a domain or a geometry file end to end and return the validated result.
+
+    Parameters
+    ----------
+    source : Domain, or str / PathLike of a geometry file
+    method : {"ma", "offset"}
+        Where the singularities come from: the medial axis (§5) or inward offsets (§6).
+    size : float, optional
+        Target element size h (default: the domain's diagonal / 40).
+    smooth : {"none", "laplace"}
+        The adapted Laplacian smoothing of §7, or none.
+    region : int
+        Which region (1-based) of a file that holds several.
+
+    Examples
+    --------
+    >>> from quadblock.readers.json_format import domains_from_dict
+    >>> (square,) = domains_from_dict({"outer": [[0, 0], [1, 0], [1, 1], [0, 1]]})
+    >>> result = mesh(square, size=0.25)
+    >>> result.quads.shape, len(result.layout.blocks)
+    ((16, 4), 1)
+    """
+    import time
+
+    from quadblock.layout import block_layout
+    from quadblock.mesh.pipeline import mesh_layout
+    from quadblock.quality import mesh_quality
+    from quadblock.singularities import locate_singularities
+
+    if isinstance(source, Domain):
+        domain = source
+    else:
+        from quadblock.readers import read
+
+        domains = read(source)
+        if not 1 <= region <= len(domains):
+            raise OptionError(f"region {region}: the file holds {len(domains)} region(s)")
+        domain = domains[region - 1]
+    h = resolve_size(domain, size)
+    t0 = time.perf_counter()
+    found = locate_singularities(domain, method=method, size=h)
+    t1 = time.perf_counter()
+    layout = block_layout(domain, found.singularities, h, method=method)
+    t2 = time.perf_counter()
+    result = mesh_layout(layout, h, smooth=smooth)
+    t3 = time.perf_counter()
+    quality = mesh_quality(result.mesh)
+    t4 = time.perf_counter()
+    seconds = {
+        "singularities": t1 - t0,
+        "partition": t2 - t1,
+        "intervals": result.timings.intervals,
+        "transfinite": result.timings.transfinite,
+        "smoothing": result.timings.smoothing,
+        "validation": result.timings.validation,
+        "quality": t4 - t3,
+    }
+    return MeshedDomain(domain, found, layout, result.mesh, result.intervals, quality, seconds)

@@ -39,3 +39,18 @@ def read_domains(args: argparse.Namespace) -> list[Domain]:
 def emit_json(data) -> None:
     json.dump(data, sys.stdout, indent=2)
     sys.stdout.write("\n")
+
+
+def add_method_arguments(parser: argparse.ArgumentParser) -> None:
+    from quadblock.singularities import METHODS
+
+    parser.add_argument(
+        "--method", choices=METHODS, default="ma", help="medial axis (ma) or inward offset"
+    )
+    parser.add_argument(
+        "--size",
+        type=float,
+        default=None,
+        metavar="H",
+        help="target element size (default: 1/40 of the domain's diagonal)",
+    )

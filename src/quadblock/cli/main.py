@@ -16,6 +16,9 @@ from quadblock.errors import InputError, QuadblockError
 #: subcommand name -> module with ``add_arguments(parser)`` and ``run(args) -> int``.
 SUBCOMMANDS = {
     "info": "quadblock.cli.info",
+    "singularities": "quadblock.cli.singularities",
+    "blocks": "quadblock.cli.blocks",
+    "mesh": "quadblock.cli.mesh",
 }
 
 
@@ -47,7 +50,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit status."""
-    parser = build_parser()
+    try:
+        parser = build_parser()
+    except Exception as exc:
+        print(f"error: internal failure building the commands ({exc})", file=sys.stderr)
+        return 1
     args = parser.parse_args(argv)
     try:
         return int(args.handler(args) or 0)
@@ -60,7 +67,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
-    except Exception as exc:  # noqa: BLE001 - the CLI never shows a traceback
+    except Exception as exc:
         print(f"error: internal failure ({type(exc).__name__}: {exc})", file=sys.stderr)
         return 1
 

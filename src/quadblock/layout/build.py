@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadblock.errors import InternalError, format_point
-from quadblock.geometry.domain import Domain, interior_angle
+from quadblock.geometry.domain import Domain, elements_at_angle, interior_angle
 from quadblock.layout.model import (
     Block,
     BlockLayout,
@@ -303,6 +303,12 @@ def _block_of_cycle(domain, vertices, edges, cycle, tail, angle) -> Block:
         outgoing = np.array([math.cos(angle[h]), math.sin(angle[h])])
         turning.append(math.pi - interior_angle(incoming, outgoing))
     turning = np.array(turning)
+    # At a domain corner eq. (3) decides: a face angle wanting two elements there is the
+    # middle of a block side, never a block corner (the corner node then has two quads).
+    for k, h in enumerate(cycle):
+        vertex = vertices[int(tail[h])]
+        if vertex.kind == "corner" and elements_at_angle(math.pi - turning[k]) >= 2:
+            turning[k] = min(turning[k], 0.0)
     order = np.argsort(-turning, kind="stable")
     worst = int(np.argmin(turning))
     if turning[worst] < -math.radians(MAX_REFLEX_TURN_DEG):

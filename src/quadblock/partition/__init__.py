@@ -1,8 +1,8 @@
-"""Partition lines and the block layout they cut (paper §5.2 for the MA method, §6.2 offset).
+"""Partition lines from singularities and concave corners (paper §5.2 MA method, §6.2 offset).
 
-Both methods meet here: a :class:`~quadblock.singularities.SingularitySet` (positions, indices
-and the directions of the medial radii or offset curves at each singularity) goes in, a
-validated :class:`~quadblock.layout.BlockLayout` comes out.
+Both methods meet here: singularities (positions, indices and the directions of the medial
+radii or offset curves at each) go in, partition lines come out; :mod:`quadblock.layout` cuts
+the domain along them into blocks.
 """
 
 from __future__ import annotations
@@ -12,9 +12,6 @@ import math
 import numpy as np
 
 from quadblock.geometry.domain import Domain
-from quadblock.layout.build import build_layout
-from quadblock.layout.model import BlockLayout
-from quadblock.layout.validate import validate_layout
 from quadblock.partition.crossfield import BoundaryIndex
 from quadblock.partition.trace import (
     END_BOUNDARY,
@@ -29,6 +26,73 @@ from quadblock.partition.trace import (
 
 #: Cuts added from a hole that no partition line reaches (an O-grid around it).
 CUTS_PER_FREE_HOLE = 4
+
+
+#: Same-sign singularities closer than this fraction of h are moved apart (see _spread).
+SPREAD_BELOW = 0.5
+#: ... to this fraction of their distance to the boundary.
+SPREAD_TO = 0.35
+
+
+#: A +1 and a -1 closer than this fraction of their distance to the boundary cancel.
+CANCEL_WITHIN = 0.75
+
+
+def _cancel_pairs(singularities, boundary: BoundaryIndex) -> tuple[list, int]:
+    """Remove pairs of a +1 and a -1 that sit close together, nearest pairs first.
+
+    The paper merges a positive and a negative singularity found in one small auxiliary
+    region (§3); near-circular outlines give such pairs in neighbouring tracks too, a fraction
+    of the local radius apart. Each pair adds two vertices, and its lines run side by side;
+    cancelling it keeps eq. (1) (the indices sum to N_R all the same) and a cleaner layout.
+    """
+    remaining = list(singularities)
+    cancelled = 0
+    while True:
+        best = None
+        for i, a in enumerate(remaining):
+            for j in range(i + 1, len(remaining)):
+                b = remaining[j]
+                if a.index + b.index != 0:
+                    continue
+                gap = math.dist(a.point, b.point)
+                radius = float(boundary.distance([a.point, b.point]).min())
+                ratio = gap / max(radius, 1e-300)
+                if ratio < CANCEL_WITHIN and (best is None or ratio < best[0]):
+                    best = (ratio, i, j)
+        if best is None:
+            return remaining, cancelled
+        _, i, j = best
+        remaining = [s for k, s in enumerate(remaining) if k not in (i, j)]
+        cancelled += 1
+
+
+def _spread(singularities, size: float, boundary: BoundaryIndex):
+    """Move apart same-sign singularities that sit almost on top of each other.
+
+    A track or medial vertex with |N| = 2 gives two singularities at nearly one point; their
+    partition lines would run side by side and make sliver blocks (the degenerate blocks of
+    Fig. 29b). Moving the two apart along the line joining them, to a fair fraction of their
+    distance to the boundary, gives two proper valence-5 (or -3) vertices joined by one side.
+    """
+    from dataclasses import replace
+
+    moved = list(singularities)
+    for i in range(len(moved)):
+        for j in range(i + 1, len(moved)):
+            a, b = moved[i], moved[j]
+            if a.index != b.index:
+                continue
+            pa, pb = np.asarray(a.point, float), np.asarray(b.point, float)
+            gap = float(np.hypot(*(pb - pa)))
+            if gap >= SPREAD_BELOW * size:
+                continue
+            centre = 0.5 * (pa + pb)
+            u = (pb - pa) / gap if gap > 0 else np.array([1.0, 0.0])
+            half = 0.5 * max(SPREAD_TO * float(boundary.distance([centre])[0]), gap)
+            moved[i] = replace(a, point=tuple(map(float, centre - half * u)))
+            moved[j] = replace(b, point=tuple(map(float, centre + half * u)))
+    return moved
 
 
 def _sources(domain: Domain, singularities, boundary: BoundaryIndex) -> list[Source]:
@@ -77,8 +141,8 @@ def _cuts_for_free_loops(domain: Domain, lines, boundary: BoundaryIndex) -> list
     return cuts
 
 
-def partition(domain: Domain, singularities, size: float, method: str = "ma") -> BlockLayout:
-    """Trace the partition lines of ``singularities`` and return the validated layout.
+def partition_lines(domain: Domain, singularities, size: float, boundary: BoundaryIndex):
+    """Trace the partition lines of ``singularities`` and of the concave corners (§5.2).
 
     Parameters
     ----------
@@ -87,18 +151,27 @@ def partition(domain: Domain, singularities, size: float, method: str = "ma") ->
         Each with ``point``, ``index`` (+1 valence 5, -1 valence 3) and ``radii``.
     size : float
         Target element size h (the tracing step is a fraction of it).
-    method : str
-        Recorded in the layout.
+    boundary : BoundaryIndex
+
+    Returns
+    -------
+    lines : list of PartitionLine
+    singularities : list of Singularity
+        The ones the lines start from, after cancelling close +/- pairs and spreading
+        coincident ones (:func:`_cancel_pairs`, :func:`_spread`).
+    notes : list of str
+        What had to be done on this domain.
     """
-    boundary = BoundaryIndex.of(domain)
+    notes = []
+    singularities, cancelled = _cancel_pairs(singularities, boundary)
+    if cancelled:
+        notes.append(f"{cancelled} pair(s) of a +1 and a -1 singularity close together cancelled")
+    singularities = _spread(singularities, size, boundary)
     sources = _sources(domain, singularities, boundary)
     lines = trace_partition_lines(domain, sources, size, boundary) if sources else []
-    notes = []
     cuts = _cuts_for_free_loops(domain, lines, boundary)
     if cuts:
-        notes.append(f"{len(cuts)} cuts added from loops no partition line reached")
+        notes.append(f"{len(cuts)} cuts added from holes no partition line reached")
         sources = sources + cuts
         lines = trace_partition_lines(domain, sources, size, boundary)
-    layout = build_layout(domain, lines, [s.index for s in singularities], method, boundary, notes)
-    validate_layout(layout, singularities)
-    return layout
+    return lines, singularities, notes

@@ -13,9 +13,9 @@ Two phases:
 2. **Motorcycle graph.** All lines grow at the same speed from time 0; a line that reaches a
    point another line passed earlier stops there (a T-junction). Ties go to the lower index.
 
-Lines joining two singularities (or a singularity and a concave corner) directly are
-straightened when the chord stays inside the domain: the block corners at their ends then get
-the angles the key points give (the paper joins key points by straight lines, Fig. 12a).
+Two singularities whose arms point at each other are joined by a straight line before any
+tracing (the paper's treatment of degenerate blocks, Fig. 29a/b): traced, such a line may slide
+off the medial axis and circle a hole instead (Fig. 27b).
 """
 
 from __future__ import annotations
@@ -126,7 +126,9 @@ def singularity_arms(point, index: int, radii, boundary: BoundaryIndex) -> list[
     )
     chosen: dict[int, float] = {}
     for gap, k, m in pairs:
-        if k in chosen or gap > sector / 2:
+        # Snapping further than a sixth of a sector would spoil the star's even split (a -1
+        # with arms at 90/180/90 degrees makes a three-cornered block).
+        if k in chosen or gap > sector / 6:
             continue
         c = candidates[m]
         if any(abs(_wrap(c - t)) < 1e-6 for t in taken):
@@ -203,14 +205,16 @@ def _trace(
         q = p + step * direction
         # Another source straight ahead: end there.
         for k, other in enumerate(sources):
-            if other.kind == SOURCE_BOUNDARY or (k == source_index and travelled < 4 * step):
+            if other.kind == SOURCE_BOUNDARY or k == source_index:
                 continue
             o = np.array(other.point)
             rel = o - p
             along = float(np.dot(rel, direction))
             if 0 <= along <= step + snap:
                 off = abs(rel[0] * direction[1] - rel[1] * direction[0])
-                if off <= snap and math.hypot(*rel) <= step + snap:
+                # Only where one of its arms leaves towards us: the two lines are one.
+                fits = max(float(-np.dot(direction, arm)) for arm in other.directions)
+                if off <= snap and math.hypot(*rel) <= step + snap and fits > _ARRIVAL_COS:
                     traj.points.append(o)
                     traj.end = Endpoint(other.kind, other.ref, (float(o[0]), float(o[1])))
                     traj.end_source = k
@@ -234,6 +238,49 @@ def _trace(
         f"a partition line from {src.kind} at {format_point(src.point)} did not reach the "
         f"boundary within {max_length:.4g}"
     )
+
+
+#: A line may end at another source only along one of that source's arms, within 50 degrees.
+_ARRIVAL_COS = math.cos(math.radians(50))
+
+#: Two singularities whose arms point at each other within this angle are joined directly.
+DIRECT_JOIN_DEG = 30.0
+
+
+def _direct_connections(sources: Sequence[Source], polygon) -> list[tuple[int, int, int, int]]:
+    """Arm pairs of two singularities that point at each other: join them by a straight line.
+
+    A line leaving a singularity along the medial axis towards another one follows the axis
+    (rule 3 of §5.2); traced as a streamline it may slide off the axis and circle a hole
+    instead (the spiral of the paper's Fig. 27b). Joining such pairs directly is the paper's
+    own treatment of Fig. 29a/b. Pairs are taken best first; each arm joins at most once.
+    """
+    limit = math.cos(math.radians(DIRECT_JOIN_DEG))
+    pairs = []
+    singular = [k for k, s in enumerate(sources) if s.kind == SOURCE_SINGULARITY]
+    for x, i in enumerate(singular):
+        for j in singular[x + 1 :]:
+            a_pt, b_pt = np.asarray(sources[i].point), np.asarray(sources[j].point)
+            chord = b_pt - a_pt
+            length = float(np.hypot(*chord))
+            if length == 0:
+                continue
+            u = chord / length
+            for a, da in enumerate(sources[i].directions):
+                for b, db in enumerate(sources[j].directions):
+                    fit = min(float(np.dot(da, u)), float(-np.dot(db, u)))
+                    if fit > limit:
+                        pairs.append((-fit, length, i, a, j, b))
+    pairs.sort()
+    used, chosen = set(), []
+    for _, _, i, a, j, b in pairs:
+        if (i, a) in used or (j, b) in used:
+            continue
+        if not _inside(polygon, sources[i].point, sources[j].point):
+            continue
+        used |= {(i, a), (j, b)}
+        chosen.append((i, a, j, b))
+    return chosen
 
 
 def _inside(domain_polygon, a, b) -> bool:
@@ -314,16 +361,25 @@ def trace_partition_lines(
     step = min(size / 4, diag / 150)
     snap = max(1.5 * step, 0.2 * size)
     max_length = 4 * diag
+    polygon = domain.polygon()
     raw = []
+    joined = set()
+    connections = _direct_connections(sources, polygon)
+    for i, a, j, b in connections:
+        joined |= {(i, a), (j, b)}
+        ends = [np.asarray(sources[i].point, float), np.asarray(sources[j].point, float)]
+        end = Endpoint(sources[j].kind, sources[j].ref, sources[j].point)
+        raw.append(_Trajectory(i, a, ends, end, j))
     for k, src in enumerate(sources):
         for arm in range(len(src.directions)):
-            raw.append(_trace(k, arm, sources, boundary, step, snap, max_length))
+            if (k, arm) not in joined:
+                raw.append(_trace(k, arm, sources, boundary, step, snap, max_length))
     # A line that ran into another source consumes that source's arm closest to its
     # arrival; the trajectory of that arm is the same path backwards and is dropped.
     dropped = set()
-    polygon = domain.polygon()
     for i, t in enumerate(raw):
-        if i in dropped or t.end_source is None:
+        # Direct joins consumed both arms already.
+        if i in dropped or t.end_source is None or i < len(connections):
             continue
         arrival = np.asarray(t.points[-1]) - np.asarray(t.points[-2])
         back = -arrival / max(np.hypot(*arrival), 1e-300)
@@ -336,11 +392,8 @@ def trace_partition_lines(
         ]
         if candidates:
             best_dot, j = max(candidates)
-            if best_dot > math.cos(math.radians(50)):
+            if best_dot > _ARRIVAL_COS:
                 dropped.add(j)
-        a, b = np.asarray(t.points[0]), np.asarray(t.points[-1])
-        if _inside(polygon, a, b):
-            t.points = [a, b]
     kept = [t for i, t in enumerate(raw) if i not in dropped]
     arrays = [np.asarray(t.points, dtype=float) for t in kept]
     cut, crash, cum = _motorcycle(arrays, None, 1e-9 * diag)

@@ -14,10 +14,10 @@ SINGULARITY_STYLE = {1: ("*", "#1f6fd1", "+1 (valence 5)"), -1: ("v", "#d1321f",
 
 def draw_layout(ax, layout: BlockLayout, label_blocks: bool = True) -> None:
     """Draw ``layout`` on the matplotlib axes ``ax``."""
-    import matplotlib.cm as cm
+    import matplotlib
 
     draw_domain(ax, layout.domain, corners=False, fill=False)
-    colours = cm.get_cmap("Pastel1", max(len(layout.blocks), 1))
+    colours = matplotlib.colormaps["Pastel1"]
     for b in range(len(layout.blocks)):
         outline = block_polygon(layout, b)
         ax.fill(outline[:, 0], outline[:, 1], color=colours(b % colours.N), alpha=0.8, lw=0)
@@ -56,6 +56,6 @@ def plot_layout(layout: BlockLayout, path, title: str = "") -> None:
     ax.set_title(f"{title}\n{text}" if title else text)
     handles, _ = ax.get_legend_handles_labels()
     if handles:
-        ax.legend(loc="best", fontsize=7)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
     ax.autoscale_view()
     save_figure(fig, path)

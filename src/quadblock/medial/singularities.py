@@ -1,0 +1,293 @@
+"""Singularities located by the medial-axis method (paper §5.1, eqs. 10-13).
+
+Each track is a small region of the domain, so eq. (1) gives its net singularity number. With
+``N`` samples on its border, ``x`` of them "out" (the bisector vector ``u1 + u2`` of the
+sample's two medial radii points out of the track), the feet of the radii at right angles
+(one element each) and the track's angle at a sample equal to the medial angle (an "in" sample)
+or to ``2 pi`` minus it (an "out" sample, ``n' = 4 - n`` by eq. 11), eq. (1) reads
+
+    eq. (13)   N_track = 4 (N - x - 1) + sum n_out - sum n_in
+
+and for a track between two samples of one edge (``N = 2``, ``x = 1``)
+
+    eq. (12)   N_track = n_out - n_in.
+
+Equivalently, every sample contributes ``n`` to the track it points out of and ``4 - n`` to the
+one it points into, and every track ``-4``. Two terms complete eq. (1) where the track's border
+has more corners than the right-angled feet:
+
+* a model corner inside a piece of boundary of the track adds ``2 - n_c`` (the end of the axis
+  at a convex corner: there it cancels the medial angle's term, so that "an MA end at a convex
+  corner never carries a singularity");
+* at a concave corner the radii are the arms of the fitted cross (Fig. 9). Two consecutive radii
+  of a track that both end at the corner enclose ``|k_a - k_b|`` right angles, and a radius
+  next to a side encloses ``k`` (or ``n_c - k``) right angles with it: each such corner of the
+  track adds ``2 - n`` in place of the two right-angled feet that eq. (13) assumed.
+
+Summed over all tracks these terms give exactly eq. (1) of the domain: the samples contribute 4
+each and the tracks -4 each, which is ``-4 chi`` because the axis is a retract of the domain,
+and the corner terms add up to ``sum (2 - n_c)`` round every corner. That is the invariant
+:meth:`quadblock.singularities.SingularitySet.check` verifies.
+
+Where a track's count is not zero, its singularities are placed (§5.1):
+
+* a track between two samples: at the middle of its piece of axis (``|N| = 2``: at one third
+  and two thirds);
+* a vertex track: at the medial vertex; ``|N| >= 2`` spreads them along as many of the
+  vertex's edges as possible, half-way to the first sample;
+* a disc (the axis is one point, eq. 1 gives -4): four -1 singularities where an O-grid puts
+  the corners of its inner square, at ``0.4 r`` from the centre at 45, 135, 225 and 315
+  degrees. With the square's corners at 0.4 r its side is 0.57 r and the four outer blocks are
+  0.6 r thick along the diagonals: blocks of about equal size.
+
+Sign convention: +1 is a valence-5 node, -1 a valence-3 node (``N_R = N5 - N3``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from quadblock.errors import InternalError, format_point
+from quadblock.medial.tracks import Tracks, altered_radii
+
+#: Radius of the inner square's corners of a disc's O-grid, in units of the disc's radius.
+O_GRID_RADIUS = 0.4
+
+
+@dataclass(frozen=True)
+class MedialSingularity:
+    """A singularity found by the medial-axis method (see the module docstring).
+
+    ``source`` is ``"track"`` (``source_id`` a track index) or ``"vertex"`` (a medial vertex);
+    ``radii`` are unit vectors from the point to the feet of its (altered) medial radii.
+    """
+
+    point: tuple[float, float]
+    index: int
+    source: str
+    source_id: int
+    radii: tuple[tuple[float, float], ...]
+
+
+@dataclass(frozen=True, eq=False)
+class MedialSingularities:
+    """The medial-axis method's result: tracks, their counts and the singularities.
+
+    Attributes
+    ----------
+    tracks : Tracks
+    track_index : (T,) int
+        Net singularity number of each track (eqs. 12, 13 with the corner terms).
+    singularities : tuple of MedialSingularity
+    """
+
+    tracks: Tracks
+    track_index: np.ndarray
+    singularities: tuple[MedialSingularity, ...]
+
+    @property
+    def index_sum(self) -> int:
+        return int(self.track_index.sum())
+
+
+def _corner_sums(tracks: Tracks):
+    """Prefix sums of ``2 - n_c`` along each loop, for the corners not touched by a radius.
+
+    Returns
+    -------
+    base : (L + 1,) float
+        Offset of each loop on one global arc-length key (loops one unit apart).
+    keys : (c,) float
+        Sorted keys of the corners.
+    cumulative : (c + 1,) int
+        ``cumulative[i]`` is the sum of ``2 - n`` over the first ``i`` corners.
+    """
+    b = tracks.axis.boundary
+    base = np.concatenate([[0.0], np.cumsum(b.loop_length + 1.0)])
+    vertex = np.flatnonzero(b.corner >= 0)
+    corner = b.corner[vertex]
+    touched = np.zeros(tracks.crosses.n.size, dtype=bool)
+    touched[tracks.samples.corner[tracks.samples.corner >= 0]] = True
+    free = ~touched[corner]
+    vertex, corner = vertex[free], corner[free]
+    keys = base[b.loop[vertex]] + b.s[vertex]
+    order = np.argsort(keys)
+    weights = (2 - tracks.crosses.n[corner])[order]
+    return base, keys[order], np.concatenate([[0], np.cumsum(weights)]).astype(np.int64)
+
+
+def track_indices(tracks: Tracks) -> np.ndarray:
+    """(T,) int: the net singularity number of every track (eqs. 12, 13; module docstring).
+
+    Raises
+    ------
+    InternalError
+        When two feet that bound one piece of a track lie on different loops.
+    """
+    samples = tracks.samples
+    n_tracks = len(tracks)
+    # Samples: n_out for an "out" sample, 4 - n_in for an "in" one; -4 per track.
+    n = samples.n[tracks.slot_sample]
+    contribution = np.where(tracks.slot_out, n, 4 - n)
+    total = -4 + np.bincount(tracks.slot_track, weights=contribution, minlength=n_tracks)
+
+    base, keys, cumulative = _corner_sums(tracks)
+
+    def below(t):
+        return cumulative[np.searchsorted(keys, t, side="left")]
+
+    p = tracks.pieces()
+    if p["track"].size:
+        a, sa_side = p["a_sample"], p["a_side"]
+        bb, sb_side = p["b_sample"], p["b_side"]
+        loop_a = samples.foot_loop[a, sa_side]
+        loop_b = samples.foot_loop[bb, sb_side]
+        if np.any(loop_a != loop_b):
+            bad = int(np.flatnonzero(loop_a != loop_b)[0])
+            where = format_point(samples.points[a[bad]])
+            raise InternalError(f"medial tracks: a track near {where} spans two loops")
+        length = tracks.axis.boundary.loop_length[loop_a]
+        s_a = samples.foot_s[a, sa_side]
+        s_b = samples.foot_s[bb, sb_side]
+        ca = samples.corner[a, sa_side]
+        cb = samples.corner[bb, sb_side]
+        ka = samples.arm[a, sa_side]
+        kb = samples.arm[bb, sb_side]
+        same_corner = (ca >= 0) & (ca == cb)
+        span = np.mod(s_b - s_a, length)
+        eps = 1e-9 * length
+        span = np.where(same_corner | (span > length - eps), 0.0, span)
+        # Model corners on the piece [s_a, s_a + span): each boundary point is on one piece.
+        lo = base[loop_a] + s_a
+        hi = lo + span
+        wraps = s_a + span > length
+        inside = np.where(
+            wraps,
+            below(base[loop_a] + length + 0.5)
+            - below(lo)
+            + below(hi - length)
+            - below(base[loop_a]),
+            below(hi) - below(lo),
+        )
+        inside = np.where(span > 0, inside, 0)
+        n_corner = np.append(tracks.crosses.n, 0)  # padded: a domain may have no corner
+        pair = np.where(same_corner, -np.abs(ka - kb), 0)
+        side_a = np.where(~same_corner & (ca >= 0), 1 - ka, 0)
+        side_b = np.where(~same_corner & (cb >= 0), 1 - (n_corner[np.maximum(cb, 0)] - kb), 0)
+        total += np.bincount(
+            p["track"], weights=inside + pair + side_a + side_b, minlength=n_tracks
+        )
+    # A track without samples holds whole loops (the axis of a disc): every corner is in it.
+    empty = np.flatnonzero(np.diff(tracks.slot_offsets) == 0)
+    if empty.size:
+        total[empty] += int(cumulative[-1])
+    return np.rint(total).astype(np.int64)
+
+
+def _radii_at(tracks: Tracks, edge: int, s: float) -> tuple[tuple[float, float], ...]:
+    axis = tracks.axis
+    d = axis.edge_points([edge], [s])
+    radii, _, _ = altered_radii(axis, tracks.crosses, d["points"], d["sites"], d["radii"])
+    return tuple((float(x), float(y)) for x, y in radii[0])
+
+
+def _vertex_radii(tracks: Tracks, vertex: int) -> tuple[tuple[float, float], ...]:
+    axis = tracks.axis
+    mp = axis.vertex_point(vertex)
+    if mp.sites.size == 0:
+        return ()
+    radii, _, _ = altered_radii(
+        axis, tracks.crosses, mp.point[None, :], mp.sites[None, :], mp.radii[None, :, :]
+    )
+    unique = []
+    for x, y in radii[0]:
+        if all(math.hypot(x - u, y - v) > 1e-9 for u, v in unique):
+            unique.append((float(x), float(y)))
+    return tuple(unique)
+
+
+def _point(p) -> tuple[float, float]:
+    return (float(p[0]), float(p[1]))
+
+
+def place_singularities(tracks: Tracks, counts: np.ndarray) -> tuple[MedialSingularity, ...]:
+    """Singularities of the tracks with a non-zero count (placement: module docstring)."""
+    axis = tracks.axis
+    found: list[MedialSingularity] = []
+    for t in np.flatnonzero(counts != 0):
+        count = int(counts[t])
+        sign = 1 if count > 0 else -1
+        many = abs(count)
+        edge = int(tracks.edge[t])
+        if edge >= 0:
+            lo, hi = float(tracks.s_lo[t]), float(tracks.s_hi[t])
+            length = float(axis.edge_length[edge])
+            if hi < lo:  # the track closing a loop without vertex
+                hi += length
+            for j in range(many):
+                s = (lo + (hi - lo) * (j + 1) / (many + 1)) % max(length, 1e-300)
+                point, _, _ = axis.locate([edge], [s])
+                found.append(
+                    MedialSingularity(
+                        _point(point[0]), sign, "track", int(t), _radii_at(tracks, edge, s)
+                    )
+                )
+            continue
+        vertex = int(tracks.vertex[t])
+        centre = axis.vertex_points[vertex]
+        lo, hi = tracks.slot_offsets[t], tracks.slot_offsets[t + 1]
+        slots = list(
+            zip(tracks.slot_sample[lo:hi].tolist(), tracks.slot_tau[lo:hi].tolist(), strict=True)
+        )
+        if many == 1:
+            found.append(
+                MedialSingularity(
+                    _point(centre), sign, "vertex", vertex, _vertex_radii(tracks, vertex)
+                )
+            )
+            continue
+        if not slots:
+            # A disc: the corners of an O-grid's inner square.
+            r = O_GRID_RADIUS * float(axis.vertex_radius[vertex])
+            for j in range(many):
+                a = math.pi / 4 + 2 * math.pi * j / many
+                direction = (math.cos(a), math.sin(a))
+                p = centre + r * np.array(direction)
+                found.append(MedialSingularity(_point(p), sign, "vertex", vertex, (direction,)))
+            continue
+        # Spread along the vertex's edges, half-way to their first samples; with fewer edges
+        # than singularities, along the first edge from the vertex on.
+        q = len(slots)
+        for j in range(many):
+            if q >= many:
+                sample, tau = slots[(j * q) // many]
+                fraction = 0.5
+            else:
+                sample, tau = slots[0]
+                fraction = 0.5 * j / (many - 1)
+            if fraction == 0.0:
+                found.append(
+                    MedialSingularity(
+                        _point(centre), sign, "vertex", vertex, _vertex_radii(tracks, vertex)
+                    )
+                )
+                continue
+            e = int(tracks.samples.edge[sample])
+            s_sample = float(tracks.samples.s[sample])
+            length = float(axis.edge_length[e])
+            # tau < 0: the vertex is at the edge's start; tau > 0: at its end.
+            s = fraction * s_sample if tau < 0 else length - fraction * (length - s_sample)
+            point, _, _ = axis.locate([e], [s])
+            found.append(
+                MedialSingularity(_point(point[0]), sign, "vertex", vertex, _radii_at(tracks, e, s))
+            )
+    return tuple(found)
+
+
+def medial_singularities(tracks: Tracks) -> MedialSingularities:
+    """Count (eqs. 12, 13) and place the singularities of every track."""
+    counts = track_indices(tracks)
+    return MedialSingularities(tracks, counts, place_singularities(tracks, counts))

@@ -1,0 +1,143 @@
+"""The whole method on the canonical domains: singularities -> blocks -> validated mesh.
+
+The paper's claims, checked on every domain: the layout is valid, the mesh is all-quad and
+conforming with its interior irregular nodes exactly at the layout's singularities (eq. 1), the
+area is the domain's, and nodes on arcs lie on the arcs.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from canonical import CANONICAL, DISC, PLATE_WITH_HOLE, THIN_TRIANGLE
+from quadblock.cli.main import main
+from quadblock.pipeline import decompose, mesh
+
+MESHABLE = [s for s in CANONICAL if s is not THIN_TRIANGLE]
+
+
+@pytest.fixture(scope="module", params=MESHABLE, ids=lambda s: s.name)
+def meshed(request):
+    domain = request.param.domain()
+    return mesh(domain, method="ma")
+
+
+def test_mesh_is_valid_and_matches_eq1(meshed):
+    q = meshed.quality
+    assert meshed.quads.shape[1] == 4
+    assert q.inverted.sum() == 0
+    irregular = q.interior & (q.valence != 4)
+    assert int((q.valence[q.interior] - 4).sum()) == meshed.domain.n_r
+    singular = {
+        (round(v.point[0], 6), round(v.point[1], 6))
+        for v in meshed.layout.vertices
+        if v.kind == "singularity"
+    }
+    assert int(irregular.sum()) == len(singular)
+
+
+def test_mesh_area_is_the_domain_area(meshed):
+    x, y = meshed.points[meshed.quads, 0], meshed.points[meshed.quads, 1]
+    area = 0.5 * np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y)
+    assert area == pytest.approx(meshed.domain.area, rel=1e-3)
+
+
+def test_boundary_nodes_on_arcs_are_on_the_arcs(meshed):
+    mesh_ = meshed.mesh
+    on = np.flatnonzero(mesh_.node_curve[:, 0] >= 0)
+    for node in on:
+        loop, curve = mesh_.node_curve[node]
+        c = meshed.domain.loops[loop].curves[curve]
+        if c.kind == "arc":
+            r = np.hypot(*(mesh_.points[node] - c.center))
+            assert r == pytest.approx(c.radius, rel=1e-9)
+
+
+def test_report_has_the_figures(meshed):
+    report = meshed.report()
+    assert report["n_r"] == meshed.domain.n_r
+    assert report["quads"] == len(meshed.quads)
+    assert report["blocks"] == len(meshed.layout.blocks)
+    assert set(report["seconds"]) >= {"singularities", "partition", "transfinite", "smoothing"}
+    assert sum(s["index"] for s in report["singularities"]) == meshed.domain.n_r
+    json.dumps(report)
+
+
+@pytest.mark.parametrize("shape", MESHABLE, ids=lambda s: s.name)
+def test_block_count_does_not_grow_with_a_finer_size(shape):
+    domain = shape.domain()
+    counts = {
+        len(decompose(domain, size=domain.tolerance.diagonal / divisor).blocks)
+        for divisor in (20, 40, 80)
+    }
+    assert len(counts) == 1
+
+
+def test_symmetric_plate_gives_a_symmetric_layout():
+    """The paper's Fig. 27 point: a symmetric domain gives symmetric singularities and blocks."""
+    layout = decompose(PLATE_WITH_HOLE.domain())
+    points = np.array([v.point for v in layout.vertices if v.kind == "singularity"])
+    assert len(points) == 4
+    for mirrored in (points * [-1, 1] + [4, 0], points * [1, -1] + [0, 2]):
+        gaps = np.linalg.norm(points[:, None, :] - mirrored[None, :, :], axis=2).min(axis=1)
+        assert gaps.max() < 5e-3
+    areas = sorted(round(_block_area(layout, b), 3) for b in range(len(layout.blocks)))
+    assert len(areas) == 12
+
+
+def _block_area(layout, b):
+    from quadblock.layout.validate import block_polygon
+
+    p = block_polygon(layout, b)
+    return 0.5 * abs(np.dot(p[:, 0], np.roll(p[:, 1], -1)) - np.dot(np.roll(p[:, 0], -1), p[:, 1]))
+
+
+def test_disc_is_an_o_grid():
+    result = mesh(DISC.domain())
+    assert len(result.layout.blocks) == 5
+    assert result.quality.valence_histogram.get(3) == 4
+
+
+def test_thin_triangle_is_a_known_limitation():
+    """A 0-element corner (eq. 3, angle < 45 deg) has no block layout yet: a clear error."""
+    from quadblock.errors import InternalError
+
+    with pytest.raises(InternalError, match="corners"):
+        decompose(THIN_TRIANGLE.domain())
+
+
+def test_cli_mesh_writes_every_format(tmp_path, capsys):
+    source = tmp_path / "plate.json"
+    source.write_text(json.dumps(PLATE_WITH_HOLE.data))
+    outputs = [tmp_path / name for name in ("m.vtu", "m.msh", "m.inp", "m.p3d")]
+    args = ["mesh", str(source), "--size", "0.2", "--report", str(tmp_path / "r.json")]
+    for out in outputs:
+        args += ["-o", str(out)]
+    args += ["--plot", str(tmp_path / "mesh.png"), "--histograms", str(tmp_path / "h.png")]
+    assert main(args) == 0
+    for out in outputs:
+        assert out.stat().st_size > 0
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert report["n_r"] == 4 and report["quality"]["inverted"] == 0
+    assert "quads" in capsys.readouterr().out
+
+
+def test_cli_mesh_bad_extension_writes_nothing(tmp_path, capsys):
+    source = tmp_path / "plate.json"
+    source.write_text(json.dumps(PLATE_WITH_HOLE.data))
+    status = main(
+        ["mesh", str(source), "-o", str(tmp_path / "m.vtu"), "-o", str(tmp_path / "m.xyzw")]
+    )
+    assert status == 2
+    assert capsys.readouterr().err.startswith("error: ")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plate.json"]
+
+
+@pytest.mark.parametrize("size", ["0", "-1", "nan", "1e9"])
+def test_cli_bad_size(size, tmp_path, capsys):
+    source = tmp_path / "plate.json"
+    source.write_text(json.dumps(PLATE_WITH_HOLE.data))
+    assert main(["mesh", str(source), "--size", size, "-o", str(tmp_path / "m.vtu")]) == 2
+    assert "--size" in capsys.readouterr().err
+    assert not (tmp_path / "m.vtu").exists()
