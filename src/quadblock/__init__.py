@@ -8,6 +8,9 @@ via auxiliary subdivision", J. Comput. Des. Eng. 8(3), 2021.
 >>> (square,) = domains_from_dict({"outer": [[0, 0], [1, 0], [1, 1], [0, 1]]})
 >>> square.chi, square.n_r, [c.n for c in square.corners]
 (1, 0, [1, 1, 1, 1])
+>>> result = quadblock.mesh(square, method="ma", size=0.1)
+>>> result.quads.shape, result.quality.summary()["inverted"]
+((100, 4), 0)
 """
 
 from quadblock import errors
@@ -20,6 +23,7 @@ from quadblock.geometry.curves import (
     LineSegment,
 )
 from quadblock.geometry.domain import Corner, Domain, Loop
+from quadblock.pipeline import decompose, mesh
 from quadblock.readers import read
 from quadblock.writers.json_format import write_json
 
@@ -36,8 +40,10 @@ __all__ = [
     "Loop",
     "__version__",
     "build_domain",
+    "decompose",
     "domains_from_loops",
     "errors",
+    "mesh",
     "read",
     "write_json",
 ]

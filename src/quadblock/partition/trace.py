@@ -89,18 +89,70 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
+#: Medial radii closer than this (degrees, chained) are one direction: the feet of a vertex
+#: on a sampled curve fan out over its samples.
+RADIUS_CLUSTER_DEG = 25.0
+
+
+def _clustered(radii: list[np.ndarray]) -> list[np.ndarray]:
+    """Merge radii whose directions are within :data:`RADIUS_CLUSTER_DEG` (single linkage)."""
+    if len(radii) < 2:
+        return radii
+    angles = sorted(_angle(r) for r in radii)
+    gaps = np.diff([*angles, angles[0] + 2 * math.pi])
+    limit = math.radians(RADIUS_CLUSTER_DEG)
+    if np.all(gaps < limit):
+        return radii
+    # Start after the widest gap so that no cluster wraps round.
+    first = (int(np.argmax(gaps)) + 1) % len(angles)
+    order = angles[first:] + [a + 2 * math.pi for a in angles[:first]]
+    clusters, current = [], [order[0]]
+    for a in order[1:]:
+        if a - current[-1] < limit:
+            current.append(a)
+        else:
+            clusters.append(current)
+            current = [a]
+    clusters.append(current)
+    out = []
+    for c in clusters:
+        v = np.array([np.cos(c).sum(), np.sin(c).sum()])
+        out.append(v / np.hypot(*v))
+    return out
+
+
+def _best_spread(angles: np.ndarray, count: int) -> list[float] | None:
+    """The ``count`` of ``angles`` whose smallest circular gap is largest (None if too few)."""
+    from itertools import combinations
+
+    if len(angles) < count or len(angles) > 12:
+        return None
+    best, best_gap = None, -1.0
+    for subset in combinations(sorted(angles), count):
+        gaps = np.diff([*subset, subset[0] + 2 * math.pi])
+        if gaps.min() > best_gap:
+            best, best_gap = list(subset), float(gaps.min())
+    # A spread this uneven is no star: fall back to fitting one.
+    return best if best_gap > 0.5 * (2 * math.pi / count) else None
+
+
 def singularity_arms(point, index: int, radii, boundary: BoundaryIndex) -> list[np.ndarray]:
     """Start directions at a singularity (§5.2, Fig. 11).
 
-    The ideal star of ``4 + index`` equal angles is rotated to minimise the largest angle
-    between a medial radius and its nearest arm; each arm is then snapped to the nearest
-    candidate direction: a medial radius, its perpendicular, or the bisector of two radii.
+    Where the singularity has at least ``4 + index`` distinct medial radii (a medial vertex),
+    the arms are the radii that spread most evenly: each runs straight to its own boundary
+    foot. Otherwise the ideal star of ``4 + index`` equal angles is rotated to minimise the
+    largest angle between a medial radius and its nearest arm, and each arm is snapped to the
+    nearest candidate direction: a medial radius, its perpendicular, or the bisector of two.
     """
     count = 4 + index
-    radii = [np.asarray(r, float) / max(np.hypot(*r), 1e-300) for r in radii]
+    radii = _clustered([np.asarray(r, float) / max(np.hypot(*r), 1e-300) for r in radii])
     if not radii:
         phi = float(boundary.cross_angle([point])[0])
         radii = [np.array([math.cos(phi), math.sin(phi)])]
+    spread = _best_spread(np.array([_angle(r) for r in radii]), count)
+    if spread is not None:
+        return [np.array([math.cos(a), math.sin(a)]) for a in spread]
     radius_angles = np.array([_angle(r) for r in radii])
     sector = 2 * math.pi / count
     best, best_rotation = math.inf, 0.0
