@@ -43,8 +43,37 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
     from quadblock.partition import partition_lines
     from quadblock.partition.crossfield import BoundaryIndex
 
+    from quadblock.errors import InternalError
+
     boundary = BoundaryIndex.of(domain)
-    lines, used, notes = partition_lines(domain, singularities, size, boundary)
-    layout = build_layout(domain, lines, [s.index for s in used], method, boundary, notes)
-    validate_layout(layout, used)
-    return layout
+    first_error = None
+    for attempt, (trace_size, cancel_within, snap) in enumerate(LAYOUT_ATTEMPTS):
+        try:
+            lines, used, notes = partition_lines(
+                domain, singularities, size * trace_size, boundary, cancel_within, snap
+            )
+            if attempt:
+                notes.append(
+                    f"layout attempt {attempt + 1}: tracing step x{trace_size}, +/- pairs "
+                    f"cancelled within {cancel_within} radius, snapping within {snap} radius"
+                    f" (the first attempt failed: {first_error})"
+                )
+            layout = build_layout(domain, lines, [s.index for s in used], method, boundary, notes)
+            validate_layout(layout, used)
+            return layout
+        except InternalError as exc:
+            first_error = first_error or str(exc)
+    raise InternalError(first_error)
+
+
+#: (tracing size factor, +/- cancellation radius, snapping radius) tried in turn until a
+#: layout is valid: a failed layout depends most on how the streamlines run, on which close
+#: +/- pairs cancel, and on whether a line passing near a singularity ends there.
+LAYOUT_ATTEMPTS = (
+    (1.0, 0.75, 0.0),
+    (1.0, 0.75, 0.4),
+    (0.5, 0.75, 0.0),
+    (1.0, 1.5, 0.0),
+    (1.0, 1.5, 0.4),
+    (1.0, 0.0, 0.0),
+)

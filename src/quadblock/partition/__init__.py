@@ -38,7 +38,9 @@ SPREAD_TO = 0.35
 CANCEL_WITHIN = 0.75
 
 
-def _cancel_pairs(singularities, boundary: BoundaryIndex) -> tuple[list, int]:
+def _cancel_pairs(
+    singularities, boundary: BoundaryIndex, within: float = CANCEL_WITHIN
+) -> tuple[list, int]:
     """Remove pairs of a +1 and a -1 that sit close together, nearest pairs first.
 
     The paper merges a positive and a negative singularity found in one small auxiliary
@@ -58,7 +60,7 @@ def _cancel_pairs(singularities, boundary: BoundaryIndex) -> tuple[list, int]:
                 gap = math.dist(a.point, b.point)
                 radius = float(boundary.distance([a.point, b.point]).min())
                 ratio = gap / max(radius, 1e-300)
-                if ratio < CANCEL_WITHIN and (best is None or ratio < best[0]):
+                if ratio < within and (best is None or ratio < best[0]):
                     best = (ratio, i, j)
         if best is None:
             return remaining, cancelled
@@ -141,7 +143,14 @@ def _cuts_for_free_loops(domain: Domain, lines, boundary: BoundaryIndex) -> list
     return cuts
 
 
-def partition_lines(domain: Domain, singularities, size: float, boundary: BoundaryIndex):
+def partition_lines(
+    domain: Domain,
+    singularities,
+    size: float,
+    boundary: BoundaryIndex,
+    cancel_within: float = CANCEL_WITHIN,
+    snap_relative: float = 0.0,
+):
     """Trace the partition lines of ``singularities`` and of the concave corners (§5.2).
 
     Parameters
@@ -152,6 +161,10 @@ def partition_lines(domain: Domain, singularities, size: float, boundary: Bounda
     size : float
         Target element size h (the tracing step is a fraction of it).
     boundary : BoundaryIndex
+    cancel_within : float
+        A +1 and a -1 closer than this fraction of their distance to the boundary cancel.
+    snap_relative : float
+        Lines end at a source they pass within this fraction of its boundary distance.
 
     Returns
     -------
@@ -163,15 +176,15 @@ def partition_lines(domain: Domain, singularities, size: float, boundary: Bounda
         What had to be done on this domain.
     """
     notes = []
-    singularities, cancelled = _cancel_pairs(singularities, boundary)
+    singularities, cancelled = _cancel_pairs(singularities, boundary, cancel_within)
     if cancelled:
         notes.append(f"{cancelled} pair(s) of a +1 and a -1 singularity close together cancelled")
     singularities = _spread(singularities, size, boundary)
     sources = _sources(domain, singularities, boundary)
-    lines = trace_partition_lines(domain, sources, size, boundary) if sources else []
+    lines = trace_partition_lines(domain, sources, size, boundary, snap_relative) if sources else []
     cuts = _cuts_for_free_loops(domain, lines, boundary)
     if cuts:
         notes.append(f"{len(cuts)} cuts added from holes no partition line reached")
         sources = sources + cuts
-        lines = trace_partition_lines(domain, sources, size, boundary)
+        lines = trace_partition_lines(domain, sources, size, boundary, snap_relative)
     return lines, singularities, notes

@@ -237,6 +237,7 @@ def _trace(
     boundary: BoundaryIndex,
     step: float,
     snap: float,
+    snap_radius: Sequence[float],
     max_length: float,
 ) -> _Trajectory:
     src = sources[source_index]
@@ -262,11 +263,12 @@ def _trace(
             o = np.array(other.point)
             rel = o - p
             along = float(np.dot(rel, direction))
-            if 0 <= along <= step + snap:
+            reach = max(snap, snap_radius[k])
+            if 0 <= along <= step + reach:
                 off = abs(rel[0] * direction[1] - rel[1] * direction[0])
                 # Only where one of its arms leaves towards us: the two lines are one.
                 fits = max(float(-np.dot(direction, arm)) for arm in other.directions)
-                if off <= snap and math.hypot(*rel) <= step + snap and fits > _ARRIVAL_COS:
+                if off <= reach and math.hypot(*rel) <= step + reach and fits > _ARRIVAL_COS:
                     traj.points.append(o)
                     traj.end = Endpoint(other.kind, other.ref, (float(o[0]), float(o[1])))
                     traj.end_source = k
@@ -286,10 +288,8 @@ def _trace(
         heading = direction
         p = q
         travelled += step
-    raise InternalError(
-        f"a partition line from {src.kind} at {format_point(src.point)} did not reach the "
-        f"boundary within {max_length:.4g}"
-    )
+    # Unfinished (it circles a hole, say): the motorcycle graph must cut it on another line.
+    return traj
 
 
 #: A line may end at another source only along one of that source's arms, within 50 degrees.
@@ -341,31 +341,39 @@ def _inside(domain_polygon, a, b) -> bool:
     return domain_polygon.buffer(1e-9 * domain_polygon.length).covers(LineString([a, b]))
 
 
-def _motorcycle(trajectories: list[np.ndarray], starts, merge_tol: float):
+def _motorcycle(trajectories: list[np.ndarray], merge_tol: float):
     """Cut trajectories where they run into a line that passed there earlier.
+
+    All crossings come from one spatial query over every segment (shapely's STRtree), so
+    the cost grows with the number of crossings, not with the square of the segments.
 
     Returns, per trajectory, its cut length, and for a cut one ``(other, at_other)``.
     """
+    import shapely
+
     cum = [
         np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(t, axis=0), axis=1))])
         for t in trajectories
     ]
+    owner = np.concatenate([np.full(len(t) - 1, k) for k, t in enumerate(trajectories)])
+    index = np.concatenate([np.arange(len(t) - 1) for t in trajectories])
+    start = np.concatenate([t[:-1] for t in trajectories])
+    end = np.concatenate([t[1:] for t in trajectories])
+    geoms = shapely.linestrings(np.stack([start, end], axis=1))
+    left, right = shapely.STRtree(geoms).query(geoms, predicate="intersects")
+    keep = owner[left] != owner[right]
     events = []
-    for a, ta in enumerate(trajectories):
-        for b, tb in enumerate(trajectories):
-            if a == b:
-                continue
-            A0, A1 = ta[:-1], ta[1:]
-            B0, B1 = tb[:-1], tb[1:]
-            for i in range(len(A0)):
-                s, u, ok = _segment_hits(A0[i], A1[i], B0, B1)
-                for j in np.flatnonzero(ok):
-                    time_a = cum[a][i] + s[j] * (cum[a][i + 1] - cum[a][i])
-                    time_b = cum[b][j] + u[j] * (cum[b][j + 1] - cum[b][j])
-                    # Lines leaving one source touch at time 0: not a crash.
-                    if time_a <= merge_tol and time_b <= merge_tol:
-                        continue
-                    events.append((time_a, a, b, time_b))
+    for p, q in zip(left[keep], right[keep], strict=True):
+        s_, u_, ok = _segment_hits(start[p], end[p], start[q : q + 1], end[q : q + 1])
+        if not ok[0]:
+            continue
+        a, i, b, j = int(owner[p]), int(index[p]), int(owner[q]), int(index[q])
+        time_a = cum[a][i] + s_[0] * (cum[a][i + 1] - cum[a][i])
+        time_b = cum[b][j] + u_[0] * (cum[b][j + 1] - cum[b][j])
+        # Lines leaving one source touch at time 0: not a crash.
+        if time_a <= merge_tol and time_b <= merge_tol:
+            continue
+        events.append((time_a, a, b, time_b))
     events.sort()
     cut = [c[-1] for c in cum]
     crash: list[tuple[int, float] | None] = [None] * len(trajectories)
@@ -393,6 +401,7 @@ def trace_partition_lines(
     sources: Sequence[Source],
     size: float,
     boundary: BoundaryIndex | None = None,
+    snap_relative: float = 0.0,
 ) -> list[PartitionLine]:
     """Trace every arm of every source and cut the lines into a motorcycle graph.
 
@@ -403,6 +412,9 @@ def trace_partition_lines(
         Singularities and concave corners with their arm directions.
     size : float
         Target element size h; the tracing step is a fraction of it.
+    snap_relative : float
+        A line also ends at a source it passes within this fraction of that source's
+        distance to the boundary (0: only within a fraction of h).
 
     Returns
     -------
@@ -412,7 +424,10 @@ def trace_partition_lines(
     diag = domain.tolerance.diagonal
     step = min(size / 4, diag / 150)
     snap = max(1.5 * step, 0.2 * size)
-    max_length = 4 * diag
+    # A line passing a source within a fair fraction of that source's distance to the
+    # boundary is meant to reach it: the streamlines of two arms never meet exactly.
+    snap_radius = snap_relative * boundary.distance([s.point for s in sources])
+    max_length = 2 * diag
     polygon = domain.polygon()
     raw = []
     joined = set()
@@ -425,7 +440,7 @@ def trace_partition_lines(
     for k, src in enumerate(sources):
         for arm in range(len(src.directions)):
             if (k, arm) not in joined:
-                raw.append(_trace(k, arm, sources, boundary, step, snap, max_length))
+                raw.append(_trace(k, arm, sources, boundary, step, snap, snap_radius, max_length))
     # A line that ran into another source consumes that source's arm closest to its
     # arrival; the trajectory of that arm is the same path backwards and is dropped.
     dropped = set()
@@ -448,7 +463,7 @@ def trace_partition_lines(
                 dropped.add(j)
     kept = [t for i, t in enumerate(raw) if i not in dropped]
     arrays = [np.asarray(t.points, dtype=float) for t in kept]
-    cut, crash, cum = _motorcycle(arrays, None, 1e-9 * diag)
+    cut, crash, cum = _motorcycle(arrays, 1e-9 * diag)
     lines = []
     for k, t in enumerate(kept):
         src = sources[t.source]
@@ -459,5 +474,10 @@ def trace_partition_lines(
             other, at = crash[k]
             pts = _truncate(pts, cum[k], cut[k])
             end = Endpoint(END_JUNCTION, other, (float(pts[-1][0]), float(pts[-1][1])), at)
+        elif end is None:
+            raise InternalError(
+                f"a partition line from {src.kind} at {format_point(src.point)} reached "
+                f"neither the boundary nor another line within {max_length:.4g}"
+            )
         lines.append(PartitionLine(pts, start, end))
     return lines
