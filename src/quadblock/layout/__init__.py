@@ -38,12 +38,11 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
     InternalError
         When no valid layout results; the message says where.
     """
+    from quadblock.errors import InternalError
     from quadblock.layout.build import build_layout
     from quadblock.layout.validate import validate_layout
     from quadblock.partition import partition_lines
     from quadblock.partition.crossfield import BoundaryIndex
-
-    from quadblock.errors import InternalError
 
     boundary = BoundaryIndex.of(domain)
     first_error = None
