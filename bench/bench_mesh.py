@@ -25,8 +25,8 @@ TARGETS = (10_000, 100_000, 1_000_000)
 def _one(quads: int, iterations: int | None) -> dict:
     sys.path.insert(0, str(ROOT / "tests"))
     from layouts import plate_with_hole_layout
-    from quadblock.mesh.pipeline import mesh_layout
-    from quadblock.mesh.smooth import DEFAULT_ITERATIONS
+    from quadblock.meshing.pipeline import mesh_layout
+    from quadblock.meshing.smooth import DEFAULT_ITERATIONS
 
     hand = plate_with_hole_layout()
     # Calibrate h on a coarse mesh: quads ~ c / h^2.

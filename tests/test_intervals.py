@@ -7,7 +7,7 @@ from canonical import SQUARE
 from layouts import HAND_LAYOUTS, rectangle_t_layout, square_1_layout
 from quadblock.errors import InternalError, OptionError
 from quadblock.layout.model import Block, BlockLayout, LayoutEdge, LayoutVertex, SideRef
-from quadblock.mesh.intervals import assign_intervals, infeasible_blocks, side_balance_matrix
+from quadblock.meshing.intervals import assign_intervals, infeasible_blocks, side_balance_matrix
 
 
 def side_count(layout, counts, block, side):

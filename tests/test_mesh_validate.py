@@ -16,10 +16,10 @@ from layouts import (
     triangle_layout,
 )
 from quadblock.errors import InternalError
-from quadblock.mesh.intervals import assign_intervals
-from quadblock.mesh.model import QuadMesh
-from quadblock.mesh.transfinite import transfinite_mesh
-from quadblock.mesh.validate import (
+from quadblock.meshing.intervals import assign_intervals
+from quadblock.meshing.model import QuadMesh
+from quadblock.meshing.transfinite import transfinite_mesh
+from quadblock.meshing.validate import (
     boundary_segment_area,
     corner_cross,
     mesh_area,

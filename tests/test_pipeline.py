@@ -99,12 +99,17 @@ def test_disc_is_an_o_grid():
     assert result.quality.valence_histogram.get(3) == 4
 
 
-def test_thin_triangle_is_a_known_limitation():
+def test_thin_triangle_is_a_known_limitation(tmp_path, capsys):
     """A 0-element corner (eq. 3, angle < 45 deg) has no block layout yet: a clear error."""
-    from quadblock.errors import InternalError
+    from quadblock.errors import UnsupportedGeometryError
 
-    with pytest.raises(InternalError, match="corners"):
+    with pytest.raises(UnsupportedGeometryError, match=r"corner at \(0, 0\) .* 20.0 deg"):
         decompose(THIN_TRIANGLE.domain())
+    source = tmp_path / "thin.json"
+    source.write_text(json.dumps(THIN_TRIANGLE.data))
+    assert main(["mesh", str(source), "-o", str(tmp_path / "thin.vtu")]) == 2
+    assert "0 elements" in capsys.readouterr().err
+    assert not (tmp_path / "thin.vtu").exists()
 
 
 def test_cli_mesh_writes_every_format(tmp_path, capsys):

@@ -29,14 +29,13 @@ from paper_shapes import (
     NACA0012_IN_BOX,
     PAPER_SHAPES,
 )
-from quadblock.errors import InternalError, OptionError, QuadblockError
+from quadblock.errors import InternalError, OptionError
 from quadblock.medial.axis import medial_axis
 from quadblock.medial.singularities import medial_singularities, track_indices
 from quadblock.medial.tracks import build_tracks
 from quadblock.readers.json_format import domains_from_dict
 from quadblock.singularities import (
     METHODS,
-    MethodNotAvailableError,
     Singularity,
     SingularitySet,
     locate_singularities,
@@ -299,9 +298,8 @@ def test_methods_are_checked_against_the_known_names():
     assert METHODS == ("ma", "offset")
     with pytest.raises(OptionError, match="ma, offset"):
         locate_singularities(domain, method="voronoi")
-    with pytest.raises(MethodNotAvailableError) as info:
-        locate_singularities(domain, method="offset")
-    assert isinstance(info.value, QuadblockError) and isinstance(info.value, NotImplementedError)
+    offset = locate_singularities(domain, method="offset")
+    assert offset.method == "offset" and offset.index_sum == offset.n_r == 0
     with pytest.raises(OptionError):
         locate_singularities(domain, size=-1.0)
 

@@ -10,9 +10,9 @@ from hypothesis import strategies as st
 from layouts import HAND_LAYOUTS, disc_layout, disc_uneven_layout, square_off_centre_layout
 from quadblock.errors import OptionError
 from quadblock.geometry.curves import CircularArc
-from quadblock.mesh.intervals import assign_intervals
-from quadblock.mesh.pipeline import layout_singularities, mesh_layout
-from quadblock.mesh.smooth import (
+from quadblock.meshing.intervals import assign_intervals
+from quadblock.meshing.pipeline import layout_singularities, mesh_layout
+from quadblock.meshing.smooth import (
     SMOOTHING_METHODS,
     adjacency,
     boundary_targets,
@@ -20,8 +20,8 @@ from quadblock.mesh.smooth import (
     smoothed,
     worst_corner_jacobian,
 )
-from quadblock.mesh.transfinite import transfinite_mesh
-from quadblock.mesh.validate import validate_mesh
+from quadblock.meshing.transfinite import transfinite_mesh
+from quadblock.meshing.validate import validate_mesh
 
 ROUNDING = 1e-12
 

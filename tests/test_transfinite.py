@@ -15,10 +15,10 @@ from layouts import (
 )
 from quadblock.errors import InternalError
 from quadblock.geometry.curves import CircularArc
-from quadblock.mesh.intervals import assign_intervals
-from quadblock.mesh.pipeline import layout_singularities, mesh_layout
-from quadblock.mesh.transfinite import coons_patch, transfinite_mesh, vertex_nodes
-from quadblock.mesh.validate import boundary_segment_area, mesh_area, validate_mesh
+from quadblock.meshing.intervals import assign_intervals
+from quadblock.meshing.pipeline import layout_singularities, mesh_layout
+from quadblock.meshing.transfinite import coons_patch, transfinite_mesh, vertex_nodes
+from quadblock.meshing.validate import boundary_segment_area, mesh_area, validate_mesh
 from quadblock.readers.json_format import domains_from_dict
 
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from quadblock.layout.model import Block, BlockLayout, BoundaryPiece, LayoutEdge, LayoutVertex
 from quadblock.layout.model import SideRef as S
-from quadblock.mesh.model import QuadMesh
+from quadblock.meshing.model import QuadMesh
 from quadblock.readers.json_format import domains_from_dict
 
 

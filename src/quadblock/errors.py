@@ -44,3 +44,7 @@ def format_point(point) -> str:
     """``(x, y)`` with four significant digits, the way every message names a place."""
     x, y = (float(v) for v in point[:2])
     return f"({x:.4g}, {y:.4g})"
+
+
+class UnsupportedGeometryError(InputError):
+    """Valid geometry that the method cannot decompose yet (the message says what to change)."""

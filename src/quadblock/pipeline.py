@@ -149,7 +149,7 @@ def mesh(
     import time
 
     from quadblock.layout import block_layout
-    from quadblock.mesh.pipeline import mesh_layout
+    from quadblock.meshing.pipeline import mesh_layout
     from quadblock.quality import mesh_quality
     from quadblock.singularities import locate_singularities
 

@@ -272,5 +272,5 @@ def quad_quality(points, quads) -> QualityReport:
 
 
 def mesh_quality(mesh) -> QualityReport:
-    """The :class:`QualityReport` of a :class:`~quadblock.mesh.model.QuadMesh`."""
+    """The :class:`QualityReport` of a :class:`~quadblock.meshing.model.QuadMesh`."""
     return quad_quality(mesh.points, mesh.quads)

@@ -4,7 +4,7 @@
 
 * ``"ma"``: the medial-axis method of §5.1 (:mod:`quadblock.medial`): tracks cut by medial
   radii along the axis, eqs. (12) and (13) per track;
-* ``"offset"``: the inward-offset method of §6.1 (eqs. 14-16, 27-29), not written yet.
+* ``"offset"``: the inward-offset method of §6.1 (eqs. 14-16, 27-29).
 
 Whatever the method, the result obeys **the invariant**: the indices of all singularities add
 up to N_R of eq. (1) (``N_R = sum (2 - n_i) - 4 chi``). :meth:`SingularitySet.check` enforces
@@ -138,8 +138,6 @@ def locate_singularities(
     ------
     OptionError
         Unknown method, or a size that is not a positive number.
-    MethodNotAvailableError
-        For ``"offset"``, until it is written.
     InternalError
         If the singularities do not add up to N_R (a bug).
 
@@ -157,9 +155,10 @@ def locate_singularities(
 
     h = resolve_size(domain, size)
     if method == "offset":
-        raise MethodNotAvailableError(
-            "the inward-offset method (--method offset) is not available yet; use --method ma"
-        )
+        from quadblock.offset import offset_singularities
+
+        found, pattern = offset_singularities(domain, h)
+        return SingularitySet(domain, method, h, tuple(found), details=pattern).check()
     from quadblock.medial.axis import medial_axis
     from quadblock.medial.singularities import medial_singularities
     from quadblock.medial.tracks import build_tracks

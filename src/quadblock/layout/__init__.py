@@ -35,14 +35,24 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
 
     Raises
     ------
+    UnsupportedGeometryError
+        For a corner under 45 deg (0 elements by eq. 3).
     InternalError
         When no valid layout results; the message says where.
     """
-    from quadblock.errors import InternalError
+    from quadblock.errors import InternalError, UnsupportedGeometryError, format_point
     from quadblock.layout.build import build_layout
     from quadblock.layout.validate import validate_layout
     from quadblock.partition import partition_lines
     from quadblock.partition.crossfield import BoundaryIndex
+
+    for corner in domain.corners:
+        if corner.n == 0:
+            raise UnsupportedGeometryError(
+                f"the corner at {format_point(corner.point)} has an interior angle of "
+                f"{corner.angle_deg:.1f} deg, under 45 deg: eq. (3) gives it 0 elements, which "
+                "no block layout here respects yet (round or cut the tip)"
+            )
 
     boundary = BoundaryIndex.of(domain)
     first_error = None

@@ -11,11 +11,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadblock.layout.model import BlockLayout
-from quadblock.mesh.intervals import assign_intervals
-from quadblock.mesh.model import QuadMesh
-from quadblock.mesh.smooth import DEFAULT_ITERATIONS, check_method, smoothed
-from quadblock.mesh.transfinite import transfinite_mesh, vertex_nodes
-from quadblock.mesh.validate import validate_mesh
+from quadblock.meshing.intervals import assign_intervals
+from quadblock.meshing.model import QuadMesh
+from quadblock.meshing.smooth import DEFAULT_ITERATIONS, check_method, smoothed
+from quadblock.meshing.transfinite import transfinite_mesh, vertex_nodes
+from quadblock.meshing.validate import validate_mesh
 
 
 @dataclass(frozen=True)
@@ -80,11 +80,11 @@ def mesh_layout(
     size : float
         Target element size ``h``.
     smooth : {"none", "laplace"}
-        Smoothing method (:data:`~quadblock.mesh.smooth.SMOOTHING_METHODS`).
+        Smoothing method (:data:`~quadblock.meshing.smooth.SMOOTHING_METHODS`).
     iterations : int
         Smoothing sweeps.
     validate : bool
-        Run :func:`~quadblock.mesh.validate.validate_mesh` on the result (with the layout's
+        Run :func:`~quadblock.meshing.validate.validate_mesh` on the result (with the layout's
         singular vertices); its time is 0 when skipped.
 
     Returns

@@ -39,7 +39,7 @@ from scipy import sparse
 
 from quadblock.errors import InputError, OptionError
 from quadblock.geometry.domain import Domain
-from quadblock.mesh.model import QuadMesh
+from quadblock.meshing.model import QuadMesh
 
 SMOOTHING_METHODS = ("none", "laplace")
 DEFAULT_ITERATIONS = 10

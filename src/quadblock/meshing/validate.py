@@ -34,7 +34,7 @@ import numpy as np
 
 from quadblock.errors import InternalError, format_point
 from quadblock.geometry.domain import Domain
-from quadblock.mesh.model import QuadMesh
+from quadblock.meshing.model import QuadMesh
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(8)
 #: Relative tolerance on the mesh's area against the domain's.

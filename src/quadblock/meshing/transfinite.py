@@ -26,7 +26,7 @@ import numpy as np
 from quadblock.errors import InternalError
 from quadblock.geometry.domain import Domain
 from quadblock.layout.model import BlockLayout, LayoutEdge
-from quadblock.mesh.model import QuadMesh
+from quadblock.meshing.model import QuadMesh
 
 #: Parameters this close to 1 are the end of the curve: the node names the next curve, t = 0.
 _END_PARAM = 1e-12
@@ -184,7 +184,7 @@ def transfinite_mesh(layout: BlockLayout, intervals) -> QuadMesh:
     ----------
     layout : BlockLayout
     intervals : (n_edges,) int
-        Intervals per edge, from :func:`~quadblock.mesh.intervals.assign_intervals`; opposite
+        Intervals per edge, from :func:`~quadblock.meshing.intervals.assign_intervals`; opposite
         sides of every block must have equal sums.
 
     Returns

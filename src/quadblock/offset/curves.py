@@ -1,0 +1,854 @@
+"""Offset curves of the inward-offset method (paper §6): lines and circular arcs, offset exactly.
+
+Every boundary curve moves inward by the same distance ``d``: a line to the parallel line, a
+circular arc to the concentric arc of radius ``r - d`` on the side of its centre and ``r + d``
+away from it. Arcs are never flattened, because the angle of a corner bounded by an arc changes
+as it is offset and eq. (27) counts exactly those changes.
+
+Curves of the other kinds (elliptical arcs, Béziers, B-splines) are first replaced by
+**biarcs** (:func:`biarcs`): chains of circular arcs with tangent-continuous joins, within a
+chord deviation. Their joins turn by exactly 0, so they are never corners (n = 2), and their
+curvature is kept, as arcs, through every offset.
+
+A loop is a struct of arrays (:class:`OffsetLoop`): one row per curve, each row knowing the
+curve of the domain it was offset from (``origin``) and the curve of the previous offset
+(``parent``). :func:`raw_offset` moves a whole loop at once and joins neighbours pair-wise
+(Choi & Park 1999): they are extended to meet, or trimmed, at their intersection (mitred
+joins), which keeps the angle of every corner between straight edges.
+
+The domain is always on the left of a loop (outer loops counter-clockwise, holes clockwise),
+so "inward" is "to the left" for every loop.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from quadblock.geometry.curves import CircularArc, Curve, LineSegment
+from quadblock.geometry.domain import Domain, elements_at_angle
+
+#: Row kinds of an :class:`OffsetLoop`.
+LINE, ARC = 0, 1
+
+# Two unit tangents whose cross product is below this are parallel (a smooth join).
+_PARALLEL = 1e-9
+# A mitre point farther than this many offset distances (a corner within 2.3 degrees of a full
+# turn) is not used: a bevel joins the two offsets instead.
+_MITRE_REACH = 50.0
+
+
+def rot90(v: np.ndarray) -> np.ndarray:
+    """``v`` turned by +90 degrees: the left normal of a tangent. ``(..., 2)`` float."""
+    return np.stack([-v[..., 1], v[..., 0]], axis=-1)
+
+
+def unit_at(angle) -> np.ndarray:
+    """Unit vector(s) at ``angle`` (radians): ``(..., 2)`` float."""
+    angle = np.asarray(angle, dtype=float)
+    return np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+
+
+def wrap_angle(a):
+    """``a`` wrapped into ``[-pi, pi)``."""
+    return (np.asarray(a, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """z component of ``a x b`` for ``(..., 2)`` arrays."""
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def interior_angles(incoming: np.ndarray, outgoing: np.ndarray) -> np.ndarray:
+    """Interior angles (radians) at joins of unit tangents, the domain lying to the left.
+
+    The vectorised form of :func:`quadblock.geometry.domain.interior_angle`:
+    ``theta = pi - turn`` with ``turn`` the signed turning angle.
+
+    Parameters
+    ----------
+    incoming, outgoing : (m, 2) float
+        Unit tangents arriving at and leaving each join.
+
+    Returns
+    -------
+    theta : (m,) float
+        In ``[0, 2 pi]``.
+    """
+    turn = np.arctan2(cross2(incoming, outgoing), np.einsum("ij,ij->i", incoming, outgoing))
+    return math.pi - turn
+
+
+# -- loops ------------------------------------------------------------------------------------
+
+
+def _frozen(a, dtype=float) -> np.ndarray:
+    arr = np.ascontiguousarray(a, dtype=dtype)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class OffsetLoop:
+    """A closed loop of lines and circular arcs, one row per curve (§6).
+
+    Curve ``k`` runs from ``start[k]`` to ``end[k]``; ``end[k]`` is ``start[k + 1]``,
+    cyclically. The join at ``start[k]`` is "corner ``k``" of the loop.
+
+    Attributes
+    ----------
+    kind : (m,) int
+        :data:`LINE` or :data:`ARC`.
+    start, end : (m, 2) float
+        End points.
+    center : (m, 2) float
+        Centre of each arc (NaN for lines).
+    radius : (m,) float
+        Radius of each arc, positive (0 for lines).
+    sweep : (m,) float
+        Signed sweep of each arc in radians, positive counter-clockwise (0 for lines); a full
+        circle is one row with ``|sweep| = 2 pi``.
+    origin : (m, 2) int
+        ``(loop, curve)`` of the domain curve the row was offset from.
+    parent : (m,) int
+        Row of the previous offset step it was offset from (in that step's numbering of all
+        its curves, :class:`~quadblock.offset.singularities.OffsetStep`); -1 on the boundary.
+    hole : bool
+        True for a loop that bounds a hole (clockwise).
+    direction : (m, 2) float or None
+        Unit direction of line rows. An offset line keeps the direction of the line it came
+        from, exactly, even when it is short; ``None``: from the end points.
+    """
+
+    kind: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    center: np.ndarray
+    radius: np.ndarray
+    sweep: np.ndarray
+    origin: np.ndarray
+    parent: np.ndarray
+    hole: bool = False
+    direction: np.ndarray | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "kind", _frozen(self.kind, np.int8))
+        for name in ("start", "end", "center"):
+            object.__setattr__(self, name, _frozen(getattr(self, name)).reshape(-1, 2))
+        object.__setattr__(self, "radius", _frozen(self.radius))
+        object.__setattr__(self, "sweep", _frozen(self.sweep))
+        object.__setattr__(self, "origin", _frozen(self.origin, np.int64).reshape(-1, 2))
+        object.__setattr__(self, "parent", _frozen(self.parent, np.int64))
+        if self.direction is not None:
+            object.__setattr__(self, "direction", _frozen(self.direction).reshape(-1, 2))
+
+    def __len__(self) -> int:
+        return int(self.kind.size)
+
+    @classmethod
+    def from_curves(cls, curves, origins, hole: bool = False, parents=None) -> OffsetLoop:
+        """A loop of :class:`LineSegment` and :class:`CircularArc` curves.
+
+        Parameters
+        ----------
+        curves : sequence of LineSegment or CircularArc
+        origins : (m, 2) int
+            ``(loop, curve)`` of the domain curve of each.
+        """
+        m = len(curves)
+        kind = np.zeros(m, np.int8)
+        start, end = np.empty((m, 2)), np.empty((m, 2))
+        center = np.full((m, 2), np.nan)
+        radius, sweep = np.zeros(m), np.zeros(m)
+        for k, c in enumerate(curves):
+            start[k], end[k] = c.start, c.end
+            if isinstance(c, CircularArc):
+                kind[k] = ARC
+                center[k], radius[k], sweep[k] = c.center, c.radius, c.sweep
+            elif not isinstance(c, LineSegment):
+                raise TypeError(f"an offset loop holds lines and circular arcs, not {c.kind}")
+        parents = np.full(m, -1) if parents is None else parents
+        return cls(kind, start, end, center, radius, sweep, origins, parents, hole)
+
+    @cached_property
+    def is_arc(self) -> np.ndarray:
+        return self.kind == ARC
+
+    @cached_property
+    def start_angle(self) -> np.ndarray:
+        """Polar angle of ``start`` about ``center`` for arcs (0 for lines): ``(m,)``."""
+        v = self.start - np.where(self.is_arc[:, None], self.center, 0.0)
+        return np.where(self.is_arc, np.arctan2(v[:, 1], v[:, 0]), 0.0)
+
+    @cached_property
+    def _line_direction(self) -> np.ndarray:
+        if self.direction is not None:
+            return self.direction
+        d = self.end - self.start
+        norm = np.hypot(d[:, 0], d[:, 1])
+        return d / np.where(norm > 0, norm, 1.0)[:, None]
+
+    @cached_property
+    def start_tangent(self) -> np.ndarray:
+        """Unit tangent leaving ``start``: ``(m, 2)``."""
+        arc = np.sign(self.sweep)[:, None] * rot90(unit_at(self.start_angle))
+        return np.where(self.is_arc[:, None], arc, self._line_direction)
+
+    @cached_property
+    def end_tangent(self) -> np.ndarray:
+        """Unit tangent arriving at ``end``: ``(m, 2)``."""
+        arc = np.sign(self.sweep)[:, None] * rot90(unit_at(self.start_angle + self.sweep))
+        return np.where(self.is_arc[:, None], arc, self._line_direction)
+
+    @cached_property
+    def corner_angle(self) -> np.ndarray:
+        """Interior angle (radians) of corner ``k``, the join at ``start[k]``: ``(m,)``."""
+        return interior_angles(np.roll(self.end_tangent, 1, axis=0), self.start_tangent)
+
+    @cached_property
+    def corner_n(self) -> np.ndarray:
+        """Eq. (3) at every join, ``n = round(2 theta / pi)``; smooth joins give 2: ``(m,)``."""
+        return np.atleast_1d(elements_at_angle(self.corner_angle))
+
+    @cached_property
+    def lengths(self) -> np.ndarray:
+        """Length of every curve: ``(m,)``."""
+        chord = np.hypot(*(self.end - self.start).T)
+        return np.where(self.is_arc, np.abs(self.sweep) * self.radius, chord)
+
+    @cached_property
+    def signed_area(self) -> float:
+        """Area enclosed, positive counter-clockwise, exact for arcs (Green's theorem)."""
+        x0, y0 = self.start.T
+        x1, y1 = self.end.T
+        line = 0.5 * (x0 * y1 - x1 * y0)
+        a0, a1 = self.start_angle, self.start_angle + self.sweep
+        r = self.radius
+        cx, cy = np.nan_to_num(self.center).T
+        arc = 0.5 * (
+            r * r * self.sweep
+            + r * (cx * (np.sin(a1) - np.sin(a0)) - cy * (np.cos(a1) - np.cos(a0)))
+        )
+        return float(np.where(self.is_arc, arc, line).sum())
+
+    def distance(self, point) -> float:
+        """Exact distance from ``point`` ``(2,)`` to the loop."""
+        p = np.asarray(point, dtype=float)
+        d = self.end - self.start
+        t = np.clip(
+            np.einsum("ij,ij->i", p - self.start, d)
+            / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300),
+            0.0,
+            1.0,
+        )
+        best = np.hypot(*(p - self.start - t[:, None] * d).T)
+        arc = np.flatnonzero(self.is_arc)
+        if arc.size:
+            v = p - self.center[arc]
+            a = np.arctan2(v[:, 1], v[:, 0])
+            # Inside the arc's sweep: the radial distance; otherwise an end point.
+            along = (np.sign(self.sweep[arc]) * (a - self.start_angle[arc])) % (2 * math.pi)
+            inside = along <= np.abs(self.sweep[arc]) + 1e-12
+            radial = np.abs(np.hypot(*v.T) - self.radius[arc])
+            ends = np.minimum(np.hypot(*(p - self.start[arc]).T), np.hypot(*(p - self.end[arc]).T))
+            best[arc] = np.where(inside, radial, ends)
+        return float(best.min())
+
+    def curve(self, k: int) -> Curve:
+        """Row ``k`` as a :class:`LineSegment` or :class:`CircularArc`."""
+        if self.kind[k] == ARC:
+            return CircularArc(self.center[k], self.radius[k], self.start_angle[k], self.sweep[k])
+        return LineSegment(self.start[k], self.end[k])
+
+    def curves(self) -> tuple[Curve, ...]:
+        """Every row as a model curve."""
+        return tuple(self.curve(k) for k in range(len(self)))
+
+    def sample(self, max_deviation: float) -> np.ndarray:
+        """The loop as a closed polyline, first point not repeated: ``(k, 2)`` float."""
+        points, _ = sample_rows(
+            self.kind,
+            self.start,
+            self.center,
+            self.radius,
+            self.start_angle,
+            self.sweep,
+            max_deviation,
+        )
+        return points
+
+
+def arc_counts(radius: np.ndarray, sweep: np.ndarray, max_deviation: float) -> np.ndarray:
+    """Chords needed per arc so that each deviates at most ``max_deviation``: ``(m,)`` int."""
+    r = np.maximum(np.abs(radius), 1e-300)
+    ratio = np.clip(1.0 - max_deviation / r, -1.0, 1.0)
+    step = np.maximum(2.0 * np.arccos(ratio), 1e-3)
+    full = np.abs(np.abs(sweep) - 2.0 * math.pi) < 1e-9
+    return np.maximum(np.ceil(np.abs(sweep) / step), np.where(full, 8, 1)).astype(np.int64)
+
+
+def sample_rows(kind, start, center, rho, alpha0, sweep, max_deviation):
+    """Sample a loop's rows into a closed polyline (last point not repeated).
+
+    Arcs are ``center + rho * (cos a, sin a)`` for ``a`` from ``alpha0`` over ``sweep``; ``rho``
+    may be negative (an inverted arc, :func:`raw_offset`).
+
+    Returns
+    -------
+    points : (k, 2) float
+        Vertices, each row's start point first.
+    row : (k,) int
+        Row of the segment that starts at each vertex.
+    """
+    m = len(kind)
+    counts = np.ones(m, np.int64)
+    is_arc = np.asarray(kind) == ARC
+    if is_arc.any():
+        counts[is_arc] = arc_counts(rho[is_arc], sweep[is_arc], max_deviation)
+    row = np.repeat(np.arange(m), counts)
+    offsets = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    local = np.arange(row.size) - offsets[row]
+    points = start[row].astype(float, copy=True)
+    arc_pts = is_arc[row]
+    if arc_pts.any():
+        r = row[arc_pts]
+        a = alpha0[r] + sweep[r] * (local[arc_pts] / counts[r])
+        points[arc_pts] = center[r] + rho[r][:, None] * unit_at(a)
+    return points, row
+
+
+# -- biarcs -----------------------------------------------------------------------------------
+
+
+def _arc_from(p: np.ndarray, t: np.ndarray, q: np.ndarray, flat: float) -> Curve:
+    """The arc leaving ``p`` with unit tangent ``t`` and ending at ``q`` (a line if flat)."""
+    chord = q - p
+    h = float(cross2(t, chord))
+    along = float(t @ chord)
+    sweep = 2.0 * math.atan2(h, along)
+    length2 = float(chord @ chord)
+    if abs(h) < 1e-14 * max(length2, 1e-300) ** 0.5:
+        return LineSegment(p, q)
+    rho = length2 / (2.0 * h)
+    # The sagitta of a nearly straight arc: below the tolerance a line does as well.
+    if abs(rho) * (1.0 - math.cos(sweep / 2.0)) < flat:
+        return LineSegment(p, q)
+    center = p + rho * rot90(t)
+    v = p - center
+    return CircularArc(center, abs(rho), math.atan2(v[1], v[0]), sweep)
+
+
+def _biarc(p0, t0, p1, t1, flat: float) -> tuple[Curve, Curve] | None:
+    """Two tangent-continuous arcs from ``(p0, t0)`` to ``(p1, t1)``, equal tangent lengths."""
+    v = p1 - p0
+    t = t0 + t1
+    vt, tt, vv = float(v @ t), float(t @ t), float(v @ v)
+    disc = vt * vt - (tt - 4.0) * vv
+    if disc < 0 or vt + math.sqrt(disc) <= 0:
+        return None
+    dd = vv / (vt + math.sqrt(disc))
+    a, b = p0 + dd * t0, p1 - dd * t1
+    tm = b - a
+    norm = float(np.hypot(*tm))
+    if norm <= 0:
+        return None
+    pm = 0.5 * (a + b)
+    return _arc_from(p0, t0, pm, flat), _arc_from(pm, tm / norm, p1, flat)
+
+
+def _distance_to(curve: Curve, pts: np.ndarray) -> np.ndarray:
+    if isinstance(curve, CircularArc):
+        return np.abs(np.hypot(*(pts - curve.center).T) - curve.radius)
+    d = curve.p1 - curve.p0
+    s = np.clip((pts - curve.p0) @ d / max(float(d @ d), 1e-300), 0.0, 1.0)
+    return np.hypot(*(pts - (curve.p0 + s[:, None] * d)).T)
+
+
+def biarcs(curve: Curve, max_deviation: float, max_depth: int = 24) -> tuple[Curve, ...]:
+    """``curve`` as a chain of lines and circular arcs within ``max_deviation`` (biarcs).
+
+    Between two points of the curve and their tangents, two circular arcs meet with a common
+    tangent (the equal-tangent-length biarc); pieces are bisected in parameter until the curve
+    lies within ``max_deviation`` of them. The chain starts and ends with the curve's own end
+    tangents, so the corners of the domain keep their angles, and every join inside the
+    chain is tangent-continuous (it turns by 0: n = 2 by eq. 3).
+
+    Lines and circular arcs come back unchanged.
+
+    Examples
+    --------
+    >>> from quadblock.geometry.curves import BezierCurve
+    >>> pieces = biarcs(BezierCurve([[0, 0], [1, 1], [2, 0]]), 1e-4)
+    >>> {p.kind for p in pieces} <= {"arc", "line"}, bool(np.allclose(pieces[-1].end, [2, 0]))
+    (True, True)
+    """
+    if isinstance(curve, (LineSegment, CircularArc)):
+        return (curve,)
+    flat = 0.01 * max_deviation
+    out: list[Curve] = []
+    probes = np.linspace(0.0, 1.0, 9)[1:-1]
+    initial = 4 if curve.is_closed else 1
+    edges = np.linspace(0.0, 1.0, initial + 1)
+    stack = [(edges[i], edges[i + 1], 0) for i in range(initial - 1, -1, -1)]
+
+    def tangent(t: float) -> np.ndarray:
+        if t <= 0.0:
+            return curve.start_tangent
+        if t >= 1.0:
+            return curve.end_tangent
+        return np.asarray(curve.tangent(t), dtype=float)
+
+    while stack:
+        ta, tb, depth = stack.pop()
+        p0, p1 = np.asarray(curve.point(ta)), np.asarray(curve.point(tb))
+        pair = _biarc(p0, tangent(ta), p1, tangent(tb), flat)
+        ok = pair is not None
+        if ok:
+            pts = np.asarray(curve.point(ta + probes * (tb - ta)))
+            dev = np.minimum(_distance_to(pair[0], pts), _distance_to(pair[1], pts))
+            turn = max(abs(getattr(c, "sweep", 0.0)) for c in pair)
+            ok = float(dev.max()) <= max_deviation and turn <= math.pi / 2
+        if ok or depth >= max_depth:
+            if pair is None:
+                out.append(LineSegment(p0, p1))
+            else:
+                out.extend(pair)
+            continue
+        tm = 0.5 * (ta + tb)
+        stack.append((tm, tb, depth + 1))
+        stack.append((ta, tm, depth + 1))
+    return tuple(out)
+
+
+def loops_of_domain(domain: Domain, max_deviation: float) -> tuple[OffsetLoop, ...]:
+    """The domain's loops as :class:`OffsetLoop` rows, curves other than arcs as biarcs.
+
+    Returns
+    -------
+    loops : tuple of OffsetLoop
+        Outer loop first, then the holes, in the domain's orientation.
+    """
+    loops = []
+    for li, loop in enumerate(domain.loops):
+        pieces, origins = [], []
+        for ci, c in enumerate(loop.curves):
+            chain = biarcs(c, max_deviation)
+            pieces.extend(chain)
+            origins.extend([(li, ci)] * len(chain))
+        loops.append(OffsetLoop.from_curves(pieces, np.array(origins), hole=li > 0))
+    return tuple(loops)
+
+
+def offset_curve(curve: Curve, distance: float) -> Curve | None:
+    """``curve`` moved by ``distance`` to its left (inward for a domain's loop), §6.
+
+    A line moves parallel to itself; an arc stays concentric, with radius ``r - d`` on the side
+    of its centre (counter-clockwise arcs) and ``r + d`` away from it (clockwise arcs). An arc
+    whose radius would reach 0 or below vanishes: ``None``.
+
+    Examples
+    --------
+    >>> offset_curve(LineSegment([0, 0], [1, 0]), 0.1).p0.tolist()
+    [0.0, 0.1]
+    >>> offset_curve(CircularArc([0, 0], 1.0, 0.0, math.pi), 0.25).radius
+    0.75
+    >>> offset_curve(CircularArc([0, 0], 1.0, 0.0, math.pi), 1.0) is None
+    True
+    """
+    if isinstance(curve, LineSegment):
+        d = curve.p1 - curve.p0
+        n = rot90(d / float(np.hypot(*d)))
+        return LineSegment(curve.p0 + distance * n, curve.p1 + distance * n)
+    if isinstance(curve, CircularArc):
+        radius = curve.radius - distance * math.copysign(1.0, curve.sweep)
+        if radius <= 0:
+            return None
+        return CircularArc(curve.center, radius, curve.start_angle, curve.sweep)
+    raise TypeError(f"offset a {curve.kind} after turning it into biarcs (biarcs())")
+
+
+# -- intersections of supports ------------------------------------------------------------------
+
+
+def intersect_supports(kind_a, a, kind_b, b) -> np.ndarray:
+    """Intersections of two supports: the line or the circle of a curve.
+
+    A line support is ``(point, unit direction)``, a circle ``(center, radius)``.
+
+    Returns
+    -------
+    points : (k, 2) float
+        0, 1 or 2 points.
+    """
+    if kind_a == LINE and kind_b == LINE:
+        (p, u), (q, v) = a, b
+        den = float(cross2(u, v))
+        if abs(den) < 1e-14:
+            return np.empty((0, 2))
+        s = float(cross2(q - p, v)) / den
+        return (p + s * u)[None, :]
+    if kind_a == ARC and kind_b == LINE:
+        return intersect_supports(kind_b, b, kind_a, a)
+    if kind_a == LINE:
+        (p, u), (c, r) = a, b
+        w = p - c
+        half_b = float(u @ w)
+        disc = half_b * half_b - (float(w @ w) - r * r)
+        if disc < -1e-12 * max(r * r, 1e-300):
+            return np.empty((0, 2))
+        root = math.sqrt(max(disc, 0.0))
+        return np.array([p + (-half_b - root) * u, p + (-half_b + root) * u])
+    (c1, r1), (c2, r2) = a, b
+    delta = c2 - c1
+    dist = float(np.hypot(*delta))
+    if (
+        dist < 1e-14
+        or dist > r1 + r2 + 1e-12 * (r1 + r2)
+        or dist < abs(r1 - r2) - 1e-12 * (r1 + r2)
+    ):
+        return np.empty((0, 2))
+    along = (dist * dist + r1 * r1 - r2 * r2) / (2.0 * dist)
+    h = math.sqrt(max(r1 * r1 - along * along, 0.0))
+    e = delta / dist
+    base = c1 + along * e
+    return np.array([base + h * rot90(e), base - h * rot90(e)])
+
+
+# -- the raw (untrimmed) offset of a loop ------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class RawLoop:
+    """The pair-wise offset of one loop before it is split and classified (§6, Fig. 14).
+
+    Rows are the curves of the source loop moved by ``d``. Neighbours are joined pair-wise
+    (Choi & Park 1999): two lines at the intersection of their offsets (trimmed or extended:
+    mitred joins); at a concave corner involving an arc, the supports are extended to meet (or,
+    where they meet far from the mitre point of their tangents, straight extensions along the
+    tangents meet instead); at a convex corner involving an arc, the two offsets are left to
+    cross each other and a reversed circular arc of radius ``d`` about the corner closes the
+    gap, so that the trimming is found where they cross, whatever the sizes. Rows may be
+    reversed (trimmed past their ends) and arcs inverted (``rho < 0``, their radius went below
+    0): such pieces always end up in invalid loops. Arcs whose radius reaches 0 are dropped.
+
+    Attributes
+    ----------
+    kind : (m,) int
+    start, end : (m, 2) float
+    center : (m, 2) float
+    rho : (m,) float
+        Signed radius: points are ``center + rho (cos a, sin a)``.
+    alpha0, sweep : (m,) float
+        Start parameter angle and signed sweep of arcs.
+    tangent : (m, 2) float
+        Unit direction of line rows (that of the line they were offset from).
+    source : (m,) int
+        Row of the source loop each row was offset from (or that an inserted row belongs to).
+    chain_ptr : (m + 1,) int
+    chain : (c,) int
+        ``chain[chain_ptr[k]:chain_ptr[k + 1]]``: the corners of the source loop that the
+        join at ``start[k]`` comes from (one; several when rows between were dropped; none
+        for the other joins of inserted rows).
+    proper : bool
+        Every row is a source row moved, none reversed, inverted, dropped or inserted.
+    hole : bool
+    """
+
+    kind: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    center: np.ndarray
+    rho: np.ndarray
+    alpha0: np.ndarray
+    sweep: np.ndarray
+    tangent: np.ndarray
+    source: np.ndarray
+    chain_ptr: np.ndarray
+    chain: np.ndarray
+    proper: bool
+    hole: bool
+
+    def __len__(self) -> int:
+        return int(self.kind.size)
+
+    def sample(self, max_deviation: float):
+        """Closed polyline of the raw loop and the row of each segment (:func:`sample_rows`)."""
+        return sample_rows(
+            self.kind, self.start, self.center, self.rho, self.alpha0, self.sweep, max_deviation
+        )
+
+
+def _empty_raw(hole: bool) -> RawLoop:
+    z2, z = np.empty((0, 2)), np.empty(0)
+    zi = np.empty(0, np.int64)
+    return RawLoop(
+        zi.astype(np.int8), z2, z2, z2, z, z, z, z2, zi, np.zeros(1, np.int64), zi, False, hole
+    )
+
+
+def _chains(idx: np.ndarray, m: int) -> list[np.ndarray]:
+    """Source corners consumed by each kept row's start join (rows between were dropped)."""
+    if idx.size == m:
+        return [np.array([k]) for k in range(m)]
+    pieces = []
+    for k in range(idx.size):
+        prev, cur = int(idx[k - 1]), int(idx[k])
+        if cur > prev:
+            pieces.append(np.arange(prev + 1, cur + 1))
+        else:
+            pieces.append(np.concatenate([np.arange(prev + 1, m), np.arange(0, cur + 1)]))
+    return pieces
+
+
+def collapsed_edges(loop: OffsetLoop, distance: float) -> np.ndarray:
+    """Straight edges that shrink to nothing within ``distance`` (edge events, §6 Fig. 14).
+
+    With mitred joins the ends of a straight edge move along the bisectors of its corners, so
+    its length falls by ``tan(t1 / 2) + tan(t2 / 2)`` per unit of offset, ``t1, t2`` the turns
+    at its ends. When it reaches zero the two neighbours meet and their corner turns by
+    ``t1 + t2`` (the corners merge: a type-2 correspondence). Events are taken in order, each
+    changing its neighbours' rates, as in a straight skeleton; only edges between two straight
+    neighbours take part, and a merge that would turn by half a turn or more (the loop
+    vanishing) is left to the invalid loops; a loop down to three straight edges with one of them
+    going vanishes. Removing them here keeps the pair-wise offset free of the swallowtails of
+    many tiny edges.
+
+    Returns
+    -------
+    gone : (m,) bool
+    """
+    import heapq
+
+    m = len(loop)
+    gone = np.zeros(m, bool)
+    if m <= 3:
+        return gone
+    line = (~loop.is_arc).tolist()
+    turn = (math.pi - loop.corner_angle).tolist()
+    length = (
+        np.where(
+            loop.is_arc, 0.0, np.einsum("ij,ij->i", loop.end - loop.start, loop._line_direction)
+        )
+    ).tolist()
+    prev = [(k - 1) % m for k in range(m)]
+    nxt = [(k + 1) % m for k in range(m)]
+    t_ref = [0.0] * m
+    rate = [0.0] * m
+    version = [0] * m
+    heap: list[tuple[float, int, int]] = []
+
+    def schedule(k: int, now: float) -> None:
+        version[k] += 1
+        r = math.tan(turn[k] / 2.0) + math.tan(turn[nxt[k]] / 2.0)
+        rate[k] = r
+        if line[k] and line[prev[k]] and line[nxt[k]] and r > 0:
+            heapq.heappush(heap, (t_ref[k] + max(length[k], 0.0) / r, k, version[k]))
+
+    for k in range(m):
+        schedule(k, 0.0)
+    alive = m
+    while heap:
+        t, k, ver = heapq.heappop(heap)
+        if ver != version[k] or gone[k]:
+            continue
+        if t >= distance:
+            break
+        if alive <= 3:
+            # A triangle of lines shrinks to its incentre: all its edges go at once.
+            gone[:] = True
+            break
+        a, c = prev[k], nxt[k]
+        merged = turn[k] + turn[c]
+        if abs(merged) >= math.pi - 1e-6:
+            continue
+        for e in (a, c):
+            length[e] -= (t - t_ref[e]) * rate[e]
+            t_ref[e] = t
+        gone[k] = True
+        alive -= 1
+        nxt[a], prev[c] = c, a
+        turn[c] = merged
+        schedule(a, t)
+        schedule(c, t)
+    return gone
+
+
+def _line_row(p, q, tangent, source):
+    return (LINE, p, q, (np.nan, np.nan), 0.0, 0.0, 0.0, tangent, source)
+
+
+def raw_offset(loop: OffsetLoop, distance: float, merge: float) -> RawLoop:
+    """Offset every curve of ``loop`` by ``distance`` to the left and join neighbours (§6).
+
+    See :class:`RawLoop` for the joins.
+
+    Parameters
+    ----------
+    loop : OffsetLoop
+    distance : float
+        Offset distance ``d > 0``.
+    merge : float
+        Length under which two points are one and an offset arc has vanished.
+    """
+    m = len(loop)
+    is_arc = loop.is_arc
+    rho_all = np.where(is_arc, loop.radius - distance * np.sign(loop.sweep), 0.0)
+    keep = (~is_arc | (np.abs(rho_all) > merge)) & ~collapsed_edges(loop, distance)
+    idx = np.flatnonzero(keep)
+    if idx.size == 0:
+        return _empty_raw(loop.hole)
+    count = idx.size
+    kind = loop.kind[idx]
+    t0, t1 = loop.start_tangent[idx], loop.end_tangent[idx]
+    ps = loop.start[idx] + distance * rot90(t0)
+    pe = loop.end[idx] + distance * rot90(t1)
+    center = loop.center[idx]
+    rho = rho_all[idx]
+    sweep0 = loop.sweep[idx]
+    alpha_old = loop.start_angle[idx]
+    prev = np.roll(np.arange(count), 1)
+    ta, tb = t1[prev], t0
+    cross = cross2(ta, tb)
+    dot = np.einsum("ij,ij->i", ta, tb)
+    corner = 0.5 * (loop.end[idx[prev]] + loop.start[idx])
+    adjacent = (idx[prev] + 1) % m == idx
+    joins = 0.5 * (pe[prev] + ps)
+    meet = np.hypot(*(pe[prev] - ps).T) <= merge
+    lines = ~meet & (np.abs(cross) > _PARALLEL) & (kind[prev] == LINE) & (kind == LINE)
+    if lines.any():
+        s = cross2(ps[lines] - pe[prev][lines], tb[lines]) / cross[lines]
+        joins[lines] = pe[prev][lines] + s[:, None] * ta[lines]
+    start_pt, end_pt = joins.copy(), np.roll(joins, -1, axis=0)
+    inserts: dict[int, tuple[list, int]] = {}
+    # Length of each offset row before trimming, and how far along it a point is from an end:
+    # a join may trim a row (by up to its length) or extend it, not turn it round.
+    full_length = np.where(kind == ARC, np.abs(rho * sweep0), np.hypot(*(pe - ps).T))
+
+    def along(row: int, point: np.ndarray, at_end: bool) -> float:
+        """Signed distance from ``point`` inward to the row's end (or start), along the row."""
+        if kind[row] == LINE:
+            t = t1[row] if at_end else t0[row]
+            v = (pe[row] - point) if at_end else (point - ps[row])
+            return float(v @ t)
+        c = center[row]
+        u_end = (pe[row] if at_end else ps[row]) - c
+        u_pt = point - c
+        turn_ = math.atan2(float(cross2(u_pt, u_end)), float(u_pt @ u_end))
+        return float(np.sign(sweep0[row]) * (turn_ if at_end else -turn_) * abs(rho[row]))
+
+    for k in np.flatnonzero(~meet & ~lines):
+        a = prev[k]
+        turn = math.atan2(cross[k], dot[k])
+        start_pt[k], end_pt[a] = ps[k], pe[a]
+        mitre = intersect_supports(LINE, (pe[a], ta[k]), LINE, (ps[k], tb[k]))
+        if len(mitre):
+            mp = mitre[0]
+            sa = (pe[a], ta[k]) if kind[a] == LINE else (center[a], abs(rho[a]))
+            sb = (ps[k], tb[k]) if kind[k] == LINE else (center[k], abs(rho[k]))
+            candidates = intersect_supports(kind[a], sa, kind[k], sb)
+            reach = float(np.hypot(*(mp - pe[a])) + np.hypot(*(mp - ps[k])))
+            if len(candidates) and reach <= _MITRE_REACH * distance:
+                gaps = np.hypot(*(candidates - mp).T)
+                j = int(np.argmin(gaps))
+                point = candidates[j]
+                ta_ = along(a, point, True)
+                tb_ = along(k, point, False)
+                if (
+                    gaps[j] <= 0.25 * reach + merge
+                    and -reach <= ta_ <= full_length[a] + merge
+                    and -reach <= tb_ <= full_length[k] + merge
+                ):
+                    start_pt[k], end_pt[a] = point, point
+                    continue
+        if turn > 0 and adjacent[k]:
+            # Convex, and the supports do not meet near the mitre point (a small arc): a
+            # reversed round join; the crossing of the two offsets trims them.
+            c = corner[k]
+            v = pe[a] - c
+            row = (ARC, pe[a], ps[k], c, distance, math.atan2(v[1], v[0]), turn, (0.0, 0.0), idx[k])
+            inserts[k] = ([row], 0)
+            continue
+        if turn < 0 and len(mitre) and reach <= _MITRE_REACH * distance:
+            # Concave, supports meeting far away: extend both along their tangents.
+            rows = [_line_row(pe[a], mp, ta[k], idx[a]), _line_row(mp, ps[k], tb[k], idx[k])]
+            inserts[k] = (rows, 1)
+            continue
+        chord = ps[k] - pe[a]
+        inserts[k] = ([_line_row(pe[a], ps[k], chord / np.hypot(*chord), idx[k])], 0)
+    alpha0 = alpha_old.copy()
+    sweep = sweep0.copy()
+    k_arc = kind == ARC
+    if k_arc.any():
+        r = rho[k_arc][:, None]
+        vs = (start_pt[k_arc] - center[k_arc]) / r
+        ve = (end_pt[k_arc] - center[k_arc]) / r
+        ds = wrap_angle(np.arctan2(vs[:, 1], vs[:, 0]) - alpha_old[k_arc])
+        de = wrap_angle(np.arctan2(ve[:, 1], ve[:, 0]) - (alpha_old[k_arc] + sweep0[k_arc]))
+        alpha0[k_arc] = alpha_old[k_arc] + ds
+        sweep[k_arc] = sweep0[k_arc] + de - ds
+    line_ok = np.einsum("ij,ij->i", end_pt - start_pt, t0) > 0
+    arc_ok = (rho > 0) & (sweep * sweep0 > 0)
+    proper = bool(not inserts and np.all(np.where(k_arc, arc_ok, line_ok)))
+    chains = _chains(idx, m)
+    tangent = np.where(k_arc[:, None], 0.0, t0)
+    if not inserts:
+        ptr = np.concatenate([[0], np.cumsum([c.size for c in chains])])
+        return RawLoop(
+            kind.astype(np.int8),
+            start_pt,
+            end_pt,
+            center,
+            rho,
+            alpha0,
+            sweep,
+            tangent,
+            idx,
+            ptr,
+            np.concatenate(chains),
+            proper,
+            loop.hole,
+        )
+    rows, row_chains = [], []
+    empty = np.empty(0, np.int64)
+    for k in range(count):
+        own = chains[k]
+        if k in inserts:
+            extra, at = inserts[k]
+            for j, row in enumerate(extra):
+                rows.append(row)
+                row_chains.append(own if j == at else empty)
+            own = empty
+        rows.append(
+            (
+                kind[k],
+                start_pt[k],
+                end_pt[k],
+                center[k],
+                rho[k],
+                alpha0[k],
+                sweep[k],
+                tangent[k],
+                idx[k],
+            )
+        )
+        row_chains.append(own)
+    cols = list(zip(*rows, strict=True))
+    ptr = np.concatenate([[0], np.cumsum([c.size for c in row_chains])])
+    return RawLoop(
+        np.array(cols[0], np.int8),
+        np.array(cols[1], float),
+        np.array(cols[2], float),
+        np.array(cols[3], float),
+        np.array(cols[4], float),
+        np.array(cols[5], float),
+        np.array(cols[6], float),
+        np.array(cols[7], float).reshape(-1, 2),
+        np.array(cols[8], np.int64),
+        ptr,
+        np.concatenate(row_chains),
+        False,
+        loop.hole,
+    )

@@ -1,0 +1,785 @@
+"""Trimming, splitting and classifying the loops of one offset step (paper §6, Fig. 14).
+
+After the pair-wise offset (:func:`~quadblock.offset.curves.raw_offset`) the loops of a region
+may cross themselves and each other. They are split at every intersection and each piece of
+the plane they bound gets its winding number ``w`` with respect to all of them:
+
+* ``w >= 1``: the **valid** region (each piece of boundary keeps the orientation of the curve it
+  was offset from: outer loops counter-clockwise, inner loops clockwise, §6);
+* ``w <= -1``: **invalid** loops, bounded by pieces whose orientation is reversed. An invalid
+  region that touches the valid region at one place is a *local* invalid loop; one that touches
+  it at two places is a *global invalid loop* (GIL), and each GIL raises chi by one (the
+  theorem of §6). In general removing an invalid region of Euler characteristic ``chi_I`` glued
+  to the valid region at ``m`` places raises chi by ``m - chi_I`` (Mayer-Vietoris): ``m - 1``
+  for the paper's simple faces, and 1 for a ring of invalid pieces round a hole that vanishes
+  with them in one (coarse) step.
+
+Winding numbers are robust where orientation alone is not: a swallowtail of an inner loop is
+clockwise, like a valid inner loop, but its winding number is -1. The theorem also takes the
+valid and invalid loops together to have as many holes as the region before; pieces of
+``w = 0`` that are no hole of it (a hole's corner cut off by another hole's offset, a knot of
+tiny edges) are counted with the invalid loop round them (:func:`_pockets`).
+
+The intersections are found on a fine sampling of the exact curves by GEOS (shapely), with
+snap rounding on a grid of 1e-9 of the domain's diagonal, so that coincident pieces (collinear
+edges that overlap once offset) are merged. Each piece of a valid loop is then mapped back to
+the exact offset curve it lies on, and its ends to the exact intersection of the exact curves:
+the corners and their correspondences come from the curves, not from the sampling.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from quadblock.errors import InternalError, format_point
+from quadblock.geometry.domain import Domain
+from quadblock.offset.curves import (
+    ARC,
+    LINE,
+    OffsetLoop,
+    RawLoop,
+    cross2,
+    intersect_supports,
+    rot90,
+)
+
+#: Snap-rounding grid of the arrangement, relative to the diagonal.
+GRID_RELATIVE = 1e-9
+#: A vertex of a valid loop within this (relative) distance of an invalid region touches it.
+CONTACT_RELATIVE = 1e-8
+#: Valid pieces whose mean width (2 area / perimeter) is below this (relative) are slivers.
+SLIVER_RELATIVE = 1e-6
+#: Arcs are sampled for the arrangement within this fraction of the domain's sampling tolerance.
+SAMPLE_FRACTION = 0.5
+
+
+@dataclass(frozen=True)
+class OffsetTolerance:
+    """Lengths that decide equality while offsetting, from the domain's diagonal.
+
+    Attributes
+    ----------
+    grid : float
+        Snap-rounding grid of the arrangement.
+    contact : float
+        Touching distance (a corner on an invalid loop, a join on a valid vertex).
+    merge : float
+        Pieces shorter than this are points; arcs with a smaller radius have vanished.
+    sliver : float
+        Valid pieces thinner than this are dropped.
+    sample : float
+        Chord deviation of arcs in the arrangement.
+    """
+
+    grid: float
+    contact: float
+    merge: float
+    sliver: float
+    sample: float
+
+    @classmethod
+    def of(cls, domain: Domain) -> OffsetTolerance:
+        tol = domain.tolerance
+        diag = tol.diagonal
+        return cls(
+            grid=GRID_RELATIVE * diag,
+            contact=CONTACT_RELATIVE * diag,
+            merge=tol.merge,
+            sliver=SLIVER_RELATIVE * diag,
+            sample=SAMPLE_FRACTION * tol.sample,
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class InvalidLoop:
+    """An invalid region of one offset step: a local invalid loop or a GIL (§6, Fig. 14).
+
+    Attributes
+    ----------
+    step : int
+        The offset step it was found in.
+    rings : tuple of (k, 2) float
+        Its outline, exterior first (closed polylines, first point repeated).
+    contacts : (m, 2) float
+        One point per place where it touches the valid region.
+    chi : int
+        Its own Euler characteristic: 1 for a simple face (the paper's case), 0 for a ring of
+        invalid pieces round a hole that vanished with them.
+    """
+
+    step: int
+    rings: tuple[np.ndarray, ...]
+    contacts: np.ndarray
+    chi: int = 1
+
+    @property
+    def is_global(self) -> bool:
+        """True for a GIL: it touches the valid region at two places or more."""
+        return len(self.contacts) >= 2
+
+    @property
+    def chi_change(self) -> int:
+        """Its share of the change of chi: ``m - 1`` for a simple face with ``m`` contacts.
+
+        Removing a region glued to the valid one at ``m`` places changes chi by ``m - chi``
+        (Mayer-Vietoris): 1 for a GIL (§6), 0 for a local invalid loop. An invalid piece found
+        touching nothing (joined to the rest only through a sliver) counts as touching once:
+        within one connected region a piece cannot vanish on its own.
+        """
+        return max(len(self.contacts), 1) - self.chi
+
+
+@dataclass(frozen=True, eq=False)
+class Resolution:
+    """The valid loops of one region after one offset, and where their corners come from.
+
+    Attributes
+    ----------
+    loops : tuple of OffsetLoop
+        Valid loops; ``parent`` holds the row of the *region's* loops (numbered over its loops
+        in order) each row was offset from.
+    components : tuple of tuple of int
+        Loops of each connected valid region, its outer loop first.
+    vertex_raw : tuple of (m,) int
+        Per loop and corner: the raw row (numbered over all raw loops of the region) whose
+        start join this corner is, when the corner is that join (-1 otherwise: the corner is
+        an intersection).
+    vertex_invalid : tuple of (m,) int
+        Per loop and corner: the invalid loop an intersection corner touches (-1 if none).
+    invalid : tuple of InvalidLoop
+    join_invalid : (r,) int
+        Per raw row: the invalid loop its start join lies on (-1: none, or it is a corner).
+    """
+
+    loops: tuple[OffsetLoop, ...]
+    components: tuple[tuple[int, ...], ...]
+    vertex_raw: tuple[np.ndarray, ...]
+    vertex_invalid: tuple[np.ndarray, ...]
+    invalid: tuple[InvalidLoop, ...]
+    join_invalid: np.ndarray
+
+    @property
+    def chi(self) -> int:
+        """Euler characteristic of the valid region: components minus holes."""
+        return sum(2 - len(c) for c in self.components)
+
+
+@dataclass(frozen=True, eq=False)
+class _Rows:
+    """All raw rows of one region, concatenated."""
+
+    kind: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    center: np.ndarray
+    rho: np.ndarray
+    alpha0: np.ndarray
+    sweep: np.ndarray
+    source: np.ndarray
+    origin: np.ndarray
+    direction: np.ndarray
+    next: np.ndarray
+
+
+def _concat(raws: Sequence[RawLoop], sources: Sequence[OffsetLoop]) -> _Rows:
+    base_src = np.cumsum([0] + [len(s) for s in sources])
+    base_raw = np.cumsum([0] + [len(r) for r in raws])
+    parts = {k: [] for k in ("kind", "start", "end", "center", "rho", "alpha0", "sweep")}
+    source, origin, direction, nxt = [], [], [], []
+    for i, (raw, src) in enumerate(zip(raws, sources, strict=True)):
+        for k in parts:
+            parts[k].append(getattr(raw, k))
+        source.append(raw.source + base_src[i])
+        origin.append(src.origin[raw.source])
+        direction.append(raw.tangent)
+        m = len(raw)
+        nxt.append(base_raw[i] + (np.arange(m) + 1) % max(m, 1))
+    cat = {k: np.concatenate(v) for k, v in parts.items()}
+    return _Rows(
+        **cat,
+        source=np.concatenate(source),
+        origin=np.concatenate(origin),
+        direction=np.concatenate(direction),
+        next=np.concatenate(nxt),
+    )
+
+
+def winding_numbers(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Winding numbers of closed chains of segments ``a -> b`` around ``points``.
+
+    Parameters
+    ----------
+    points : (p, 2) float
+    a, b : (s, 2) float
+        Segment ends; together they form closed chains.
+
+    Returns
+    -------
+    w : (p,) int
+    """
+    out = np.zeros(len(points), np.int64)
+    chunk = max(1, 200_000 // max(len(a), 1))
+    for lo in range(0, len(points), chunk):
+        p = points[lo : lo + chunk]
+        py, px = p[:, 1:2], p[:, 0:1]
+        ay, by = a[None, :, 1], b[None, :, 1]
+        cr = (b[None, :, 0] - a[None, :, 0]) * (py - ay) - (by - ay) * (px - a[None, :, 0])
+        up = (ay <= py) & (by > py) & (cr > 0)
+        down = (by <= py) & (ay > py) & (cr < 0)
+        out[lo : lo + chunk] = up.sum(axis=1) - down.sum(axis=1)
+    return out
+
+
+def _support(rows: _Rows, q: int):
+    if rows.kind[q] == LINE:
+        return LINE, (rows.start[q], rows.direction[q])
+    return ARC, (rows.center[q], abs(rows.rho[q]))
+
+
+def _refine(rows: _Rows, p: int, q: int, guess: np.ndarray, bound: float) -> np.ndarray:
+    """The exact intersection of rows ``p`` and ``q`` nearest to ``guess`` (else ``guess``)."""
+    ka, sa = _support(rows, p)
+    kb, sb = _support(rows, q)
+    pts = intersect_supports(ka, sa, kb, sb)
+    if len(pts) == 0:
+        return guess
+    dist = np.hypot(*(pts - guess).T)
+    j = int(np.argmin(dist))
+    return pts[j] if dist[j] <= bound else guess
+
+
+def _loop_from_runs(rows: _Rows, run_rows, points, run_length, hole) -> OffsetLoop:
+    """Rows of a valid loop: run ``r`` on raw row ``run_rows[r]`` from ``points[r]`` on."""
+    q = np.asarray(run_rows)
+    start = np.asarray(points, dtype=float)
+    end = np.roll(start, -1, axis=0)
+    kind = rows.kind[q]
+    center = np.where((kind == ARC)[:, None], rows.center[q], np.nan)
+    radius = np.where(kind == ARC, np.abs(rows.rho[q]), 0.0)
+    sweep = np.zeros(q.size)
+    arc = kind == ARC
+    if arc.any():
+        c = rows.center[q][arc]
+        vs, ve = start[arc] - c, end[arc] - c
+        a_s = np.arctan2(vs[:, 1], vs[:, 0])
+        a_e = np.arctan2(ve[:, 1], ve[:, 0])
+        direction = np.sign(rows.sweep[q][arc])
+        delta = (direction * (a_e - a_s)) % (2.0 * math.pi)
+        turns = np.asarray(run_length)[arc] / np.maximum(radius[arc], 1e-300)
+        delta = np.where(turns > delta + math.pi, delta + 2.0 * math.pi, delta)
+        sweep[arc] = direction * delta
+    direction = np.where((kind == LINE)[:, None], rows.direction[q], 0.0)
+    return OffsetLoop(
+        kind, start, end, center, radius, sweep, rows.origin[q], rows.source[q], hole, direction
+    )
+
+
+def _ring_runs(seg_row: np.ndarray, seg_len: np.ndarray, merge: float):
+    """Runs of one raw row along a ring, runs shorter than ``merge`` absorbed.
+
+    Returns
+    -------
+    first, row, length : lists
+        Per run: the ring vertex it starts at, its raw row and its length.
+    """
+    k = seg_row.size
+    bounds = np.flatnonzero(seg_row != np.roll(seg_row, 1))
+    if bounds.size == 0:
+        return [0], [int(seg_row[0])], [float(seg_len.sum())]
+    csum = np.concatenate([[0.0], np.cumsum(np.concatenate([seg_len, seg_len]))])
+    ends = np.r_[bounds[1:], bounds[0] + k]
+    runs = [
+        [int(b), int(seg_row[b]), float(csum[e] - csum[b])]
+        for b, e in zip(bounds, ends, strict=True)
+    ]
+    while len(runs) > 1:
+        i = min(range(len(runs)), key=lambda j: runs[j][2])
+        if runs[i][2] >= merge:
+            break
+        # The previous run takes over the tiny one; equal neighbours then merge.
+        runs[i - 1][2] += runs[i][2]
+        del runs[i]
+        i = (i - 1) % len(runs)
+        n = (i + 1) % len(runs)
+        if len(runs) > 1 and runs[i][1] == runs[n][1]:
+            runs[i][2] += runs[n][2]
+            del runs[n]
+    return [r[0] for r in runs], [r[1] for r in runs], [r[2] for r in runs]
+
+
+def _fast_path(raws, rows: _Rows, tol: OffsetTolerance):
+    """Without crossings the raw loops are the valid loops: no splitting needed."""
+    import shapely
+
+    if not all(r.proper for r in raws):
+        return None
+    rings = []
+    for raw in raws:
+        pts, _ = raw.sample(tol.sample)
+        area = 0.5 * float(cross2(pts, np.roll(pts, -1, axis=0)).sum())
+        perimeter = float(np.hypot(*(np.roll(pts, -1, axis=0) - pts).T).sum())
+        if (area <= 0) != raw.hole or 2.0 * abs(area) < tol.sliver * perimeter:
+            return None
+        rings.append(np.vstack([pts, pts[:1]]))
+    if not shapely.is_simple(closed_rings([r[:-1] for r in rings])):
+        return None
+    if len(rings) > 1:
+        # Loops may pass through each other without touching (concentric circles): the
+        # winding number just left of every loop must still be 1.
+        a = np.concatenate([r[:-1] for r in rings])
+        b = np.concatenate([r[1:] for r in rings])
+        probes = []
+        for r in rings:
+            j = int(np.argmax(np.hypot(*(r[1:] - r[:-1]).T)))
+            chord = r[j + 1] - r[j]
+            probes.append(
+                0.5 * (r[j] + r[j + 1]) + 10.0 * tol.contact * rot90(chord / np.hypot(*chord))
+            )
+        if np.any(winding_numbers(np.array(probes), a, b) != 1):
+            return None
+    loops, vertex_raw, vertex_invalid = [], [], []
+    base = 0
+    for raw in raws:
+        m = len(raw)
+        sel = np.arange(base, base + m)
+        arc = raw.kind == ARC
+        loops.append(
+            OffsetLoop(
+                raw.kind,
+                raw.start,
+                raw.end,
+                np.where(arc[:, None], raw.center, np.nan),
+                np.where(arc, raw.rho, 0.0),
+                np.where(arc, raw.sweep, 0.0),
+                rows.origin[sel],
+                rows.source[sel],
+                raw.hole,
+                raw.tangent,
+            )
+        )
+        vertex_raw.append(sel)
+        vertex_invalid.append(np.full(m, -1))
+        base += m
+    return Resolution(
+        tuple(loops),
+        (tuple(range(len(raws))),),
+        tuple(vertex_raw),
+        tuple(vertex_invalid),
+        (),
+        np.full(base, -1),
+    )
+
+
+def resolve(
+    raws: Sequence[RawLoop],
+    sources: Sequence[OffsetLoop],
+    distance: float,
+    tol: OffsetTolerance,
+    step: int,
+) -> Resolution | None:
+    """Split the raw loops of one region at their intersections and keep the valid pieces.
+
+    Parameters
+    ----------
+    raws : sequence of RawLoop
+        The pair-wise offsets of the region's loops, outer loop first.
+    sources : sequence of OffsetLoop
+        The region's loops before the offset (same order).
+    distance : float
+        The offset distance.
+    step : int
+        Index of the offset step (recorded on the invalid loops).
+
+    Returns
+    -------
+    Resolution or None
+        None when nothing valid is left: the region has vanished.
+    """
+    import shapely
+
+    raws = [r for r in raws]
+    if len(raws) == 0 or len(raws[0]) == 0:
+        return None
+    rows = _concat(raws, sources)
+    fast = _fast_path(raws, rows, tol)
+    if fast is not None:
+        return fast
+
+    # -- the arrangement ------------------------------------------------------------------
+    seg_a, seg_b, seg_row, rings = [], [], [], []
+    base = 0
+    for raw in raws:
+        if len(raw) == 0:
+            continue
+        pts, row = raw.sample(tol.sample)
+        seg_a.append(pts)
+        seg_b.append(np.roll(pts, -1, axis=0))
+        seg_row.append(row + base)
+        rings.append(np.vstack([pts, pts[:1]]))
+        base += len(raw)
+    seg_a, seg_b = np.concatenate(seg_a), np.concatenate(seg_b)
+    seg_row = np.concatenate(seg_row)
+    noded = shapely.union_all(closed_rings([r[:-1] for r in rings]), grid_size=tol.grid)
+    faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(noded)))
+    if faces.size == 0:
+        return None
+    areas = shapely.area(faces)
+    faces, areas = faces[areas > 0], areas[areas > 0]
+    if faces.size == 0:
+        return None
+    reps = shapely.get_coordinates(shapely.point_on_surface(faces))
+    w = winding_numbers(reps, seg_a, seg_b)
+    # Tiny invalid faces are kept: they keep the invalid pieces they join connected.
+    valid_faces = faces[(w >= 1) & (areas > tol.sliver * tol.sliver)]
+    invalid_faces = list(faces[w <= -1])
+    if valid_faces.size == 0:
+        return None
+    valid = shapely.get_parts(shapely.union_all(valid_faces))
+    # A piece with the valid orientation that lies within d of the previous boundary, or out of
+    # the region before, is an invalid loop all the same (Choi & Park's tangential-circle test).
+    rings_before = [s.sample(tol.sample) for s in sources]
+    previous = closed_rings(rings_before)
+    region_before = shapely.Polygon(rings_before[0], rings_before[1:])
+    inside = shapely.point_on_surface(valid)
+    spurious = (shapely.distance(inside, previous) < distance * (1.0 - 1e-3)) | ~shapely.contains(
+        region_before, inside
+    )
+    invalid_faces.extend(valid[spurious])
+    valid = valid[~spurious]
+    width = 2.0 * shapely.area(valid) / np.maximum(shapely.length(valid), 1e-300)
+    valid = valid[width > tol.sliver]
+    if valid.size == 0:
+        return None
+    # An inward offset makes no new hole: the complement only grows, so every hole of the
+    # offset holds a hole of the region before it. The theorem of §6 takes the same for the
+    # valid and invalid loops together. Pieces of w = 0 that hold no hole of the region before
+    # (a hole's corner cut off by another hole's offset, a knot of tiny edges) are pockets:
+    # parts of the invalid loop around them. A hole of the valid region that holds none is
+    # filled.
+    hole_points = [s.start[0] for s in sources if s.hole]
+    hole_segments = []
+    for raw in raws:
+        if raw.hole and len(raw):
+            pts, _ = raw.sample(tol.sample)
+            hole_segments.append((pts, np.roll(pts, -1, axis=0)))
+    invalid_faces.extend(_pockets(faces[w == 0], reps[w == 0], hole_segments))
+    valid = np.array([_filled(p, hole_points) for p in valid], dtype=object)
+    valid = shapely.orient_polygons(valid)
+    invalid = (
+        shapely.get_parts(shapely.union_all(invalid_faces))
+        if invalid_faces
+        else np.empty(0, dtype=object)
+    )
+    invalid = invalid[shapely.area(invalid) > 0] if invalid.size else invalid
+    inv_tree = shapely.STRtree(invalid)
+    # Invalid pieces that touch one another at a point are one invalid loop: the theorem
+    # counts the places where the whole of it touches the valid region.
+    label = np.arange(invalid.size)
+    if invalid.size > 1:
+        left, right = inv_tree.query(invalid, predicate="dwithin", distance=tol.contact)
+        label = _components(invalid.size, left, right)
+    n_inv = int(label.max()) + 1 if invalid.size else 0
+
+    # -- map the valid rings back to the raw rows -------------------------------------------
+    ring_coords, ring_hole, ring_comp = [], [], []
+    for ci, poly in enumerate(valid):
+        ring_coords.append(shapely.get_coordinates(poly.exterior))
+        ring_hole.append(False)
+        ring_comp.append(ci)
+        for interior in poly.interiors:
+            ring_coords.append(shapely.get_coordinates(interior))
+            ring_hole.append(True)
+            ring_comp.append(ci)
+    verts = [c[:-1] for c in ring_coords]
+    all_v = np.concatenate(verts)
+    all_n = np.concatenate([np.roll(v, -1, axis=0) for v in verts])
+    mids = 0.5 * (all_v + all_n)
+    seg_tree = shapely.STRtree(shapely.linestrings(np.stack([seg_a, seg_b], axis=1)))
+    e = 4.0 * tol.grid
+    boxes = shapely.box(mids[:, 0] - e, mids[:, 1] - e, mids[:, 0] + e, mids[:, 1] + e)
+    pairs = seg_tree.query(boxes)
+    owner = _nearest_segments(mids, pairs, seg_a, seg_b)
+    missing = owner < 0
+    if missing.any():
+        near = seg_tree.query_nearest(shapely.points(mids[missing]))
+        owner[np.flatnonzero(missing)[near[0]]] = near[1]
+    mid_row = seg_row[owner]
+
+    # Where the valid rings touch the invalid regions.
+    v_touch = _touching(inv_tree, all_v, tol.contact, invalid.size, label)
+    m_touch = _touching(inv_tree, mids, tol.contact, invalid.size, label)
+
+    loops, vertex_raw, vertex_invalid = [], [], []
+    contacts: list[list[np.ndarray]] = [[] for _ in range(n_inv)]
+    offsets = np.cumsum([0] + [len(v) for v in verts])
+    bound = max(1e3 * tol.contact, 50.0 * tol.sample)
+    comp_loops: dict[int, list[int]] = {}
+    for ri, v in enumerate(verts):
+        lo, hi = offsets[ri], offsets[ri + 1]
+        k = hi - lo
+        s_row = mid_row[lo:hi]
+        s_len = np.hypot(*(all_n[lo:hi] - v).T)
+        first, run_row, run_len = _ring_runs(s_row, s_len, tol.merge)
+        # Contacts of this ring with each invalid region, one per stretch of touching vertices
+        # (vertex j and j + 1 both touching, and the edge between them too).
+        by_inv: dict[int, list[int]] = {}
+        for j in range(k):
+            for inv in v_touch[lo + j]:
+                by_inv.setdefault(inv, []).append(j)
+        for inv, touching in by_inv.items():
+            members = set(touching)
+            linked = [j for j in touching if (j + 1) % k in members and inv in m_touch[lo + j]]
+            if len(linked) == k:
+                contacts[inv].append(v[touching[0]])
+                continue
+            into = {(j + 1) % k for j in linked}
+            contacts[inv].extend(v[j] for j in touching if j not in into)
+        if len(run_row) == 1 and not _is_closed_row(rows, run_row[0]):
+            continue
+        n_runs = len(run_row)
+        pts = np.empty((n_runs, 2))
+        vraw = np.full(n_runs, -1)
+        vinv = np.full(n_runs, -1)
+        for r in range(n_runs):
+            q, p = run_row[r], run_row[r - 1]
+            j = first[r] % k
+            guess = v[j]
+            if n_runs == 1:
+                pts[r] = rows.start[q] if rows.next[q] == q else guess
+                vraw[r] = q if rows.next[q] == q else -1
+            elif rows.next[p] == q and np.hypot(*(guess - rows.start[q])) <= 10 * tol.contact:
+                pts[r] = rows.start[q]
+                vraw[r] = q
+            else:
+                pts[r] = _refine(rows, p, q, guess, bound)
+            if vraw[r] < 0 and v_touch[lo + j]:
+                vinv[r] = v_touch[lo + j][0]
+        loops.append(_loop_from_runs(rows, run_row, pts, run_len, ring_hole[ri]))
+        vertex_raw.append(vraw)
+        vertex_invalid.append(vinv)
+        comp_loops.setdefault(ring_comp[ri], []).append(len(loops) - 1)
+    components = tuple(tuple(ls) for ls in comp_loops.values() if not loops[ls[0]].hole)
+    if not components:
+        return None
+
+    # Joins of the raw loops that are not corners of a valid loop: on which invalid region?
+    used = np.zeros(len(rows.kind), bool)
+    for vr in vertex_raw:
+        used[vr[vr >= 0]] = True
+    join_invalid = np.full(len(rows.kind), -1)
+    if invalid.size:
+        free = np.flatnonzero(~used)
+        hits = _touching(inv_tree, rows.start[free], tol.contact, invalid.size, label)
+        for j, h in zip(free, hits, strict=True):
+            if h:
+                join_invalid[j] = h[0]
+    # Two places or more: count them again as the connected pieces of the intersection of
+    # the closed regions (the vertex count can split one place in two in knots of tiny edges).
+    many = [j for j in range(n_inv) if len(contacts[j]) >= 2]
+    if many:
+        valid_all = shapely.union_all(valid)
+        for j in many:
+            touch = shapely.intersection(shapely.union_all(invalid[label == j]), valid_all)
+            contacts[j] = _places(touch, tol.contact)
+    # chi of each invalid loop: its pieces with their holes, less the points where they touch.
+    inv_chi = np.zeros(n_inv, np.int64)
+    for j, poly in zip(label.tolist(), invalid, strict=True):
+        inv_chi[j] += 1 - len(poly.interiors)
+    if invalid.size > 1:
+        touch = left < right
+        np.subtract.at(inv_chi, label[left[touch]], 1)
+    inv_loops = tuple(
+        InvalidLoop(
+            step,
+            tuple(
+                shapely.get_coordinates(r)
+                for poly in invalid[label == j]
+                for r in (poly.exterior, *poly.interiors)
+            ),
+            np.array(contacts[j]).reshape(-1, 2),
+            int(inv_chi[j]),
+        )
+        for j in range(n_inv)
+    )
+    return Resolution(
+        tuple(loops),
+        components,
+        tuple(vertex_raw),
+        tuple(vertex_invalid),
+        inv_loops,
+        join_invalid,
+    )
+
+
+def closed_rings(rings: Sequence[np.ndarray]):
+    """A shapely MultiLineString of closed polylines ``(k, 2)`` (first point not repeated)."""
+    import shapely
+
+    closed = [np.vstack([r, r[:1]]) for r in rings]
+    index = np.repeat(np.arange(len(closed)), [len(c) for c in closed])
+    lines = shapely.linestrings(np.concatenate(closed), indices=index)
+    return shapely.multilinestrings(lines)
+
+
+def _pockets(zero, reps, hole_segments) -> list:
+    """Faces of winding number 0 that are no hole: pockets of the pair-wise offset.
+
+    A face of w = 0 lies in exactly one grown hole (the inside of one hole's offset loop) or
+    outside every loop. Each hole of the region before keeps one hole: the largest connected
+    (edge to edge) piece of w = 0 in its offset. Every other piece is a pocket: a hole's corner
+    cut off by another hole's offset, a knot of tiny edges, a gap between swallowtails.
+    """
+    import shapely
+
+    if zero.size == 0:
+        return []
+    owner = np.full(zero.size, -1)
+    for k, (a, b) in enumerate(hole_segments):
+        owner[winding_numbers(reps, a, b) == -1] = k
+    label = np.arange(zero.size)
+    if zero.size > 1:
+        tree = shapely.STRtree(zero)
+        left, right = tree.query(zero, predicate="intersects")
+        pair = left < right
+        left, right = left[pair], right[pair]
+        shared = shapely.length(
+            shapely.intersection(shapely.boundary(zero[left]), shapely.boundary(zero[right]))
+        )
+        edge = shared > 0
+        label = _components(zero.size, left[edge], right[edge])
+    area = shapely.area(zero)
+    legit = set()
+    for k in range(len(hole_segments)):
+        mine = np.flatnonzero(owner == k)
+        if mine.size:
+            totals = {}
+            for j in mine:
+                totals[label[j]] = totals.get(label[j], 0.0) + area[j]
+            legit.add(max(totals, key=totals.get))
+    return [f for f, lab in zip(zero, label, strict=True) if lab not in legit]
+
+
+def _holds(ring, points) -> bool:
+    """True when the closed ring encloses one of ``points``."""
+    from shapely.geometry import Point, Polygon
+
+    inside = Polygon(ring)
+    return any(inside.contains(Point(p)) for p in points)
+
+
+def _filled(polygon, hole_points):
+    """``polygon`` without the holes that hold none of ``hole_points``."""
+    from shapely.geometry import Polygon
+
+    if not polygon.interiors:
+        return polygon
+    kept = [ring for ring in polygon.interiors if _holds(ring, hole_points)]
+    if len(kept) == len(polygon.interiors):
+        return polygon
+    return Polygon(polygon.exterior, kept)
+
+
+def _is_closed_row(rows: _Rows, q: int) -> bool:
+    return rows.kind[q] == ARC and abs(abs(rows.sweep[q]) - 2.0 * math.pi) < 1e-6
+
+
+def _nearest_segments(points, pairs, seg_a, seg_b) -> np.ndarray:
+    """For each point, the candidate segment (from a tree query) nearest to it, or -1."""
+    owner = np.full(len(points), -1)
+    if pairs.shape[1] == 0:
+        return owner
+    pi, si = pairs
+    a, b, p = seg_a[si], seg_b[si], points[pi]
+    d = b - a
+    t = np.clip(
+        np.einsum("ij,ij->i", p - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0.0, 1.0
+    )
+    dist = np.hypot(*(p - a - t[:, None] * d).T)
+    order = np.lexsort((si, dist, pi))
+    pi_s = pi[order]
+    firsts = np.flatnonzero(np.r_[True, pi_s[1:] != pi_s[:-1]])
+    owner[pi_s[firsts]] = si[order][firsts]
+    return owner
+
+
+def _touching(tree, points: np.ndarray, distance: float, count: int, label) -> list[list[int]]:
+    """Invalid loops (labels of the tree's geometries) within ``distance`` of each point."""
+    import shapely
+
+    out: list[list[int]] = [[] for _ in range(len(points))]
+    if count == 0 or len(points) == 0:
+        return out
+    pi, gi = tree.query(shapely.points(points), predicate="dwithin", distance=distance)
+    for p, g in zip(pi.tolist(), label[gi].tolist(), strict=True):
+        if g not in out[p]:
+            out[p].append(g)
+    return out
+
+
+def _places(geometry, distance: float) -> list[np.ndarray]:
+    """One point per connected piece of ``geometry`` (pieces closer than ``distance`` join)."""
+    import shapely
+
+    parts = shapely.get_parts(shapely.get_parts(geometry))
+    parts = parts[~shapely.is_empty(parts)] if parts.size else parts
+    if parts.size == 0:
+        return []
+    if parts.size == 1:
+        return [shapely.get_coordinates(shapely.point_on_surface(parts[0]))[0]]
+    tree = shapely.STRtree(parts)
+    left, right = tree.query(parts, predicate="dwithin", distance=distance)
+    label = _components(parts.size, left, right)
+    return [
+        shapely.get_coordinates(shapely.point_on_surface(parts[label == j][0]))[0]
+        for j in range(int(label.max()) + 1)
+    ]
+
+
+def _components(count: int, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """Connected components of ``count`` nodes joined by the edges ``left - right``: labels."""
+    parent = list(range(count))
+
+    def find(a: int) -> int:
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for a, b in zip(left.tolist(), right.tolist(), strict=True):
+        ra, rb = find(a), find(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    roots = np.array([find(a) for a in range(count)], dtype=np.int64)
+    return np.unique(roots, return_inverse=True)[1].reshape(-1)
+
+
+def check_chi(before: int, resolution: Resolution, where, step: int) -> None:
+    """The theorem of §6: chi rises by one per GIL (by ``m - chi`` per invalid loop).
+
+    Parameters
+    ----------
+    before : int
+        chi of the region before the offset.
+    resolution : Resolution
+        Its offset.
+    where : (2,) float
+        A point of the region, for the message.
+    step : int
+        The offset step, for the message.
+
+    Raises
+    ------
+    InternalError
+        When chi of the valid region is not chi before plus the invalid loops' changes.
+    """
+    predicted = before + sum(inv.chi_change for inv in resolution.invalid)
+    if predicted != resolution.chi:
+        gils = sum(inv.is_global for inv in resolution.invalid)
+        raise InternalError(
+            f"offset step {step} near {format_point(where)}: chi went from {before} to "
+            f"{resolution.chi} but the {gils} global invalid loop(s) predict {predicted}"
+        )

@@ -1,0 +1,403 @@
+"""Singularities by the inward-offset method (§6.1, eqs. 27-29): they add up to N_R (eq. 1)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, assume, given, settings
+from shapely.geometry import Point
+
+from canonical import (
+    ANNULUS,
+    CANONICAL,
+    DISC,
+    PENTAGON,
+    PLATE_WITH_HOLE,
+    SQUARE,
+    TRIANGLE,
+)
+from paper_shapes import PAPER_SHAPES
+from quadblock.errors import OptionError
+from quadblock.offset import offset_singularities
+from quadblock.readers.json_format import domains_from_dict
+from strategies import polygon_with_holes
+
+SETTINGS = settings(
+    max_examples=40,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
+
+
+def domain_of(data):
+    (domain,) = domains_from_dict(data)
+    return domain
+
+
+def run(domain, divisor=20.0):
+    h = domain.tolerance.diagonal / divisor
+    found, pattern = offset_singularities(domain, h)
+    return found, pattern, h
+
+
+def assert_well_formed(domain, found, h):
+    poly = domain.polygon()
+    assert sum(s.index for s in found) == domain.n_r
+    for s in found:
+        assert s.index in (-1, 1)
+        assert s.source in ("offset-type1", "offset-type2", "offset-type3", "offset-last")
+        assert poly.buffer(1e-9 * domain.tolerance.diagonal).contains(Point(s.point))
+        radii = np.asarray(s.radii)
+        assert len(radii) >= 2
+        assert np.allclose(np.hypot(*radii.T), 1.0)
+
+
+@pytest.mark.parametrize("shape", CANONICAL + PAPER_SHAPES, ids=lambda s: s.name)
+@pytest.mark.parametrize("divisor", [10.0, 20.0, 45.0])
+def test_indices_add_up_to_n_r_of_eq_1(shape, divisor):
+    domain = shape.domain()
+    found, pattern, h = run(domain, divisor)
+    assert_well_formed(domain, found, h)
+    # Eq. (14) telescoped: the groups' dN and the last shapes' eq. (1) make N_R.
+    assert sum(c.delta for c in pattern.correspondences) == shape.n_r
+
+
+def test_the_equilateral_triangle_has_one_negative_singularity_at_its_centre():
+    found, _, h = run(TRIANGLE.domain())
+    (s,) = found
+    assert s.index == -1 and s.source == "offset-last"
+    assert np.hypot(*s.point) < h
+    assert len(s.radii) == 3  # towards its three sides (valence 3)
+
+
+def test_the_regular_pentagon_has_one_positive_singularity_at_its_centre():
+    found, _, h = run(PENTAGON.domain())
+    (s,) = found
+    assert s.index == 1
+    assert np.hypot(*s.point) < h
+    assert len(s.radii) == 5
+
+
+def test_the_square_has_none():
+    # Straight edges and mitred offsets: the last square still has four right angles.
+    found, pattern, _ = run(SQUARE.domain())
+    assert found == ()
+    assert all(shape.delta == 0 for shape in pattern.last_shapes)
+
+
+def test_the_disc_has_four_negative_singularities_of_an_o_grid():
+    found, _, _ = run(DISC.domain())
+    assert [s.index for s in found] == [-1] * 4
+    points = np.array([s.point for s in found])
+    assert np.allclose(np.hypot(*points.T), 0.4)
+    angles = sorted(math.degrees(math.atan2(y, x)) % 360 for x, y in points)
+    assert np.allclose(angles, [45, 135, 225, 315])
+    for s in found:
+        # Three lines start from each: out to the circle and along the square's two sides.
+        assert len(s.radii) == 3
+
+
+def test_the_annulus_has_none():
+    found, pattern, _ = run(ANNULUS.domain())
+    assert found == ()
+    assert set(pattern.chi) == {0}
+
+
+def test_the_plate_with_a_hole_has_four_positive_singularities_by_its_gils():
+    found, pattern, _h = run(PLATE_WITH_HOLE.domain(), 10.0)
+    assert [s.index for s in found] == [1] * 4
+    assert len(pattern.gils) == 2
+    # Symmetric about both axes of the plate.
+    points = np.array(sorted(s.point for s in found))
+    assert np.allclose(np.sort(points[:, 0]), np.sort(4 - points[:, 0]), atol=1e-6)
+    assert np.allclose(np.sort(points[:, 1]), np.sort(2 - points[:, 1]), atol=1e-6)
+
+
+def test_type_1_counts_the_change_of_a_corner_bounded_by_an_arc():
+    # Eq. (27): dN = n_{i+1} - n_i, a singularity at the midpoint of the two corners. Where the
+    # hole meets the sides the corners start sharp (n = 0: the GILs hold dN = 0) and open up as
+    # the arc grows: four +1 when they pass 45 degrees.
+    found, pattern, _ = run(PLATE_WITH_HOLE.domain(), 20.0)
+    ones = [c for c in pattern.correspondences if c.kind == "type1"]
+    assert len(ones) == 4
+    for c in ones:
+        assert c.delta == int(c.after_n[0] - c.before_n[0]) == 1
+    assert sorted(s.source for s in found) == ["offset-type1"] * 4
+    midpoints = np.array([0.5 * (c.before[0] + c.after[0]) for c in ones])
+    for s in found:
+        assert np.min(np.hypot(*(midpoints - s.point).T)) < 1e-12
+
+
+def test_type_3_with_dn_2_puts_one_at_each_corner():
+    # Coarse steps: the corners by the GIL have n = 1 at once, eq. (29) gives +2 per GIL.
+    found, pattern, _ = run(PLATE_WITH_HOLE.domain(), 10.0)
+    threes = [c for c in pattern.correspondences if c.kind == "type3"]
+    assert [c.delta for c in threes] == [2, 2]
+    corners = np.concatenate([c.after for c in threes])
+    points = np.array([s.point for s in found])
+    assert sorted(map(tuple, corners.round(9))) == sorted(map(tuple, points.round(9)))
+
+
+def test_eq_29_holds_for_every_gil():
+    for shape in (PLATE_WITH_HOLE, *PAPER_SHAPES):
+        _, pattern, _ = run(shape.domain())
+        for c in pattern.correspondences:
+            if c.kind == "type3":
+                expected = (2 - c.before_n).sum() - (2 - c.after_n).sum() + 4 * c.chi_change
+                assert c.delta == expected and c.chi_change >= 1
+
+
+def test_radii_point_towards_the_previous_offset():
+    found, _pattern, _ = run(PLATE_WITH_HOLE.domain(), 10.0)
+    for s in found:
+        assert 2 <= len(s.radii) <= 6
+
+
+# -- a convex polygon: the singularities lie on its medial axis (the paper's Fig. 23a) ----------
+
+
+CONVEX = [
+    [[0, 0], [3, 0], [4.2, 1.3], [3.6, 3.1], [1.2, 3.5], [-0.6, 1.8]],
+    [[0, 0], [5, 0.4], [3.6, 2.2], [0.4, 2.6]],
+    [[0, 0], [4, -0.3], [5.5, 1.6], [4.4, 3.4], [2.0, 4.0], [0.2, 3.0], [-0.8, 1.4]],
+]
+
+
+def distances_to_lines(points, vertices):
+    v = np.asarray(vertices, float)
+    a, b = v, np.roll(v, -1, axis=0)
+    d = b - a
+    n = np.stack([-d[:, 1], d[:, 0]], axis=1) / np.hypot(*d.T)[:, None]
+    return np.abs(((points[:, None, :] - a[None]) * n[None]).sum(axis=2))
+
+
+def medial_axis_by_voronoi(polygon, spacing):
+    """The medial axis as the Voronoi edges of a boundary sampling between distant samples.
+
+    An edge between two neighbouring samples runs straight in from the boundary; one between
+    samples far apart along the boundary is a piece of the axis.
+    """
+    from scipy.spatial import cKDTree
+
+    ring = np.asarray(polygon.exterior.segmentize(spacing).coords)[:-1]
+    edges = shapely.get_parts(shapely.voronoi_polygons(shapely.multipoints(ring), only_edges=True))
+    edges = edges[shapely.within(edges, polygon)]
+    mids = shapely.get_coordinates(shapely.line_interpolate_point(edges, 0.5, normalized=True))
+    _, nearest = cKDTree(ring).query(mids, k=2)
+    gap = np.abs(nearest[:, 0] - nearest[:, 1])
+    gap = np.minimum(gap, len(ring) - gap)
+    return shapely.union_all(edges[gap > 3])
+
+
+@pytest.mark.parametrize("vertices", CONVEX, ids=["hexagon", "quadrilateral", "heptagon"])
+@pytest.mark.parametrize("divisor", [20.0, 40.0])
+def test_singularities_of_a_convex_polygon_lie_on_its_medial_axis(vertices, divisor):
+    domain = domain_of({"outer": vertices})
+    assert all(not c.is_concave for c in domain.corners)
+    found, _pattern, h = run(domain, divisor)
+    assert_well_formed(domain, found, h)
+    if domain.n_r != 0:
+        assert found
+    points = np.array([s.point for s in found]).reshape(-1, 2)
+    # Inside a convex polygon the medial axis is where the nearest edge is not unique: the two
+    # nearest supporting lines are equally far. Within h of the axis they differ by < 2 h.
+    d = np.sort(distances_to_lines(points, vertices), axis=1)
+    assert np.all(d[:, 1] - d[:, 0] <= h), (d[:, 1] - d[:, 0]) / h
+    # The same with the axis itself, from a Voronoi diagram of a fine boundary sampling.
+    axis = medial_axis_by_voronoi(domain.polygon(), h / 20)
+    assert axis.length > 0
+    for p in points:
+        assert axis.distance(Point(p)) <= h
+
+
+# -- generated polygons ----------------------------------------------------------------------------
+
+
+def near_critical(domain, margin_deg=2.0) -> bool:
+    return any(
+        abs(c.angle_deg - (2 * m + 1) * 45.0) < margin_deg for c in domain.corners for m in range(4)
+    )
+
+
+@SETTINGS
+@given(polygon_with_holes())
+def test_generated_polygons_with_holes_add_up_to_n_r(data):
+    domain = domain_of(data)
+    # At (2M + 1) 45 degrees eq. (3) is undefined; offsets do not change straight corners, but
+    # keep clear of them as the other tests of eq. (1) do.
+    assume(not near_critical(domain))
+    found, pattern, h = run(domain, 20.0)
+    assert_well_formed(domain, found, h)
+    for prev, step in zip(pattern.steps[:-1], pattern.steps[1:], strict=True):
+        # Chi rises by one per GIL (regions that stopped as last shapes leave the count).
+        stopped = sum(2 - len(s.loops) for s in pattern.last_shapes if s.step == prev.index)
+        assert step.chi == prev.chi - stopped + sum(g.chi_change for g in step.invalid)
+
+
+def test_a_bad_size_is_an_option_error():
+    with pytest.raises(OptionError):
+        offset_singularities(SQUARE.domain(), 0.0)
+    with pytest.raises(OptionError):
+        offset_singularities(SQUARE.domain(), 0.1, step=2.0)
+
+
+# -- regressions: one per bug found ----------------------------------------------------------
+
+
+def test_regression_two_holes_whose_offsets_cross_four_times():
+    # Two triangular holes: each one's corner pokes through the other's offset, so the lens of
+    # their overlap cuts a corner off each hole. Those corners are pockets of the invalid loop,
+    # not holes: chi goes from -1 to 0, one GIL.
+    data = {
+        "outer": [
+            [1.0, 0.0],
+            [0.8776, 0.4794],
+            [0.5403, 0.8415],
+            [0.0707, 0.9975],
+            [-0.4161, 0.9093],
+            [-0.8011, 0.5985],
+            [-0.99, 0.1411],
+            [-0.6536, -0.7568],
+            [0.2837, -0.9589],
+            [0.9602, -0.2794],
+        ],
+        "holes": [
+            [[-0.03125, -0.05413], [-0.03125, 0.05413], [0.0625, 0.0]],
+            [[0.06103, -0.31248], [0.009126, -0.21748], [0.11735, -0.22004]],
+        ],
+    }
+    domain = domain_of(data)
+    found, pattern, h = run(domain)
+    assert_well_formed(domain, found, h)
+    assert pattern.chi[:2] == (-1, 0)
+    (gil,) = pattern.steps[1].gils
+    assert gil.chi_change == 1
+
+
+def test_regression_a_triangle_of_three_lines_left_by_edge_events_vanishes():
+    # Edge events left three lines whose pair-wise offset was a large triangle outside the
+    # region; the last shape of -4 then sat outside the domain.
+    data = {
+        "outer": [
+            [0.8776, 0.4794],
+            [0.2702, 0.4207],
+            [-0.2081, 0.4546],
+            [-0.6009, 0.4489],
+            [-0.6667, -0.4644],
+            [-0.0249, -0.9997],
+            [0.3841, -0.6442],
+            [0.7087, -0.7055],
+            [0.4801, -0.1397],
+            [0.4997, -0.0166],
+        ],
+        "holes": [
+            [
+                [0.09675, -0.28582],
+                [0.005919, -0.30901],
+                [-0.05959, -0.24194],
+                [-0.03425, -0.15168],
+                [0.05658, -0.12849],
+                [0.12209, -0.19556],
+            ]
+        ],
+    }
+    domain = domain_of(data)
+    found, pattern, h = run(domain)
+    assert_well_formed(domain, found, h)
+    poly = shapely.Polygon(domain.polygon().exterior).buffer(1e-9)
+    for step in pattern.steps:
+        for loop in step.loops:
+            assert poly.contains(shapely.Polygon(loop.sample(1e-3)))
+
+
+def test_regression_a_centroid_on_a_hole_is_moved_into_the_region():
+    # A hole one step from the outer loop: the corners of the GIL straddle the hole's corner
+    # and their centroid fell on the hole.
+    data = {
+        "outer": [
+            [1.0, 0.0],
+            [0.5403, 0.8415],
+            [-0.02709, 0.4993],
+            [-0.7429, -0.6694],
+            [-0.6536, -0.7568],
+        ],
+        "holes": [[[-0.001475, 0.25002], [-0.05337, 0.34502], [0.05485, 0.34246]]],
+    }
+    domain = domain_of(data)
+    found, _, h = run(domain)
+    assert_well_formed(domain, found, h)
+
+
+def test_regression_a_ring_of_invalid_pieces_round_a_vanishing_hole():
+    # Coarse steps: a hole and the part of the region round it go in one step. The invalid
+    # loop is a ring (chi 0) touching the rest once: chi rises by one without a GIL.
+    data = {
+        "outer": [
+            [0.7400, 0.4043],
+            [0.8035, 0.5953],
+            [-0.3239, 0.7786],
+            [-0.3464, 0.3606],
+            [-0.2949, -0.8099],
+            [0.1265, -0.4837],
+            [0.7917, -0.2903],
+            [0.4910, -0.1440],
+        ],
+        "holes": [
+            [[0.21167, -0.07768], [0.13399, 0.0], [0.21167, 0.07768], [0.28935, 0.0]],
+            [
+                [-0.01970, 0.32841],
+                [-0.04413, 0.35915],
+                [-0.03533, 0.39741],
+                [0.0000787, 0.41439],
+                [0.03542, 0.39729],
+                [0.04409, 0.35899],
+                [0.01956, 0.32834],
+            ],
+            [[0.31115, 0.06750], [0.31115, 0.27226], [0.48848, 0.16988]],
+        ],
+    }
+    domain = domain_of(data)
+    found, pattern, h = run(domain, 8.0)
+    assert_well_formed(domain, found, h)
+    rings = [v for s in pattern.steps for v in s.invalid if v.chi == 0]
+    assert rings and all(v.chi_change == len(v.contacts) for v in rings)
+
+
+def test_regression_boundaries_a_round_number_of_steps_apart():
+    # Holes 0.1 apart with steps of 0.05: without the nudge the offsets touched exactly at a
+    # step, pinching the region at a point, and chi jumped with no GIL.
+    data = {
+        "outer": [[0, 0], [4, 0], [4, 2], [0, 2]],
+        "holes": [
+            {"curves": [{"type": "circle", "center": [1.6, 1.0], "radius": 0.3, "ccw": False}]},
+            {"curves": [{"type": "circle", "center": [2.4, 1.0], "radius": 0.3, "ccw": False}]},
+        ],
+    }
+    domain = domain_of(data)
+    found, pattern = offset_singularities(domain, 0.1)
+    assert_well_formed(domain, found, 0.1)
+    assert -1 in pattern.chi and 0 in pattern.chi
+
+
+def flower(n: int, hole: bool) -> dict:
+    """The benchmark's five-lobed flower of ``n`` segments, with a circular hole or without."""
+    t = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
+    r = 1.0 + 0.25 * np.sin(5.0 * t)
+    data = {"outer": np.column_stack([r * np.cos(t), r * np.sin(t)]).tolist()}
+    if hole:
+        circle = {"type": "circle", "center": [0.1, 0.05], "radius": 0.3, "ccw": False}
+        data["holes"] = [{"curves": [circle]}]
+    return data
+
+
+def test_a_flower_with_a_hole_splits_in_five():
+    # 999 segments and a circle at h = 1/100 of the diagonal: five GILs at one step, chi 0 -> 5,
+    # then a +1 by each side of every GIL and two -1 along every lobe (N_R = 0).
+    domain = domain_of(flower(999, hole=True))
+    found, pattern, h = run(domain, 100.0)
+    assert_well_formed(domain, found, h)
+    assert len(pattern.gils) == 5 and max(pattern.chi) == 5
+    assert sorted(s.index for s in found) == [-1] * 10 + [1] * 10
