@@ -15,12 +15,26 @@ from quadblock.cli.main import main
 from quadblock.pipeline import decompose, mesh
 
 MESHABLE = [s for s in CANONICAL if s is not THIN_TRIANGLE]
+#: (method, shape) pairs whose layout still fails: named regressions, strict so that they are
+#: noticed when they start to pass.
+KNOWN_FAILURES = {("offset", "regular_hexagon"): "block layout: the face near"}
+CASES = [
+    pytest.param(
+        (method, shape),
+        id=f"{method}-{shape.name}",
+        marks=[pytest.mark.xfail(strict=True, reason=KNOWN_FAILURES[method, shape.name])]
+        if (method, shape.name) in KNOWN_FAILURES
+        else [],
+    )
+    for method in ("ma", "offset")
+    for shape in MESHABLE
+]
 
 
-@pytest.fixture(scope="module", params=MESHABLE, ids=lambda s: s.name)
+@pytest.fixture(scope="module", params=CASES)
 def meshed(request):
-    domain = request.param.domain()
-    return mesh(domain, method="ma")
+    method, shape = request.param
+    return mesh(shape.domain(), method=method)
 
 
 def test_mesh_is_valid_and_matches_eq1(meshed):
@@ -56,6 +70,7 @@ def test_boundary_nodes_on_arcs_are_on_the_arcs(meshed):
 
 def test_report_has_the_figures(meshed):
     report = meshed.report()
+    assert report["method"] in ("ma", "offset")
     assert report["n_r"] == meshed.domain.n_r
     assert report["quads"] == len(meshed.quads)
     assert report["blocks"] == len(meshed.layout.blocks)
@@ -72,6 +87,27 @@ def test_block_count_does_not_grow_with_a_finer_size(shape):
         for divisor in (20, 40, 80)
     }
     assert len(counts) == 1
+
+
+def test_offset_method_gives_the_symmetric_plate_layout_too():
+    """Fig. 27d: the offset method finds the plate's four +1 and the same 12 blocks."""
+    layout = decompose(PLATE_WITH_HOLE.domain(), method="offset")
+    points = np.array([v.point for v in layout.vertices if v.kind == "singularity"])
+    assert len(points) == 4 and len(layout.blocks) == 12
+    mirrored = points * [-1, 1] + [4, 0]
+    gaps = np.linalg.norm(points[:, None, :] - mirrored[None, :, :], axis=2).min(axis=1)
+    assert gaps.max() < 5e-3
+
+
+def test_cli_offset_method(tmp_path, capsys):
+    source = tmp_path / "plate.json"
+    source.write_text(json.dumps(PLATE_WITH_HOLE.data))
+    picture = tmp_path / "offsets.png"
+    assert main(["singularities", str(source), "--method", "offset", "--plot", str(picture)]) == 0
+    assert picture.stat().st_size > 0
+    out = tmp_path / "plate.vtu"
+    assert main(["mesh", str(source), "--method", "offset", "-o", str(out)]) == 0
+    assert out.stat().st_size > 0 and "12 blocks" in capsys.readouterr().out
 
 
 def test_symmetric_plate_gives_a_symmetric_layout():

@@ -16,7 +16,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input_arguments(parser)
     add_method_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    parser.add_argument("--plot", metavar="PNG", help="draw the axis, tracks and singularities")
+    parser.add_argument(
+        "--plot",
+        metavar="PNG",
+        help="draw the medial axis and tracks (ma) or the offset pattern (offset), and the "
+        "singularities",
+    )
 
 
 def track_counts(found) -> dict[str, int]:
@@ -75,7 +80,13 @@ def run(args: argparse.Namespace) -> int:
 
     domains = read_domains(args)
     results = [locate_singularities(d, method=args.method, size=args.size) for d in domains]
-    if args.plot:
+    if args.plot and args.method == "offset":
+        from quadblock.plotting.offset import plot_offset
+
+        # The offset pattern of one region (the first, or the one --region picked).
+        found = results[0]
+        plot_offset(found.details, found.singularities, args.plot, title=args.file.name)
+    elif args.plot:
         from quadblock.plotting.medial import plot_medial
 
         plot_medial(results, args.plot, title=args.file.name)
