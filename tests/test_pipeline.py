@@ -17,7 +17,7 @@ from quadblock.pipeline import decompose, mesh
 MESHABLE = [s for s in CANONICAL if s is not THIN_TRIANGLE]
 #: (method, shape) pairs whose layout still fails: named regressions, strict so that they are
 #: noticed when they start to pass.
-KNOWN_FAILURES = {("offset", "regular_hexagon"): "block layout: the face near"}
+KNOWN_FAILURES: dict[tuple[str, str], str] = {}
 CASES = [
     pytest.param(
         (method, shape),

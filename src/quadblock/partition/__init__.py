@@ -100,7 +100,8 @@ def _spread(singularities, size: float, boundary: BoundaryIndex):
 def _sources(domain: Domain, singularities, boundary: BoundaryIndex) -> list[Source]:
     sources = []
     for k, s in enumerate(singularities):
-        arms = singularity_arms(s.point, s.index, s.radii, boundary)
+        feet = not getattr(s, "source", "").startswith("offset")
+        arms = singularity_arms(s.point, s.index, s.radii, boundary, radii_reach_boundary=feet)
         sources.append(Source(SOURCE_SINGULARITY, k, tuple(s.point), tuple(map(tuple, arms))))
     for ci, corner in enumerate(domain.corners):
         if corner.n >= 3:

@@ -136,12 +136,14 @@ def _best_spread(angles: np.ndarray, count: int) -> list[float] | None:
     return best if best_gap > 0.5 * (2 * math.pi / count) else None
 
 
-def singularity_arms(point, index: int, radii, boundary: BoundaryIndex) -> list[np.ndarray]:
+def singularity_arms(
+    point, index: int, radii, boundary: BoundaryIndex, radii_reach_boundary: bool = True
+) -> list[np.ndarray]:
     """Start directions at a singularity (§5.2, Fig. 11).
 
-    Where the singularity has at least ``4 + index`` distinct medial radii (a medial vertex),
-    the arms are the radii that spread most evenly: each runs straight to its own boundary
-    foot. Otherwise the ideal star of ``4 + index`` equal angles is rotated to minimise the
+    Where the singularity has at least ``4 + index`` distinct medial radii (a medial vertex)
+    and ``radii_reach_boundary``, the arms are the radii that spread most evenly: each runs
+    straight to its own boundary foot. Otherwise the ideal star of ``4 + index`` equal angles is rotated to minimise the
     largest angle between a medial radius and its nearest arm, and each arm is snapped to the
     nearest candidate direction: a medial radius, its perpendicular, or the bisector of two.
     """
@@ -150,7 +152,11 @@ def singularity_arms(point, index: int, radii, boundary: BoundaryIndex) -> list[
     if not radii:
         phi = float(boundary.cross_angle([point])[0])
         radii = [np.array([math.cos(phi), math.sin(phi)])]
-    spread = _best_spread(np.array([_angle(r) for r in radii]), count)
+    # Only medial radii run straight to a boundary foot; the offset method's directions
+    # (normals of the previous offset's curves, or spokes round its last shape) do not.
+    spread = (
+        _best_spread(np.array([_angle(r) for r in radii]), count) if radii_reach_boundary else None
+    )
     if spread is not None:
         return [np.array([math.cos(a), math.sin(a)]) for a in spread]
     radius_angles = np.array([_angle(r) for r in radii])
