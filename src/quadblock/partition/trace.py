@@ -143,9 +143,10 @@ def singularity_arms(
 
     Where the singularity has at least ``4 + index`` distinct medial radii (a medial vertex)
     and ``radii_reach_boundary``, the arms are the radii that spread most evenly: each runs
-    straight to its own boundary foot. Otherwise the ideal star of ``4 + index`` equal angles is rotated to minimise the
-    largest angle between a medial radius and its nearest arm, and each arm is snapped to the
-    nearest candidate direction: a medial radius, its perpendicular, or the bisector of two.
+    straight to its own boundary foot. Otherwise the ideal star of ``4 + index`` equal angles
+    is rotated to minimise the largest angle between a medial radius and its nearest arm, and
+    each arm is snapped to the nearest candidate direction: a medial radius, its
+    perpendicular, or the bisector of two.
     """
     count = 4 + index
     radii = _clustered([np.asarray(r, float) / max(np.hypot(*r), 1e-300) for r in radii])
