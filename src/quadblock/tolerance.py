@@ -18,6 +18,14 @@ SAMPLE_RELATIVE = 2e-4
 CHAIN_RELATIVE = 1e-6
 #: Two curves meeting with tangents closer than this (radians) join smoothly: not a corner.
 SMOOTH_ANGLE = math.radians(1.0)
+#: Medial edges shorter than this fraction of the diagonal are contracted into one vertex.
+MEDIAL_CONTRACT_RELATIVE = 1e-6
+#: Snap-rounding grid of the offset arrangement (inward-offset method, §6).
+OFFSET_GRID_RELATIVE = 1e-9
+#: A valid offset loop's vertex this close to an invalid region touches it.
+OFFSET_CONTACT_RELATIVE = 1e-8
+#: Valid offset pieces whose mean width (2 area / perimeter) is below this are slivers.
+OFFSET_SLIVER_RELATIVE = 1e-6
 
 
 @dataclass(frozen=True)

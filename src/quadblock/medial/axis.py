@@ -46,6 +46,7 @@ import numpy as np
 from quadblock.errors import InternalError
 from quadblock.geometry.curves import LineSegment
 from quadblock.geometry.domain import Domain
+from quadblock.tolerance import MEDIAL_CONTRACT_RELATIVE as CONTRACT_RELATIVE
 
 #: Integer coordinates span about this many units across the domain (Boost takes int32).
 SCALE_TARGET = 1e9
@@ -59,8 +60,6 @@ PATH_PROBES = 16
 PARABOLA_DEVIATION = 0.5
 #: Newton steps that move a foot from the sampled polyline onto its curve.
 NEWTON_STEPS = 4
-#: Medial edges shorter than this fraction of the diagonal are contracted into one vertex.
-CONTRACT_RELATIVE = 1e-6
 
 
 @dataclass(frozen=True, eq=False)

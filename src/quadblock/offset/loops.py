@@ -46,13 +46,12 @@ from quadblock.offset.curves import (
     intersect_supports,
     rot90,
 )
+from quadblock.tolerance import (
+    OFFSET_CONTACT_RELATIVE as CONTACT_RELATIVE,
+)
+from quadblock.tolerance import OFFSET_GRID_RELATIVE as GRID_RELATIVE
+from quadblock.tolerance import OFFSET_SLIVER_RELATIVE as SLIVER_RELATIVE
 
-#: Snap-rounding grid of the arrangement, relative to the diagonal.
-GRID_RELATIVE = 1e-9
-#: A vertex of a valid loop within this (relative) distance of an invalid region touches it.
-CONTACT_RELATIVE = 1e-8
-#: Valid pieces whose mean width (2 area / perimeter) is below this (relative) are slivers.
-SLIVER_RELATIVE = 1e-6
 #: Arcs are sampled for the arrangement within this fraction of the domain's sampling tolerance.
 SAMPLE_FRACTION = 0.5
 
