@@ -28,7 +28,10 @@ demo: $(STAMP)
 		-o $(OUT)/plate_with_hole/system/blockMeshDict \
 		--report $(OUT)/plate_with_hole.report.json --plot $(OUT)/plate_with_hole.mesh.png \
 		--plot-blocks $(OUT)/plate_with_hole.mesh-blocks.png --histograms $(OUT)/plate_with_hole.quality.png
-	@echo "demo: mesh files, pictures and the quality report are in $(OUT)/"
+	$(BIN)/quadblock singularities $(EXAMPLE) --method offset --plot $(OUT)/plate_with_hole.offset-singularities.png
+	$(BIN)/quadblock mesh $(EXAMPLE) --method offset -o $(OUT)/plate_with_hole.offset.vtu \
+		--report $(OUT)/plate_with_hole.offset.report.json --plot $(OUT)/plate_with_hole.offset.mesh.png
+	@echo "demo: mesh files, pictures and the quality reports are in $(OUT)/"
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests bench
