@@ -43,6 +43,7 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
     from quadblock.errors import InternalError, UnsupportedGeometryError, format_point
     from quadblock.layout.build import build_layout
     from quadblock.layout.validate import validate_layout
+    from quadblock.meshing.intervals import assign_intervals
     from quadblock.partition import partition_lines
     from quadblock.partition.crossfield import BoundaryIndex
 
@@ -69,6 +70,9 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
                 )
             layout = build_layout(domain, lines, [s.index for s in used], method, boundary, notes)
             validate_layout(layout, used)
+            # A layout whose sides admit no interval assignment (a chord that closes with a
+            # twist) is no block decomposition either: try the next choices.
+            assign_intervals(layout, size)
             return layout
         except InternalError as exc:
             first_error = first_error or str(exc)
