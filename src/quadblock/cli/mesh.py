@@ -75,6 +75,8 @@ def run(args: argparse.Namespace) -> int:
         f" ({s['scaled_jacobian_pct_above_0.95']:.1f}% > 0.95), min angle "
         f"{s['min_angle_min']:.1f} deg, aspect ratio max {s['aspect_ratio_max']:.2f}"
     )
+    for note in result.layout.notes:
+        print(f"  note: {note}")
     for out in args.output:
         print(f"  wrote {out}")
     return 0
