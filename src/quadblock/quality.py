@@ -155,9 +155,13 @@ def node_valence(quads, n_points: int) -> tuple[np.ndarray, np.ndarray]:
     quads = np.asarray(quads, dtype=np.int64).reshape(-1, 4)
     valence = np.bincount(quads.ravel(), minlength=n_points)
     edges = np.stack([quads, np.roll(quads, -1, axis=1)], axis=2).reshape(-1, 2)
-    keys, counts = np.unique(np.sort(edges, axis=1), axis=0, return_counts=True)
+    edges = np.sort(edges, axis=1)
+    # One integer key per edge: np.unique on rows (axis=0) is some 20 times slower.
+    keys, counts = np.unique(edges[:, 0] * np.int64(n_points) + edges[:, 1], return_counts=True)
+    single = keys[counts == 1]
     on_boundary = np.zeros(n_points, dtype=bool)
-    on_boundary[keys[counts == 1].ravel()] = True
+    on_boundary[single // n_points] = True
+    on_boundary[single % n_points] = True
     return valence, (valence > 0) & ~on_boundary
 
 

@@ -19,6 +19,7 @@ SUBCOMMANDS = {
     "singularities": "quadblock.cli.singularities",
     "blocks": "quadblock.cli.blocks",
     "mesh": "quadblock.cli.mesh",
+    "compare": "quadblock.cli.compare",
 }
 
 
