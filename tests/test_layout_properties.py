@@ -12,11 +12,11 @@ Two claims, each able to fail:
 import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
-from strategies import polygon_with_holes
 
 from quadblock.errors import QuadblockError
 from quadblock.pipeline import mesh
 from quadblock.readers.json_format import domains_from_dict
+from strategies import polygon_with_holes
 
 SETTINGS = settings(
     max_examples=25,
