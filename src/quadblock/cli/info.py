@@ -18,7 +18,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def domain_summary(domain: Domain) -> dict:
-    """The JSON description of one domain (keys documented in docs/cli.md)."""
+    """The JSON description of one domain.
+
+    Keys: ``name``, ``chi``, ``n_r``, ``holes``, ``area``, ``bounds``, ``corners`` (each with
+    ``x``, ``y``, ``angle_deg``, ``n``, ``loop``, ``curve``) and ``loops`` (their curves).
+    """
     loops = []
     for index, loop in enumerate(domain.loops):
         loops.append(
