@@ -6,29 +6,31 @@ run exactly the same code.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from quadblock.errors import OptionError
 from quadblock.geometry.domain import Domain
 from quadblock.layout.model import BlockLayout
 
-#: The default target element size is the domain's diagonal over this.
-DEFAULT_SIZE_DIVISOR = 40.0
-
 
 def resolve_size(domain: Domain, size: float | None) -> float:
-    """The target element size h: ``size`` checked, or the default from the domain's size."""
-    if size is None:
-        return domain.tolerance.diagonal / DEFAULT_SIZE_DIVISOR
-    size = float(size)
-    if not math.isfinite(size) or size <= 0:
-        raise OptionError(f"--size must be a positive number, got {size}")
-    if size > domain.tolerance.diagonal:
+    """The target element size h: ``size`` checked, or the default from the domain's size.
+
+    The default and the positivity check are the medial method's
+    (:func:`quadblock.medial.tracks.resolve_size`); the pipeline also refuses an h larger
+    than the domain itself.
+    """
+    from quadblock.medial.tracks import resolve_size as checked_size
+
+    try:
+        h = checked_size(domain, size)
+    except OptionError as exc:
+        raise OptionError(f"--{exc}") from exc
+    if h > domain.tolerance.diagonal:
         raise OptionError(
-            f"--size {size:g} is larger than the domain ({domain.tolerance.diagonal:.4g} across)"
+            f"--size {h:g} is larger than the domain ({domain.tolerance.diagonal:.4g} across)"
         )
-    return size
+    return h
 
 
 def decompose(domain: Domain, method: str = "ma", size: float | None = None) -> BlockLayout:

@@ -164,7 +164,4 @@ def locate_singularities(
     from quadblock.medial.tracks import build_tracks
 
     result = medial_singularities(build_tracks(medial_axis(domain), h))
-    found = tuple(
-        Singularity(s.point, s.index, s.source, s.source_id, s.radii) for s in result.singularities
-    )
-    return SingularitySet(domain, method, h, found, details=result).check()
+    return SingularitySet(domain, method, h, result.singularities, details=result).check()

@@ -52,24 +52,10 @@ import numpy as np
 
 from quadblock.errors import InternalError, format_point
 from quadblock.medial.tracks import Tracks, altered_radii
+from quadblock.singularities import Singularity
 
 #: Radius of the inner square's corners of a disc's O-grid, in units of the disc's radius.
 O_GRID_RADIUS = 0.4
-
-
-@dataclass(frozen=True)
-class MedialSingularity:
-    """A singularity found by the medial-axis method (see the module docstring).
-
-    ``source`` is ``"track"`` (``source_id`` a track index) or ``"vertex"`` (a medial vertex);
-    ``radii`` are unit vectors from the point to the feet of its (altered) medial radii.
-    """
-
-    point: tuple[float, float]
-    index: int
-    source: str
-    source_id: int
-    radii: tuple[tuple[float, float], ...]
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,12 +67,12 @@ class MedialSingularities:
     tracks : Tracks
     track_index : (T,) int
         Net singularity number of each track (eqs. 12, 13 with the corner terms).
-    singularities : tuple of MedialSingularity
+    singularities : tuple of Singularity
     """
 
     tracks: Tracks
     track_index: np.ndarray
-    singularities: tuple[MedialSingularity, ...]
+    singularities: tuple[Singularity, ...]
 
     @property
     def index_sum(self) -> int:
@@ -213,10 +199,10 @@ def _point(p) -> tuple[float, float]:
     return (float(p[0]), float(p[1]))
 
 
-def place_singularities(tracks: Tracks, counts: np.ndarray) -> tuple[MedialSingularity, ...]:
+def place_singularities(tracks: Tracks, counts: np.ndarray) -> tuple[Singularity, ...]:
     """Singularities of the tracks with a non-zero count (placement: module docstring)."""
     axis = tracks.axis
-    found: list[MedialSingularity] = []
+    found: list[Singularity] = []
     for t in np.flatnonzero(counts != 0):
         count = int(counts[t])
         sign = 1 if count > 0 else -1
@@ -231,9 +217,7 @@ def place_singularities(tracks: Tracks, counts: np.ndarray) -> tuple[MedialSingu
                 s = (lo + (hi - lo) * (j + 1) / (many + 1)) % max(length, 1e-300)
                 point, _, _ = axis.locate([edge], [s])
                 found.append(
-                    MedialSingularity(
-                        _point(point[0]), sign, "track", int(t), _radii_at(tracks, edge, s)
-                    )
+                    Singularity(_point(point[0]), sign, "track", int(t), _radii_at(tracks, edge, s))
                 )
             continue
         vertex = int(tracks.vertex[t])
@@ -244,9 +228,7 @@ def place_singularities(tracks: Tracks, counts: np.ndarray) -> tuple[MedialSingu
         )
         if many == 1:
             found.append(
-                MedialSingularity(
-                    _point(centre), sign, "vertex", vertex, _vertex_radii(tracks, vertex)
-                )
+                Singularity(_point(centre), sign, "vertex", vertex, _vertex_radii(tracks, vertex))
             )
             continue
         if not slots:
@@ -256,7 +238,7 @@ def place_singularities(tracks: Tracks, counts: np.ndarray) -> tuple[MedialSingu
                 a = math.pi / 4 + 2 * math.pi * j / many
                 direction = (math.cos(a), math.sin(a))
                 p = centre + r * np.array(direction)
-                found.append(MedialSingularity(_point(p), sign, "vertex", vertex, (direction,)))
+                found.append(Singularity(_point(p), sign, "vertex", vertex, (direction,)))
             continue
         # Spread along the vertex's edges, half-way to their first samples; with fewer edges
         # than singularities, along the first edge from the vertex on.
@@ -270,7 +252,7 @@ def place_singularities(tracks: Tracks, counts: np.ndarray) -> tuple[MedialSingu
                 fraction = 0.5 * j / (many - 1)
             if fraction == 0.0:
                 found.append(
-                    MedialSingularity(
+                    Singularity(
                         _point(centre), sign, "vertex", vertex, _vertex_radii(tracks, vertex)
                     )
                 )
@@ -282,7 +264,7 @@ def place_singularities(tracks: Tracks, counts: np.ndarray) -> tuple[MedialSingu
             s = fraction * s_sample if tau < 0 else length - fraction * (length - s_sample)
             point, _, _ = axis.locate([e], [s])
             found.append(
-                MedialSingularity(_point(point[0]), sign, "vertex", vertex, _radii_at(tracks, e, s))
+                Singularity(_point(point[0]), sign, "vertex", vertex, _radii_at(tracks, e, s))
             )
     return tuple(found)
 
