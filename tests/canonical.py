@@ -57,7 +57,8 @@ ANNULUS = Shape(
     "annulus", {"outer": circle((0, 0), 2.0), "holes": [circle((0, 0), 1.0, ccw=False)]}, 0, 0, 0
 )
 L_SHAPE = Shape("l_shape", {"outer": [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]]}, 1, 0, 6)
-THIN_TRIANGLE = Shape("thin_triangle_20deg", {"outer": _thin_triangle()}, 1, 0, 3)
+# The 20-degree tip is the corner of one element (eq. 3 gives 0, raised to 1): N_R = -1.
+THIN_TRIANGLE = Shape("thin_triangle_20deg", {"outer": _thin_triangle()}, 1, -1, 3)
 PLATE_WITH_HOLE = Shape(
     "plate_with_hole",
     {"outer": [[0, 0], [4, 0], [4, 2], [0, 2]], "holes": [circle((2, 1), 0.5)]},

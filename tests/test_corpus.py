@@ -39,71 +39,8 @@ KNOWN_FAILURES: dict[str, str] = {
     "glyph_Q.json": (
         "layout: interval assignment is infeasible: the side equalities of blocks 0, 3 (a chord ..."
     ),
-    "glyph_S.json": (
-        "mesh: mesh check 'orientation' failed: quad 31 at (36.18, 31.74) is inverted at its ..."
-    ),
-    "naca0012_channel_bezier.json": (
-        "layout: block layout: the face near (0.4507, -0.1784) has 5 corners (a block needs 4)"
-    ),
-    "naca2412_channel_bspline.json": (
-        "layout: block layout: the face near (-0.2177, 0.2201) has 2 corners (a block needs 4)"
-    ),
-    "part_bracket.dxf": (
-        "layout: block layout: the face near (93.07, 7.995) has a reflex angle of 225.0 deg at ..."
-    ),
-    "part_clevis.dxf": (
-        "layout: block layout: the face near (17.62, -0.1125) has 6 corners (a block needs 4)"
-    ),
-    "part_flange.dxf": (
-        "layout: block layout: the face near (61.76, 17.08) has a reflex angle of 231.8 deg at ..."
-    ),
     "part_keyhole_plate.dxf": (
-        "layout: block layout: the face near (93.44, 5.133) has 6 corners (a block needs 4)"
-    ),
-    "random_00.json": (
-        "layout: block layout: the face near (3.505, 6.817) has 3 corners (a block needs 4)"
-    ),
-    "random_04.json": (
-        "layout: block layout: the singularity at (4.945, -2.02) of index +1 has 4 blocks ..."
-    ),
-    "random_05.json": (
-        "layout: block layout: the singularity at (0.2049, 7.667) of index +1 has 4 blocks ..."
-    ),
-    "random_06.json": (
-        "layout: block layout: the face near (4.406, 3.807) has 5 corners (a block needs 4)"
-    ),
-    "random_07.json": (
-        "layout: the corner at (3.983, -8.997) has an interior angle of 43.4 deg, under 45 deg: ..."
-    ),
-    "random_08.json": (
-        "layout: block layout: the face near (-1.747, 3.617) has 5 corners (a block needs 4)"
-    ),
-    "random_09.json": (
-        "layout: block layout: the face near (-4.524, -3.525) has a reflex angle of 226.0 deg ..."
-    ),
-    "random_12.json": (
-        "layout: block layout: the face near (3.076, -3.433) has 3 corners (a block needs 4)"
-    ),
-    "random_13.json": (
-        "layout: block layout: the face near (4.45, 5.488) has 3 corners (a block needs 4)"
-    ),
-    "random_14.json": (
-        "layout: the corner at (5.254, -6.341) has an interior angle of 38.1 deg, under 45 deg: ..."
-    ),
-    "random_15.json": (
-        "layout: block layout: the face near (2.598, -4.399) has 7 corners (a block needs 4)"
-    ),
-    "random_16.json": (
-        "layout: block layout: the face near (-4.509, -1.811) has 3 corners (a block needs 4)"
-    ),
-    "random_17.json": (
-        "layout: block layout: the face near (0.8911, 5.032) has 3 corners (a block needs 4)"
-    ),
-    "random_18.json": (
-        "mesh: mesh check 'singularities' failed: interior node 28 at (-0.1228, -2.931) has ..."
-    ),
-    "random_19.json": (
-        "layout: block layout: the face near (3.311, -2.518) has 5 corners (a block needs 4)"
+        "layout: interval assignment is infeasible: the side equalities of blocks 8, 9, 10, 11 ..."
     ),
 }
 SLOW: set[str] = {

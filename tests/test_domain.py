@@ -7,6 +7,7 @@ import pytest
 
 from canonical import BEZIER_TANGENT, CANONICAL, DISC, L_SHAPE, THIN_TRIANGLE
 from quadblock.geometry.domain import elements_at_angle, net_singularities
+from quadblock.readers.json_format import domains_from_dict
 
 
 @pytest.mark.parametrize("shape", CANONICAL, ids=lambda s: s.name)
@@ -53,10 +54,25 @@ def test_l_shape_has_one_concave_corner_with_three_elements():
     assert concave[0].n == 3
 
 
-def test_thin_triangle_tip_wants_no_element():
-    tip = next(c for c in THIN_TRIANGLE.domain().corners if c.point == (0.0, 0.0))
+def test_thin_triangle_tip_is_the_corner_of_one_element():
+    """Eq. (3) gives the 20 deg tip 0 elements; the domain meshes it as 1 (max(1, eq. 3))."""
+    domain = THIN_TRIANGLE.domain()
+    tip = next(c for c in domain.corners if c.point == (0.0, 0.0))
     assert tip.angle_deg == pytest.approx(20.0)
-    assert tip.n == 0
+    assert elements_at_angle(tip.angle) == 0
+    assert tip.n == 1 and tip.sharp
+    assert [c.sharp for c in domain.corners].count(True) == 1
+    assert domain.n_r == net_singularities([1, 1, 1], 1) == -1
+
+
+@pytest.mark.parametrize("degrees", [1, 10, 30, 44])
+def test_corners_under_45_degrees_get_one_element(degrees):
+    half = math.radians(degrees / 2)
+    (domain,) = domains_from_dict({"outer": [[0, 0], [1, -math.tan(half)], [1, math.tan(half)]]})
+    tip = next(c for c in domain.corners if c.point == (0.0, 0.0))
+    assert tip.angle_deg == pytest.approx(degrees)
+    assert elements_at_angle(tip.angle) == 0
+    assert tip.n == 1 and tip.sharp
 
 
 def test_bezier_tangent_to_a_line_is_not_a_corner():

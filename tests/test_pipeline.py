@@ -14,7 +14,7 @@ from canonical import CANONICAL, DISC, PLATE_WITH_HOLE, THIN_TRIANGLE
 from quadblock.cli.main import main
 from quadblock.pipeline import decompose, mesh
 
-MESHABLE = [s for s in CANONICAL if s is not THIN_TRIANGLE]
+MESHABLE = list(CANONICAL)
 #: (method, shape) pairs whose layout still fails: named regressions, strict so that they are
 #: noticed when they start to pass.
 KNOWN_FAILURES: dict[tuple[str, str], str] = {}
@@ -135,17 +135,33 @@ def test_disc_is_an_o_grid():
     assert result.quality.valence_histogram.get(3) == 4
 
 
-def test_thin_triangle_is_a_known_limitation(tmp_path, capsys):
-    """A 0-element corner (eq. 3, angle < 45 deg) has no block layout yet: a clear error."""
-    from quadblock.errors import UnsupportedGeometryError
+@pytest.mark.parametrize("method", ["ma", "offset"])
+def test_thin_triangle_meshes_its_tip_as_one_element(method, tmp_path, capsys):
+    """A corner under 45 deg: eq. (3) gives 0 elements, the mesh gives it 1 and says so.
 
-    with pytest.raises(UnsupportedGeometryError, match=r"corner at \(0, 0\) .* 20.0 deg"):
-        decompose(THIN_TRIANGLE.domain())
+    N_R = -1 then (eq. 1 with n = 1, 1, 1): one interior valence-3 node, three blocks.
+    """
     source = tmp_path / "thin.json"
     source.write_text(json.dumps(THIN_TRIANGLE.data))
-    assert main(["mesh", str(source), "-o", str(tmp_path / "thin.vtu")]) == 2
-    assert "0 elements" in capsys.readouterr().err
-    assert not (tmp_path / "thin.vtu").exists()
+    out, report = tmp_path / "thin.vtu", tmp_path / "thin.report.json"
+    args = ["mesh", str(source), "--method", method, "-o", str(out), "--report", str(report)]
+    assert main(args) == 0
+    assert out.stat().st_size > 0
+    printed = capsys.readouterr().out
+    note = "corner 1 at (0, 0) is 20.0 deg, under 45 deg: eq. (3) gives 0 elements, meshed as 1"
+    assert f"note: {note}" in printed
+    data = json.loads(report.read_text())
+    assert data["n_r"] == -1 and note in data["notes"]
+    assert data["blocks"] == 3 and data["quality"]["inverted"] == 0
+    assert [s["index"] for s in data["singularities"]] == [-1]
+
+    result = mesh(THIN_TRIANGLE.domain(), method=method)
+    q = result.quality
+    assert int(np.sum(q.interior & (q.valence == 3))) == 1
+    assert int(np.sum(q.interior & (q.valence != 4))) == 1
+    tip = int(np.argmin(np.hypot(*result.points.T)))
+    assert np.hypot(*result.points[tip]) < 1e-9
+    assert int(np.sum(result.quads == tip)) == 1
 
 
 def test_cli_mesh_writes_every_format(tmp_path, capsys):

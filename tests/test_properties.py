@@ -15,7 +15,10 @@ SETTINGS = settings(max_examples=80, deadline=None, suppress_health_check=[Healt
 
 
 def independent_n_r(data) -> int:
-    """Eq. (1) from raw vertices, with angles from the law of cosines and a turn sign."""
+    """Eq. (1) from raw vertices, with angles from the law of cosines and a turn sign.
+
+    A corner under 45 deg counts one element (``max(1, eq. 3)``), as the domain's do.
+    """
     total = 0
     loops = [data["outer"], *data["holes"]]
     for index, loop in enumerate(loops):
@@ -33,7 +36,7 @@ def independent_n_r(data) -> int:
             # A left turn with the region on the left is a convex corner.
             interior = angle if left_turn == region_on_left else 2 * math.pi - angle
             assume(min(abs(interior - (2 * m + 1) * math.pi / 4) for m in range(4)) > 1e-6)
-            total += 2 - round(2 * interior / math.pi)
+            total += 2 - max(1, round(2 * interior / math.pi))
     return total - 4 * (1 - len(data["holes"]))
 
 

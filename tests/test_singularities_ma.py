@@ -108,11 +108,69 @@ def test_property_indices_sum_to_n_r_on_random_polygons_with_holes(data):
 # -- the values the paper gives ----------------------------------------------------------------
 
 
-@pytest.mark.parametrize(
-    "shape", [SQUARE, RECTANGLE_4_1, L_SHAPE, THIN_TRIANGLE, ANNULUS], ids=lambda s: s.name
-)
+@pytest.mark.parametrize("shape", [SQUARE, RECTANGLE_4_1, L_SHAPE, ANNULUS], ids=lambda s: s.name)
 def test_shapes_that_need_no_singularity_get_none(shape):
     assert len(locate_singularities(shape.domain())) == 0
+
+
+def test_thin_triangle_has_one_negative_at_its_incentre_not_at_its_tip():
+    """The 20 deg tip is one element (eq. 3 gives 0): its axis end counts -1, carried inward.
+
+    Eq. (13) at the tip's end: one in-sample at 160 deg (n = 2) and the corner's 2 - 1:
+    -4 + (4 - 2) + 1 = -1. The branch point at the far end of the tip's edge (the incentre)
+    holds it, as the centre of an equilateral triangle does: three blocks.
+    """
+    result = locate_singularities(THIN_TRIANGLE.domain())
+    (s,) = result.singularities
+    assert s.index == -1 and s.source == "vertex" and len(s.radii) == 3
+    # The incentre: on the axis of symmetry, at the inradius r = area / semi-perimeter.
+    domain = THIN_TRIANGLE.domain()
+    r = domain.area / (0.5 * domain.outer.length)
+    assert s.point == pytest.approx((r / math.sin(math.radians(10.0)), 0.0), abs=1e-6)
+    tracks = result.details.tracks
+    axis = tracks.axis
+    (tip,) = np.flatnonzero(axis.vertex_corner == 0)
+    tip_track = tracks.cluster_track[tracks.vertex_cluster[tip]]
+    assert track_indices(tracks)[tip_track] == -1  # eq. (13) as counted
+    assert result.details.track_index[tip_track] == 0  # carried to the incentre
+
+
+def test_a_lens_carries_each_tip_a_third_of_the_way_along_its_axis():
+    """Two 30 deg tips joined by one medial edge (no branch point): -1 at 1/3 and 2/3 of it."""
+    half = math.radians(15.0)
+    radius = 1.0 / math.sin(half)
+    c = radius * math.cos(half)
+    a = 90.0 - 15.0
+    (domain,) = domains_from_dict(
+        {
+            "outer": {
+                "curves": [
+                    {
+                        "type": "arc",
+                        "center": [0, c],
+                        "radius": radius,
+                        "start_deg": -180 + a,
+                        "sweep_deg": 180 - 2 * a,
+                    },
+                    {
+                        "type": "arc",
+                        "center": [0, -c],
+                        "radius": radius,
+                        "start_deg": a,
+                        "sweep_deg": 180 - 2 * a,
+                    },
+                ]
+            }
+        }
+    )
+    assert [round(k.angle_deg, 6) for k in domain.corners] == [30.0, 30.0]
+    assert domain.n_r == -2
+    result = locate_singularities(domain)
+    assert result.index_sum == -2
+    assert [s.index for s in result] == [-1, -1]
+    xs = sorted(s.point[0] for s in result)
+    assert xs == pytest.approx([-1 / 3, 1 / 3], abs=result.size)
+    assert all(abs(s.point[1]) < 1e-6 for s in result)
 
 
 def test_equilateral_triangle_has_one_negative_at_its_centre():

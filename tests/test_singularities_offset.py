@@ -17,6 +17,7 @@ from canonical import (
     PENTAGON,
     PLATE_WITH_HOLE,
     SQUARE,
+    THIN_TRIANGLE,
     TRIANGLE,
 )
 from paper_shapes import PAPER_SHAPES
@@ -129,6 +130,29 @@ def test_type_1_counts_the_change_of_a_corner_bounded_by_an_arc():
     midpoints = np.array([0.5 * (c.before[0] + c.after[0]) for c in ones])
     for s in found:
         assert np.min(np.hypot(*(midpoints - s.point).T)) < 1e-12
+
+
+def test_a_sharp_tip_is_one_element_on_the_boundary_and_zero_on_the_offsets():
+    """The domain's 20 deg tip has n = 1 (max(1, eq. 3)); its offsets keep eq. (3) raw, n = 0.
+
+    The type-1 group of the tip from R_0 to R_1 gives dN = 0 - 1 = -1 (eq. 27): the valence-3
+    node the one tip element needs, half-way between the two tips.
+    """
+    domain = THIN_TRIANGLE.domain()
+    found, pattern, h = run(domain)
+    assert_well_formed(domain, found, h)
+    (s,) = found
+    assert s.index == -1 and s.source == "offset-type1" and s.source_id == 1
+    (c,) = [c for c in pattern.correspondences if c.delta]
+    assert c.kind == "type1" and c.step == 1
+    assert c.before_n.tolist() == [1] and c.after_n.tolist() == [0]
+    assert s.point == pytest.approx(0.5 * (c.before[0] + c.after[0]))
+    assert c.before[0] == pytest.approx((0.0, 0.0), abs=1e-12)
+    # The raw classification of the intermediate loops (§6): the offsets' tips want 0.
+    for step in pattern.steps:
+        for loop in step.loops:
+            assert sorted(loop.corner_n.tolist())[0] == 0
+    assert all(shape.delta == 0 for shape in pattern.last_shapes)
 
 
 def test_type_3_with_dn_2_puts_one_at_each_corner():

@@ -33,6 +33,36 @@ def resolve_size(domain: Domain, size: float | None) -> float:
     return h
 
 
+def corner_notes(domain: Domain) -> list[str]:
+    """Notes for the corners under 45°: eq. (3) gives them 0 elements, they are meshed as 1.
+
+    Corners are numbered as :attr:`Domain.corners` lists them, from 1 (``quadblock info``).
+
+    Examples
+    --------
+    >>> from quadblock.readers.json_format import domains_from_dict
+    >>> (tip,) = domains_from_dict({"outer": [[0, 0], [4, -0.5], [4, 0.5]]})
+    >>> corner_notes(tip)
+    ['corner 1 at (0, 0) is 14.3 deg, under 45 deg: eq. (3) gives 0 elements, meshed as 1']
+    """
+    from quadblock.errors import format_point
+
+    return [
+        f"corner {k} at {format_point(c.point)} is {c.angle_deg:.1f} deg, under 45 deg: "
+        f"eq. (3) gives 0 elements, meshed as {c.n}"
+        for k, c in enumerate(domain.corners, 1)
+        if c.sharp
+    ]
+
+
+def _noted(layout: BlockLayout) -> BlockLayout:
+    """``layout`` with the :func:`corner_notes` of its domain before its own notes."""
+    from dataclasses import replace
+
+    notes = corner_notes(layout.domain)
+    return replace(layout, notes=(*notes, *layout.notes)) if notes else layout
+
+
 def decompose(domain: Domain, method: str = "ma", size: float | None = None) -> BlockLayout:
     """The validated multiblock decomposition of ``domain`` by ``method`` ("ma" or "offset").
 
@@ -48,7 +78,7 @@ def decompose(domain: Domain, method: str = "ma", size: float | None = None) -> 
 
     h = resolve_size(domain, size)
     found = locate_singularities(domain, method=method, size=h)
-    return block_layout(domain, found.singularities, h, method=method)
+    return _noted(block_layout(domain, found.singularities, h, method=method))
 
 
 @dataclass(frozen=True, eq=False)
@@ -168,7 +198,7 @@ def mesh(
     t0 = time.perf_counter()
     found = locate_singularities(domain, method=method, size=h)
     t1 = time.perf_counter()
-    layout = block_layout(domain, found.singularities, h, method=method)
+    layout = _noted(block_layout(domain, found.singularities, h, method=method))
     t2 = time.perf_counter()
     result = mesh_layout(layout, h, smooth=smooth)
     t3 = time.perf_counter()

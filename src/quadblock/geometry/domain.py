@@ -1,5 +1,11 @@
 """Loops, corners and domains; the corner classification (eq. 3) and eq. (1).
 
+The domain's own corners are classified with ``n = max(1, eq. 3)``: a corner under 45 deg,
+which eq. (3) gives 0 elements, is meshed as the corner of one element, because a boundary
+node of a conforming quad mesh lies in at least one quad. Eq. (1) then uses that n (a thin
+triangle has N_R = -1). :func:`elements_at_angle` stays the raw eq. (3), 0 under 45 deg, as the
+offset method needs for its intermediate loops (§6). See docs/corner-classification.md.
+
 A :class:`Domain` is one outer loop and any number of holes. Loops are closed chains of
 :mod:`~quadblock.geometry.curves`; orientation is normalised when a domain is built
 (:mod:`quadblock.geometry.build`): the outer loop runs counter-clockwise and holes clockwise,
@@ -25,6 +31,11 @@ def elements_at_angle(theta):
     ``n = round(2 theta / pi)``: 0 on (0, 45°), 1 on (45°, 135°), 2 on (135°, 225°), 3 on
     (225°, 315°), 4 on (315°, 360°]. At the critical angles (2M + 1) 45° the classification is
     undefined; half-way values round up here.
+
+    This is the raw eq. (3), 0 under 45°, as the offset method counts the corners of its
+    intermediate loops. The domain's own corners (:attr:`Domain.corners`) take
+    ``max(1, elements_at_angle(theta))``: a boundary node of a conforming quad mesh lies in at
+    least one quad, so a sharp tip is the corner of one element.
 
     Examples
     --------
@@ -115,7 +126,10 @@ class Corner:
 
     ``loop`` is 0 for the outer loop and ``k`` for hole ``k``; the corner is at the start of
     curve ``curve`` of that loop (the end of curve ``curve - 1``). ``angle`` is the interior
-    angle in radians, measured inside the domain, and ``n`` the elements it wants.
+    angle in radians, measured inside the domain, and ``n`` the elements it gets:
+    ``max(1, elements_at_angle(angle))``. A corner under 45° (:attr:`sharp`), which eq. (3)
+    gives 0 elements, gets 1, because no boundary node of a conforming quad mesh lies in 0
+    quads; eq. (1) uses this n.
     """
 
     loop: int
@@ -127,6 +141,11 @@ class Corner:
     @property
     def angle_deg(self) -> float:
         return math.degrees(self.angle)
+
+    @property
+    def sharp(self) -> bool:
+        """True under 45°, where the raw eq. (3) gives 0 elements and ``n`` is raised to 1."""
+        return elements_at_angle(self.angle) == 0
 
     @property
     def is_concave(self) -> bool:
@@ -155,9 +174,9 @@ class Domain:
     chi : int
         Euler characteristic, ``1 - len(holes)``.
     corners : tuple of Corner
-        Every non-smooth join, outer loop first.
+        Every non-smooth join, outer loop first, with ``n = max(1, eq. 3)``.
     n_r : int
-        Net number of singularities, eq. (1).
+        Net number of singularities, eq. (1), over those n.
     """
 
     outer: Loop
@@ -197,11 +216,9 @@ class Domain:
                 if abs(theta - math.pi) <= smooth:
                     continue
                 p = curve.start
-                found.append(
-                    Corner(
-                        loop_index, i, (float(p[0]), float(p[1])), theta, elements_at_angle(theta)
-                    )
-                )
+                # max(1, eq. 3): a sharp tip is the corner of one element (see Corner).
+                n = max(1, elements_at_angle(theta))
+                found.append(Corner(loop_index, i, (float(p[0]), float(p[1])), theta, n))
         return tuple(found)
 
     @property

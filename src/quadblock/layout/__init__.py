@@ -35,38 +35,28 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
 
     Raises
     ------
-    UnsupportedGeometryError
-        For a corner under 45 deg (0 elements by eq. 3).
     InternalError
         When no valid layout results; the message says where.
     """
-    from quadblock.errors import InternalError, UnsupportedGeometryError, format_point
+    from quadblock.errors import InternalError
     from quadblock.layout.build import build_layout
     from quadblock.layout.validate import validate_layout
     from quadblock.meshing.intervals import assign_intervals
     from quadblock.partition import partition_lines
     from quadblock.partition.crossfield import BoundaryIndex
 
-    for corner in domain.corners:
-        if corner.n == 0:
-            raise UnsupportedGeometryError(
-                f"the corner at {format_point(corner.point)} has an interior angle of "
-                f"{corner.angle_deg:.1f} deg, under 45 deg: eq. (3) gives it 0 elements, which "
-                "no block layout here respects yet (round or cut the tip)"
-            )
-
     boundary = BoundaryIndex.of(domain)
     first_error = None
-    for attempt, (trace_size, cancel_within, snap) in enumerate(LAYOUT_ATTEMPTS):
+    for attempt, (field, trace_size, cancel_within, snap) in enumerate(LAYOUT_ATTEMPTS):
         try:
             lines, used, notes = partition_lines(
-                domain, singularities, size * trace_size, boundary, cancel_within, snap
+                domain, singularities, size * trace_size, boundary, cancel_within, snap, field
             )
             if attempt:
                 notes.append(
-                    f"layout attempt {attempt + 1}: tracing step x{trace_size}, +/- pairs "
-                    f"cancelled within {cancel_within} radius, snapping within {snap} radius"
-                    f" (the first attempt failed: {first_error})"
+                    f"layout attempt {attempt + 1}: {field} cross field, tracing step "
+                    f"x{trace_size}, +/- pairs cancelled within {cancel_within} radius, "
+                    f"snapping within {snap} radius (the first attempt failed: {first_error})"
                 )
             layout = build_layout(domain, lines, [s.index for s in used], method, boundary, notes)
             validate_layout(layout, used)
@@ -79,17 +69,19 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
     raise InternalError(first_error)
 
 
-#: (tracing size factor, +/- cancellation radius, snapping radius) tried in turn until a
-#: layout is valid: a failed layout depends most on how the streamlines run, on which close
-#: +/- pairs cancel, and on whether a line passing near a singularity ends there.
+#: (cross field, tracing size factor, +/- cancellation radius, snapping radius) tried in turn
+#: until a layout is valid: a failed layout depends most on how the streamlines run, on which
+#: close +/- pairs cancel, and on whether a line passing near a singularity ends there. The
+#: smooth field (:mod:`quadblock.partition.harmonic`) comes first; the nearest-boundary cross
+#: is the last resort (it gave the first layouts, on fewer domains).
 LAYOUT_ATTEMPTS = (
-    (1.0, 0.75, 0.0),
-    (1.0, 0.75, 0.4),
-    (0.5, 0.75, 0.0),
-    (1.0, 1.5, 0.0),
-    (1.0, 0.75, 0.7),
-    (1.0, 1.5, 0.4),
-    (1.0, 1.5, 0.7),
-    (0.5, 0.75, 0.7),
-    (1.0, 0.0, 0.0),
+    ("harmonic", 1.0, 0.75, 0.0),
+    ("harmonic", 1.0, 0.75, 0.4),
+    ("harmonic", 0.5, 0.75, 0.0),
+    ("harmonic", 1.0, 1.5, 0.0),
+    ("harmonic", 1.0, 0.0, 0.0),
+    ("harmonic", 0.5, 0.75, 0.4),
+    ("nearest", 1.0, 0.75, 0.0),
+    ("nearest", 1.0, 0.75, 0.4),
+    ("nearest", 0.5, 0.75, 0.0),
 )

@@ -309,6 +309,11 @@ def _block_of_cycle(domain, vertices, edges, cycle, tail, angle) -> Block:
         vertex = vertices[int(tail[h])]
         if vertex.kind == "corner" and elements_at_angle(math.pi - turning[k]) >= 2:
             turning[k] = min(turning[k], 0.0)
+    # At a singularity every sector between two of its lines is one block corner, however
+    # the lines bend near it (the 120 deg sectors of a valence-3 node turn only 60 deg).
+    for k, h in enumerate(cycle):
+        if vertices[int(tail[h])].kind == "singularity":
+            turning[k] = max(turning[k], math.pi / 2)
     order = np.argsort(-turning, kind="stable")
     worst = int(np.argmin(turning))
     if turning[worst] < -math.radians(MAX_REFLEX_TURN_DEG):

@@ -24,6 +24,14 @@ has more corners than the right-angled feet:
   next to a side encloses ``k`` (or ``n_c - k``) right angles with it: each such corner of the
   track adds ``2 - n`` in place of the two right-angled feet that eq. (13) assumed.
 
+The corner term uses the domain's ``n = max(1, eq. 3)``. At a corner under 45° (eq. 3: 0
+elements, meshed as 1) the axis end has a medial angle above 135° (n = 2), so its vertex track
+counts ``-4 + (4 - 2) + (2 - 1) = -1``: the one element at a sharp tip needs a valence-3 node.
+It is not placed at the tip, which is on the boundary, but carried along the tip's medial edge
+(:func:`carry_sharp_ends`): to the branch point at its far end (a thin triangle's incentre, the
+three-block layout of any triangle), or, when the far end is no branch point, to the edge
+track a third of the way from the tip.
+
 Summed over all tracks these terms give exactly eq. (1) of the domain: the samples contribute 4
 each and the tracks -4 each, which is ``-4 chi`` because the axis is a retract of the domain,
 and the corner terms add up to ``sum (2 - n_c)`` round every corner. That is the invariant
@@ -66,7 +74,8 @@ class MedialSingularities:
     ----------
     tracks : Tracks
     track_index : (T,) int
-        Net singularity number of each track (eqs. 12, 13 with the corner terms).
+        Net singularity number of each track (eqs. 12, 13 with the corner terms), the count of
+        an axis end at a sharp corner carried along its edge (:func:`carry_sharp_ends`).
     singularities : tuple of Singularity
     """
 
@@ -173,6 +182,45 @@ def track_indices(tracks: Tracks) -> np.ndarray:
     return np.rint(total).astype(np.int64)
 
 
+def carry_sharp_ends(tracks: Tracks, counts: np.ndarray) -> np.ndarray:
+    """``counts`` with the count of every axis end at a sharp corner moved off the boundary.
+
+    A corner under 45° (:attr:`~quadblock.geometry.domain.Corner.sharp`) is meshed as one
+    element although eq. (3) gives 0; the -1 this adds lands in the vertex track of the axis end
+    at the corner, whose vertex is the corner itself. It goes to the track of the branch point at
+    the far end of the end's edge, or, when that end is no branch point (a lens: both ends are
+    tips), to the edge track nearest a third of the way from the tip. The sum is unchanged.
+    """
+    axis = tracks.axis
+    corners = axis.domain.corners
+    counts = np.array(counts, dtype=np.int64)
+    for v in np.flatnonzero(axis.vertex_corner >= 0):
+        if not corners[int(axis.vertex_corner[v])].sharp:
+            continue
+        t = int(tracks.cluster_track[tracks.vertex_cluster[v]])
+        lo, hi = tracks.slot_offsets[t], tracks.slot_offsets[t + 1]
+        if counts[t] == 0 or hi - lo != 1:
+            continue
+        sample, tau = int(tracks.slot_sample[lo]), int(tracks.slot_tau[lo])
+        edge = int(tracks.samples.edge[sample])
+        # tau < 0: the end is at the edge's start, the far end at its finish.
+        far = int(axis.edge_vertices[edge, 1 if tau < 0 else 0])
+        if far >= 0 and axis.vertex_degree[far] >= 3:
+            target = int(tracks.cluster_track[tracks.vertex_cluster[far]])
+        else:
+            along = np.flatnonzero(tracks.edge == edge)
+            if along.size == 0:
+                continue
+            length = float(axis.edge_length[edge])
+            aim = length / 3 if tau < 0 else 2 * length / 3
+            middle = 0.5 * (tracks.s_lo[along] + tracks.s_hi[along])
+            target = int(along[np.argmin(np.abs(middle - aim))])
+        if target != t:
+            counts[target] += counts[t]
+            counts[t] = 0
+    return counts
+
+
 def _radii_at(tracks: Tracks, edge: int, s: float) -> tuple[tuple[float, float], ...]:
     axis = tracks.axis
     d = axis.edge_points([edge], [s])
@@ -271,5 +319,5 @@ def place_singularities(tracks: Tracks, counts: np.ndarray) -> tuple[Singularity
 
 def medial_singularities(tracks: Tracks) -> MedialSingularities:
     """Count (eqs. 12, 13) and place the singularities of every track."""
-    counts = track_indices(tracks)
+    counts = carry_sharp_ends(tracks, track_indices(tracks))
     return MedialSingularities(tracks, counts, place_singularities(tracks, counts))

@@ -71,6 +71,12 @@ def medial_elements(theta) -> np.ndarray:
     angle ``alpha`` has the medial angle ``pi - alpha``, so that ``n(pi - alpha) + n(alpha) = 2``
     still holds there (an end at a convex corner carries no singularity, even at 135°), and
     samples on an edge of constant critical angle all get the same ``n``.
+
+    Medial angles keep the raw eq. (3); the domain's corners do not: under 45° a corner gets
+    ``n = 1``, not 0 (:attr:`~quadblock.geometry.domain.Corner.n`), so ``n(pi - alpha) = 2``
+    plus ``n(alpha) = 1`` make 3 and the end at a sharp corner counts -1, the valence-3 node
+    its one element needs; :func:`quadblock.medial.singularities.carry_sharp_ends` moves it off
+    the boundary.
     """
     x = 2.0 * np.asarray(theta, dtype=float) / math.pi - 0.5 - CRITICAL_SNAP * 2 / math.pi
     return np.clip(np.ceil(x), 0, 4).astype(np.int64)
@@ -104,7 +110,8 @@ class CornerCrosses:
     leaving the corner are measured by ``psi`` counter-clockwise from the outgoing side's
     tangent (the domain spans ``0 <= psi <= theta``). The fitted cross has arms at
     ``psi_k = offset + k pi / 2`` with ``offset = (theta - n pi / 2) / 2``, which deviates by
-    ``|offset| <= 22.5°`` from both sides; arms ``k = 1 .. n - 1`` lie inside the corner.
+    ``|offset| <= 22.5°`` from both sides (more at a corner under 45°, where n is raised to 1;
+    only concave corners use it); arms ``k = 1 .. n - 1`` lie inside the corner.
 
     Attributes
     ----------

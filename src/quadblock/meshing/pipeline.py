@@ -1,6 +1,7 @@
 """From a block layout to a smoothed, validated quad mesh (paper §7), with stage timings.
 
-intervals (integer program) -> transfinite blocks -> adapted Laplacian -> validation
+intervals (integer program) -> transfinite blocks (Winslow-untangled where they fold) ->
+adapted Laplacian -> validation
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from quadblock.meshing.intervals import assign_intervals
 from quadblock.meshing.model import QuadMesh
 from quadblock.meshing.smooth import DEFAULT_ITERATIONS, check_method, smoothed
 from quadblock.meshing.transfinite import transfinite_mesh, vertex_nodes
+from quadblock.meshing.untangle import untangled
 from quadblock.meshing.validate import validate_mesh
 
 
@@ -103,7 +105,10 @@ def mesh_layout(
     t0 = time.perf_counter()
     counts = assign_intervals(layout, size)
     t1 = time.perf_counter()
-    mesh = transfinite_mesh(layout, counts)
+    # A block whose transfinite interpolation folds gets the Winslow grid of its sides instead:
+    # the smoothing never lowers the worst quad, so it could not unfold it. Part of the
+    # transfinite stage (the block meshes); folded blocks are rare, the check is one pass.
+    mesh = untangled(transfinite_mesh(layout, counts))
     t2 = time.perf_counter()
     mesh = smoothed(mesh, layout.domain, iterations=iterations, method=smooth)
     t3 = time.perf_counter()

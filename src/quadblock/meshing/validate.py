@@ -13,7 +13,8 @@ naming the failing check and the place (element or node id and its coordinates) 
   loop, the outer one counter-clockwise, holes clockwise);
 * **geometry**: every boundary node is on its curve (``node_curve`` / ``node_param``) within
   the domain's merge tolerance;
-* **eq. (3)**: each domain corner is a node with exactly the ``n`` quads its angle asks;
+* **eq. (3)**: each domain corner is a node with exactly the ``n`` quads its angle asks
+  (``Corner.n``: eq. 3, raised to 1 under 45°);
 * **eq. (1)**: ``sum over interior nodes of (valence - 4)`` is the domain's ``N_R`` (valence 5
   counts +1, valence 3 counts -1: the paper's sign, the opposite of Gmsh's cross fields);
 * **singularities** (when given): the interior irregular nodes are exactly at the given
@@ -301,9 +302,11 @@ def _check_corners(mesh: QuadMesh, domain: Domain, nodes: np.ndarray, valence) -
             raise _fail("eq. (3)", f"the {where} is not a mesh node")
         count = int(valence[nodes[k]])
         if count != corner.n:
+            raised = " (0 under 45°, raised to 1)" if corner.sharp else ""
             raise _fail(
                 "eq. (3)",
-                f"the {where}, node {nodes[k]}, has {count} elements; eq. (3) asks {corner.n}",
+                f"the {where}, node {nodes[k]}, has {count} elements; eq. (3) asks "
+                f"{corner.n}{raised}",
             )
 
 

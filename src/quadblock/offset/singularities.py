@@ -17,6 +17,12 @@ holds ``dN_c`` singularities (eq. 16):
   raising chi by one. ``|dN| = 1``: at the centroid of the corners; ``|dN| = 2``: one at each
   corner of ``R_i+1``.
 
+The n of a join is eq. (3) raw (:attr:`OffsetLoop.corner_n`: 0 under 45°, which is how a
+sharp corner's singularity is found), except on ``R_0``, the domain's own boundary, whose
+corners take the domain's ``n = max(1, eq. 3)`` (:attr:`~quadblock.geometry.domain.Corner.n`):
+a tip under 45° is the corner of one element, and its ``R_0 -> R_1`` type-1 group gives the
+-1 that one element needs (``dN = 0 - 1``), next to the tip.
+
 Every corner is a join of two curves, smooth joins included (n = 2 adds nothing), so the groups
 cover all corners and the sum over groups is eq. (14): ``N(R_i) - N(R_i+1)``. Offsetting stops
 for a region whose bounding box (the smallest rotated rectangle) is narrower than ``h``, or
@@ -209,6 +215,18 @@ class OffsetPattern:
 # -- placing ------------------------------------------------------------------------------------
 
 
+def _joins_n(loops: Sequence[OffsetLoop], boundary: bool) -> np.ndarray:
+    """n at every join of ``loops``: eq. (3), or the domain's ``max(1, eq. 3)`` on ``R_0``.
+
+    ``boundary`` says the loops are ``R_0``, the domain's own boundary (its biarc joins are
+    smooth, n = 2, and its corners keep their angles), where a corner under 45° is meshed as
+    one element (:attr:`~quadblock.geometry.domain.Corner.n`); intermediate offsets keep the
+    raw eq. (3), 0 under 45° (§6).
+    """
+    n = np.concatenate([lp.corner_n for lp in loops])
+    return np.maximum(n, 1) if boundary else n
+
+
 @dataclass(frozen=True, eq=False)
 class _Rows:
     """The rows of several loops, concatenated, with what placing singularities needs."""
@@ -225,7 +243,8 @@ class _Rows:
     parent: np.ndarray
 
     @classmethod
-    def of(cls, loops: Sequence[OffsetLoop]) -> _Rows:
+    def of(cls, loops: Sequence[OffsetLoop], boundary: bool = False) -> _Rows:
+        """The rows of ``loops``; ``boundary``: they are ``R_0`` (:func:`_joins_n`)."""
         sizes = [len(lp) for lp in loops]
         base = np.cumsum([0, *sizes])
         prev = np.concatenate(
@@ -243,7 +262,7 @@ class _Rows:
             cat("radius"),
             np.concatenate([lp.start_angle + 0.5 * lp.sweep for lp in loops]),
             cat("sweep"),
-            cat("corner_n"),
+            _joins_n(loops, boundary),
             prev,
             cat("parent"),
         )
@@ -312,7 +331,7 @@ def _correspond(region, raws, res, step: int, distance: float, make):
         Types 2 and 3, and type 1 with ``dN != 0``.
     singularities : list
     """
-    before = _Rows.of(region)
+    before = _Rows.of(region, boundary=step == 1)
     after = _Rows.of(res.loops)
     ptr, ids = [0], []
     src_base = np.cumsum([0] + [len(lp) for lp in region])
@@ -495,7 +514,7 @@ def _last_shape(region, step, size, boundary_loops, tol, make):
     import shapely
 
     chi = 2 - len(region)
-    n = np.concatenate([lp.corner_n for lp in region])
+    n = _joins_n(region, boundary=step == 0)
     delta = int((2 - n).sum() - 4 * chi)
     poly = _polygon(region, tol)
     centre = poly.centroid
@@ -505,7 +524,7 @@ def _last_shape(region, step, size, boundary_loops, tol, make):
     shape = LastShape(step, tuple(region), (float(c[0]), float(c[1])), chi, delta)
     if delta == 0:
         return shape, []
-    flat = _Rows.of(region)
+    flat = _Rows.of(region, boundary=step == 0)
     count, sign = abs(delta), int(np.sign(delta))
     if count == 1:
         dirs = _distinct(flat.toward(range(len(flat.n)), c))
@@ -600,7 +619,7 @@ def offset_singularities(
     tol = OffsetTolerance.of(domain)
     distance = step * size * (1.0 + STEP_NUDGE)
     loops0 = loops_of_domain(domain, tol.sample)
-    n0 = np.concatenate([lp.corner_n for lp in loops0])
+    n0 = _joins_n(loops0, boundary=True)
     if int((2 - n0).sum()) - 4 * domain.chi != domain.n_r:
         raise InternalError(
             f"offset: the biarc boundary of {domain.name or 'the domain'} changed eq. (1)"
@@ -631,7 +650,7 @@ def offset_singularities(
                         i,
                         "last",
                         np.concatenate([lp.start for lp in region]),
-                        np.concatenate([lp.corner_n for lp in region]),
+                        _joins_n(region, boundary=i == 0),
                         np.empty((0, 2)),
                         np.empty(0, np.int64),
                         -shape.chi,

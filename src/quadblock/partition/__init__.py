@@ -97,11 +97,16 @@ def _spread(singularities, size: float, boundary: BoundaryIndex):
     return moved
 
 
-def _sources(domain: Domain, singularities, boundary: BoundaryIndex) -> list[Source]:
+def _sources(domain: Domain, singularities, boundary: BoundaryIndex, field=None) -> list[Source]:
     sources = []
     for k, s in enumerate(singularities):
-        feet = not getattr(s, "source", "").startswith("offset")
-        arms = singularity_arms(s.point, s.index, s.radii, boundary, radii_reach_boundary=feet)
+        if field is not None:
+            # The smooth field's own separatrices: a line that left along anything else
+            # would turn at once to follow the field.
+            arms = field.separatrices(k)
+        else:
+            feet = not getattr(s, "source", "").startswith("offset")
+            arms = singularity_arms(s.point, s.index, s.radii, boundary, radii_reach_boundary=feet)
         sources.append(Source(SOURCE_SINGULARITY, k, tuple(s.point), tuple(map(tuple, arms))))
     for ci, corner in enumerate(domain.corners):
         if corner.n >= 3:
@@ -151,6 +156,7 @@ def partition_lines(
     boundary: BoundaryIndex,
     cancel_within: float = CANCEL_WITHIN,
     snap_relative: float = 0.0,
+    field: str = "harmonic",
 ):
     """Trace the partition lines of ``singularities`` and of the concave corners (§5.2).
 
@@ -166,6 +172,10 @@ def partition_lines(
         A +1 and a -1 closer than this fraction of their distance to the boundary cancel.
     snap_relative : float
         Lines end at a source they pass within this fraction of its boundary distance.
+    field : str
+        ``"harmonic"``: the smooth cross field with exactly these singularities
+        (:mod:`.harmonic`); ``"nearest"``: the nearest-boundary cross (:mod:`.crossfield`),
+        which jumps across the medial axis.
 
     Returns
     -------
@@ -181,11 +191,22 @@ def partition_lines(
     if cancelled:
         notes.append(f"{cancelled} pair(s) of a +1 and a -1 singularity close together cancelled")
     singularities = _spread(singularities, size, boundary)
-    sources = _sources(domain, singularities, boundary)
-    lines = trace_partition_lines(domain, sources, size, boundary, snap_relative) if sources else []
+    cross = None
+    if field == "harmonic":
+        from quadblock.partition.harmonic import HarmonicCrossField
+
+        cross = HarmonicCrossField.of(domain, singularities, size)
+    elif field != "nearest":
+        raise ValueError(f"unknown cross field {field!r}")
+    sources = _sources(domain, singularities, boundary, cross)
+    lines = (
+        trace_partition_lines(domain, sources, size, boundary, snap_relative, cross)
+        if sources
+        else []
+    )
     cuts = _cuts_for_free_loops(domain, lines, boundary)
     if cuts:
         notes.append(f"{len(cuts)} cuts added from holes no partition line reached")
         sources = sources + cuts
-        lines = trace_partition_lines(domain, sources, size, boundary, snap_relative)
+        lines = trace_partition_lines(domain, sources, size, boundary, snap_relative, cross)
     return lines, singularities, notes

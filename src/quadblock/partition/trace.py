@@ -235,6 +235,9 @@ class _Trajectory:
     points: list
     end: Endpoint | None = None
     end_source: int | None = None
+    #: The arm of ``end_source`` it arrived along, and how badly it missed that arm.
+    end_arm: int | None = None
+    offset: float = 0.0
 
 
 def _trace(
@@ -246,6 +249,8 @@ def _trace(
     snap: float,
     snap_radius: Sequence[float],
     max_length: float,
+    field,
+    excluded: frozenset = frozenset(),
 ) -> _Trajectory:
     src = sources[source_index]
     p = np.array(src.point, dtype=float)
@@ -257,10 +262,10 @@ def _trace(
     direction = heading
     while travelled < max_length:
         if travelled > 0:
-            phi = float(boundary.cross_angle([p])[0])
+            phi = float(field.cross_angle([p])[0])
             direction = closest_cross_direction(phi, heading)
             mid = p + 0.5 * step * direction
-            phi_mid = float(boundary.cross_angle([mid])[0])
+            phi_mid = float(field.cross_angle([mid])[0])
             direction = closest_cross_direction(phi_mid, direction)
         q = p + step * direction
         # Another source straight ahead: end there.
@@ -273,12 +278,23 @@ def _trace(
             reach = max(snap, snap_radius[k])
             if 0 <= along <= step + reach:
                 off = abs(rel[0] * direction[1] - rel[1] * direction[0])
-                # Only where one of its arms leaves towards us: the two lines are one.
-                fits = max(float(-np.dot(direction, arm)) for arm in other.directions)
-                if off <= reach and math.hypot(*rel) <= step + reach and fits > _ARRIVAL_COS:
-                    traj.points.append(o)
+                # Only where one of its arms leaves towards us: the two lines are one. An
+                # arm another line has taken is no place to end (Fig. 29: two lines into
+                # one arm would bound a degenerate block): this line passes by.
+                fits = [float(-np.dot(direction, arm)) for arm in other.directions]
+                m = int(np.argmax(fits))
+                if (
+                    off <= reach
+                    and math.hypot(*rel) <= step + reach
+                    and fits[m] > _ARRIVAL_COS
+                    and (k, m) not in excluded
+                ):
+                    _bend_onto(traj.points, o, 3 * reach)
                     traj.end = Endpoint(other.kind, other.ref, (float(o[0]), float(o[1])))
                     traj.end_source = k
+                    traj.end_arm = m
+                    # How badly it misses the arm: sideways (in reaches) and in direction.
+                    traj.offset = off / max(reach, 1e-300) + 2.0 * (1.0 - fits[m])
                     return traj
         # The boundary: the first crossing of this step.
         if boundary.distance([p])[0] <= 2 * step:
@@ -297,6 +313,24 @@ def _trace(
         travelled += step
     # Unfinished (it circles a hole, say): the motorcycle graph must cut it on another line.
     return traj
+
+
+def _bend_onto(points: list, target: np.ndarray, span: float) -> None:
+    """End the polyline ``points`` at ``target``, shifting its last ``span`` of length.
+
+    The shift grows linearly from 0 to the whole gap, so the line arrives along the way it
+    was going (a kink would turn a sector at a singularity into two block corners).
+    """
+    pts = np.asarray(points, dtype=float)
+    gap = target - pts[-1]
+    back = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts[::-1], axis=0), axis=1))])
+    weight = np.clip(1.0 - back / max(span, 1e-300), 0.0, 1.0)[::-1]
+    # The start stays where it is: it is the source of the line.
+    weight[0] = 0.0
+    shifted = pts + weight[:, None] * gap[None, :]
+    points[:] = list(shifted)
+    if np.hypot(*(target - shifted[-1])) > 0:
+        points.append(np.asarray(target, dtype=float))
 
 
 #: A line may end at another source only along one of that source's arms, within 50 degrees.
@@ -348,7 +382,12 @@ def _inside(domain_polygon, a, b) -> bool:
     return domain_polygon.buffer(1e-9 * domain_polygon.length).covers(LineString([a, b]))
 
 
-def _motorcycle(trajectories: list[np.ndarray], merge_tol: float):
+def _motorcycle(
+    trajectories: list[np.ndarray],
+    merge_tol: float,
+    near_source: float = 0.0,
+    complete: Sequence[bool] = (),
+):
     """Cut trajectories where they run into a line that passed there earlier.
 
     All crossings come from one spatial query over every segment (shapely's STRtree), so
@@ -380,17 +419,36 @@ def _motorcycle(trajectories: list[np.ndarray], merge_tol: float):
         # Lines leaving one source touch at time 0: not a crash.
         if time_a <= merge_tol and time_b <= merge_tol:
             continue
-        events.append((time_a, a, b, time_b))
+        if complete and (complete[a] or complete[b]):
+            # A line joining two sources is one separatrix of the field, there from the
+            # start: the others stop on it (and of two such, the later one in the list).
+            time_a, time_b = (0.0 if complete[a] else time_a), (0.0 if complete[b] else time_b)
+            if time_a == time_b == 0.0:
+                time_a = time_b = merge_tol * 2
+        cut_at = cum[a][i] + s_[0] * (cum[a][i + 1] - cum[a][i])
+        # Nor does a line arriving at a source crash into one leaving it, close to it.
+        hit = start[p] + s_[0] * (end[p] - start[p])
+        ta, tb = trajectories[a], trajectories[b]
+        if near_source > 0 and (
+            (np.hypot(*(hit - ta[-1])) <= near_source and np.hypot(*(tb[0] - ta[-1])) <= merge_tol)
+            or (
+                np.hypot(*(hit - tb[-1])) <= near_source
+                and np.hypot(*(ta[0] - tb[-1])) <= merge_tol
+            )
+        ):
+            continue
+        at_b = cum[b][j] + u_[0] * (cum[b][j + 1] - cum[b][j])
+        events.append((time_a, a, b, time_b, cut_at, at_b))
     events.sort()
     cut = [c[-1] for c in cum]
     crash: list[tuple[int, float] | None] = [None] * len(trajectories)
-    for time_a, a, b, time_b in events:
-        if time_a >= cut[a] - 1e-12 or time_b > cut[b] + 1e-12:
+    for time_a, a, b, time_b, cut_at, at_b in events:
+        if cut_at >= cut[a] - 1e-12 or at_b > cut[b] + 1e-12:
             continue
         if time_b > time_a or (time_b == time_a and b > a):
             continue
-        cut[a] = time_a
-        crash[a] = (b, time_b)
+        cut[a] = cut_at
+        crash[a] = (b, at_b)
     return cut, crash, cum
 
 
@@ -409,6 +467,7 @@ def trace_partition_lines(
     size: float,
     boundary: BoundaryIndex | None = None,
     snap_relative: float = 0.0,
+    field=None,
 ) -> list[PartitionLine]:
     """Trace every arm of every source and cut the lines into a motorcycle graph.
 
@@ -422,12 +481,16 @@ def trace_partition_lines(
     snap_relative : float
         A line also ends at a source it passes within this fraction of that source's
         distance to the boundary (0: only within a fraction of h).
+    field : object with ``cross_angle(points)``, optional
+        The cross field the lines follow: a :class:`~.harmonic.HarmonicCrossField`, or by
+        default the nearest-boundary cross of ``boundary``.
 
     Returns
     -------
     list of PartitionLine
     """
     boundary = boundary or BoundaryIndex.of(domain)
+    field = field or boundary
     diag = domain.tolerance.diagonal
     step = min(size / 4, diag / 150)
     snap = max(1.5 * step, 0.2 * size)
@@ -438,39 +501,66 @@ def trace_partition_lines(
     polygon = domain.polygon()
     raw = []
     joined = set()
-    connections = _direct_connections(sources, polygon)
+    # The nearest-boundary cross jumps across the medial axis, so a line meant to follow the
+    # axis to the next singularity must be drawn straight; the smooth field carries it.
+    connections = _direct_connections(sources, polygon) if field is boundary else []
     for i, a, j, b in connections:
         joined |= {(i, a), (j, b)}
         ends = [np.asarray(sources[i].point, float), np.asarray(sources[j].point, float)]
         end = Endpoint(sources[j].kind, sources[j].ref, sources[j].point)
         raw.append(_Trajectory(i, a, ends, end, j))
-    for k, src in enumerate(sources):
-        for arm in range(len(src.directions)):
-            if (k, arm) not in joined:
-                raw.append(_trace(k, arm, sources, boundary, step, snap, snap_radius, max_length))
-    # A line that ran into another source consumes that source's arm closest to its
-    # arrival; the trajectory of that arm is the same path backwards and is dropped.
+
+    def trace(k, arm, excluded=frozenset()):
+        return _trace(
+            k, arm, sources, boundary, step, snap, snap_radius, max_length, field, excluded
+        )
+
+    traced = {
+        (k, arm): trace(k, arm)
+        for k, src in enumerate(sources)
+        for arm in range(len(src.directions))
+        if (k, arm) not in joined
+    }
+    # Each arm of a source takes at most one arriving line: the closest pass keeps it and
+    # the others are traced again past it. Direct joins hold their arms already.
+    excluded = {key: set(joined) for key in traced}
+    for _ in range(len(traced)):
+        claims: dict[tuple[int, int], list] = {}
+        for key, t in traced.items():
+            if t.end_source is not None:
+                target = (t.end_source, t.end_arm)
+                # A line and the one traced back along it claim each other's arms: they
+                # are one path, and it comes first.
+                back = traced.get(target)
+                mutual = back is not None and (back.end_source, back.end_arm) == key
+                claims.setdefault(target, []).append((not mutual, t.offset, key))
+        retrace = []
+        for arm_key, claimants in claims.items():
+            claimants.sort()
+            keep = 1 if arm_key not in joined else 0
+            for _, _, key in claimants[keep:]:
+                excluded[key].add(arm_key)
+                retrace.append(key)
+        if not retrace:
+            break
+        for key in retrace:
+            traced[key] = trace(*key, frozenset(excluded[key]))
+    raw.extend(traced.values())
+    # A line that ran into another source consumes the arm it arrived along; the
+    # trajectory of that arm is the same path backwards and is dropped.
+    index_of = {(t.source, t.arm): i for i, t in enumerate(raw)}
     dropped = set()
     for i, t in enumerate(raw):
         # Direct joins consumed both arms already.
         if i in dropped or t.end_source is None or i < len(connections):
             continue
-        arrival = np.asarray(t.points[-1]) - np.asarray(t.points[-2])
-        back = -arrival / max(np.hypot(*arrival), 1e-300)
-        target = t.end_source
-        candidates = [
-            (float(np.dot(back, sources[target].directions[m])), j)
-            for j, u in enumerate(raw)
-            for m in [u.arm]
-            if u.source == target and j not in dropped and j != i
-        ]
-        if candidates:
-            best_dot, j = max(candidates)
-            if best_dot > _ARRIVAL_COS:
-                dropped.add(j)
+        j = index_of.get((t.end_source, t.end_arm))
+        if j is not None and j != i:
+            dropped.add(j)
     kept = [t for i, t in enumerate(raw) if i not in dropped]
     arrays = [np.asarray(t.points, dtype=float) for t in kept]
-    cut, crash, cum = _motorcycle(arrays, 1e-9 * diag)
+    complete = [t.end_source is not None for t in kept]
+    cut, crash, cum = _motorcycle(arrays, 1e-9 * diag, snap, complete)
     lines = []
     for k, t in enumerate(kept):
         src = sources[t.source]

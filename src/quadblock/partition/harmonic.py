@@ -1,0 +1,359 @@
+"""A smooth boundary-aligned cross field with the located singularities and no others.
+
+The partition lines of §5.2 and §6.2 are streamlines of a cross field; a block layout comes
+out of the motorcycle graph of those lines only when the field is smooth between the
+singularities the method located (the faces are then four-sided by construction, as in the
+cross-field methods of Fogg et al. 2015 and Viertel & Osting 2019 that the paper compares
+with). The nearest-boundary cross of :mod:`.crossfield` jumps across the medial axis by any
+angle; this one does not.
+
+Crosses are angles ``theta`` modulo pi/2. Written as
+
+    theta(x) = sum_i a_i arg(x - s_i) + sum_j b_j arg(x - c_j) + u(x)
+
+with ``a_i = -index_i / 4`` (a valence-5 node turns the cross by -pi/2 round it), ``c_j`` a
+point inside hole ``j`` and ``b_j`` the quarter-turns the cross makes along that hole, the
+field has exactly the prescribed singularities when ``u`` is harmonic and single-valued. Its
+boundary values follow from alignment: the cross is the tangent's, and at a corner of angle
+alpha with n elements it turns by ``n pi/2 - alpha`` (no turn at all when alpha = n pi/2).
+Around the outer loop these values close up exactly when the indices add up to N_R (eq. 1);
+the code checks it. ``u`` is found by P1 finite elements on a Delaunay triangulation of the
+domain (scipy), with the shift of each hole's values by whole quarter-turns chosen to make the
+field's Dirichlet energy least.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from quadblock.errors import InternalError
+from quadblock.geometry.domain import Domain
+
+QUARTER = math.pi / 2
+
+#: Triangulation spacing as a fraction of the domain's diagonal (bounds of the FEM grid).
+FIELD_SPACING_MIN = 1 / 400
+FIELD_SPACING_MAX = 1 / 120
+
+
+def _wrap_quarter(a):
+    """``a`` reduced to ``[-pi/4, pi/4)``: the nearest representative of a cross angle."""
+    return np.mod(np.asarray(a) + QUARTER / 2, QUARTER) - QUARTER / 2
+
+
+@dataclass(frozen=True)
+class _BoundarySamples:
+    points: np.ndarray  # (m, 2) per loop, concatenated
+    tangent_angle: np.ndarray  # (m,)
+    loop: np.ndarray  # (m,) loop index
+    quarter_turns: np.ndarray  # (m,) 2 - n at a corner sample, else 0
+    loop_slices: tuple[slice, ...]
+
+
+def _sample_boundary(domain: Domain, spacing: float) -> _BoundarySamples:
+    corners = {(c.loop, c.curve): c for c in domain.corners}
+    pts, ang, owner, turn, slices = [], [], [], [], []
+    start = 0
+    for li, loop in enumerate(domain.loops):
+        count = 0
+        for ci, curve in enumerate(loop.curves):
+            pieces = max(2, math.ceil(curve.length / spacing))
+            s = np.linspace(0.0, curve.length, pieces + 1)[:-1]
+            t = curve.param_at_length(s)
+            p = np.atleast_2d(curve.point(t))
+            d = np.array(np.atleast_2d(curve.tangent(t)), dtype=float)
+            # A Bézier with a repeated end control point has no derivative there: its
+            # start tangent is the limit.
+            d[0] = curve.start_tangent
+            pts.append(p)
+            ang.append(np.arctan2(d[:, 1], d[:, 0]))
+            owner.append(np.full(len(p), li))
+            quarter_turns = np.zeros(len(p))
+            corner = corners.get((li, ci))
+            if corner is not None:
+                quarter_turns[0] = 2 - corner.n
+            turn.append(quarter_turns)
+            count += len(p)
+        slices.append(slice(start, start + count))
+        start += count
+    return _BoundarySamples(
+        np.concatenate(pts),
+        np.concatenate(ang),
+        np.concatenate(owner),
+        np.concatenate(turn),
+        tuple(slices),
+    )
+
+
+def _hole_centres(domain: Domain) -> np.ndarray:
+    """A point inside each hole (its representative point: inside even if not convex)."""
+    from shapely.geometry import Polygon
+
+    centres = []
+    for hole in domain.holes:
+        ring = Polygon(hole.sample(domain.tolerance.sample))
+        p = ring.representative_point()
+        centres.append((p.x, p.y))
+    return np.array(centres, dtype=float).reshape(-1, 2)
+
+
+def _stiffness(points: np.ndarray, triangles: np.ndarray):
+    """P1 stiffness matrix (cotangent weights) and per-triangle gradients of the hat functions."""
+    from scipy.sparse import coo_matrix
+
+    p = points[triangles]  # (t, 3, 2)
+    e = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
+    area2 = e[:, 0, 0] * e[:, 1, 1] - e[:, 0, 1] * e[:, 1, 0]
+    # grad phi_k = rot90(e_k) / (2 A), e_k the edge opposite vertex k.
+    grads = np.stack([-e[..., 1], e[..., 0]], axis=-1) / area2[:, None, None]
+    local = np.einsum("tkd,tld->tkl", grads, grads) * (0.5 * area2)[:, None, None]
+    rows = np.repeat(triangles, 3, axis=1).ravel()
+    cols = np.tile(triangles, (1, 3)).ravel()
+    n = len(points)
+    return coo_matrix((local.ravel(), (rows, cols)), shape=(n, n)).tocsr(), grads, 0.5 * area2
+
+
+class HarmonicCrossField:
+    """The cross field of the module docstring; build it with :meth:`of`.
+
+    ``cross_angle(points)`` gives the cross at points (angles modulo pi/2) and
+    ``separatrices(k)`` the directions the partition lines leave singularity ``k`` in.
+    """
+
+    def __init__(self, domain, singular_points, coefficients, tri, nodal, interpolator, tree):
+        self.domain = domain
+        self._centres = singular_points
+        self._coefficients = coefficients
+        self._tri = tri
+        self._nodal = nodal
+        self._interpolator = interpolator
+        self._tree = tree
+
+    @classmethod
+    def of(
+        cls,
+        domain: Domain,
+        singularities: Sequence,
+        size: float,
+    ) -> HarmonicCrossField:
+        """Solve for the field of ``domain`` with ``singularities`` (``point``, ``index``).
+
+        Raises
+        ------
+        InternalError
+            When the indices do not add up to N_R: no aligned field has those singularities.
+        """
+        import shapely
+        from matplotlib.tri import LinearTriInterpolator, Triangulation
+        from scipy.spatial import Delaunay, cKDTree
+
+        diag = domain.tolerance.diagonal
+        spacing = float(np.clip(size / 3, diag * FIELD_SPACING_MIN, diag * FIELD_SPACING_MAX))
+        samples = _sample_boundary(domain, spacing / 2)
+        holes = _hole_centres(domain)
+        sing_points = np.array([s.point for s in singularities], dtype=float).reshape(-1, 2)
+        sing_coeff = np.array([-s.index / 4 for s in singularities], dtype=float)
+
+        def singular_part(points, centres, coeff):
+            if not len(centres):
+                return np.zeros(len(points))
+            rel = points[:, None, :] - centres[None, :, :]
+            return (np.arctan2(rel[..., 1], rel[..., 0]) * coeff[None, :]).sum(axis=1)
+
+        # Boundary values of u, loop by loop: u = theta - singular part, continued along the
+        # loop. Along a smooth curve theta follows the tangent; at a corner the tangent turns
+        # by pi - alpha and the cross by (2 - n) quarter-turns less (n pi/2 - alpha). The
+        # singular part changes by the angle each boundary chord subtends at its centres,
+        # exactly, however close a singularity is to the boundary.
+        def steps(sl, centres, coeff):
+            p = samples.points[sl]
+            q = np.roll(p, -1, axis=0)
+            turn = np.angle(
+                np.exp(1j * (np.roll(samples.tangent_angle[sl], -1) - samples.tangent_angle[sl]))
+            )
+            turn -= np.roll(samples.quarter_turns[sl], -1) * QUARTER
+            if len(centres):
+                a = p[:, None, :] - centres[None, :, :]
+                b = q[:, None, :] - centres[None, :, :]
+                cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+                dot = (a * b).sum(axis=2)
+                turn -= (np.arctan2(cross, dot) * coeff[None, :]).sum(axis=1)
+            return turn
+
+        hole_coeff = np.zeros(len(holes))
+        for j, sl in enumerate(samples.loop_slices[1:]):
+            # Hole loops run clockwise: arg(x - c_j) falls by 2 pi along them.
+            hole_coeff[j] = -float(steps(sl, sing_points, sing_coeff).sum()) / (2 * math.pi)
+        centres = np.vstack([sing_points, holes])
+        coeff = np.concatenate([sing_coeff, hole_coeff])
+        boundary_values = np.empty(len(samples.points))
+        for li, sl in enumerate(samples.loop_slices):
+            increments = steps(sl, centres, coeff)
+            mismatch = float(increments.sum())
+            if abs(mismatch) > 0.05:
+                what = "the outer loop" if li == 0 else f"hole {li}"
+                raise InternalError(
+                    f"cross field: the singularities' indices do not close the field along "
+                    f"{what} (off by {mismatch / QUARTER:+.2f} quarter-turns)"
+                )
+            first = sl.start
+            start_value = (
+                samples.tangent_angle[first]
+                - singular_part(samples.points[first : first + 1], centres, coeff)[0]
+            )
+            boundary_values[sl] = start_value + np.concatenate([[0.0], np.cumsum(increments[:-1])])
+
+        # The triangulation: boundary samples plus a lattice kept clear of the boundary.
+        from shapely.geometry import Polygon
+
+        polygon = Polygon(
+            samples.points[samples.loop_slices[0]],
+            [samples.points[sl] for sl in samples.loop_slices[1:]],
+        )
+        x0, y0, x1, y1 = polygon.bounds
+        row = spacing * math.sqrt(3) / 2
+        ys = np.arange(y0 + row / 2, y1, row)
+        xs = np.arange(x0 + spacing / 2, x1, spacing)
+        gx, gy = np.meshgrid(xs, ys)
+        gx = gx + (np.arange(len(ys))[:, None] % 2) * spacing / 2
+        lattice = np.column_stack([gx.ravel(), gy.ravel()])
+        lattice = lattice[shapely.contains_xy(polygon, lattice[:, 0], lattice[:, 1])]
+        boundary_tree = cKDTree(samples.points)
+        gap, _ = boundary_tree.query(lattice)
+        lattice = lattice[gap > 0.6 * spacing]
+        points = np.vstack([samples.points, lattice])
+        triangles = Delaunay(points).simplices
+        cent = points[triangles].mean(axis=1)
+        p = points[triangles]
+        area2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (
+            p[:, 1, 1] - p[:, 0, 1]
+        ) * (p[:, 2, 0] - p[:, 0, 0])
+        keep = shapely.contains_xy(polygon, cent[:, 0], cent[:, 1]) & (
+            np.abs(area2) > 1e-8 * spacing**2
+        )
+        triangles = triangles[keep]
+        flip = area2[keep] < 0
+        triangles[flip] = triangles[flip][:, [0, 2, 1]]
+
+        nb = len(samples.points)
+        stiffness, grads, areas = _stiffness(points, triangles)
+        u = _solve_dirichlet(
+            stiffness,
+            nb,
+            boundary_values,
+            holes,
+            samples,
+            grads,
+            areas,
+            points,
+            triangles,
+            centres,
+            coeff,
+        )
+
+        tri = Triangulation(points[:, 0], points[:, 1], triangles)
+        interpolator = LinearTriInterpolator(tri, u)
+        field = cls(domain, centres, coeff, tri, u, interpolator, cKDTree(points))
+        field._singular_count = len(sing_points)
+        field._singular_part = singular_part
+        return field
+
+    def _smooth_part(self, points: np.ndarray) -> np.ndarray:
+        values = np.ma.filled(self._interpolator(points[:, 0], points[:, 1]), np.nan)
+        missing = np.isnan(values)
+        if missing.any():
+            # Between boundary samples on a concave curve: the nearest node's value.
+            _, k = self._tree.query(points[missing])
+            values[missing] = self._nodal[k]
+        return values
+
+    def theta(self, points) -> np.ndarray:
+        """The field's angle at ``points`` ((k, 2)), not reduced."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        return self._smooth_part(pts) + self._singular_part(pts, self._centres, self._coefficients)
+
+    def cross_angle(self, points) -> np.ndarray:
+        """The cross at ``points`` ((k, 2) float): angles modulo pi/2, ``(k,)``."""
+        return np.mod(self.theta(points), QUARTER)
+
+    def separatrices(self, k: int) -> list[np.ndarray]:
+        """Unit directions of the ``4 + index`` lines that leave singularity ``k``.
+
+        Near ``s`` the field is ``theta = a arg(x - s) + theta_s``; a ray at angle psi is a
+        streamline where ``psi = a psi + theta_s`` modulo pi/2, that is
+        ``psi = (theta_s + m pi/2) / (1 - a)``: 5 rays 72 deg apart for a valence-5 node, 3
+        at 120 deg for a valence-3 node.
+        """
+        s = self._centres[k]
+        a = self._coefficients[k]
+        others = np.ones(len(self._centres), bool)
+        others[k] = False
+        theta_s = float(
+            self._smooth_part(s[None, :])[0]
+            + self._singular_part(s[None, :], self._centres[others], self._coefficients[others])[0]
+        )
+        valence = round(4 * (1 - a))
+        return [
+            np.array([math.cos(psi), math.sin(psi)])
+            for psi in (theta_s / (1 - a) + 2 * math.pi * m / valence for m in range(valence))
+        ]
+
+
+def _solve_dirichlet(
+    stiffness, nb, boundary_values, holes, samples, grads, areas, points, triangles, centres, coeff
+):
+    """Harmonic ``u`` with the boundary values, each hole shifted by the best quarter-turns."""
+    from scipy.sparse.linalg import factorized
+
+    n = stiffness.shape[0]
+    interior = np.arange(nb, n)
+    k_ii = stiffness[interior][:, interior].tocsc()
+    k_ib = stiffness[interior][:, :nb]
+    solve = factorized(k_ii) if len(interior) else None
+
+    def extend(values):
+        full = np.empty(n)
+        full[:nb] = values
+        if solve is not None:
+            full[nb:] = solve(-(k_ib @ values))
+        return full
+
+    u0 = extend(boundary_values)
+    if not len(holes):
+        return u0
+    # The hole shifts: least energy of theta = S + u over whole quarter-turns per hole.
+    cent = points[triangles].mean(axis=1)
+    rel = cent[:, None, :] - centres[None, :, :]
+    r2 = np.maximum((rel**2).sum(axis=2), 1e-300)
+    grad_s = (
+        np.stack([-rel[..., 1], rel[..., 0]], axis=2) / r2[..., None] * coeff[None, :, None]
+    ).sum(axis=1)
+    load = np.zeros(n)
+    np.add.at(
+        load, triangles.ravel(), (np.einsum("td,tkd->tk", grad_s, grads) * areas[:, None]).ravel()
+    )
+    basis = []
+    for j in range(len(holes)):
+        values = np.where(samples.loop[:nb] == j + 1, QUARTER, 0.0)
+        basis.append(extend(values))
+    w = np.array(basis)
+    kw = np.array([stiffness @ b for b in w])
+    gram = w @ kw.T
+    rhs = kw @ u0 + w @ load
+    shift = -np.linalg.solve(gram + 1e-12 * np.eye(len(w)) * np.trace(gram), rhs)
+
+    def energy(k):
+        u = u0 + k @ w
+        return float(u @ (stiffness @ u) + 2 * load @ u)
+
+    candidates = [np.round(shift)]
+    if len(w) <= 6:
+        from itertools import product
+
+        candidates = [np.floor(shift) + np.array(bits) for bits in product((0, 1), repeat=len(w))]
+    best = min(candidates, key=energy)
+    return u0 + best @ w
