@@ -47,16 +47,26 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
 
     boundary = BoundaryIndex.of(domain)
     first_error = None
-    for attempt, (field, trace_size, cancel_within, snap) in enumerate(LAYOUT_ATTEMPTS):
+    for attempt, (field, trace_size, cancel_within, snap, corner_snap) in enumerate(
+        LAYOUT_ATTEMPTS
+    ):
         try:
             lines, used, notes = partition_lines(
-                domain, singularities, size * trace_size, boundary, cancel_within, snap, field
+                domain,
+                singularities,
+                size * trace_size,
+                boundary,
+                cancel_within,
+                snap,
+                field,
+                corner_snap,
             )
             if attempt:
                 notes.append(
                     f"layout attempt {attempt + 1}: {field} cross field, tracing step "
                     f"x{trace_size}, +/- pairs cancelled within {cancel_within} radius, "
-                    f"snapping within {snap} radius (the first attempt failed: {first_error})"
+                    f"snapping within {snap} radius and {corner_snap} h of concave corners "
+                    f"(the first attempt failed: {first_error})"
                 )
             layout = build_layout(domain, lines, [s.index for s in used], method, boundary, notes)
             validate_layout(layout, used)
@@ -69,19 +79,21 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
     raise InternalError(first_error)
 
 
-#: (cross field, tracing size factor, +/- cancellation radius, snapping radius) tried in turn
-#: until a layout is valid: a failed layout depends most on how the streamlines run, on which
-#: close +/- pairs cancel, and on whether a line passing near a singularity ends there. The
-#: smooth field (:mod:`quadblock.partition.harmonic`) comes first; the nearest-boundary cross
-#: is the last resort (it gave the first layouts, on fewer domains).
+#: (cross field, tracing size factor, +/- cancellation radius, snapping radius, snapping to
+#: concave corners in h) tried in turn until a layout is valid: a failed layout depends most
+#: on how the streamlines run, on which close +/- pairs cancel, and on whether a line passing
+#: near a singularity or a corner ends there. The smooth field
+#: (:mod:`quadblock.partition.harmonic`) comes first; the nearest-boundary cross is the last
+#: resort (it gave the first layouts, on fewer domains).
 LAYOUT_ATTEMPTS = (
-    ("harmonic", 1.0, 0.75, 0.0),
-    ("harmonic", 1.0, 0.75, 0.4),
-    ("harmonic", 0.5, 0.75, 0.0),
-    ("harmonic", 1.0, 1.5, 0.0),
-    ("harmonic", 1.0, 0.0, 0.0),
-    ("harmonic", 0.5, 0.75, 0.4),
-    ("nearest", 1.0, 0.75, 0.0),
-    ("nearest", 1.0, 0.75, 0.4),
-    ("nearest", 0.5, 0.75, 0.0),
+    ("harmonic", 1.0, 0.75, 0.0, 0.0),
+    ("harmonic", 1.0, 0.75, 0.4, 0.0),
+    ("harmonic", 1.0, 0.75, 0.0, 1.5),
+    ("harmonic", 0.5, 0.75, 0.0, 0.0),
+    ("harmonic", 1.0, 1.5, 0.0, 0.0),
+    ("harmonic", 1.0, 0.0, 0.0, 0.0),
+    ("harmonic", 0.5, 0.75, 0.4, 0.0),
+    ("nearest", 1.0, 0.75, 0.0, 0.0),
+    ("nearest", 1.0, 0.75, 0.4, 0.0),
+    ("nearest", 0.5, 0.75, 0.0, 0.0),
 )

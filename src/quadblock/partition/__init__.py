@@ -157,6 +157,7 @@ def partition_lines(
     cancel_within: float = CANCEL_WITHIN,
     snap_relative: float = 0.0,
     field: str = "harmonic",
+    corner_snap: float = 0.0,
 ):
     """Trace the partition lines of ``singularities`` and of the concave corners (§5.2).
 
@@ -176,6 +177,9 @@ def partition_lines(
         ``"harmonic"``: the smooth cross field with exactly these singularities
         (:mod:`.harmonic`); ``"nearest"``: the nearest-boundary cross (:mod:`.crossfield`),
         which jumps across the medial axis.
+    corner_snap : float
+        Lines end at a concave corner they pass within this many h along its arm (Fig. 29c:
+        two corners' arms that would run side by side become one line).
 
     Returns
     -------
@@ -200,7 +204,7 @@ def partition_lines(
         raise ValueError(f"unknown cross field {field!r}")
     sources = _sources(domain, singularities, boundary, cross)
     lines = (
-        trace_partition_lines(domain, sources, size, boundary, snap_relative, cross)
+        trace_partition_lines(domain, sources, size, boundary, snap_relative, cross, corner_snap)
         if sources
         else []
     )
@@ -208,5 +212,7 @@ def partition_lines(
     if cuts:
         notes.append(f"{len(cuts)} cuts added from holes no partition line reached")
         sources = sources + cuts
-        lines = trace_partition_lines(domain, sources, size, boundary, snap_relative, cross)
+        lines = trace_partition_lines(
+            domain, sources, size, boundary, snap_relative, cross, corner_snap
+        )
     return lines, singularities, notes

@@ -340,17 +340,20 @@ _ARRIVAL_COS = math.cos(math.radians(50))
 DIRECT_JOIN_DEG = 30.0
 
 
-def _direct_connections(sources: Sequence[Source], polygon) -> list[tuple[int, int, int, int]]:
-    """Arm pairs of two singularities that point at each other: join them by a straight line.
+def _direct_connections(
+    sources: Sequence[Source], polygon, kinds: frozenset = frozenset({SOURCE_SINGULARITY})
+) -> list[tuple[int, int, int, int]]:
+    """Arm pairs of two sources that point at each other: join them by a straight line.
 
     A line leaving a singularity along the medial axis towards another one follows the axis
     (rule 3 of §5.2); traced as a streamline it may slide off the axis and circle a hole
     instead (the spiral of the paper's Fig. 27b). Joining such pairs directly is the paper's
     own treatment of Fig. 29a/b. Pairs are taken best first; each arm joins at most once.
+    Only sources whose kind is in ``kinds`` are joined.
     """
     limit = math.cos(math.radians(DIRECT_JOIN_DEG))
     pairs = []
-    singular = [k for k, s in enumerate(sources) if s.kind == SOURCE_SINGULARITY]
+    singular = [k for k, s in enumerate(sources) if s.kind in kinds]
     for x, i in enumerate(singular):
         for j in singular[x + 1 :]:
             a_pt, b_pt = np.asarray(sources[i].point), np.asarray(sources[j].point)
@@ -468,6 +471,7 @@ def trace_partition_lines(
     boundary: BoundaryIndex | None = None,
     snap_relative: float = 0.0,
     field=None,
+    corner_snap: float = 0.0,
 ) -> list[PartitionLine]:
     """Trace every arm of every source and cut the lines into a motorcycle graph.
 
@@ -484,6 +488,9 @@ def trace_partition_lines(
     field : object with ``cross_angle(points)``, optional
         The cross field the lines follow: a :class:`~.harmonic.HarmonicCrossField`, or by
         default the nearest-boundary cross of ``boundary``.
+    corner_snap : float
+        A line also ends at a concave corner it passes within this many h along one of the
+        corner's arms.
 
     Returns
     -------
@@ -497,6 +504,14 @@ def trace_partition_lines(
     # A line passing a source within a fair fraction of that source's distance to the
     # boundary is meant to reach it: the streamlines of two arms never meet exactly.
     snap_radius = snap_relative * boundary.distance([s.point for s in sources])
+    # Two concave corners whose arms head for each other are one line: traced, the arms run
+    # side by side and bound a sliver no interval count fits (Fig. 29c; the mouth of a 'Q'
+    # tail). A line passing such a corner within ``corner_snap`` h, along its arm, ends there.
+    snap_radius = np.where(
+        [s.kind == SOURCE_CORNER for s in sources],
+        np.maximum(snap_radius, corner_snap * size),
+        snap_radius,
+    )
     max_length = 2 * diag
     polygon = domain.polygon()
     raw = []
