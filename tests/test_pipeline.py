@@ -198,3 +198,37 @@ def test_cli_bad_size(size, tmp_path, capsys):
     assert main(["mesh", str(source), "--size", size, "-o", str(tmp_path / "m.vtu")]) == 2
     assert "--size" in capsys.readouterr().err
     assert not (tmp_path / "m.vtu").exists()
+
+
+def test_a_layout_whose_mesh_fails_gives_way_to_the_next(monkeypatch):
+    import quadblock.meshing.pipeline as meshing
+    from quadblock.errors import InternalError
+
+    real = meshing.mesh_layout
+    calls = []
+
+    def first_one_folds(layout, size, smooth="laplace"):
+        calls.append(layout)
+        if len(calls) == 1:
+            raise InternalError("mesh check 'orientation' failed: quad 0 is inverted")
+        return real(layout, size, smooth=smooth)
+
+    monkeypatch.setattr(meshing, "mesh_layout", first_one_folds)
+    result = mesh(PLATE_WITH_HOLE.domain(), method="ma")
+    assert len(calls) == 2 and calls[0] is not calls[1]
+    assert result.layout.notes[-1].startswith("the mesh of an earlier layout failed: mesh check")
+    assert "layout attempt 2" in " ".join(result.layout.notes)
+
+
+def test_when_no_layout_meshes_the_first_failure_is_reported(monkeypatch):
+    import quadblock.meshing.pipeline as meshing
+    from quadblock.errors import InternalError
+
+    count = iter(range(100))
+
+    def always_folds(layout, size, smooth="laplace"):
+        raise InternalError(f"fold number {next(count)}")
+
+    monkeypatch.setattr(meshing, "mesh_layout", always_folds)
+    with pytest.raises(InternalError, match="^fold number 0$"):
+        mesh(DISC.domain(), method="ma")

@@ -180,7 +180,8 @@ def mesh(
     """
     import time
 
-    from quadblock.layout import block_layout
+    from quadblock.errors import InternalError
+    from quadblock.layout import block_layouts
     from quadblock.meshing.pipeline import mesh_layout
     from quadblock.quality import mesh_quality
     from quadblock.singularities import locate_singularities
@@ -198,15 +199,38 @@ def mesh(
     t0 = time.perf_counter()
     found = locate_singularities(domain, method=method, size=h)
     t1 = time.perf_counter()
-    layout = _noted(block_layout(domain, found.singularities, h, method=method))
-    t2 = time.perf_counter()
-    result = mesh_layout(layout, h, smooth=smooth)
+    # A layout whose mesh fails (a block folds beyond untangling) gives way to the next
+    # valid layout; the first failure is the one reported when none meshes.
+    layouts = block_layouts(domain, found.singularities, h, method=method)
+    first_error = None
+    partition_seconds = 0.0
+    while True:
+        t1 = time.perf_counter()
+        try:
+            layout = _noted(next(layouts))
+        except InternalError:
+            if first_error is None:
+                raise
+            raise first_error from None
+        t2 = time.perf_counter()
+        partition_seconds += t2 - t1
+        try:
+            result = mesh_layout(layout, h, smooth=smooth)
+        except InternalError as exc:
+            first_error = first_error or exc
+            continue
+        if first_error is not None:
+            from dataclasses import replace
+
+            note = f"the mesh of an earlier layout failed: {first_error}"
+            layout = replace(layout, notes=(*layout.notes, note))
+        break
     t3 = time.perf_counter()
     quality = mesh_quality(result.mesh)
     t4 = time.perf_counter()
     seconds = {
         "singularities": t1 - t0,
-        "partition": t2 - t1,
+        "partition": partition_seconds,
         "intervals": result.timings.intervals,
         "transfinite": result.timings.transfinite,
         "smoothing": result.timings.smoothing,

@@ -17,6 +17,7 @@ __all__ = [
     "LayoutVertex",
     "SideRef",
     "block_layout",
+    "block_layouts",
 ]
 
 
@@ -37,6 +38,23 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
     ------
     InternalError
         When no valid layout results; the message says where.
+    """
+    for layout in block_layouts(domain, singularities, size, method):
+        return layout
+    raise AssertionError("block_layouts ends with an error, never empty")  # pragma: no cover
+
+
+def block_layouts(domain, singularities, size: float, method: str = "ma"):
+    """Every valid layout of :data:`LAYOUT_ATTEMPTS`, in turn (a generator).
+
+    :func:`quadblock.mesh` takes the next one when the mesh of a layout fails (a block whose
+    transfinite map folds beyond repair). Each layout's notes say which attempt it is and why
+    the first one failed.
+
+    Raises
+    ------
+    InternalError
+        After the last attempt, with the first attempt's error, when none was valid.
     """
     from quadblock.errors import InternalError
     from quadblock.layout.build import build_layout
@@ -73,9 +91,11 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
             # A layout whose sides admit no interval assignment (a chord that closes with a
             # twist) is no block decomposition either: try the next choices.
             assign_intervals(layout, size)
-            return layout
         except InternalError as exc:
             first_error = first_error or str(exc)
+            continue
+        first_error = first_error or "its layout did not mesh"
+        yield layout
     raise InternalError(first_error)
 
 
