@@ -36,7 +36,7 @@ from quadblock.geometry.domain import Domain
 QUARTER = math.pi / 2
 
 #: Triangulation spacing as a fraction of the domain's diagonal (bounds of the FEM grid).
-FIELD_SPACING_MIN = 1 / 400
+FIELD_SPACING_MIN = 1 / 250
 FIELD_SPACING_MAX = 1 / 120
 
 
@@ -124,14 +124,23 @@ class HarmonicCrossField:
     ``separatrices(k)`` the directions the partition lines leave singularity ``k`` in.
     """
 
-    def __init__(self, domain, singular_points, coefficients, tri, nodal, interpolator, tree):
+    def __init__(self, domain, centres, coefficients, points, triangles, nodal, singular_part):
+        from scipy.spatial import cKDTree
+
         self.domain = domain
-        self._centres = singular_points
+        self._centres = centres
         self._coefficients = coefficients
-        self._tri = tri
+        self._singular_part = singular_part
+        # Point location by the nearest triangle centres: a handful of candidates holds the
+        # point (a Delaunay walk over the hull, holes included, can take milliseconds).
+        corners = points[triangles]
+        self._origin = corners[:, 0]
+        self._inverse = np.linalg.inv(
+            np.stack([corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]], axis=2)
+        )
+        self._triangles = triangles
         self._nodal = nodal
-        self._interpolator = interpolator
-        self._tree = tree
+        self._tree = cKDTree(corners.mean(axis=1))
 
     @classmethod
     def of(
@@ -148,7 +157,6 @@ class HarmonicCrossField:
             When the indices do not add up to N_R: no aligned field has those singularities.
         """
         import shapely
-        from matplotlib.tri import LinearTriInterpolator, Triangulation
         from scipy.spatial import Delaunay, cKDTree
 
         diag = domain.tolerance.diagonal
@@ -255,21 +263,27 @@ class HarmonicCrossField:
             coeff,
         )
 
-        tri = Triangulation(points[:, 0], points[:, 1], triangles)
-        interpolator = LinearTriInterpolator(tri, u)
-        field = cls(domain, centres, coeff, tri, u, interpolator, cKDTree(points))
-        field._singular_count = len(sing_points)
-        field._singular_part = singular_part
-        return field
+        return cls(domain, centres, coeff, points, triangles, u, singular_part)
+
+    #: Nearest triangle centres tried for each point.
+    CANDIDATES = 6
 
     def _smooth_part(self, points: np.ndarray) -> np.ndarray:
-        values = np.ma.filled(self._interpolator(points[:, 0], points[:, 1]), np.nan)
-        missing = np.isnan(values)
-        if missing.any():
-            # Between boundary samples on a concave curve: the nearest node's value.
-            _, k = self._tree.query(points[missing])
-            values[missing] = self._nodal[k]
-        return values
+        """``u`` at ``points``: linear on the triangle that holds each point.
+
+        A point outside every triangle (between boundary samples, or just outside the domain)
+        takes the value at the nearest point of the nearest candidate triangle.
+        """
+        _, near = self._tree.query(points, k=min(self.CANDIDATES, len(self._triangles)))
+        near = near.reshape(len(points), -1)
+        rel = points[:, None, :] - self._origin[near]
+        bary = np.einsum("kcij,kcj->kci", self._inverse[near], rel)
+        weights = np.concatenate([1.0 - bary.sum(axis=2, keepdims=True), bary], axis=2)
+        best = np.argmax(weights.min(axis=2), axis=1)
+        rows = np.arange(len(points))
+        w = np.clip(weights[rows, best], 0.0, None)
+        w /= w.sum(axis=1, keepdims=True)
+        return (self._nodal[self._triangles[near[rows, best]]] * w).sum(axis=1)
 
     def theta(self, points) -> np.ndarray:
         """The field's angle at ``points`` ((k, 2)), not reduced."""
