@@ -230,5 +230,5 @@ def test_when_no_layout_meshes_the_first_failure_is_reported(monkeypatch):
         raise InternalError(f"fold number {next(count)}")
 
     monkeypatch.setattr(meshing, "mesh_layout", always_folds)
-    with pytest.raises(InternalError, match="^fold number 0$"):
+    with pytest.raises(InternalError, match=r"^fold number 0$"):
         mesh(DISC.domain(), method="ma")
