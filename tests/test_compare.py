@@ -171,8 +171,9 @@ def test_a_failing_method_is_a_row_and_exit_status_1(no_gmsh, monkeypatch, tmp_p
 
     def broken(*args, **kwargs):
         raise InternalError("block layout: the face near (1, 1) has 3 corners")
+        yield  # a generator, as block_layouts is
 
-    monkeypatch.setattr(layout, "block_layout", broken)
+    monkeypatch.setattr(layout, "block_layouts", broken)
     path = EXAMPLES / "fig27_plate_with_hole.json"
     status, _ = run_cli(["compare", str(path), "--size", "0.25", "-o", str(tmp_path)])
     assert status == 1

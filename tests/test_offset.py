@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -356,3 +357,74 @@ def test_offset_loop_curves_round_trip():
         again = OffsetLoop.from_curves(loop.curves(), loop.origin, loop.hole)
         assert np.allclose(again.start, loop.start) and np.allclose(again.sweep, loop.sweep)
         assert again.signed_area == pytest.approx(loop.signed_area)
+
+
+# -- regressions: exact ends of sampled runs ---------------------------------------------------
+
+CORPUS = Path(__file__).parent / "corpus"
+
+
+def corpus_pattern(name: str, index: int, divisor: float):
+    """The offset pattern of region ``index`` of a corpus file at h = diagonal / divisor."""
+    from quadblock.readers import read
+
+    domain = read(CORPUS / name)[index]
+    x0, y0, x1, y1 = domain.bounds
+    return domain, offset_singularities(domain, math.hypot(x1 - x0, y1 - y0) / divisor)[1]
+
+
+def assert_steps_stay_in_the_domain(domain, pattern):
+    """No offset region covers a hole of the domain or leaves its bounding box."""
+    holes = [Polygon(r) for r in domain.polygon().interiors]
+    x0, y0, x1, y1 = domain.bounds
+    reach = 2.0 * pattern.distance  # the mitre of a reflex corner pokes out a little
+    for step in pattern.steps[1:]:
+        for comp in step.components:
+            rings = [step.loops[j].sample(1e-3) for j in comp]
+            region = Polygon(rings[0], rings[1:]).buffer(0)
+            for hole in holes:
+                assert region.intersection(hole).area < 1e-4 * hole.area, f"step {step.index}"
+            pts = np.concatenate(rings)
+            assert np.all(pts >= [x0 - reach, y0 - reach]), f"step {step.index}"
+            assert np.all(pts <= [x1 + reach, y1 + reach]), f"step {step.index}"
+
+
+def test_the_turn_of_an_arc_run_is_the_one_its_sampling_says():
+    from quadblock.offset.loops import _arc_turn
+
+    full = 2.0 * math.pi
+    # As a rule in [0, 2 pi); a whole turn more for a run that goes round from a point.
+    assert _arc_turn(0.3, 0.3) == pytest.approx(0.3)
+    assert _arc_turn(0.0, full) == pytest.approx(full)
+    assert _arc_turn(full - 0.1, full - 0.1) == pytest.approx(full - 0.1)
+    # Ends a hair in the wrong order on a run the sampling saw tiny: backwards, not round.
+    assert _arc_turn(-1e-4, 2e-3) == pytest.approx(-1e-4)
+    assert _arc_turn(full - 1e-4, 2e-3) == pytest.approx(-1e-4)
+
+
+@pytest.mark.parametrize(
+    "name, index, divisor",
+    [("glyph_8.json", 0, 30.0), ("glyph_percent.json", 2, 30.0), ("glyph_ampersand.json", 0, 40.0)],
+)
+def test_regression_no_offset_loop_goes_round_the_region(name, index, divisor):
+    # A tiny arc run just after a smooth join, whose next curve crosses within the sampling
+    # error of the join: its exact ends came out in the wrong order, and the run turned by
+    # almost a whole turn. Every later offset kept that circle round the hole, and its last
+    # shape put four -1 on the hole (glyph '8', the ring of '%'). In the ampersand the run was
+    # a side of a lens between nearly tangent arcs, thinner than the sampling resolves.
+    domain, pattern = corpus_pattern(name, index, divisor)
+    for step in pattern.steps[1:]:
+        for loop in step.loops:
+            closed = (len(loop) == 1) & loop.is_arc
+            assert closed.all() or np.all(np.abs(loop.sweep) < 1.5 * math.pi), f"step {step.index}"
+    assert_steps_stay_in_the_domain(domain, pattern)
+    assert sum(c.delta for c in pattern.correspondences) == domain.n_r
+
+
+def test_regression_the_spike_of_a_mitre_out_of_the_region_is_invalid():
+    # 'Q' at h = diagonal / 35: the tail's two sides, nearly antiparallel once its end had
+    # gone, met 50 units away; the spike ran out of the region through the counter, joined to
+    # the valid region at its root, so the piece passed the test of the region before as a
+    # whole. Faces are tested one by one now.
+    domain, pattern = corpus_pattern("glyph_Q.json", 0, 35.0)
+    assert_steps_stay_in_the_domain(domain, pattern)

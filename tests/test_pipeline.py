@@ -232,3 +232,16 @@ def test_when_no_layout_meshes_the_first_failure_is_reported(monkeypatch):
     monkeypatch.setattr(meshing, "mesh_layout", always_folds)
     with pytest.raises(InternalError, match=r"^fold number 0$"):
         mesh(DISC.domain(), method="ma")
+
+
+def test_python_dash_m_runs_the_command_line(tmp_path):
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "-m", "quadblock", "info", str(tmp_path / "missing.json")],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 2
+    assert done.stderr.strip() == f"error: {tmp_path / 'missing.json'}: no such file"

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,9 +23,11 @@ from canonical import (
     TRIANGLE,
 )
 from paper_shapes import PAPER_SHAPES
-from quadblock.errors import OptionError
+from quadblock.errors import InternalError, OptionError
 from quadblock.offset import offset_singularities
+from quadblock.readers import read
 from quadblock.readers.json_format import domains_from_dict
+from quadblock.singularities import Singularity, SingularitySet, locate_singularities
 from strategies import polygon_with_holes
 
 SETTINGS = settings(
@@ -425,3 +429,109 @@ def test_a_flower_with_a_hole_splits_in_five():
     assert_well_formed(domain, found, h)
     assert len(pattern.gils) == 5 and max(pattern.chi) == 5
     assert sorted(s.index for s in found) == [-1] * 10 + [1] * 10
+
+
+# -- every singularity inside the domain ---------------------------------------------------------
+
+CORPUS = Path(__file__).parent / "corpus"
+CORPUS_FILES = sorted(
+    p.name
+    for p in CORPUS.iterdir()
+    if p.suffix in (".json", ".svg", ".dxf") and p.stem != "manifest"
+)
+
+
+def assert_strictly_inside(found):
+    """Every singularity inside the domain's polygon, off its boundary (an independent check)."""
+    poly = found.domain.polygon()
+    for s in found:
+        p = Point(s.point)
+        assert poly.contains(p), f"{found.method}: {s.source} at {s.point} is not in the domain"
+        assert poly.boundary.distance(p) > found.domain.tolerance.merge, s
+
+
+def by_diagonal(domain, divisor):
+    x0, y0, x1, y1 = domain.bounds
+    return math.hypot(x1 - x0, y1 - y0) / divisor
+
+
+@pytest.mark.parametrize("divisor", [None, 30.0])
+@pytest.mark.parametrize("name", ["glyph_8.json", "glyph_percent.json"])
+def test_regression_no_singularity_on_a_hole_of_8_or_percent(name, divisor):
+    # The '8' (outer loop, two holes) had four -1 on its upper hole, the ring of '%' four on
+    # its hole: a tiny arc run whose exact ends were in the wrong order turned by a whole
+    # turn, a circle round the hole that every later offset kept; its last shape put eq. (1)
+    # of that circle, -4, at its centre (balanced by +4 where the circle met the region).
+    for domain in read(CORPUS / name):
+        size = None if divisor is None else by_diagonal(domain, divisor)
+        found = locate_singularities(domain, method="offset", size=size)
+        assert found.index_sum == domain.n_r
+        assert_strictly_inside(found)
+        # Both methods agree: neither glyph needs a singularity.
+        assert len(found) == len(locate_singularities(domain, method="ma", size=size)) == 0
+
+
+@pytest.mark.parametrize("method", ["ma", "offset"])
+@pytest.mark.parametrize("divisor", [10.0, 25.0, 45.0])
+@pytest.mark.parametrize("shape", CANONICAL + PAPER_SHAPES, ids=lambda s: s.name)
+def test_every_singularity_lies_inside_the_domain(shape, divisor, method):
+    domain = shape.domain()
+    found = locate_singularities(domain, method=method, size=by_diagonal(domain, divisor))
+    assert found.index_sum == shape.n_r
+    assert_strictly_inside(found)
+
+
+@pytest.mark.parametrize("divisor", [30.0, 35.0, 50.0])
+@pytest.mark.parametrize("name", CORPUS_FILES)
+def test_every_offset_singularity_of_the_corpus_lies_inside_the_domain(name, divisor):
+    # 'Q' at 35 (the spike of a mitre through the counter put four +1 out of the domain) and
+    # the gear at 50 (chi went wrong by a face of that kind) are among them.
+    for domain in read(CORPUS / name):
+        found = locate_singularities(domain, method="offset", size=by_diagonal(domain, divisor))
+        assert found.index_sum == domain.n_r
+        assert_strictly_inside(found)
+
+
+def test_the_check_refuses_a_singularity_out_of_the_domain():
+    domain = DISC.domain()
+    found = locate_singularities(domain, method="offset")
+    first = found.singularities[0]
+    for point in [(1.0, 0.0), (1.2, 0.0), (0.0, -1.0)]:
+        moved = (replace(first, point=point), *found.singularities[1:])
+        with pytest.raises(InternalError, match=r"^offset: .* is not inside the domain"):
+            SingularitySet(domain, "offset", found.size, moved).check()
+    # Just inside (closer than the sampling tolerance of the polygon) is inside.
+    near = (replace(first, point=(1.0 - 1e-5, 0.0)), *found.singularities[1:])
+    SingularitySet(domain, "offset", found.size, near).check()
+
+
+def test_the_check_names_the_method_and_the_point():
+    domain = SQUARE.domain()
+    s = Singularity((2.0, 0.5), 1, "offset-last", 0, ((1.0, 0.0), (0.0, 1.0)))
+    t = Singularity((0.5, 0.5), -1, "offset-last", 0, ((1.0, 0.0), (0.0, 1.0)))
+    with pytest.raises(InternalError, match=r"^offset: .*\(offset-last\) at \(2, 0\.5\)"):
+        SingularitySet(domain, "offset", 0.1, (s, t)).check()
+
+
+def test_a_ring_shaped_last_shape_spreads_its_singularities_round_the_ring():
+    # At h larger than the domain, the domain itself is the last shape. A square round a
+    # circular hole needs +4 (its four corners): half-way from each corner to the hole, not
+    # at the centre, which is on the hole.
+    hole = {"curves": [{"type": "circle", "center": [1, 1], "radius": 0.5, "ccw": False}]}
+    domain = domain_of({"outer": [[0, 0], [2, 0], [2, 2], [0, 2]], "holes": [hole]})
+    found = locate_singularities(domain, method="offset", size=3.0)
+    assert [s.index for s in found] == [1, 1, 1, 1]
+    assert_strictly_inside(found)
+    corner_to_hole = 0.5 * (math.sqrt(2.0) - 0.5)
+    for s in found:
+        x, y = s.point
+        assert math.hypot(x - 1, y - 1) == pytest.approx(0.5 + corner_to_hole, rel=1e-2)
+    # Two holes: +8, evenly round the ring, each half-way across it.
+    holes = [
+        {"curves": [{"type": "circle", "center": [x, 1], "radius": 0.3, "ccw": False}]}
+        for x in (0.6, 1.4)
+    ]
+    domain = domain_of({"outer": [[0, 0], [2, 0], [2, 2], [0, 2]], "holes": holes})
+    found = locate_singularities(domain, method="offset", size=3.0)
+    assert found.index_sum == domain.n_r == 8 and len(found) == 8
+    assert_strictly_inside(found)

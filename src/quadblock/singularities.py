@@ -107,17 +107,47 @@ class SingularitySet:
         return sum(1 for s in self.singularities if s.index < 0)
 
     def check(self) -> SingularitySet:
-        """Raise :class:`~quadblock.errors.InternalError` unless the indices sum to N_R."""
+        """Raise :class:`~quadblock.errors.InternalError` unless the set is one a mesh can have.
+
+        Every index is +-1, the indices sum to N_R (eq. 1), and every singularity lies
+        strictly inside the domain: inside its polygon sampled within the domain's tolerance
+        and farther than that tolerance from its boundary (the sampled boundary is within
+        that distance of the true one); a point closer than that is decided on a polygon
+        sampled within the merge distance, and must lie inside it farther than that distance.
+        """
+        import numpy as np
+        import shapely
+
+        from quadblock.errors import format_point
+
         bad = [s for s in self.singularities if s.index not in (-1, 1)]
         if bad:
             raise InternalError(f"{self.method}: a singularity of index {bad[0].index}")
+        name = f" of {self.domain.name!r}" if self.domain.name else ""
         if self.index_sum != self.n_r:
-            name = f" of {self.domain.name!r}" if self.domain.name else ""
             raise InternalError(
                 f"{self.method}: the singularities{name} sum to {self.index_sum}, "
                 f"but eq. (1) gives N_R = {self.n_r}"
             )
-        return self
+        if not self.singularities:
+            return self
+        tol = self.domain.tolerance
+        doubt = np.arange(len(self.singularities))
+        for deviation in (tol.sample, tol.merge):
+            polygon = self.domain.polygon(deviation)
+            points = shapely.points([self.singularities[k].point for k in doubt])
+            inside = shapely.contains(polygon, points) & (
+                shapely.distance(polygon.boundary, points) > deviation
+            )
+            doubt = doubt[~inside]
+            if doubt.size == 0:
+                return self
+        where = self.singularities[int(doubt[0])]
+        raise InternalError(
+            f"{self.method}: a singularity{name} of index {where.index:+d} ({where.source}) "
+            f"at {format_point(where.point)} is not inside the domain "
+            f"({doubt.size} of {len(self.singularities)} are not)"
+        )
 
 
 def locate_singularities(

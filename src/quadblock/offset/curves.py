@@ -308,6 +308,9 @@ def sample_rows(kind, start, center, rho, alpha0, sweep, max_deviation):
     is_arc = np.asarray(kind) == ARC
     if is_arc.any():
         counts[is_arc] = arc_counts(rho[is_arc], sweep[is_arc], max_deviation)
+        if counts.sum() < 3:
+            # A lens of tiny arcs: two points would be no ring.
+            counts[is_arc] = np.maximum(counts[is_arc], 2)
     row = np.repeat(np.arange(m), counts)
     offsets = np.concatenate([[0], np.cumsum(counts)[:-1]])
     local = np.arange(row.size) - offsets[row]

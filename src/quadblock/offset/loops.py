@@ -24,7 +24,10 @@ The intersections are found on a fine sampling of the exact curves by GEOS (shap
 snap rounding on a grid of 1e-9 of the domain's diagonal, so that coincident pieces (collinear
 edges that overlap once offset) are merged. Each piece of a valid loop is then mapped back to
 the exact offset curve it lies on, and its ends to the exact intersection of the exact curves:
-the corners and their correspondences come from the curves, not from the sampling.
+the corners and their correspondences come from the curves, not from the sampling. Where the
+sampling and the exact curves disagree (a tiny arc run whose exact ends come out in the wrong
+order, :func:`_fix_reversed`; a valid piece thinner than the sampling deviation), the exact
+curves decide.
 """
 
 from __future__ import annotations
@@ -71,7 +74,8 @@ class OffsetTolerance:
     sliver : float
         Valid pieces thinner than this are dropped.
     sample : float
-        Chord deviation of arcs in the arrangement.
+        Chord deviation of arcs in the arrangement; valid pieces thinner than this are
+        invalid (below what the arrangement resolves).
     """
 
     grid: float
@@ -267,14 +271,204 @@ def _loop_from_runs(rows: _Rows, run_rows, points, run_length, hole) -> OffsetLo
         a_s = np.arctan2(vs[:, 1], vs[:, 0])
         a_e = np.arctan2(ve[:, 1], ve[:, 0])
         direction = np.sign(rows.sweep[q][arc])
-        delta = (direction * (a_e - a_s)) % (2.0 * math.pi)
         turns = np.asarray(run_length)[arc] / np.maximum(radius[arc], 1e-300)
-        delta = np.where(turns > delta + math.pi, delta + 2.0 * math.pi, delta)
-        sweep[arc] = direction * delta
+        turn = _arc_turn(direction * (a_e - a_s), turns)
+        # A run left going backwards (:func:`_fix_reversed` leaves two runs) keeps its
+        # direction: a hair of an arc, not the same arc turned round.
+        sweep[arc] = direction * np.where(turn < 0.0, 1e-12, turn)
     direction = np.where((kind == LINE)[:, None], rows.direction[q], 0.0)
     return OffsetLoop(
         kind, start, end, center, radius, sweep, rows.origin[q], rows.source[q], hole, direction
     )
+
+
+def _arc_turn(turn, sampled):
+    """The turn of an arc run, ``turn`` (mod 2 pi) within half a turn of ``sampled``.
+
+    ``turn`` is the angle from a run's exact start to its exact end in the arc's direction,
+    known up to whole turns; ``sampled``, the turn of the run on the sampled arrangement,
+    tells them apart: in ``[0, 2 pi)`` as a rule, a full turn more for a run that goes round
+    (a circle from a point), a full turn less for a run whose exact end lies a little
+    *behind* its exact start (ends refined onto the exact curves of a piece the sampling
+    made a hair long), which turns by a little less than 0, not by almost a whole turn.
+    :func:`_fix_reversed` mends such runs.
+    """
+    turn = np.asarray(turn, dtype=float) % (2.0 * math.pi)
+    sampled = np.asarray(sampled, dtype=float)
+    out = np.where(sampled > turn + math.pi, turn + 2.0 * math.pi, turn)
+    # Short of a whole turn while the sampled run turns by much less: backwards.
+    return np.where(sampled < turn - math.pi, turn - 2.0 * math.pi, out)
+
+
+def _exact_turns(rows: _Rows, run_row, points, run_length) -> np.ndarray:
+    """How far each run goes along its row, exactly: ``(r,)`` float, negative if backwards.
+
+    Arcs: the turn from ``points[r]`` to ``points[r + 1]`` (:func:`_arc_turn`) times the
+    radius; lines: the step along the row's direction.
+    """
+    q = np.asarray(run_row)
+    start = np.asarray(points, dtype=float)
+    end = np.roll(start, -1, axis=0)
+    out = np.einsum("ij,ij->i", end - start, rows.direction[q])
+    arc = rows.kind[q] == ARC
+    if arc.any():
+        c = rows.center[q][arc]
+        radius = np.abs(rows.rho[q][arc])
+        vs, ve = start[arc] - c, end[arc] - c
+        turn = np.arctan2(ve[:, 1], ve[:, 0]) - np.arctan2(vs[:, 1], vs[:, 0])
+        direction = np.sign(rows.sweep[q][arc])
+        sampled = np.asarray(run_length)[arc] / np.maximum(radius, 1e-300)
+        out[arc] = _arc_turn(direction * turn, sampled) * radius
+    return out
+
+
+def _along(rows: _Rows, q: int, a: np.ndarray, b: np.ndarray, sampled: float) -> float:
+    """Exact distance along row ``q`` from ``a`` to ``b``, negative backwards.
+
+    ``sampled`` is the length of that run on the sampled arrangement (:func:`_arc_turn`).
+    """
+    if rows.kind[q] == LINE:
+        return float((b - a) @ rows.direction[q])
+    c, radius = rows.center[q], abs(float(rows.rho[q]))
+    turn = math.atan2(b[1] - c[1], b[0] - c[0]) - math.atan2(a[1] - c[1], a[0] - c[0])
+    sign = float(np.sign(rows.sweep[q]))
+    return float(_arc_turn(sign * turn, sampled / max(radius, 1e-300))) * radius
+
+
+def _gap(rows: _Rows, q: int, point: np.ndarray) -> float:
+    """Distance from ``point`` to the support (line or circle) of row ``q``."""
+    if rows.kind[q] == LINE:
+        return abs(float(cross2(point - rows.start[q], rows.direction[q])))
+    return abs(float(np.hypot(*(point - rows.center[q]))) - abs(float(rows.rho[q])))
+
+
+def _crossing(rows: _Rows, a: int, b: int, ends, guess, lengths, bound: float, sample: float):
+    """The exact intersection of rows ``a`` and ``b`` where a run of ``a`` ends and one of ``b``
+    starts, both going forward: the run of ``a`` from ``ends[0]``, that of ``b`` to ``ends[1]``.
+
+    Of the intersections forward on both, the one nearest to ``guess`` (the sampled corner)
+    if within ``bound``; farther, only when the two supports stay closer than ``sample``
+    between their two intersections (nearly tangent curves: the sampling cannot tell which
+    crossing it saw). None if there is none.
+    """
+    ka, sa = _support(rows, a)
+    kb, sb = _support(rows, b)
+    pts = intersect_supports(ka, sa, kb, sb)
+    ok = [
+        c
+        for c in pts
+        if _along(rows, a, ends[0], c, lengths[0]) > 0.0
+        and _along(rows, b, c, ends[1], lengths[1]) > 0.0
+    ]
+    if not ok:
+        return None
+    best = min(ok, key=lambda c: float(np.hypot(*(c - guess))))
+    if float(np.hypot(*(best - guess))) <= bound:
+        return best
+    if len(pts) == 2:
+        m = 0.5 * (pts[0] + pts[1])
+        if ka == ARC:
+            v = m - sa[0]
+            norm = float(np.hypot(*v))
+            m = sa[0] + sa[1] * v / norm if norm > 0 else m
+        if _gap(rows, b, m) <= sample:
+            return best
+    return None
+
+
+def _fix_reversed(rows: _Rows, run_row, points, guesses, run_length, vraw, vinv, tol, bound):
+    """Mend the runs whose exact ends are in the wrong order along their row.
+
+    The sampled arrangement can hold a tiny run on a row whose exact ends, refined onto the
+    exact curves (:func:`_refine`, the intersection nearest to the sampled corner), are in
+    the wrong order, typically just after a smooth join where the next curve crosses the
+    row within the sampling error of the join. Kept, an arc run would turn by almost a
+    whole turn: a circle round the region, which every later offset keeps, and whose last
+    shape holds singularities out of the domain.
+
+    The crossing at the end of the run (or at its start, when the end is a join of the raw
+    loop) is chosen again among the exact intersections that keep both runs going forward
+    (:func:`_crossing`); failing that, the run goes and its neighbours meet at their own
+    crossing (at the run's middle if they have none forward). Such a corner is no join of the
+    raw loop, and touches the invalid loop either end of the run touched.
+
+    Only arc runs are mended: a line keeps its direction whatever its ends (a piece of a line
+    that the offset turned round is one too). Two runs are left as they are
+    (:func:`_loop_from_runs` keeps their direction).
+
+    Returns
+    -------
+    run_row, points, run_length, vraw, vinv : the runs, mended.
+    """
+    run_row, points = list(run_row), [np.asarray(p, dtype=float) for p in points]
+    guesses = [np.asarray(p, dtype=float) for p in guesses]
+    run_length, vraw, vinv = list(run_length), list(vraw), list(vinv)
+    for _ in range(3 * len(run_row)):
+        n = len(run_row)
+        if n <= 2:
+            break
+        along = _exact_turns(rows, run_row, np.array(points), run_length)
+        bad = np.flatnonzero((rows.kind[np.asarray(run_row)] == ARC) & (along < 0.0))
+        if bad.size == 0:
+            break
+        r = int(bad[np.argmin(along[bad])])
+        r1, r2 = (r + 1) % n, (r + 2) % n
+        p, q, nx = run_row[r - 1], run_row[r], run_row[r1]
+        if vraw[r1] < 0:
+            c = _crossing(
+                rows,
+                q,
+                nx,
+                (points[r], points[r2]),
+                guesses[r1],
+                (run_length[r], run_length[r1]),
+                bound,
+                tol.sample,
+            )
+            if c is not None:
+                points[r1] = c
+                continue
+        if vraw[r] < 0:
+            c = _crossing(
+                rows,
+                p,
+                q,
+                (points[r - 1], points[r1]),
+                guesses[r],
+                (run_length[r - 1], run_length[r]),
+                bound,
+                tol.sample,
+            )
+            if c is not None:
+                points[r] = c
+                continue
+        guess = 0.5 * (guesses[r] + guesses[r1])
+        joined = None
+        if p != nx:
+            joined = _crossing(
+                rows,
+                p,
+                nx,
+                (points[r - 1], points[r2]),
+                guess,
+                (run_length[r - 1], run_length[r1]),
+                bound,
+                tol.sample,
+            )
+        points[r1] = 0.5 * (points[r] + points[r1]) if joined is None else joined
+        guesses[r1] = guess
+        vinv[r1] = vinv[r] if vinv[r] >= 0 else vinv[r1]
+        vraw[r1] = -1
+        for seq in (run_row, points, guesses, run_length, vraw, vinv):
+            del seq[r]
+        if p == nx:
+            # The neighbours are one row: one run.
+            s = (r - 1) % len(run_row)
+            t = (s + 1) % len(run_row)
+            run_length[s] += run_length[t]
+            for seq in (run_row, points, guesses, run_length, vraw, vinv):
+                del seq[t]
+    return run_row, points, run_length, np.asarray(vraw), np.asarray(vinv)
 
 
 def _ring_runs(seg_row: np.ndarray, seg_len: np.ndarray, merge: float):
@@ -437,20 +631,36 @@ def resolve(
     invalid_faces = list(faces[w <= -1])
     if valid_faces.size == 0:
         return None
-    valid = shapely.get_parts(shapely.union_all(valid_faces))
     # A piece with the valid orientation that lies within d of the previous boundary, or out of
     # the region before, is an invalid loop all the same (Choi & Park's tangential-circle test).
+    # Faces are tested one by one first: the spike of a mitre between nearly antiparallel
+    # lines reaches out of the region, joined to the valid region it starts from.
     rings_before = [s.sample(tol.sample) for s in sources]
     previous = closed_rings(rings_before)
     region_before = shapely.Polygon(rings_before[0], rings_before[1:])
-    inside = shapely.point_on_surface(valid)
-    spurious = (shapely.distance(inside, previous) < distance * (1.0 - 1e-3)) | ~shapely.contains(
-        region_before, inside
-    )
-    invalid_faces.extend(valid[spurious])
-    valid = valid[~spurious]
+    shapely.prepare(region_before)
+
+    def spurious(pieces):
+        inside = shapely.point_on_surface(pieces)
+        near = shapely.distance(inside, previous) < distance * (1.0 - 1e-3)
+        return near | ~shapely.contains(region_before, inside)
+
+    out = spurious(valid_faces)
+    invalid_faces.extend(valid_faces[out])
+    valid_faces = valid_faces[~out]
+    if valid_faces.size == 0:
+        return None
+    valid = shapely.get_parts(shapely.union_all(valid_faces))
+    out = spurious(valid)
+    invalid_faces.extend(valid[out])
+    valid = valid[~out]
+    # Pieces thinner than the sampling deviation are below what the arrangement resolves:
+    # their exact curves may well have crossed (a lens between nearly tangent arcs, whose
+    # exact loop turns the wrong way round). They are part of the invalid loops they join
+    # (which then count as one); slivers thinner still are dropped.
     width = 2.0 * shapely.area(valid) / np.maximum(shapely.length(valid), 1e-300)
-    valid = valid[width > tol.sliver]
+    invalid_faces.extend(valid[(width > tol.sliver) & (width <= tol.sample)])
+    valid = valid[width > tol.sample]
     if valid.size == 0:
         return None
     # An inward offset makes no new hole: the complement only grows, so every hole of the
@@ -557,6 +767,11 @@ def resolve(
                 pts[r] = _refine(rows, p, q, guess, bound)
             if vraw[r] < 0 and v_touch[lo + j]:
                 vinv[r] = v_touch[lo + j][0]
+        run_row, pts, run_len, vraw, vinv = _fix_reversed(
+            rows, run_row, pts, [v[j % k] for j in first], run_len, vraw, vinv, tol, bound
+        )
+        if len(run_row) == 1 and not _is_closed_row(rows, run_row[0]):
+            continue
         loops.append(_loop_from_runs(rows, run_row, pts, run_len, ring_hole[ri]))
         vertex_raw.append(vraw)
         vertex_invalid.append(vinv)

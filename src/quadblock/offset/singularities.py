@@ -27,7 +27,12 @@ Every corner is a join of two curves, smooth joins included (n = 2 adds nothing)
 cover all corners and the sum over groups is eq. (14): ``N(R_i) - N(R_i+1)``. Offsetting stops
 for a region whose bounding box (the smallest rotated rectangle) is narrower than ``h``, or
 that vanishes in the next step; eq. (1) of that **last shape** gives the singularities at its
-centre (§6.1). The telescoped sum is therefore N_R of the domain, which is checked.
+centre (§6.1); a last shape with holes has its centre on a hole, and its singularities go round
+it, half-way across. The telescoped sum is therefore N_R of the domain, which is checked.
+
+Every singularity lies in the auxiliary region it is counted in: the ring between ``R_i`` and
+``R_i+1`` of its step (a centroid of corners round a hole, or deep in ``R_i+1``, is moved to the
+nearest point of the ring), or its last shape.
 
 Signs: +1 is a valence-5 node, -1 a valence-3 node. Every singularity has index +-1: a group
 with ``|dN| >= 2`` places ``|dN|`` of them.
@@ -416,7 +421,7 @@ def _correspond(region, raws, res, step: int, distance: float, make):
             elif g.kind == "type1":
                 g.kind = ""
             g.before.extend(chain)
-    keep_inside = _Inside(region, distance)
+    keep_inside = _Inside(region, distance, res.loops, res.components)
     for g in groups + list(by_invalid.values()):
         corr, sing = _evaluate(g, before, after, step, distance, make, keep_inside)
         if corr.kind != "type1" or corr.delta != 0:
@@ -426,34 +431,67 @@ def _correspond(region, raws, res, step: int, distance: float, make):
 
 
 class _Inside:
-    """Moves points outside the region before the offset into it (built when first needed).
+    """Moves a point into the auxiliary region it belongs to (built when first needed).
 
-    The centroid of the corners of a group lies between the two offsets as long as the step is
-    small against the shape; a hole's corner met within one step can put it on the hole.
+    The region is the one before the offset, ``R_i`` (the ``region`` loops), less the one
+    after, ``R_i+1`` (``after``, with its ``components``), when given: the ring of the step,
+    where eqs. (27)-(29) count the singularities. The midpoint or centroid of the corners of
+    a group lies there as long as the step is small against the shape; corners around a hole
+    (a GIL that closes round it, a hole's corner met within one step) can put it on the hole,
+    or deep into ``R_i+1``. A point is kept when it lies in ``R_i`` (off its boundary) and not
+    deeper than ``d / 2`` into ``R_i+1`` (the corners of ``R_i+1`` themselves, where eq. (29)
+    puts two, are kept); otherwise it goes to the nearest point of that ring, at least
+    ``d / 4`` inside ``R_i``. The points a group of several singularities is spread to around
+    its (moved) centroid need only lie in ``R_i``.
     """
 
-    def __init__(self, region, distance: float):
+    def __init__(self, region, distance: float, after=None, components=None):
         self.region, self.distance = region, distance
+        self.after, self.components = after, components
         self.polygon = None
 
-    def __call__(self, point: np.ndarray) -> np.ndarray:
-        from shapely.geometry import Point, Polygon
+    def _build(self) -> None:
+        import shapely
+        from shapely.geometry import Polygon
+
+        d, dev = self.distance, 1e-3 * self.distance
+        rings = [lp.sample(dev) for lp in self.region]
+        self.polygon = Polygon(rings[0], rings[1:])
+        self.holes = [Polygon(r).exterior for r in rings[1:]]
+        shrunk = self.polygon.buffer(-0.25 * d)
+        self.shrunk = shrunk if not shrunk.is_empty else self.polygon
+        self.target = self.shrunk
+        self.deep = None
+        if self.after:
+            parts = []
+            for comp in self.components or (tuple(range(len(self.after))),):
+                inner = [self.after[j].sample(dev) for j in comp]
+                parts.append(Polygon(inner[0], inner[1:]))
+            deep = shapely.union_all(parts).buffer(-0.5 * d)
+            if not deep.is_empty:
+                self.deep = deep
+                ring = self.target.difference(deep)
+                if not ring.is_empty:
+                    self.target = ring
+
+    def __call__(self, point: np.ndarray, ring: bool = True) -> np.ndarray:
+        """``point``, or the nearest point of the ring (``ring``) or of ``R_i``."""
+        from shapely.geometry import Point
         from shapely.ops import nearest_points
 
         if self.polygon is None:
-            dev = 1e-3 * self.distance
-            rings = [lp.sample(dev) for lp in self.region]
-            self.polygon = Polygon(rings[0], rings[1:])
-            shrunk = self.polygon.buffer(-0.25 * self.distance)
-            self.shrunk = shrunk if not shrunk.is_empty else self.polygon
+            self._build()
         p = Point(point)
-        if self.polygon.contains(p) and self.polygon.exterior.distance(p) > 1e-3 * self.distance:
-            if all(
-                Polygon(r).exterior.distance(p) > 1e-3 * self.distance
-                for r in self.polygon.interiors
-            ):
-                return point
-        q = nearest_points(self.shrunk, p)[0]
+        margin = 1e-3 * self.distance
+        deep = self.deep if ring else None
+        if (
+            self.polygon.contains(p)
+            and self.polygon.exterior.distance(p) > margin
+            and all(h.distance(p) > margin for h in self.holes)
+            and (deep is None or not deep.contains(p))
+        ):
+            return point
+        q = nearest_points(self.target if ring else self.shrunk, p)[0]
         return np.array([q.x, q.y])
 
 
@@ -479,12 +517,13 @@ def _evaluate(group, before: _Rows, after: _Rows, step: int, distance: float, ma
         where = np.vstack([bpts, apts]).mean(axis=0)
     count, sign = abs(delta), int(np.sign(delta))
     if count == 1:
-        places = where[None, :]
+        places = [inside(where)]
     elif kind == "type3" and len(apts) == count:
-        places = apts
+        places = [inside(p) for p in apts]
     else:
-        places = _spread(where, count, 0.5 * distance, math.pi / 4)
-    places = [inside(p) for p in places]
+        # Several about one place: the place in the ring, the spread in R_i.
+        spread = _spread(inside(where), count, 0.5 * distance, math.pi / 4)
+        places = [inside(p, ring=False) for p in spread]
     return corr, [
         make(p, sign, SOURCES[kind], step, _distinct(before.toward(rows, p))) for p in places
     ]
@@ -510,7 +549,12 @@ def _too_small(region: Sequence[OffsetLoop], size: float, tol: OffsetTolerance) 
 
 
 def _last_shape(region, step, size, boundary_loops, tol, make):
-    """Eq. (1) of a last shape and its singularities at its centre (§6.1)."""
+    """Eq. (1) of a last shape and its singularities at its centre (§6.1).
+
+    One at the centre (its centroid, or the centre of its largest inscribed circle when the
+    centroid is out of it); more spread: on an O-grid's inner square for a round shape, along
+    the long axis of an elongated one, round the ring of one with holes (:func:`_around_ring`).
+    """
     import shapely
 
     chi = 2 - len(region)
@@ -533,8 +577,13 @@ def _last_shape(region, step, size, boundary_loops, tol, make):
     sides = np.diff(box, axis=0)
     lengths = np.hypot(*sides.T)
     axis = sides[int(np.argmax(lengths))] / max(float(lengths.max()), 1e-300)
-    round_shape = delta < 0 and lengths.max() <= 1.2 * lengths.min()
-    if round_shape:
+    round_shape = chi == 1 and delta < 0 and lengths.max() <= 1.2 * lengths.min()
+    if chi <= 0:
+        # A ring (or more holes): its centre is on a hole. Round it instead.
+        places = _around_ring(region, poly, n, count, sign)
+        inside = _Inside(region, 0.1 * _mean_width(poly))
+        places = np.array([inside(p) for p in places])
+    elif round_shape:
         # A round last shape: the corners of an O-grid's inner square (for -4), at 0.4 of the
         # distance to the boundary, as the medial-axis method places them in a disc.
         rho = min(lp.distance(c) for lp in boundary_loops)
@@ -557,6 +606,46 @@ def _last_shape(region, step, size, boundary_loops, tol, make):
             dirs = flat.toward(range(len(flat.n)), p) + dirs
         found.append(make(p, sign, SOURCES["last"], step, _distinct(dirs)))
     return shape, found
+
+
+def _mean_width(poly) -> float:
+    """``2 area / perimeter`` of a polygon: the width of a ring or a strip."""
+    return 2.0 * float(poly.area) / max(float(poly.length), 1e-300)
+
+
+def _around_ring(region, poly, n: np.ndarray, count: int, sign: int) -> np.ndarray:
+    """Places for ``count`` singularities of sign ``sign`` in a last shape with holes.
+
+    Eq. (1) at the centre of the shape, as for a disc (§6.1), has no centre to go to: the
+    ring's is on its hole. The singularities are spread round the ring instead, each
+    half-way across it: at the corners that call for them when there are exactly ``count``
+    of those (``2 - n`` of the sign of the count: a square ring round a round hole, whose
+    four corners each want a valence-5 node), otherwise evenly along its outer loop.
+
+    Returns
+    -------
+    places : (count, 2) float
+    """
+    import shapely
+
+    loops = np.repeat(np.arange(len(region)), [len(lp) for lp in region])
+    corners = np.concatenate([lp.start for lp in region])
+    wanted = np.flatnonzero(np.sign(2 - n) == sign)
+    if wanted.size == count:
+        starts, owners = corners[wanted], loops[wanted]
+    else:
+        outer = poly.exterior
+        at = shapely.line_interpolate_point(
+            outer, (np.arange(count) + 0.5) / count, normalized=True
+        )
+        starts, owners = shapely.get_coordinates(at), np.zeros(count, np.int64)
+    rings = [poly.exterior, *poly.interiors]
+    places = []
+    for p, k in zip(starts, owners, strict=True):
+        others = shapely.union_all([r for j, r in enumerate(rings) if j != k])
+        q = shapely.get_coordinates(shapely.shortest_line(shapely.Point(p), others))[-1]
+        places.append(0.5 * (p + q))
+    return np.array(places).reshape(-1, 2)
 
 
 def _singularity_factory():
