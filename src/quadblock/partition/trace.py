@@ -499,7 +499,9 @@ def trace_partition_lines(
     boundary = boundary or BoundaryIndex.of(domain)
     field = field or boundary
     diag = domain.tolerance.diagonal
-    step = min(size / 4, diag / 150)
+    # The field is resolved to about diag / 250 (harmonic.FIELD_SPACING_MIN): a step much
+    # finer than that costs time and gains nothing, however small h is.
+    step = max(min(size / 4, diag / 150), diag / 500)
     snap = max(1.5 * step, 0.2 * size)
     # A line passing a source within a fair fraction of that source's distance to the
     # boundary is meant to reach it: the streamlines of two arms never meet exactly.
