@@ -28,7 +28,8 @@ smoothing of tetrahedral meshes*, 2003) it is finite everywhere and its minimum 
 corner to the positive side. ``delta`` follows the worst corner, round after round, until the
 block is untangled; then a last round with a vanishing ``delta`` (``r(J) = J`` where ``J > 0``,
 a barrier at ``J = 0``) moves it towards the Winslow grid without folding it again. Functional
-and gradient are numpy expressions over the block's ``(j, i)`` grid; the minimiser is L-BFGS.
+and gradient are numpy expressions over the block's ``(j, i)`` grid; the minimiser is scipy's
+L-BFGS-B.
 
 Only blocks with an inverted or degenerate quad are touched, only their interior nodes move
 (the sides, which neighbouring blocks share, stay), and a block that is still folded when its
@@ -48,8 +49,6 @@ DEFAULT_ITERATIONS = 200
 #: ``delta = sqrt(eps (eps - J_min))`` while the worst corner Jacobian ``J_min`` (in units of
 #: the block's median quad area) is below ``eps`` (Escobar et al. 2003).
 _EPS = 0.1
-#: Halvings of a step before the line search gives up.
-_BACKTRACKS = 40
 #: ``delta`` of the last round, on an untangled block: ``r(J) = J`` to a relative 1e-16 at the
 #: block's median Jacobian, and a barrier at ``J = 0``.
 _BARRIER = 1e-8
@@ -193,63 +192,6 @@ def _winslow(z: np.ndarray, x: np.ndarray, y: np.ndarray, delta: float) -> tuple
     return value, np.concatenate([gx[1:-1, 1:-1].ravel(), gy[1:-1, 1:-1].ravel()])
 
 
-def _lbfgs(fun, z: np.ndarray, iterations: int, done=None, memory: int = 8) -> np.ndarray:
-    """Minimise ``fun`` (value and gradient of ``z``) by L-BFGS from ``z``.
-
-    Nocedal & Wright, *Numerical Optimization*, algorithms 7.4 and 7.5, with a backtracking
-    (Armijo) line search, which also steps back from the non-finite or huge values of the
-    barrier. Written out rather than scipy's L-BFGS-B: that one's small BLAS calls cost tens
-    of milliseconds each on a busy machine with threaded OpenBLAS, and this needs no bounds.
-    It stops after ``iterations``, when ``done(z)`` is true, or when a step no longer lowers
-    ``fun`` by a relative 1e-12.
-    """
-    value, gradient = fun(z)
-    steps: list[tuple[np.ndarray, np.ndarray, float]] = []
-    for _ in range(iterations):
-        # The two-loop recursion: direction = -H gradient.
-        q = -gradient
-        alphas = []
-        for s, y, rho in reversed(steps):
-            a = rho * float(np.sum(s * q))
-            q -= a * y
-            alphas.append(a)
-        if steps:
-            s, y, _ = steps[-1]
-            q *= float(np.sum(s * y)) / float(np.sum(y * y))
-        else:
-            # First step: move the fastest node by at most a tenth of a unit (a quad's size).
-            q *= 0.1 / max(float(np.abs(gradient).max()), 1e-300)
-        for (s, y, rho), a in zip(steps, reversed(alphas), strict=True):
-            q += (a - rho * float(np.sum(y * q))) * s
-        slope = float(np.sum(q * gradient))
-        if not slope < 0:  # not a descent direction: start the memory afresh
-            steps.clear()
-            q = -gradient * (0.1 / max(float(np.abs(gradient).max()), 1e-300))
-            slope = float(np.sum(q * gradient))
-            if not slope < 0:
-                break
-        t = 1.0
-        for _ in range(_BACKTRACKS):
-            trial = z + t * q
-            new_value, new_gradient = fun(trial)
-            if np.isfinite(new_value) and new_value <= value + 1e-4 * t * slope:
-                break
-            t *= 0.5
-        else:
-            break
-        s, y = trial - z, new_gradient - gradient
-        sy = float(np.sum(s * y))
-        if sy > 1e-12 * float(np.sqrt(np.sum(s * s) * np.sum(y * y))):
-            steps.append((s, y, 1.0 / sy))
-            if len(steps) > memory:
-                steps.pop(0)
-        converged = value - new_value <= 1e-12 * max(abs(value), 1.0)
-        z, value, gradient = trial, new_value, new_gradient
-        if converged or (done is not None and done(z)):
-            break
-    return z
-
-
 def untangle_grid(
     grid: np.ndarray,
     rounds: int = DEFAULT_ROUNDS,
@@ -292,12 +234,32 @@ def untangle_grid(
         return float(_corner_cross(x, y).min())
 
     def run(z: np.ndarray, delta: float, stop_when_untangled: bool) -> np.ndarray:
-        return _lbfgs(
-            lambda z: _winslow(z, x, y, delta),
-            z,
-            iterations,
-            (lambda z: worst(z) > 0) if stop_when_untangled else None,
-        )
+        from scipy.optimize import minimize
+        from threadpoolctl import threadpool_limits
+
+        best = [z]
+
+        def fun(z):
+            value, gradient = _winslow(z, x, y, delta)
+            # The barrier's inverted side: a value L-BFGS-B's line search backs off from.
+            return (value, gradient) if np.isfinite(value) else (1e300, np.zeros_like(z))
+
+        def callback(intermediate_result):
+            best[0] = intermediate_result.x
+            if stop_when_untangled and worst(best[0]) > 0:
+                raise StopIteration
+
+        # One BLAS thread: L-BFGS-B's many tiny BLAS calls are several times slower threaded.
+        with threadpool_limits(limits=1, user_api="blas"):
+            result = minimize(
+                fun,
+                z,
+                jac=True,
+                method="L-BFGS-B",
+                callback=callback,
+                options={"maxiter": iterations},
+            )
+        return result.x if np.isfinite(fun(result.x)[0]) else best[0]
 
     for _ in range(rounds):
         low = worst(z)
