@@ -40,11 +40,6 @@ FIELD_SPACING_MIN = 1 / 250
 FIELD_SPACING_MAX = 1 / 120
 
 
-def _wrap_quarter(a):
-    """``a`` reduced to ``[-pi/4, pi/4)``: the nearest representative of a cross angle."""
-    return np.mod(np.asarray(a) + QUARTER / 2, QUARTER) - QUARTER / 2
-
-
 @dataclass(frozen=True)
 class _BoundarySamples:
     points: np.ndarray  # (m, 2) per loop, concatenated
@@ -117,6 +112,107 @@ def _stiffness(points: np.ndarray, triangles: np.ndarray):
     return coo_matrix((local.ravel(), (rows, cols)), shape=(n, n)).tocsr(), grads, 0.5 * area2
 
 
+def _singular_part(points: np.ndarray, centres: np.ndarray, coeff: np.ndarray) -> np.ndarray:
+    """``sum_i coeff_i arg(x - c_i)`` at ``points`` (one branch: it jumps by quarter-turns)."""
+    if not len(centres):
+        return np.zeros(len(points))
+    rel = points[:, None, :] - centres[None, :, :]
+    return (np.arctan2(rel[..., 1], rel[..., 0]) * coeff[None, :]).sum(axis=1)
+
+
+def _boundary_values(samples: _BoundarySamples, sing_points, sing_coeff, holes):
+    """The hole windings and the boundary values of ``u``, checked to close up (eq. 1).
+
+    ``u = theta - singular part``, continued along each loop. Along a smooth curve theta
+    follows the tangent; at a corner the tangent turns by pi - alpha and the cross by (2 - n)
+    quarter-turns less (n pi/2 - alpha). The singular part changes by the angle each boundary
+    chord subtends at its centres, exactly, however close a singularity is to the boundary.
+
+    Returns ``centres`` and ``coeff`` of the whole singular part (singularities, then one
+    centre per hole) and the value of ``u`` at every boundary sample.
+    """
+
+    def steps(sl, centres, coeff):
+        p = samples.points[sl]
+        q = np.roll(p, -1, axis=0)
+        turn = np.angle(
+            np.exp(1j * (np.roll(samples.tangent_angle[sl], -1) - samples.tangent_angle[sl]))
+        )
+        turn -= np.roll(samples.quarter_turns[sl], -1) * QUARTER
+        if len(centres):
+            a = p[:, None, :] - centres[None, :, :]
+            b = q[:, None, :] - centres[None, :, :]
+            cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+            dot = (a * b).sum(axis=2)
+            turn -= (np.arctan2(cross, dot) * coeff[None, :]).sum(axis=1)
+        return turn
+
+    hole_coeff = np.zeros(len(holes))
+    for j, sl in enumerate(samples.loop_slices[1:]):
+        # Hole loops run clockwise: arg(x - c_j) falls by 2 pi along them.
+        hole_coeff[j] = -float(steps(sl, sing_points, sing_coeff).sum()) / (2 * math.pi)
+    centres = np.vstack([sing_points, holes])
+    coeff = np.concatenate([sing_coeff, hole_coeff])
+    values = np.empty(len(samples.points))
+    for li, sl in enumerate(samples.loop_slices):
+        increments = steps(sl, centres, coeff)
+        mismatch = float(increments.sum())
+        if abs(mismatch) > 0.05:
+            what = "the outer loop" if li == 0 else f"hole {li}"
+            raise InternalError(
+                f"cross field: the singularities' indices do not close the field along "
+                f"{what} (off by {mismatch / QUARTER:+.2f} quarter-turns)"
+            )
+        first = sl.start
+        start_value = (
+            samples.tangent_angle[first]
+            - _singular_part(samples.points[first : first + 1], centres, coeff)[0]
+        )
+        values[sl] = start_value + np.concatenate([[0.0], np.cumsum(increments[:-1])])
+    return centres, coeff, values
+
+
+def _triangulation(samples: _BoundarySamples, spacing: float):
+    """Boundary samples plus a triangular lattice kept clear of the boundary, triangulated.
+
+    A Delaunay triangulation (scipy) of the points, keeping the triangles whose centre is in
+    the sampled domain, each counter-clockwise. Returns ``points`` (boundary samples first)
+    and ``triangles``.
+    """
+    import shapely
+    from scipy.spatial import Delaunay, cKDTree
+    from shapely.geometry import Polygon
+
+    polygon = Polygon(
+        samples.points[samples.loop_slices[0]],
+        [samples.points[sl] for sl in samples.loop_slices[1:]],
+    )
+    x0, y0, x1, y1 = polygon.bounds
+    row = spacing * math.sqrt(3) / 2
+    ys = np.arange(y0 + row / 2, y1, row)
+    xs = np.arange(x0 + spacing / 2, x1, spacing)
+    gx, gy = np.meshgrid(xs, ys)
+    gx = gx + (np.arange(len(ys))[:, None] % 2) * spacing / 2
+    lattice = np.column_stack([gx.ravel(), gy.ravel()])
+    lattice = lattice[shapely.contains_xy(polygon, lattice[:, 0], lattice[:, 1])]
+    gap, _ = cKDTree(samples.points).query(lattice)
+    lattice = lattice[gap > 0.6 * spacing]
+    points = np.vstack([samples.points, lattice])
+    triangles = Delaunay(points).simplices
+    p = points[triangles]
+    cent = p.mean(axis=1)
+    area2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (
+        p[:, 2, 0] - p[:, 0, 0]
+    )
+    keep = shapely.contains_xy(polygon, cent[:, 0], cent[:, 1]) & (
+        np.abs(area2) > 1e-8 * spacing**2
+    )
+    triangles = triangles[keep]
+    flip = area2[keep] < 0
+    triangles[flip] = triangles[flip][:, [0, 2, 1]]
+    return points, triangles
+
+
 class HarmonicCrossField:
     """The cross field of the module docstring; build it with :meth:`of`.
 
@@ -124,13 +220,12 @@ class HarmonicCrossField:
     ``separatrices(k)`` the directions the partition lines leave singularity ``k`` in.
     """
 
-    def __init__(self, domain, centres, coefficients, points, triangles, nodal, singular_part):
+    def __init__(self, domain, centres, coefficients, points, triangles, nodal):
         from scipy.spatial import cKDTree
 
         self.domain = domain
         self._centres = centres
         self._coefficients = coefficients
-        self._singular_part = singular_part
         # Point location by the nearest triangle centres: a handful of candidates holds the
         # point (a Delaunay walk over the hull, holes included, can take milliseconds).
         corners = points[triangles]
@@ -156,114 +251,19 @@ class HarmonicCrossField:
         InternalError
             When the indices do not add up to N_R: no aligned field has those singularities.
         """
-        import shapely
-        from scipy.spatial import Delaunay, cKDTree
-
         diag = domain.tolerance.diagonal
         spacing = float(np.clip(size / 3, diag * FIELD_SPACING_MIN, diag * FIELD_SPACING_MAX))
         samples = _sample_boundary(domain, spacing / 2)
         holes = _hole_centres(domain)
         sing_points = np.array([s.point for s in singularities], dtype=float).reshape(-1, 2)
         sing_coeff = np.array([-s.index / 4 for s in singularities], dtype=float)
-
-        def singular_part(points, centres, coeff):
-            if not len(centres):
-                return np.zeros(len(points))
-            rel = points[:, None, :] - centres[None, :, :]
-            return (np.arctan2(rel[..., 1], rel[..., 0]) * coeff[None, :]).sum(axis=1)
-
-        # Boundary values of u, loop by loop: u = theta - singular part, continued along the
-        # loop. Along a smooth curve theta follows the tangent; at a corner the tangent turns
-        # by pi - alpha and the cross by (2 - n) quarter-turns less (n pi/2 - alpha). The
-        # singular part changes by the angle each boundary chord subtends at its centres,
-        # exactly, however close a singularity is to the boundary.
-        def steps(sl, centres, coeff):
-            p = samples.points[sl]
-            q = np.roll(p, -1, axis=0)
-            turn = np.angle(
-                np.exp(1j * (np.roll(samples.tangent_angle[sl], -1) - samples.tangent_angle[sl]))
-            )
-            turn -= np.roll(samples.quarter_turns[sl], -1) * QUARTER
-            if len(centres):
-                a = p[:, None, :] - centres[None, :, :]
-                b = q[:, None, :] - centres[None, :, :]
-                cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-                dot = (a * b).sum(axis=2)
-                turn -= (np.arctan2(cross, dot) * coeff[None, :]).sum(axis=1)
-            return turn
-
-        hole_coeff = np.zeros(len(holes))
-        for j, sl in enumerate(samples.loop_slices[1:]):
-            # Hole loops run clockwise: arg(x - c_j) falls by 2 pi along them.
-            hole_coeff[j] = -float(steps(sl, sing_points, sing_coeff).sum()) / (2 * math.pi)
-        centres = np.vstack([sing_points, holes])
-        coeff = np.concatenate([sing_coeff, hole_coeff])
-        boundary_values = np.empty(len(samples.points))
-        for li, sl in enumerate(samples.loop_slices):
-            increments = steps(sl, centres, coeff)
-            mismatch = float(increments.sum())
-            if abs(mismatch) > 0.05:
-                what = "the outer loop" if li == 0 else f"hole {li}"
-                raise InternalError(
-                    f"cross field: the singularities' indices do not close the field along "
-                    f"{what} (off by {mismatch / QUARTER:+.2f} quarter-turns)"
-                )
-            first = sl.start
-            start_value = (
-                samples.tangent_angle[first]
-                - singular_part(samples.points[first : first + 1], centres, coeff)[0]
-            )
-            boundary_values[sl] = start_value + np.concatenate([[0.0], np.cumsum(increments[:-1])])
-
-        # The triangulation: boundary samples plus a lattice kept clear of the boundary.
-        from shapely.geometry import Polygon
-
-        polygon = Polygon(
-            samples.points[samples.loop_slices[0]],
-            [samples.points[sl] for sl in samples.loop_slices[1:]],
-        )
-        x0, y0, x1, y1 = polygon.bounds
-        row = spacing * math.sqrt(3) / 2
-        ys = np.arange(y0 + row / 2, y1, row)
-        xs = np.arange(x0 + spacing / 2, x1, spacing)
-        gx, gy = np.meshgrid(xs, ys)
-        gx = gx + (np.arange(len(ys))[:, None] % 2) * spacing / 2
-        lattice = np.column_stack([gx.ravel(), gy.ravel()])
-        lattice = lattice[shapely.contains_xy(polygon, lattice[:, 0], lattice[:, 1])]
-        boundary_tree = cKDTree(samples.points)
-        gap, _ = boundary_tree.query(lattice)
-        lattice = lattice[gap > 0.6 * spacing]
-        points = np.vstack([samples.points, lattice])
-        triangles = Delaunay(points).simplices
-        cent = points[triangles].mean(axis=1)
-        p = points[triangles]
-        area2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (
-            p[:, 1, 1] - p[:, 0, 1]
-        ) * (p[:, 2, 0] - p[:, 0, 0])
-        keep = shapely.contains_xy(polygon, cent[:, 0], cent[:, 1]) & (
-            np.abs(area2) > 1e-8 * spacing**2
-        )
-        triangles = triangles[keep]
-        flip = area2[keep] < 0
-        triangles[flip] = triangles[flip][:, [0, 2, 1]]
-
-        nb = len(samples.points)
+        centres, coeff, boundary_values = _boundary_values(samples, sing_points, sing_coeff, holes)
+        points, triangles = _triangulation(samples, spacing)
         stiffness, grads, areas = _stiffness(points, triangles)
         u = _solve_dirichlet(
-            stiffness,
-            nb,
-            boundary_values,
-            holes,
-            samples,
-            grads,
-            areas,
-            points,
-            triangles,
-            centres,
-            coeff,
+            stiffness, boundary_values, samples, grads, areas, points, triangles, centres, coeff
         )
-
-        return cls(domain, centres, coeff, points, triangles, u, singular_part)
+        return cls(domain, centres, coeff, points, triangles, u)
 
     #: Nearest triangle centres tried for each point.
     CANDIDATES = 6
@@ -288,7 +288,7 @@ class HarmonicCrossField:
     def theta(self, points) -> np.ndarray:
         """The field's angle at ``points`` ((k, 2)), not reduced."""
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
-        return self._smooth_part(pts) + self._singular_part(pts, self._centres, self._coefficients)
+        return self._smooth_part(pts) + _singular_part(pts, self._centres, self._coefficients)
 
     def cross_angle(self, points) -> np.ndarray:
         """The cross at ``points`` ((k, 2) float): angles modulo pi/2, ``(k,)``."""
@@ -308,7 +308,7 @@ class HarmonicCrossField:
         others[k] = False
         theta_s = float(
             self._smooth_part(s[None, :])[0]
-            + self._singular_part(s[None, :], self._centres[others], self._coefficients[others])[0]
+            + _singular_part(s[None, :], self._centres[others], self._coefficients[others])[0]
         )
         valence = round(4 * (1 - a))
         return [
@@ -318,11 +318,19 @@ class HarmonicCrossField:
 
 
 def _solve_dirichlet(
-    stiffness, nb, boundary_values, holes, samples, grads, areas, points, triangles, centres, coeff
+    stiffness, boundary_values, samples, grads, areas, points, triangles, centres, coeff
 ):
-    """Harmonic ``u`` with the boundary values, each hole shifted by the best quarter-turns."""
+    """Harmonic ``u`` with the boundary values, each hole shifted by the best quarter-turns.
+
+    Any whole number of quarter-turns added to a hole's values keeps the field aligned; the
+    shifts taken are those of least Dirichlet energy of the whole field ``theta = S + u``
+    (the exact quadratic in the shifts, minimised and rounded; with up to 6 holes the
+    neighbouring integer points are all tried).
+    """
     from scipy.sparse.linalg import factorized
 
+    nb = len(samples.points)
+    holes = len(samples.loop_slices) - 1
     n = stiffness.shape[0]
     interior = np.arange(nb, n)
     k_ii = stiffness[interior][:, interior].tocsc()
@@ -337,7 +345,7 @@ def _solve_dirichlet(
         return full
 
     u0 = extend(boundary_values)
-    if not len(holes):
+    if not holes:
         return u0
     # The hole shifts: least energy of theta = S + u over whole quarter-turns per hole.
     cent = points[triangles].mean(axis=1)
@@ -351,7 +359,7 @@ def _solve_dirichlet(
         load, triangles.ravel(), (np.einsum("td,tkd->tk", grad_s, grads) * areas[:, None]).ravel()
     )
     basis = []
-    for j in range(len(holes)):
+    for j in range(holes):
         values = np.where(samples.loop[:nb] == j + 1, QUARTER, 0.0)
         basis.append(extend(values))
     w = np.array(basis)
