@@ -37,7 +37,7 @@ QUARTER = math.pi / 2
 
 #: Triangulation spacing as a fraction of the domain's diagonal (bounds of the FEM grid).
 FIELD_SPACING_MIN = 1 / 250
-FIELD_SPACING_MAX = 1 / 120
+FIELD_SPACING_MAX = 1 / 80
 
 
 @dataclass(frozen=True)

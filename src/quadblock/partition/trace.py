@@ -240,79 +240,129 @@ class _Trajectory:
     offset: float = 0.0
 
 
-def _trace(
-    source_index: int,
-    arm: int,
+def _closest_cross_directions(phi: np.ndarray, headings: np.ndarray) -> np.ndarray:
+    """Per row, the direction ``phi + k pi/2`` closest to ``headings`` (unit, ``(k, 2)``)."""
+    h = np.arctan2(headings[:, 1], headings[:, 0])
+    a = phi + np.round((h - phi) / (math.pi / 2)) * (math.pi / 2)
+    return np.column_stack([np.cos(a), np.sin(a)])
+
+
+def _trace_many(
+    keys: Sequence[tuple[int, int]],
     sources: Sequence[Source],
     boundary: BoundaryIndex,
     step: float,
     snap: float,
-    snap_radius: Sequence[float],
+    snap_radius: np.ndarray,
     max_length: float,
     field,
-    excluded: frozenset = frozenset(),
-) -> _Trajectory:
-    src = sources[source_index]
-    p = np.array(src.point, dtype=float)
-    heading = np.array(src.directions[arm], dtype=float)
-    traj = _Trajectory(source_index, arm, [p.copy()])
+    excluded: dict | None = None,
+) -> dict[tuple[int, int], _Trajectory]:
+    """Trace the arms ``keys`` (``(source, arm)``) together, one step of all at a time.
+
+    Each line starts along its arm (at the source the field is singular), then follows the
+    cross direction closest to its heading, by the midpoint rule. It ends at another source
+    it runs into along one of that source's arms (not one in ``excluded[key]``), at its first
+    crossing of the boundary, or unfinished after ``max_length`` (the motorcycle graph must
+    then cut it on another line). The field and the boundary are queried for every running
+    line at once, so the cost is a few vectorised calls per step.
+    """
+    import shapely
+
+    excluded = excluded or {}
+    n = len(keys)
+    traj = [_Trajectory(k, arm, [np.array(sources[k].point, float)]) for k, arm in keys]
+    p = np.array([sources[k].point for k, _ in keys], dtype=float).reshape(n, 2)
+    heading = np.array([sources[k].directions[arm] for k, arm in keys], dtype=float).reshape(n, 2)
+    own = np.array([k for k, _ in keys], dtype=int)
+    # Targets: every source but boundary cuts, with its arms padded to a common count.
+    targets = np.array([i for i, o in enumerate(sources) if o.kind != SOURCE_BOUNDARY], int)
+    t_point = np.array([sources[i].point for i in targets], dtype=float).reshape(-1, 2)
+    arms = max([len(sources[i].directions) for i in targets], default=0)
+    t_arms = np.zeros((len(targets), arms, 2))
+    t_has = np.zeros((len(targets), arms), bool)
+    for j, i in enumerate(targets):
+        d = np.asarray(sources[i].directions, float).reshape(-1, 2)
+        t_arms[j, : len(d)], t_has[j, : len(d)] = d, True
+    t_reach = np.maximum(snap, snap_radius[targets]) if len(targets) else np.zeros(0)
+    blocked = np.zeros((n, len(targets), arms), bool)
+    column = {int(i): j for j, i in enumerate(targets)}
+    for row, key in enumerate(keys):
+        for k, m in excluded.get(key, ()):
+            if k in column and m < arms:
+                blocked[row, column[k], m] = True
+        if own[row] in column:
+            blocked[row, column[own[row]], :] = True
+    skip_start = np.array([sources[k].kind in (SOURCE_CORNER, SOURCE_BOUNDARY) for k in own])
     segs = boundary.segments
+    running = np.ones(n, bool)
     travelled = 0.0
-    # The first step follows the arm exactly: at the source the field is singular.
-    direction = heading
-    while travelled < max_length:
+    direction = heading.copy()
+    while travelled < max_length and running.any():
+        rows = np.flatnonzero(running)
+        pr = p[rows]
         if travelled > 0:
-            phi = float(field.cross_angle([p])[0])
-            direction = closest_cross_direction(phi, heading)
-            mid = p + 0.5 * step * direction
-            phi_mid = float(field.cross_angle([mid])[0])
-            direction = closest_cross_direction(phi_mid, direction)
-        q = p + step * direction
-        # Another source straight ahead: end there.
-        for k, other in enumerate(sources):
-            if other.kind == SOURCE_BOUNDARY or k == source_index:
-                continue
-            o = np.array(other.point)
-            rel = o - p
-            along = float(np.dot(rel, direction))
-            reach = max(snap, snap_radius[k])
-            if 0 <= along <= step + reach:
-                off = abs(rel[0] * direction[1] - rel[1] * direction[0])
-                # Only where one of its arms leaves towards us: the two lines are one. An
-                # arm another line has taken is no place to end (Fig. 29: two lines into
-                # one arm would bound a degenerate block): this line passes by.
-                fits = [float(-np.dot(direction, arm)) for arm in other.directions]
-                m = int(np.argmax(fits))
-                if (
-                    off <= reach
-                    and math.hypot(*rel) <= step + reach
-                    and fits[m] > _ARRIVAL_COS
-                    and (k, m) not in excluded
-                ):
-                    _bend_onto(traj.points, o, 3 * reach)
-                    traj.end = Endpoint(other.kind, other.ref, (float(o[0]), float(o[1])))
-                    traj.end_source = k
-                    traj.end_arm = m
-                    # How badly it misses the arm: sideways (in reaches) and in direction.
-                    traj.offset = off / max(reach, 1e-300) + 2.0 * (1.0 - fits[m])
-                    return traj
+            d = _closest_cross_directions(field.cross_angle(pr), heading[rows])
+            mid = pr + 0.5 * step * d
+            direction[rows] = _closest_cross_directions(field.cross_angle(mid), d)
+        dr = direction[rows]
+        q = pr + step * dr
+        # Another source straight ahead, along one of its free arms: end there.
+        if len(targets):
+            rel = t_point[None, :, :] - pr[:, None, :]
+            along = np.einsum("rtd,rd->rt", rel, dr)
+            off = np.abs(rel[..., 0] * dr[:, None, 1] - rel[..., 1] * dr[:, None, 0])
+            fits = np.where(t_has[None], -np.einsum("tmd,rd->rtm", t_arms, dr), -np.inf)
+            best = np.argmax(fits, axis=2)
+            fit = np.take_along_axis(fits, best[..., None], axis=2)[..., 0]
+            free = ~np.take_along_axis(blocked[rows], best[..., None], axis=2)[..., 0]
+            hit = (
+                (along >= 0)
+                & (along <= step + t_reach[None])
+                & (off <= t_reach[None])
+                & (np.hypot(rel[..., 0], rel[..., 1]) <= step + t_reach[None])
+                & (fit > _ARRIVAL_COS)
+                & free
+            )
+            for r in np.flatnonzero(hit.any(axis=1)):
+                j = int(np.argmax(hit[r]))
+                row, k, m = rows[r], int(targets[j]), int(best[r, j])
+                o = t_point[j]
+                t = traj[row]
+                _bend_onto(t.points, o, 3 * t_reach[j])
+                t.end = Endpoint(sources[k].kind, sources[k].ref, (float(o[0]), float(o[1])))
+                t.end_source, t.end_arm = k, m
+                # How badly it misses the arm: sideways (in reaches) and in direction.
+                t.offset = off[r, j] / max(t_reach[j], 1e-300) + 2.0 * (1.0 - fit[r, j])
+                running[row] = False
         # The boundary: the first crossing of this step.
-        if boundary.distance([p])[0] <= 2 * step:
-            s, _, ok = _segment_hits(p, q, segs[:, 0], segs[:, 1])
-            if travelled == 0 and src.kind in (SOURCE_CORNER, SOURCE_BOUNDARY):
-                ok &= s > 1e-6
-            if ok.any():
-                first = int(np.argmin(np.where(ok, s, np.inf)))
-                hit = p + s[first] * (q - p)
-                traj.points.append(hit)
-                traj.end = Endpoint(END_BOUNDARY, first, (float(hit[0]), float(hit[1])))
-                return traj
-        traj.points.append(q)
-        heading = direction
-        p = q
+        live = running[rows]
+        near = live & (boundary.distance(pr) <= 2 * step)
+        if near.any():
+            idx = np.flatnonzero(near)
+            moves = shapely.linestrings(np.stack([pr[idx], q[idx]], axis=1))
+            which, seg = boundary._tree.query(moves, predicate="intersects")
+            first: dict[int, tuple[float, int]] = {}
+            for w, g in zip(which, seg, strict=True):
+                r = idx[w]
+                sv, _, ok = _segment_hits(pr[r], q[r], segs[g : g + 1, 0], segs[g : g + 1, 1])
+                if not ok[0] or (travelled == 0 and skip_start[rows[r]] and sv[0] <= 1e-6):
+                    continue
+                if r not in first or sv[0] < first[r][0]:
+                    first[r] = (float(sv[0]), int(g))
+            for r, (sv, g) in first.items():
+                row = rows[r]
+                spot = pr[r] + sv * (q[r] - pr[r])
+                traj[row].points.append(spot)
+                traj[row].end = Endpoint(END_BOUNDARY, g, (float(spot[0]), float(spot[1])))
+                running[row] = False
+        for r in np.flatnonzero(running[rows]):
+            traj[rows[r]].points.append(q[r])
+        moved = rows[running[rows]]
+        heading[moved] = direction[moved]
+        p[moved] = q[running[rows]]
         travelled += step
-    # Unfinished (it circles a hole, say): the motorcycle graph must cut it on another line.
-    return traj
+    return dict(zip(keys, traj, strict=True))
 
 
 def _bend_onto(points: list, target: np.ndarray, span: float) -> None:
@@ -527,17 +577,19 @@ def trace_partition_lines(
         end = Endpoint(sources[j].kind, sources[j].ref, sources[j].point)
         raw.append(_Trajectory(i, a, ends, end, j))
 
-    def trace(k, arm, excluded=frozenset()):
-        return _trace(
-            k, arm, sources, boundary, step, snap, snap_radius, max_length, field, excluded
+    def trace(keys, excluded=None):
+        return _trace_many(
+            keys, sources, boundary, step, snap, snap_radius, max_length, field, excluded
         )
 
-    traced = {
-        (k, arm): trace(k, arm)
-        for k, src in enumerate(sources)
-        for arm in range(len(src.directions))
-        if (k, arm) not in joined
-    }
+    traced = trace(
+        [
+            (k, arm)
+            for k, src in enumerate(sources)
+            for arm in range(len(src.directions))
+            if (k, arm) not in joined
+        ]
+    )
     # Each arm of a source takes at most one arriving line: the closest pass keeps it and
     # the others are traced again past it. Direct joins hold their arms already.
     excluded = {key: set(joined) for key in traced}
@@ -560,8 +612,7 @@ def trace_partition_lines(
                 retrace.append(key)
         if not retrace:
             break
-        for key in retrace:
-            traced[key] = trace(*key, frozenset(excluded[key]))
+        traced.update(trace(retrace, excluded))
     raw.extend(traced.values())
     # A line that ran into another source consumes the arm it arrived along; the
     # trajectory of that arm is the same path backwards and is dropped.
