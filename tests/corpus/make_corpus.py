@@ -19,9 +19,9 @@ region that the file was built with (the test checks the readers against it).
 Run from the repository root::
 
     .venv/bin/python tests/corpus/make_corpus.py            # rewrite the data files
-    .venv/bin/python tests/corpus/make_corpus.py --report   # mesh everything, print the table
+    .venv/bin/python tests/corpus/make_corpus.py --report   # mesh everything by both methods
     .venv/bin/python tests/corpus/make_corpus.py --report --update  # ... and write it into
-                         # docs/corpus.md and KNOWN_FAILURES of tests/test_corpus.py
+                         # docs/corpus.md and KNOWN_FAILURES/SLOW of tests/test_corpus.py
 
 The data is committed; the tests never run this script.
 """
@@ -867,8 +867,16 @@ def case_id(name: str, region: int, regions: int) -> str:
     return name if regions == 1 else f"{name}#{region}"
 
 
-def run_case(domain, divisor: float) -> dict:
-    """Run the medial-axis pipeline stage by stage on ``domain``; say which stage failed."""
+#: The two methods the corpus is meshed by (``quadblock.mesh(..., method=...)``).
+METHODS = ("ma", "offset")
+
+
+def run_case(domain, divisor: float, method: str = "ma") -> dict:
+    """Run the pipeline of ``method`` stage by stage on ``domain``; say which stage failed.
+
+    A :class:`~quadblock.errors.QuadblockError` is a failure (``error``); any other exception
+    is a bug and is recorded as a crash (``crash`` is then true) so that the report goes on.
+    """
     import time
 
     from quadblock.errors import QuadblockError
@@ -881,17 +889,19 @@ def run_case(domain, divisor: float) -> dict:
     t0 = time.perf_counter()
     stage = "singularities"
     try:
-        found = locate_singularities(domain, method="ma", size=h)
+        found = locate_singularities(domain, method=method, size=h)
         out["singularities"] = len(found)
         stage = "layout"
-        layout = block_layout(domain, found.singularities, h, method="ma")
+        layout = block_layout(domain, found.singularities, h, method=method)
         out["blocks"] = len(layout.blocks)
         stage = "mesh"
         # The public pipeline again (it repeats the two stages above, which are cheap): what
         # fails now fails in interval assignment, transfinite meshing, smoothing or checks.
-        result = mesh(domain, method="ma", size=h)
+        result = mesh(domain, method=method, size=h)
     except QuadblockError as exc:
         out.update(stage=stage, error=f"{type(exc).__name__}: {exc}")
+    except Exception as exc:  # a bug: report it and go on with the next case
+        out.update(stage=stage, error=f"{type(exc).__name__}: {exc}", crash=True)
     else:
         summary = result.quality.summary()
         out.update(
@@ -904,74 +914,93 @@ def run_case(domain, divisor: float) -> dict:
 
 
 def report(divisor: float, update: bool = False) -> None:
-    """Mesh every region, print the markdown table and the test file's KNOWN_FAILURES.
+    """Mesh every region by both :data:`METHODS`, print the table and the test file's dicts.
 
-    With ``update``, also write them into docs/corpus.md and tests/test_corpus.py (between
-    their BEGIN/END marker lines).
+    The table has one row per region and method. With ``update``, the table goes into
+    docs/corpus.md and ``KNOWN_FAILURES`` / ``SLOW`` into tests/test_corpus.py (between their
+    BEGIN/END marker lines).
     """
     import quadblock
 
     manifest = json.loads((HERE / "manifest.json").read_text())
-    rows, failures, slow = [], [], []
+    rows, failures, slow, crashes = [], [], [], []
     table = [
-        "| shape | source | loops | corners | N_R | blocks | quads | min SJ | s | result |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---|",
+        "| shape | method | source | loops | corners | N_R | blocks | quads | min SJ | s "
+        "| result |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     print("\n".join(table))
     for name in sorted(manifest):
         domains = quadblock.read(HERE / name)
         for k, domain in enumerate(domains):
             case = case_id(name, k + 1, len(domains))
-            r = run_case(domain, divisor)
-            rows.append((case, r))
-            blocks = r.get("blocks", "")
-            if "error" in r:
-                msg = r["error"].replace("|", "/")
-                result = f"**fails** in {r['stage']}: {msg}"
-                failures.append((case, f"{r['stage']}: {r['error']}"))
-                quads = sj = ""
-            else:
-                result = "ok"
-                quads, sj = r["quads"], f"{r['min_sj']:.3f}"
-            if r["seconds"] > SLOW_SECONDS:
-                slow.append(case)
-            table.append(
-                f"| {case} | {manifest[name]['family']} | {r['loops']} | {r['corners']} "
-                f"| {r['n_r']} | {blocks} | {quads} | {sj} | {r['seconds']:.1f} | {result} |"
-            )
-            print(table[-1], flush=True)
-    ok = sum(1 for _, r in rows if "error" not in r)
-    total = sum(r["seconds"] for _, r in rows)
-    summary = f"{ok} of {len(rows)} regions mesh; {total:.0f} s in all (h = diagonal / {divisor:g})"
+            for method in METHODS:
+                r = run_case(domain, divisor, method)
+                rows.append((case, method, r))
+                blocks = r.get("blocks", "")
+                if "error" in r:
+                    msg = r["error"].replace("|", "/")
+                    verb = "**crashes**" if r.get("crash") else "**fails**"
+                    result = f"{verb} in {r['stage']}: {msg}"
+                    if r.get("crash"):
+                        crashes.append((case, method, r["error"]))
+                    else:
+                        failures.append((case, method, f"{r['stage']}: {r['error']}"))
+                    quads = sj = ""
+                else:
+                    result = "ok"
+                    quads, sj = r["quads"], f"{r['min_sj']:.3f}"
+                if r["seconds"] > SLOW_SECONDS:
+                    slow.append((case, method))
+                table.append(
+                    f"| {case} | {method} | {manifest[name]['family']} | {r['loops']} "
+                    f"| {r['corners']} | {r['n_r']} | {blocks} | {quads} | {sj} "
+                    f"| {r['seconds']:.1f} | {result} |"
+                )
+                print(table[-1], flush=True)
+    regions = len(rows) // len(METHODS)
+    parts, total = [], 0.0
+    for method in METHODS:
+        ok = sum(1 for _, m, r in rows if m == method and "error" not in r)
+        seconds = sum(r["seconds"] for _, m, r in rows if m == method)
+        total += seconds
+        parts.append(f"{ok} of {regions} regions mesh by {method} ({seconds:.0f} s)")
+    summary = f"{'; '.join(parts)}; {total:.0f} s in all (h = diagonal / {divisor:g})"
     source = known_failures_source(failures, slow)
     print(f"\n{summary}\n\n{source}")
+    for case, method, error in crashes:
+        print(f"BUG: {case} by {method} raised {error}", file=sys.stderr)
     if update:
         root = HERE.parent.parent
         _replace_between(root / "docs" / "corpus.md", "\n".join([*table, "", summary]))
         _replace_between(root / "tests" / "test_corpus.py", source)
 
 
-def known_failures_source(failures: list[tuple[str, str]], slow: list[str]) -> str:
-    """``KNOWN_FAILURES`` and ``SLOW`` of tests/test_corpus.py as ruff-clean source."""
-    lines = ["KNOWN_FAILURES: dict[str, str] = {"]
-    for case, reason in failures:
+def known_failures_source(failures: list[tuple[str, str, str]], slow: list[tuple[str, str]]) -> str:
+    """``KNOWN_FAILURES`` and ``SLOW`` of tests/test_corpus.py as ruff-clean source.
+
+    Both are keyed by ``(case, method)``; ``failures`` holds ``(case, method, reason)``.
+    """
+    lines = ["KNOWN_FAILURES: dict[tuple[str, str], str] = {"]
+    for case, method, reason in failures:
         stage, message = reason.split(": ", 1)
         message = message.split(": ", 1)[1]  # drop the exception's class name
         text = f"{stage}: {message}"
         if len(text) > 90:
             text = text[:87].rsplit(" ", 1)[0] + " ..."
-        entry = f"    {json.dumps(case)}: {json.dumps(text, ensure_ascii=False)},"
+        key = f"({json.dumps(case)}, {json.dumps(method)})"
+        entry = f"    {key}: {json.dumps(text, ensure_ascii=False)},"
         if len(entry) <= 100:
             lines.append(entry)
         else:
-            lines += [f"    {json.dumps(case)}: (", f"        {json.dumps(text)}", "    ),"]
+            lines += [f"    {key}: (", f"        {json.dumps(text, ensure_ascii=False)}", "    ),"]
     lines.append("}")
     if slow:
-        lines.append("SLOW: set[str] = {")
-        lines += [f"    {json.dumps(case)}," for case in sorted(slow)]
+        lines.append("SLOW: set[tuple[str, str]] = {")
+        lines += [f"    ({json.dumps(c)}, {json.dumps(m)})," for c, m in sorted(slow)]
         lines.append("}")
     else:
-        lines.append("SLOW: set[str] = set()")
+        lines.append("SLOW: set[tuple[str, str]] = set()")
     return "\n".join(lines)
 
 
