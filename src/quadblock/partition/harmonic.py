@@ -36,7 +36,7 @@ from quadblock.geometry.domain import Domain
 QUARTER = math.pi / 2
 
 #: Triangulation spacing as a fraction of the domain's diagonal (bounds of the FEM grid).
-FIELD_SPACING_MIN = 1 / 250
+FIELD_SPACING_MIN = 1 / 160
 FIELD_SPACING_MAX = 1 / 80
 
 
@@ -252,7 +252,7 @@ class HarmonicCrossField:
             When the indices do not add up to N_R: no aligned field has those singularities.
         """
         diag = domain.tolerance.diagonal
-        spacing = float(np.clip(size / 3, diag * FIELD_SPACING_MIN, diag * FIELD_SPACING_MAX))
+        spacing = float(np.clip(size / 2, diag * FIELD_SPACING_MIN, diag * FIELD_SPACING_MAX))
         samples = _sample_boundary(domain, spacing / 2)
         holes = _hole_centres(domain)
         sing_points = np.array([s.point for s in singularities], dtype=float).reshape(-1, 2)
