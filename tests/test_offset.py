@@ -52,14 +52,23 @@ def chi_of(geometry) -> int:
     return sum(1 - len(p.interiors) for p in parts)
 
 
-def assert_steps_match_buffer(pattern, rel_area=2e-3):
-    """Each step is the previous one buffered by -d with mitred joins (an independent check)."""
+def assert_steps_match_buffer(pattern, rel_area=2e-3, join_style="mitre"):
+    """Each step is the previous one buffered by -d with mitred joins (an independent check).
+
+    ``join_style="round"``: with round joins at the reflex corners (an inward buffer keeps
+    the convex corners sharp either way).
+    """
     d = pattern.distance
     dev = pattern.domain.tolerance.sample / 4
     for i in range(1, len(pattern.steps)):
         before = continuing(pattern, i - 1)
         expected = shapely.union_all(
-            [p.buffer(-d, join_style="mitre", mitre_limit=1e6) for p in before]
+            [
+                p.buffer(-d, join_style="mitre", mitre_limit=1e6)
+                if join_style == "mitre"
+                else p.buffer(-d, quad_segs=64, join_style="round")
+                for p in before
+            ]
         )
         step = pattern.steps[i]
         got = shapely.union_all(
@@ -428,3 +437,154 @@ def test_regression_the_spike_of_a_mitre_out_of_the_region_is_invalid():
     # whole. Faces are tested one by one now.
     domain, pattern = corpus_pattern("glyph_Q.json", 0, 35.0)
     assert_steps_stay_in_the_domain(domain, pattern)
+
+
+# -- reflex corners near a full turn, short lines next to arcs ---------------------------------
+
+
+def notch(angle_deg, depth=2.0):
+    """A 4 x 4 square with a V notch from the top: its tip, (2, 4 - depth), is a reflex corner
+    of ``angle_deg`` between two lines."""
+    dx = depth * math.tan(math.radians(0.5 * (360.0 - angle_deg)))
+    return domain_of(
+        {"outer": [[0, 0], [4, 0], [4, 4], [2 + dx, 4], [2, 4 - depth], [2 - dx, 4], [0, 4]]}
+    )
+
+
+def test_a_reflex_corner_of_350_degrees_is_mitred_and_its_spike_stays_in_the_domain():
+    # Within the mitre limit the paper's mitre is kept (the concave corner "is expanded during
+    # the offset", §8): the corner keeps its 350 degrees and n = 4 while its mitre point runs
+    # down the bisector 11.5 times as fast as the fronts; the square splits in two where it
+    # meets the bottom, and no singularity is needed (as by the medial axis).
+    from quadblock.offset.curves import MITRE_LIMIT
+
+    domain = notch(350.0)
+    assert 2.0 * math.tan(math.radians(85.0)) < MITRE_LIMIT
+    assert sorted(c.n for c in domain.corners) == [1, 1, 1, 1, 1, 1, 4]
+    for divisor in (20.0, 40.0, 100.0):
+        found, pattern = offset_singularities(domain, domain.tolerance.diagonal / divisor)
+        assert sum(s.index for s in found) == domain.n_r == 0 and not found
+        (loop,) = pattern.steps[1].loops
+        assert loop.rounded is None
+        assert np.degrees(loop.corner_angle).max() == pytest.approx(350.0)
+        assert 2 in pattern.chi
+        assert_steps_stay_in_the_domain(domain, pattern)
+        assert_steps_match_buffer(pattern)
+
+
+def test_past_the_mitre_limit_a_reflex_corner_gets_a_round_join_that_keeps_its_n():
+    # 358 degrees: the mitre point would be 57 d away. The offset rounds the corner instead
+    # (an arc of radius d about the tip, turning by the corner's turn), and the arc stands for
+    # the corner (its n stays 4: eq. 27 gives no type-1 singularity at the tip) step after
+    # step while it grows.
+    domain = notch(358.0)
+    tip = np.array([2.0, 2.0])
+    found, pattern = offset_singularities(domain, domain.tolerance.diagonal / 40.0)
+    d = pattern.distance
+    for step in pattern.steps[1:4]:
+        (loop,) = step.loops
+        (arc,) = np.flatnonzero(loop.is_rounded)
+        assert loop.kind[arc] == ARC and np.allclose(loop.center[arc], tip)
+        assert loop.radius[arc] == pytest.approx(step.index * d)
+        assert loop.sweep[arc] == pytest.approx(-math.radians(178.0), abs=1e-9)
+        # Its joins are smooth; the corner is carried at the first.
+        assert np.degrees(loop.corner_angle[[arc, (arc + 1) % len(loop)]]) == pytest.approx(
+            [180.0, 180.0], abs=1e-6
+        )
+        assert math.degrees(loop.carried_angle[arc]) == pytest.approx(358.0, abs=1e-6)
+        assert sorted(loop.corner_n.tolist()) == [1, 1, 1, 1, 1, 1, 2, 4]
+    assert not [c for c in pattern.correspondences if c.step <= 3 and c.delta != 0]
+    assert sum(s.index for s in found) == domain.n_r
+    assert_steps_stay_in_the_domain(domain, pattern)
+    assert_steps_match_buffer(pattern, join_style="round")
+
+
+def test_a_short_line_next_to_a_smooth_arc_takes_part_in_the_edge_events():
+    # A sharp tip (4.5 degrees) between a long line and a short line that an arc continues
+    # smoothly: the short line's end at the tip runs along the bisector, 25 times as fast as
+    # the front, and the short line collapses within a step. Left in, it was trimmed back past
+    # its start to the mitre point with the long line and ran out of the domain, below it,
+    # nearly tangent to the offset arc: the two made a thin loop of the valid orientation that
+    # no crossing cut off (the NACA 4415 channel's offsets grew out of the channel that way).
+    from quadblock.offset.curves import collapsed_edges
+
+    heading = math.pi - math.radians(4.5)
+    p1 = np.array([10.0, 0.0]) + 0.03 * unit(heading)
+    centre = p1 + 5.0 * unit(heading - math.pi / 2)
+    start = math.degrees(math.atan2(*(p1 - centre)[::-1]))
+    end = centre + 5.0 * unit(math.radians(start - 60.0))
+    data = {
+        "outer": {
+            "curves": [
+                {"type": "line", "points": [[0, 0], [10, 0]]},
+                {"type": "line", "points": [[10, 0], p1.tolist()]},
+                {
+                    "type": "arc",
+                    "center": centre.tolist(),
+                    "radius": 5.0,
+                    "start_deg": start,
+                    "sweep_deg": -60.0,
+                },
+                {"type": "line", "points": [end.tolist(), [0, end[1]]]},
+                {"type": "line", "points": [[0, end[1]], [0, 0]]},
+            ]
+        }
+    }
+    domain = domain_of(data)
+    (loop,) = loops_of_domain(domain, domain.tolerance.sample)
+    assert loop.kind.tolist() == [LINE, LINE, ARC, LINE, LINE]
+    assert collapsed_edges(loop, 0.02).tolist() == [False, True, False, False, False]
+    raw = raw_offset(loop, 0.02, domain.tolerance.merge)
+    assert raw.proper and np.all(raw.start[:, 1] > 0.0)
+    for divisor in (20.0, 100.0):
+        found, pattern = offset_singularities(domain, domain.tolerance.diagonal / divisor)
+        assert sum(s.index for s in found) == domain.n_r
+        assert_steps_stay_in_the_domain(domain, pattern)
+
+
+def unit(angle):
+    return np.array([math.cos(angle), math.sin(angle)])
+
+
+@pytest.mark.parametrize("divisor", [40.0, 100.0])
+def test_regression_the_naca_4415_channel_offsets_stay_in_the_channel(divisor):
+    # At h = diagonal / 100 the offsets never finished ("still offsetting after 209 steps"):
+    # the mitre spike of the 340-degree trailing edge crossed the channel to the walls, which
+    # left a 4.5-degree tip between the lower wall's front and the airfoil's, where the
+    # trailing edge's short line, next to the biarcs of the lower surface, was trimmed back
+    # past its start out of the region; the region then grew out of the channel.
+    domain, pattern = corpus_pattern("naca4415_channel_bezier.json", 0, divisor)
+    assert_steps_stay_in_the_domain(domain, pattern)
+    assert sum(c.delta for c in pattern.correspondences) == domain.n_r
+
+
+def test_the_two_crossings_of_a_thin_lens_go_to_the_corners_that_turn_their_way():
+    # Two circles that cross in a lens thinner than the sampling: the sampled corners of both
+    # crossings can lie nearer one exact crossing. Of the two, the corner turning the way
+    # the sampled one turns is the right one (two supports cross the opposite ways round).
+    from types import SimpleNamespace
+
+    from quadblock.offset.curves import cross2, rot90
+    from quadblock.offset.loops import _refine
+
+    rows = SimpleNamespace(
+        kind=np.array([ARC, ARC]),
+        start=np.zeros((2, 2)),
+        direction=np.zeros((2, 2)),
+        center=np.array([[0.0, 0.0], [0.0, 1.999]]),
+        rho=np.array([1.0, 1.0]),
+        sweep=np.array([-1.0, 1.0]),
+    )
+    y = 1.999 / 2.0
+    left, right = np.array([[-math.sqrt(1.0 - y * y), y], [math.sqrt(1.0 - y * y), y]])
+
+    def turn_at(c):
+        tp, tq = (np.sign(rows.sweep[j]) * rot90(c - rows.center[j]) for j in (0, 1))
+        return math.copysign(1.0, float(cross2(tp, tq)))
+
+    assert turn_at(left) == -turn_at(right)
+    guess = 0.8 * right + 0.2 * left  # nearer the right crossing
+    assert np.allclose(_refine(rows, 0, 1, guess, 1.0), right)  # no turn known: the nearest
+    for turn in (1.0, -1.0):
+        want = left if turn_at(left) == turn else right
+        assert np.allclose(_refine(rows, 0, 1, guess, 1.0, turn), want)

@@ -535,3 +535,42 @@ def test_a_ring_shaped_last_shape_spreads_its_singularities_round_the_ring():
     found = locate_singularities(domain, method="offset", size=3.0)
     assert found.index_sum == domain.n_r == 8 and len(found) == 8
     assert_strictly_inside(found)
+
+
+@pytest.mark.parametrize("divisor", [40.0, 100.0])
+def test_regression_the_naca_4415_channel_at_a_fine_size(divisor):
+    # At h = diagonal / 100 the offsets ran on ("still offsetting after 209 steps"), a region
+    # growing out of the channel. Its two +1 are in front of the leading edge, as by the
+    # medial axis; the 340-degree trailing edge (n = 4) needs none.
+    (domain,) = read(CORPUS / "naca4415_channel_bezier.json")
+    found = locate_singularities(domain, method="offset", size=by_diagonal(domain, divisor))
+    assert found.index_sum == domain.n_r == 2
+    assert_strictly_inside(found)
+    assert [s.index for s in found] == [1, 1]
+    assert all(s.point[0] < 0.0 for s in found)
+
+
+@pytest.mark.parametrize("angle", [340.0, 350.0, 358.0])
+def test_a_notch_near_a_full_turn_adds_up_to_n_r_inside_the_domain(angle):
+    # One reflex corner between two lines (n = 4) in a square: mitred up to the mitre limit,
+    # rounded past it (358 degrees).
+    dx = 2.0 * math.tan(math.radians(0.5 * (360.0 - angle)))
+    outer = [[0, 0], [4, 0], [4, 4], [2 + dx, 4], [2, 2], [2 - dx, 4], [0, 4]]
+    domain = domain_of({"outer": outer})
+    for divisor in (20.0, 40.0, 100.0):
+        found = locate_singularities(domain, method="offset", size=by_diagonal(domain, divisor))
+        assert found.index_sum == domain.n_r == 0
+        assert_strictly_inside(found)
+        if angle < 355.0:
+            assert len(found) == 0
+
+
+def test_regression_the_end_of_the_q_tail_is_no_spike_across_the_ring():
+    # 'Q' at h = diagonal / 60: the tail's end edge collapsed and its two sides, nearly
+    # antiparallel, were mitred 46 units (50 offsets) up-left of the tail, across the ring at
+    # its far side: +2 at the tail's end, -2 where the ring pinched, and a mesh that folded.
+    # Two lines whose mitre passes the mitre limit are joined as a join involving an arc is.
+    (domain,) = read(CORPUS / "glyph_Q.json")
+    found = locate_singularities(domain, method="offset", size=by_diagonal(domain, 60.0))
+    assert found.index_sum == domain.n_r == 0
+    assert len(found) == len(locate_singularities(domain, method="ma", size=found.size)) == 0

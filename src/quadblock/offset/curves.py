@@ -14,7 +14,28 @@ A loop is a struct of arrays (:class:`OffsetLoop`): one row per curve, each row 
 curve of the domain it was offset from (``origin``) and the curve of the previous offset
 (``parent``). :func:`raw_offset` moves a whole loop at once and joins neighbours pair-wise
 (Choi & Park 1999): they are extended to meet, or trimmed, at their intersection (mitred
-joins), which keeps the angle of every corner between straight edges.
+joins), which keeps the angle of every corner between straight edges: a concave corner
+"is expanded during the offset" (§8, Fig. 23), its mitre point moving along its bisector
+``1 / cos(turn / 2)`` times as fast as the fronts (the straight skeleton). Up to a **mitre
+limit** (:data:`MITRE_LIMIT`: the two offsets extended by at most 50 d in all to meet, i.e.
+a reflex corner up to 355.4 degrees) that is kept, whatever the corner; past it, where the
+mitre point runs off towards infinity (two antiparallel lines have none), a reflex corner
+gets a **round join**, as offsetting libraries do: the exact offset of a reflex vertex, an
+arc of radius ``d`` about it.
+
+The round join's arc carries the turning of the corner (its sweep is the corner's turn, its
+two joins are smooth), and the arc stays the corner: a **rounded** row
+(:attr:`OffsetLoop.rounded`), whose joins and sweep together stand for one corner of the
+angle they turn by (:attr:`OffsetLoop.carried_angle`), step after step as it grows. Eq. (27)
+then sees a rounded corner keep its n, as a mitred one does (``dN = 0``), and a rounded
+corner cut by an intersection has the angle from the curve before it to the curve after it,
+the angle the mitred corner would have had there; only the geometry differs from the mitre.
+
+Why the limit is that high: a round join is the Euclidean offset, whose fronts meet other
+fronts tangentially (a pinch with two cusps, n = 0) where the mitre's spike meets them at an
+angle, so rounding an ordinary reflex corner trades the straight skeleton's clean events for
+pairs of singularities of opposite signs (a 330-degree corner of a glyph 'g', a 350-degree
+notch in a square: four where the mitre, and the medial-axis method, need none).
 
 The domain is always on the left of a loop (outer loops counter-clockwise, holes clockwise),
 so "inward" is "to the left" for every loop.
@@ -30,15 +51,21 @@ import numpy as np
 
 from quadblock.geometry.curves import CircularArc, Curve, LineSegment
 from quadblock.geometry.domain import Domain, elements_at_angle
+from quadblock.tolerance import SMOOTH_ANGLE
 
 #: Row kinds of an :class:`OffsetLoop`.
 LINE, ARC = 0, 1
 
 # Two unit tangents whose cross product is below this are parallel (a smooth join).
 _PARALLEL = 1e-9
-# A mitre point farther than this many offset distances (a corner within 2.3 degrees of a full
-# turn) is not used: a bevel joins the two offsets instead.
-_MITRE_REACH = 50.0
+#: The mitre limit: two offsets are extended (or trimmed) by at most this many offset
+#: distances in all to meet at a join, ``2 tan(|turn| / 2)`` for two lines. A reflex corner
+#: past it (over 355.4 degrees) gets a round join (:func:`raw_offset`); a join involving an
+#: arc whose supports meet farther away is joined otherwise (:class:`RawLoop`).
+MITRE_LIMIT = 50.0
+_MITRE_REACH = MITRE_LIMIT
+# The turn (radians, clockwise) of a reflex corner between lines past the mitre limit.
+_ROUND_TURN = 2.0 * math.atan(0.5 * MITRE_LIMIT)
 
 
 def rot90(v: np.ndarray) -> np.ndarray:
@@ -121,6 +148,10 @@ class OffsetLoop:
     direction : (m, 2) float or None
         Unit direction of line rows. An offset line keeps the direction of the line it came
         from, exactly, even when it is short; ``None``: from the end points.
+    rounded : (m,) bool or None
+        Arc rows that are the round join of a reflex corner (:func:`raw_offset`), or a piece
+        or an offset of one: with its joins, one corner (:attr:`carried_angle`). ``None``:
+        none.
     """
 
     kind: np.ndarray
@@ -133,6 +164,7 @@ class OffsetLoop:
     parent: np.ndarray
     hole: bool = False
     direction: np.ndarray | None = None
+    rounded: np.ndarray | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "kind", _frozen(self.kind, np.int8))
@@ -144,6 +176,9 @@ class OffsetLoop:
         object.__setattr__(self, "parent", _frozen(self.parent, np.int64))
         if self.direction is not None:
             object.__setattr__(self, "direction", _frozen(self.direction).reshape(-1, 2))
+        if self.rounded is not None:
+            rounded = np.asarray(self.rounded, dtype=bool).reshape(-1)
+            object.__setattr__(self, "rounded", _frozen(rounded, bool) if rounded.any() else None)
 
     def __len__(self) -> int:
         return int(self.kind.size)
@@ -209,9 +244,46 @@ class OffsetLoop:
         return interior_angles(np.roll(self.end_tangent, 1, axis=0), self.start_tangent)
 
     @cached_property
+    def is_rounded(self) -> np.ndarray:
+        """:attr:`rounded` as a ``(m,)`` bool array."""
+        if self.rounded is None:
+            return np.zeros(len(self), bool)
+        return np.asarray(self.rounded, dtype=bool)
+
+    @cached_property
+    def carried_angle(self) -> np.ndarray:
+        """The interior angle each join stands for (radians): ``(m,)``.
+
+        :attr:`corner_angle`, except round joins (:attr:`rounded`): a run of rounded rows
+        and its two end joins are one corner, at the join where the run starts, of
+        ``pi - (the turns of those joins and of the rows' sweeps)``; the joins after each
+        rounded row stand for no corner (pi). A loop of rounded rows only has no corner.
+        """
+        angle = self.corner_angle
+        rounded = self.is_rounded
+        if not rounded.any():
+            return angle
+        out = angle.copy()
+        m = len(self)
+        turn = (math.pi - angle).tolist()
+        out[np.roll(rounded, 1)] = math.pi
+        if rounded.all():
+            return out
+        for k in np.flatnonzero(rounded & ~np.roll(rounded, 1)).tolist():
+            total, j = turn[k], k
+            while rounded[j % m]:
+                total += float(self.sweep[j % m]) + turn[(j + 1) % m]
+                j += 1
+            out[k] = math.pi - total
+        return out
+
+    @cached_property
     def corner_n(self) -> np.ndarray:
-        """Eq. (3) at every join, ``n = round(2 theta / pi)``; smooth joins give 2: ``(m,)``."""
-        return np.atleast_1d(elements_at_angle(self.corner_angle))
+        """Eq. (3) at every join, ``n = round(2 theta / pi)``; smooth joins give 2: ``(m,)``.
+
+        ``theta`` is :attr:`carried_angle`: a rounded corner keeps the n of its angle.
+        """
+        return np.atleast_1d(elements_at_angle(np.clip(self.carried_angle, 0.0, 2.0 * math.pi)))
 
     @cached_property
     def lengths(self) -> np.ndarray:
@@ -529,7 +601,11 @@ class RawLoop:
 
     Rows are the curves of the source loop moved by ``d``. Neighbours are joined pair-wise
     (Choi & Park 1999): two lines at the intersection of their offsets (trimmed or extended:
-    mitred joins); at a concave corner involving an arc, the supports are extended to meet (or,
+    mitred joins) within the mitre limit (:data:`MITRE_LIMIT`); at a reflex corner past it,
+    whatever the curves, a round join: an arc of radius ``d`` about the corner from one
+    offset's end to the other's, turning clockwise by the corner's turn (a row marked in
+    ``rounded``); a convex corner of two lines past it is joined as one involving an arc;
+    at a concave corner involving an arc, the supports are extended to meet (or,
     where they meet far from the mitre point of their tangents, straight extensions along the
     tangents meet instead); at a convex corner involving an arc, the two offsets are left to
     cross each other and a reversed circular arc of radius ``d`` about the corner closes the
@@ -558,6 +634,10 @@ class RawLoop:
     proper : bool
         Every row is a source row moved, none reversed, inverted, dropped or inserted.
     hole : bool
+    rounded : (m,) bool or None
+        The rows that are round joins of a reflex corner, inserted here or offset from
+        rounded rows (:attr:`OffsetLoop.rounded`); None: none. The corner's chain is at the
+        arc's start join.
     """
 
     kind: np.ndarray
@@ -573,9 +653,17 @@ class RawLoop:
     chain: np.ndarray
     proper: bool
     hole: bool
+    rounded: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.kind.size)
+
+    @property
+    def is_rounded(self) -> np.ndarray:
+        """:attr:`rounded` as a ``(m,)`` bool array."""
+        if self.rounded is None:
+            return np.zeros(len(self), bool)
+        return self.rounded
 
     def sample(self, max_deviation: float):
         """Closed polyline of the raw loop and the row of each segment (:func:`sample_rows`)."""
@@ -613,11 +701,17 @@ def collapsed_edges(loop: OffsetLoop, distance: float) -> np.ndarray:
     its length falls by ``tan(t1 / 2) + tan(t2 / 2)`` per unit of offset, ``t1, t2`` the turns
     at its ends. When it reaches zero the two neighbours meet and their corner turns by
     ``t1 + t2`` (the corners merge: a type-2 correspondence). Events are taken in order, each
-    changing its neighbours' rates, as in a straight skeleton; only edges between two straight
-    neighbours take part, and a merge that would turn by half a turn or more (the loop
-    vanishing) is left to the invalid loops; a loop down to three straight edges with one of them
-    going vanishes. Removing them here keeps the pair-wise offset free of the swallowtails of
-    many tiny edges.
+    changing its neighbours' rates, as in a straight skeleton. Edges take part whose
+    neighbours are straight, or arcs they join smoothly: the offsets of tangent curves stay
+    tangent, so that end moves square to the edge (rate 0; a reflex corner past the mitre
+    limit is a round join, rate 0 too). A merge that would turn by half a turn or more (the
+    loop vanishing) is left to the invalid loops; a loop down to three straight edges with
+    one of them going vanishes. Removing them here keeps the
+    pair-wise offset free of the swallowtails of many tiny edges, and of the reversed ones: a
+    short line next to an arc, left in, is trimmed back past its start to the mitre point of
+    its other neighbour; nearly tangent to the arc, the two form a thin loop of the valid
+    orientation, outside the region, that no intersection cuts off (the region then grows
+    out of the domain, step after step).
 
     Returns
     -------
@@ -643,11 +737,20 @@ def collapsed_edges(loop: OffsetLoop, distance: float) -> np.ndarray:
     version = [0] * m
     heap: list[tuple[float, int, int]] = []
 
+    def shrink(t: float) -> float:
+        # A round join (past the mitre limit) keeps both lines' lengths.
+        return 0.0 if t < -_ROUND_TURN else math.tan(t / 2.0)
+
+    def moves(j: int, other: int) -> bool:
+        # The end at join j is known: a corner between lines, or a smooth join to an arc (the
+        # offsets of tangent curves stay tangent: the end moves square to the line).
+        return line[other] or abs(turn[j]) < SMOOTH_ANGLE
+
     def schedule(k: int, now: float) -> None:
         version[k] += 1
-        r = math.tan(turn[k] / 2.0) + math.tan(turn[nxt[k]] / 2.0)
+        r = shrink(turn[k]) + shrink(turn[nxt[k]])
         rate[k] = r
-        if line[k] and line[prev[k]] and line[nxt[k]] and r > 0:
+        if line[k] and moves(k, prev[k]) and moves(nxt[k], nxt[k]) and r > 0:
             heapq.heappush(heap, (t_ref[k] + max(length[k], 0.0) / r, k, version[k]))
 
     for k in range(m):
@@ -660,6 +763,8 @@ def collapsed_edges(loop: OffsetLoop, distance: float) -> np.ndarray:
         if t >= distance:
             break
         if alive <= 3:
+            if not all(line[j] for j in range(m) if not gone[j]):
+                continue
             # A triangle of lines shrinks to its incentre: all its edges go at once.
             gone[:] = True
             break
@@ -720,7 +825,19 @@ def raw_offset(loop: OffsetLoop, distance: float, merge: float) -> RawLoop:
     adjacent = (idx[prev] + 1) % m == idx
     joins = 0.5 * (pe[prev] + ps)
     meet = np.hypot(*(pe[prev] - ps).T) <= merge
-    lines = ~meet & (np.abs(cross) > _PARALLEL) & (kind[prev] == LINE) & (kind == LINE)
+    # Reflex corners past the mitre limit, between rows that were neighbours: round joins.
+    # Convex ones past it are joined as those involving an arc are (below): their offsets
+    # would meet farther than the limit away, in a spike across the region.
+    turns = np.arctan2(cross, dot)
+    rounded = ~meet & adjacent & (turns < -_ROUND_TURN)
+    lines = (
+        ~meet
+        & ~rounded
+        & (turns <= _ROUND_TURN)
+        & (np.abs(cross) > _PARALLEL)
+        & (kind[prev] == LINE)
+        & (kind == LINE)
+    )
     if lines.any():
         s = cross2(ps[lines] - pe[prev][lines], tb[lines]) / cross[lines]
         joins[lines] = pe[prev][lines] + s[:, None] * ta[lines]
@@ -742,7 +859,16 @@ def raw_offset(loop: OffsetLoop, distance: float, merge: float) -> RawLoop:
         turn_ = math.atan2(float(cross2(u_pt, u_end)), float(u_pt @ u_end))
         return float(np.sign(sweep0[row]) * (turn_ if at_end else -turn_) * abs(rho[row]))
 
-    for k in np.flatnonzero(~meet & ~lines):
+    for k in np.flatnonzero(rounded):
+        # The exact offset of a reflex vertex: an arc of radius d about it, turning clockwise
+        # by the corner's turn (the domain on its left), tangent to both offsets.
+        a = prev[k]
+        turn = math.atan2(cross[k], dot[k])
+        start_pt[k], end_pt[a] = ps[k], pe[a]
+        v = pe[a] - corner[k]
+        row = (ARC, pe[a], ps[k], corner[k], distance, math.atan2(v[1], v[0]), turn)
+        inserts[k] = ([(*row, (0.0, 0.0), idx[k])], 0)
+    for k in np.flatnonzero(~meet & ~lines & ~rounded):
         a = prev[k]
         turn = math.atan2(cross[k], dot[k])
         start_pt[k], end_pt[a] = ps[k], pe[a]
@@ -797,6 +923,8 @@ def raw_offset(loop: OffsetLoop, distance: float, merge: float) -> RawLoop:
     proper = bool(not inserts and np.all(np.where(k_arc, arc_ok, line_ok)))
     chains = _chains(idx, m)
     tangent = np.where(k_arc[:, None], 0.0, t0)
+    # Rounded rows stay rounded (an offset of a round join is the round join of the offset).
+    carried = loop.is_rounded[idx]
     if not inserts:
         ptr = np.concatenate([[0], np.cumsum([c.size for c in chains])])
         return RawLoop(
@@ -813,8 +941,9 @@ def raw_offset(loop: OffsetLoop, distance: float, merge: float) -> RawLoop:
             np.concatenate(chains),
             proper,
             loop.hole,
+            carried if carried.any() else None,
         )
-    rows, row_chains = [], []
+    rows, row_chains, round_rows = [], [], []
     empty = np.empty(0, np.int64)
     for k in range(count):
         own = chains[k]
@@ -823,6 +952,7 @@ def raw_offset(loop: OffsetLoop, distance: float, merge: float) -> RawLoop:
             for j, row in enumerate(extra):
                 rows.append(row)
                 row_chains.append(own if j == at else empty)
+                round_rows.append(bool(rounded[k]))
             own = empty
         rows.append(
             (
@@ -838,6 +968,7 @@ def raw_offset(loop: OffsetLoop, distance: float, merge: float) -> RawLoop:
             )
         )
         row_chains.append(own)
+        round_rows.append(bool(carried[k]))
     cols = list(zip(*rows, strict=True))
     ptr = np.concatenate([[0], np.cumsum([c.size for c in row_chains])])
     return RawLoop(
@@ -854,4 +985,5 @@ def raw_offset(loop: OffsetLoop, distance: float, merge: float) -> RawLoop:
         np.concatenate(row_chains),
         False,
         loop.hole,
+        np.array(round_rows, bool) if any(round_rows) else None,
     )

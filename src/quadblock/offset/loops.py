@@ -186,19 +186,21 @@ class _Rows:
     origin: np.ndarray
     direction: np.ndarray
     next: np.ndarray
+    rounded: np.ndarray
 
 
 def _concat(raws: Sequence[RawLoop], sources: Sequence[OffsetLoop]) -> _Rows:
     base_src = np.cumsum([0] + [len(s) for s in sources])
     base_raw = np.cumsum([0] + [len(r) for r in raws])
     parts = {k: [] for k in ("kind", "start", "end", "center", "rho", "alpha0", "sweep")}
-    source, origin, direction, nxt = [], [], [], []
+    source, origin, direction, nxt, rounded = [], [], [], [], []
     for i, (raw, src) in enumerate(zip(raws, sources, strict=True)):
         for k in parts:
             parts[k].append(getattr(raw, k))
         source.append(raw.source + base_src[i])
         origin.append(src.origin[raw.source])
         direction.append(raw.tangent)
+        rounded.append(raw.is_rounded)
         m = len(raw)
         nxt.append(base_raw[i] + (np.arange(m) + 1) % max(m, 1))
     cat = {k: np.concatenate(v) for k, v in parts.items()}
@@ -208,6 +210,7 @@ def _concat(raws: Sequence[RawLoop], sources: Sequence[OffsetLoop]) -> _Rows:
         origin=np.concatenate(origin),
         direction=np.concatenate(direction),
         next=np.concatenate(nxt),
+        rounded=np.concatenate(rounded),
     )
 
 
@@ -243,14 +246,35 @@ def _support(rows: _Rows, q: int):
     return ARC, (rows.center[q], abs(rows.rho[q]))
 
 
-def _refine(rows: _Rows, p: int, q: int, guess: np.ndarray, bound: float) -> np.ndarray:
-    """The exact intersection of rows ``p`` and ``q`` nearest to ``guess`` (else ``guess``)."""
+def _tangent(rows: _Rows, q: int, point: np.ndarray) -> np.ndarray:
+    """Direction of travel of row ``q`` at ``point`` (on its support), not normalised."""
+    if rows.kind[q] == LINE:
+        return rows.direction[q]
+    return np.sign(rows.sweep[q]) * rot90(point - rows.center[q])
+
+
+def _refine(
+    rows: _Rows, p: int, q: int, guess: np.ndarray, bound: float, turn: float = 0.0
+) -> np.ndarray:
+    """The exact intersection of rows ``p`` and ``q`` nearest to ``guess`` (else ``guess``).
+
+    ``turn``: the sign of the sampled corner's turn from ``p`` to ``q`` (0: unknown). Two
+    supports that cross twice cross the opposite ways round, so when the sampled corner
+    turns clearly, the intersections where the exact curves turn the same way come first:
+    the two crossings of a thin lens between nearly tangent curves (thinner than the
+    sampling, whose corners both lie nearer one of them) go to the two corners they are.
+    """
     ka, sa = _support(rows, p)
     kb, sb = _support(rows, q)
     pts = intersect_supports(ka, sa, kb, sb)
     if len(pts) == 0:
         return guess
     dist = np.hypot(*(pts - guess).T)
+    if turn != 0.0 and len(pts) == 2:
+        sense = np.array([cross2(_tangent(rows, p, c), _tangent(rows, q, c)) for c in pts])
+        agree = (np.sign(sense) == np.sign(turn)) & (dist <= bound)
+        if agree.sum() == 1:
+            return pts[int(np.flatnonzero(agree)[0])]
     j = int(np.argmin(dist))
     return pts[j] if dist[j] <= bound else guess
 
@@ -278,7 +302,17 @@ def _loop_from_runs(rows: _Rows, run_rows, points, run_length, hole) -> OffsetLo
         sweep[arc] = direction * np.where(turn < 0.0, 1e-12, turn)
     direction = np.where((kind == LINE)[:, None], rows.direction[q], 0.0)
     return OffsetLoop(
-        kind, start, end, center, radius, sweep, rows.origin[q], rows.source[q], hole, direction
+        kind,
+        start,
+        end,
+        center,
+        radius,
+        sweep,
+        rows.origin[q],
+        rows.source[q],
+        hole,
+        direction,
+        rows.rounded[q],
     )
 
 
@@ -552,6 +586,7 @@ def _fast_path(raws, rows: _Rows, tol: OffsetTolerance):
                 rows.source[sel],
                 raw.hole,
                 raw.tangent,
+                raw.rounded,
             )
         )
         vertex_raw.append(sel)
@@ -764,7 +799,11 @@ def resolve(
                 pts[r] = rows.start[q]
                 vraw[r] = q
             else:
-                pts[r] = _refine(rows, p, q, guess, bound)
+                # The sampled corner's turn, when it is clear (the crossing of a lens).
+                a_in, a_out = guess - v[j - 1], v[(j + 1) % k] - guess
+                sense = float(cross2(a_in, a_out))
+                clear = abs(sense) > 1e-3 * float(np.hypot(*a_in) * np.hypot(*a_out))
+                pts[r] = _refine(rows, p, q, guess, bound, math.copysign(1.0, sense) * clear)
             if vraw[r] < 0 and v_touch[lo + j]:
                 vinv[r] = v_touch[lo + j][0]
         run_row, pts, run_len, vraw, vinv = _fix_reversed(

@@ -21,7 +21,11 @@ The n of a join is eq. (3) raw (:attr:`OffsetLoop.corner_n`: 0 under 45°, which
 sharp corner's singularity is found), except on ``R_0``, the domain's own boundary, whose
 corners take the domain's ``n = max(1, eq. 3)`` (:attr:`~quadblock.geometry.domain.Corner.n`):
 a tip under 45° is the corner of one element, and its ``R_0 -> R_1`` type-1 group gives the
--1 that one element needs (``dN = 0 - 1``), next to the tip.
+-1 that one element needs (``dN = 0 - 1``), next to the tip. A reflex corner past the mitre
+limit is rounded (:mod:`quadblock.offset.curves`): its arc and the joins at its ends are one
+corner, of the angle they turn by (:attr:`OffsetLoop.carried_angle`), counted at its first
+join, so that it keeps its n as a mitred corner does; an arc cut by an invalid loop takes
+the corner with it into that loop's group (:func:`_rounded_cut`).
 
 Every corner is a join of two curves, smooth joins included (n = 2 adds nothing), so the groups
 cover all corners and the sum over groups is eq. (14): ``N(R_i) - N(R_i+1)``. Offsetting stops
@@ -348,10 +352,14 @@ def _correspond(region, raws, res, step: int, distance: float, make):
     v_raw = np.concatenate(res.vertex_raw)
     v_inv = np.concatenate(res.vertex_invalid)
     corrs, found = [], []
+    # A rounded corner cut by an invalid loop goes with it, whole.
+    moved = _rounded_cut(res.loops, v_raw, v_inv)
 
     # Type 1 in bulk: one join to one corner, dN = n_i+1 - n_i (eq. 27).
     a_idx = np.flatnonzero(v_raw >= 0)
     q = v_raw[a_idx]
+    held = np.isin(a_idx, list(moved))
+    a_idx, q, q_all = a_idx[~held], q[~held], q
     count = ptr[q + 1] - ptr[q]
     single = count == 1
     b_single = ids[ptr[q[single]]]
@@ -370,14 +378,21 @@ def _correspond(region, raws, res, step: int, distance: float, make):
         for j, inv in enumerate(res.invalid)
     }
     loose_vertices = []
+    for v, j in moved.items():
+        by_invalid[j].after.append(v)
+        if v_raw[v] >= 0:
+            by_invalid[j].before.extend(ids[ptr[v_raw[v]] : ptr[v_raw[v] + 1]].tolist())
     for v in np.flatnonzero((v_raw < 0) & (v_inv >= 0)):
-        by_invalid[int(v_inv[v])].after.append(int(v))
+        if int(v) not in moved:
+            by_invalid[int(v_inv[v])].after.append(int(v))
     for v in np.flatnonzero((v_raw < 0) & (v_inv < 0)):
+        if int(v) in moved:
+            continue
         g = _Group("", [], [int(v)])
         groups.append(g)
         loose_vertices.append((int(v), g))
     used = np.zeros(ptr.size - 1, bool)
-    used[q] = True
+    used[q_all] = True
     loose = []
     for qq in np.flatnonzero(~used):
         j = int(res.join_invalid[qq])
@@ -428,6 +443,34 @@ def _correspond(region, raws, res, step: int, distance: float, make):
             corrs.append(corr)
         found.extend(sing)
     return corrs, found
+
+
+def _rounded_cut(loops: Sequence[OffsetLoop], v_raw, v_inv) -> dict[int, int]:
+    """Rounded corners of ``R_i+1`` cut by an invalid loop: ``{corner: invalid loop}``.
+
+    A rounded corner (:attr:`OffsetLoop.carried_angle`) is its run of rounded rows and the
+    joins at both ends; its n is counted at the join where the run starts. When a join
+    further along the run is a crossing on an invalid loop (the arc cut by it), the corner
+    changed there: it goes with that invalid loop, not as a type 1 of its first join, as
+    the mitred corner it stands for would have gone into the invalid loop whole. Corners are
+    numbered over all ``loops``; ``v_raw``, ``v_inv`` are those of the Resolution.
+    """
+    out: dict[int, int] = {}
+    base = 0
+    for lp in loops:
+        m = len(lp)
+        rounded = lp.is_rounded
+        if rounded.any() and not rounded.all():
+            for k in np.flatnonzero(rounded & ~np.roll(rounded, 1)).tolist():
+                j = k
+                while rounded[j % m]:
+                    a = base + (j + 1) % m
+                    if v_raw[a] < 0 and v_inv[a] >= 0:
+                        out[base + k] = int(v_inv[a])
+                        break
+                    j += 1
+        base += m
+    return out
 
 
 class _Inside:
