@@ -35,7 +35,10 @@ def wavy(segments: int, holes: int = 3, seed: int = 0) -> dict:
     per_hole = segments // 10 if holes else 0
     n = segments - holes * per_hole
     a = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    r = 1 + 0.25 * np.sin(9 * a) + 0.08 * np.sin(37 * a + 1) + 0.004 * rng.standard_normal(n)
+    # Noise at most a third of the vertex spacing: every vertex stays a corner, but no spike
+    # sharper than 45 deg (a sawtooth is no outline, and each such tip needs a singularity).
+    noise = min(0.004, 2 * np.pi / n / 3)
+    r = 1 + 0.25 * np.sin(9 * a) + 0.08 * np.sin(37 * a + 1) + noise * rng.standard_normal(n)
     outer = np.c_[r * np.cos(a), r * np.sin(a)]
     inner = []
     for k in range(holes):
@@ -51,7 +54,8 @@ def wavy(segments: int, holes: int = 3, seed: int = 0) -> dict:
 def star(segments: int, seed: int = 1) -> dict:
     rng = np.random.default_rng(seed)
     a = np.linspace(0, 2 * np.pi, segments, endpoint=False)
-    r = 1 + 0.3 * np.sin(7 * a) + 0.02 * rng.random(segments)
+    # As in wavy: noise at most a third of the vertex spacing, no spike under 45 deg.
+    r = 1 + 0.3 * np.sin(7 * a) + min(0.02, 2 * np.pi / segments / 3) * rng.random(segments)
     return {"outer": np.c_[r * np.cos(a), r * np.sin(a)].tolist()}
 
 

@@ -55,7 +55,9 @@ def star(segments: int, seed: int = 1) -> dict:
 
     rng = np.random.default_rng(seed)
     a = np.linspace(0, 2 * np.pi, segments, endpoint=False)
-    r = 1 + 0.3 * np.sin(7 * a) + 0.02 * rng.random(segments)
+    # Noise at most a third of the vertex spacing: every vertex stays a corner, but no spike
+    # sharper than 45 deg (a sawtooth is no outline, and each such tip needs a singularity).
+    r = 1 + 0.3 * np.sin(7 * a) + min(0.02, 2 * np.pi / segments / 3) * rng.random(segments)
     return {"outer": np.c_[r * np.cos(a), r * np.sin(a)].tolist()}
 
 
