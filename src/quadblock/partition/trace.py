@@ -1,21 +1,24 @@
 """Partition lines from singularities and concave corners (paper §5.2, §6.2).
 
-Two phases:
+Two phases (docs/partition.md tells the whole story):
 
-1. **Trajectories.** From every singularity (5 directions for +1, 3 for -1: the ideal star,
-   rotated to fit the medial radii best, Fig. 11, each arm snapped to the nearest candidate
-   direction) and every concave corner (n - 1 directions of its fitted cross), a streamline
-   of the boundary-aligned cross field is traced (:mod:`.crossfield`): at each step the line
-   keeps the cross direction closest to its heading, which is the paper's "follow the medial
-   radius or go perpendicular to it" and, across the medial axis, "continue in the far side's
-   direction closest to the current heading". It stops at the boundary or at another
-   singularity or concave corner that it runs into (consuming that source's arm).
+1. **Trajectories.** From every singularity and every concave corner (n - 1 directions of its
+   fitted cross) a streamline of a cross field is traced, all lines together, one midpoint
+   step at a time (:func:`_trace_many`): at each step a line keeps the cross direction
+   closest to its heading. The field is the smooth one of :mod:`.harmonic`, whose own
+   separatrices give a singularity's arms, or the paper's nearest-boundary cross of
+   :mod:`.crossfield` ("follow the medial radius or go perpendicular to it", along or across
+   the offset curves), whose arms at a singularity are the ideal star fitted to the medial
+   radii (Fig. 11). A line stops at the boundary, or at another source it runs into along one
+   of that source's arms; each arm takes one arriving line (Fig. 29: two would bound a
+   degenerate block), the others are traced again past it.
 2. **Motorcycle graph.** All lines grow at the same speed from time 0; a line that reaches a
    point another line passed earlier stops there (a T-junction). Ties go to the lower index.
+   Lines that join two sources are there from the start: the others stop on them.
 
-Two singularities whose arms point at each other are joined by a straight line before any
-tracing (the paper's treatment of degenerate blocks, Fig. 29a/b): traced, such a line may slide
-off the medial axis and circle a hole instead (Fig. 27b).
+In the nearest-boundary field two singularities whose arms point at each other are joined by a
+straight line before any tracing (Fig. 29a/b): traced, such a line may slide off the medial
+axis and circle a hole instead (Fig. 27b). The smooth field carries it without that.
 """
 
 from __future__ import annotations
