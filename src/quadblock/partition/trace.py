@@ -393,20 +393,17 @@ _ARRIVAL_COS = math.cos(math.radians(50))
 DIRECT_JOIN_DEG = 30.0
 
 
-def _direct_connections(
-    sources: Sequence[Source], polygon, kinds: frozenset = frozenset({SOURCE_SINGULARITY})
-) -> list[tuple[int, int, int, int]]:
-    """Arm pairs of two sources that point at each other: join them by a straight line.
+def _direct_connections(sources: Sequence[Source], polygon) -> list[tuple[int, int, int, int]]:
+    """Arm pairs of two singularities that point at each other: join them by a straight line.
 
     A line leaving a singularity along the medial axis towards another one follows the axis
     (rule 3 of §5.2); traced as a streamline it may slide off the axis and circle a hole
     instead (the spiral of the paper's Fig. 27b). Joining such pairs directly is the paper's
     own treatment of Fig. 29a/b. Pairs are taken best first; each arm joins at most once.
-    Only sources whose kind is in ``kinds`` are joined.
     """
     limit = math.cos(math.radians(DIRECT_JOIN_DEG))
     pairs = []
-    singular = [k for k, s in enumerate(sources) if s.kind in kinds]
+    singular = [k for k, s in enumerate(sources) if s.kind == SOURCE_SINGULARITY]
     for x, i in enumerate(singular):
         for j in singular[x + 1 :]:
             a_pt, b_pt = np.asarray(sources[i].point), np.asarray(sources[j].point)
