@@ -207,11 +207,11 @@ def test_a_layout_whose_mesh_fails_gives_way_to_the_next(monkeypatch):
     real = meshing.mesh_layout
     calls = []
 
-    def first_one_folds(layout, size, smooth="laplace"):
+    def first_one_folds(layout, size, smooth="laplace", **options):
         calls.append(layout)
         if len(calls) == 1:
             raise InternalError("mesh check 'orientation' failed: quad 0 is inverted")
-        return real(layout, size, smooth=smooth)
+        return real(layout, size, smooth=smooth, **options)
 
     monkeypatch.setattr(meshing, "mesh_layout", first_one_folds)
     result = mesh(PLATE_WITH_HOLE.domain(), method="ma")
@@ -226,7 +226,7 @@ def test_when_no_layout_meshes_the_first_failure_is_reported(monkeypatch):
 
     count = iter(range(100))
 
-    def always_folds(layout, size, smooth="laplace"):
+    def always_folds(layout, size, smooth="laplace", **options):
         raise InternalError(f"fold number {next(count)}")
 
     monkeypatch.setattr(meshing, "mesh_layout", always_folds)

@@ -207,7 +207,8 @@ def mesh(
     while True:
         t1 = time.perf_counter()
         try:
-            layout = _noted(next(layouts))
+            layout, intervals = next(layouts)
+            layout = _noted(layout)
         except InternalError:
             if first_error is None:
                 raise
@@ -215,7 +216,7 @@ def mesh(
         t2 = time.perf_counter()
         partition_seconds += t2 - t1
         try:
-            result = mesh_layout(layout, h, smooth=smooth)
+            result = mesh_layout(layout, h, smooth=smooth, intervals=intervals)
         except InternalError as exc:
             first_error = first_error or exc
             continue

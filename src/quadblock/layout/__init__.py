@@ -39,7 +39,7 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
     InternalError
         When no valid layout results; the message says where.
     """
-    for layout in block_layouts(domain, singularities, size, method):
+    for layout, _ in block_layouts(domain, singularities, size, method):
         return layout
     raise AssertionError("block_layouts ends with an error, never empty")  # pragma: no cover
 
@@ -47,9 +47,10 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
 def block_layouts(domain, singularities, size: float, method: str = "ma"):
     """Every valid layout of :data:`LAYOUT_ATTEMPTS`, in turn (a generator).
 
-    :func:`quadblock.mesh` takes the next one when the mesh of a layout fails (a block whose
-    transfinite map folds beyond repair). Each layout's notes say which attempt it is and why
-    the first one failed.
+    Yields ``(layout, intervals)``: the interval counts are the assignment that proved the
+    layout feasible, for the mesh to use. :func:`quadblock.mesh` takes the next one when the
+    mesh of a layout fails (a block whose transfinite map folds beyond repair). Each layout's
+    notes say which attempt it is and why the first one failed.
 
     Raises
     ------
@@ -90,12 +91,12 @@ def block_layouts(domain, singularities, size: float, method: str = "ma"):
             validate_layout(layout, used)
             # A layout whose sides admit no interval assignment (a chord that closes with a
             # twist) is no block decomposition either: try the next choices.
-            assign_intervals(layout, size)
+            intervals = assign_intervals(layout, size)
         except InternalError as exc:
             first_error = first_error or str(exc)
             continue
         first_error = first_error or "its layout did not mesh"
-        yield layout
+        yield layout, intervals
     raise InternalError(first_error)
 
 

@@ -73,6 +73,7 @@ def mesh_layout(
     *,
     iterations: int = DEFAULT_ITERATIONS,
     validate: bool = True,
+    intervals=None,
 ) -> MeshResult:
     """Mesh ``layout`` with elements of size about ``size`` (paper §7).
 
@@ -88,6 +89,9 @@ def mesh_layout(
     validate : bool
         Run :func:`~quadblock.meshing.validate.validate_mesh` on the result (with the layout's
         singular vertices); its time is 0 when skipped.
+    intervals : (n_edges,) int, optional
+        The interval counts when they are known already (:func:`quadblock.layout.block_layouts`
+        assigns them to prove a layout feasible); otherwise they are assigned here.
 
     Returns
     -------
@@ -103,7 +107,7 @@ def mesh_layout(
     """
     check_method(smooth)
     t0 = time.perf_counter()
-    counts = assign_intervals(layout, size)
+    counts = assign_intervals(layout, size) if intervals is None else intervals
     t1 = time.perf_counter()
     # A block whose transfinite interpolation folds gets the Winslow grid of its sides instead:
     # the smoothing never lowers the worst quad, so it could not unfold it. Part of the

@@ -92,6 +92,16 @@ class BoundaryIndex:
         s = np.clip(((pts - a) * ab).sum(axis=1) / denom, 0.0, 1.0)
         return a + s[:, None] * ab, seg
 
+    def meeting(self, starts, ends) -> tuple[np.ndarray, np.ndarray]:
+        """Pairs ``(move, segment)`` where a move ``starts[k] -> ends[k]`` meets a segment.
+
+        Candidates from the spatial index (the exact crossing is the caller's to compute).
+        """
+        import shapely
+
+        moves = shapely.linestrings(np.stack([starts, ends], axis=1))
+        return self._tree.query(moves, predicate="intersects")
+
     def cross_angle(self, points) -> np.ndarray:
         """The cross field at ``points`` ((k, 2) float): angles modulo pi/2, ``(k,)``."""
         pts = np.asarray(points, dtype=float).reshape(-1, 2)

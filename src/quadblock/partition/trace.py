@@ -270,7 +270,6 @@ def _trace_many(
     then cut it on another line). The field and the boundary are queried for every running
     line at once, so the cost is a few vectorised calls per step.
     """
-    import shapely
 
     excluded = excluded or {}
     n = len(keys)
@@ -343,8 +342,7 @@ def _trace_many(
         near = live & (boundary.distance(pr) <= 2 * step)
         if near.any():
             idx = np.flatnonzero(near)
-            moves = shapely.linestrings(np.stack([pr[idx], q[idx]], axis=1))
-            which, seg = boundary._tree.query(moves, predicate="intersects")
+            which, seg = boundary.meeting(pr[idx], q[idx])
             first: dict[int, tuple[float, int]] = {}
             for w, g in zip(which, seg, strict=True):
                 r = idx[w]
