@@ -48,3 +48,10 @@ def format_point(point) -> str:
 
 class UnsupportedGeometryError(InputError):
     """Valid geometry that the method cannot decompose yet (the message says what to change)."""
+
+
+class AttemptError(QuadblockError):
+    """One attempt of a method did not work: a face with five corners, a chord that does not
+    close, a block that folded. It is caught and the next attempt (and at last the fallback
+    decomposition) is tried; it reaches a user only through a bug, as :class:`InternalError`.
+    """

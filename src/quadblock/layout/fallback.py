@@ -1,0 +1,566 @@
+"""The decomposition that cannot fail: a pillowed midpoint subdivision (the last resort).
+
+When no layout attempt of the method gives a valid block layout, the domain is still meshed,
+by the midpoint subdivision the paper cites (Li, McKeag & Armstrong 1995/1997): a coarse
+triangulation of the domain, each triangle cut into three quads through its centroid and
+its edge midpoints. Every quad is a block, meshed by the same interval assignment and
+transfinite interpolation as any layout, and checked by the same validation.
+
+Cutting triangles alone cannot honour eq. (3) on the boundary: a boundary node in ``k``
+triangles lies in ``k`` quads, and no triangulation gives exactly two at every point of a
+smooth hole (the two triangles at each of its nodes would share one apex, inside the hole).
+So the boundary is first **pillowed**: a ring of blocks one layer thick, with exactly the
+``n`` blocks eq. (3) asks at every boundary node (``n`` for a corner, two elsewhere):
+
+* a node wanting ``n >= 2`` elements sends ``n - 1`` rays into the domain, splitting its
+  interior angle evenly; consecutive rays bound a kite-shaped fan block;
+* a corner wanting one element is the corner of one square-ish block, whose opposite node is
+  shared by the corner's two neighbouring boundary nodes (placed at the ring's thickness).
+
+The ring's inner side is a polygon strictly inside the domain; its nodes are interior nodes of
+the mesh, so any triangulation of the inner polygon will do. The inner polygon is
+triangulated by Delaunay over its nodes and a lattice of interior points when that conforms
+to it, and by shapely's constrained Delaunay triangulation otherwise. The interior nodes of
+the subdivision are irregular (centroids valence 3, triangulation vertices valence = their
+triangle count); they are the layout's singular vertices, and eq. (1) holds by construction.
+
+The ring thickness starts at ``min(h, ...)`` and is halved until the ring is valid (simple,
+properly nested, every block convex at its corners, blocks and inner polygon adding up to
+the domain's area), which it becomes once the thickness is small against the domain's
+narrowest gap and its curvature.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from quadblock.errors import AttemptError, format_point
+from quadblock.geometry.domain import Domain, interior_angle
+from quadblock.layout.model import Block, BlockLayout, BoundaryPiece, LayoutEdge, LayoutVertex
+from quadblock.layout.model import SideRef as Ref
+
+#: The longest boundary piece and coarse-triangle edge, in element sizes h: the blocks stay a
+#: few elements across, so the transfinite maps of curved sides do not fold.
+PIECE_LENGTH_IN_H = 4.0
+#: A boundary piece deviates from its chord by at most this fraction of the ring thickness,
+#: so that the curved side of a ring block stays clear of its straight inner side.
+SAGITTA_IN_THICKNESS = 0.3
+#: Halvings of the ring thickness tried before giving up (2^-16 of the first thickness).
+MAX_HALVINGS = 16
+#: Relative tolerance on the ring and inner polygon's total area against the domain's.
+AREA_RELATIVE = 1e-3
+
+
+@dataclass(frozen=True)
+class _Node:
+    """A boundary node of the ring: on curve ``curve`` of loop ``loop`` at parameter ``t``."""
+
+    loop: int
+    curve: int
+    t: float
+    point: np.ndarray
+    n: int
+    corner: bool
+    incoming: np.ndarray  # unit tangent arriving at the node
+    outgoing: np.ndarray  # unit tangent leaving it
+
+
+def _curve_params(curve, *, thickness: float, piece: float, near_start: float, near_end: float):
+    """Parameters of the boundary nodes inside one curve (its start excluded, its end too).
+
+    ``near_start``/``near_end`` (0 or the thickness) put a node at that arc length from a
+    one-element corner at that end, with no other node closer to the corner.
+    """
+    length = curve.length
+    ts = np.asarray(curve.sample_params(SAGITTA_IN_THICKNESS * thickness), float)
+    s = np.asarray(curve.length_at(ts), float)
+    # Pieces no longer than ``piece``: extra nodes evenly by arc length.
+    extra = []
+    for a, b in itertools.pairwise(s):
+        k = math.ceil((b - a) / piece)
+        extra.extend(a + (b - a) * np.arange(1, k) / k)
+    s = np.sort(np.concatenate([s, extra]))
+    # Nodes at least half a thickness apart (and from the ends): a node a hair from its
+    # neighbour sends a ray that crosses the neighbour's.
+    gap = 0.5 * thickness
+    lo = 1.5 * near_start if near_start else gap
+    hi = length - (1.5 * near_end if near_end else gap)
+    kept: list[float] = []
+    for value in s[(s > lo) & (s < hi)].tolist():
+        if not kept or value - kept[-1] >= gap:
+            kept.append(value)
+    inner = np.asarray(kept, float)
+    if near_start:
+        inner = np.concatenate([[near_start], inner])
+    if near_end:
+        inner = np.concatenate([inner, [length - near_end]])
+    return np.asarray(curve.param_at_length(np.asarray(inner, float)), float).reshape(-1)
+
+
+def _boundary_nodes(domain: Domain, *, thickness: float, piece: float) -> list[list[_Node]]:
+    """The ring's boundary nodes of every loop, in loop order (curve starts always included)."""
+    corner_n = {(c.loop, c.curve): c.n for c in domain.corners}
+    loops = []
+    for li, loop in enumerate(domain.loops):
+        count = len(loop.curves)
+        nodes: list[_Node] = []
+        for ci, curve in enumerate(loop.curves):
+            n_start = corner_n.get((li, ci), 2)
+            n_end = corner_n.get((li, (ci + 1) % count), 2)
+            if min(n_start, n_end) == 1 and curve.length < 3.5 * thickness:
+                raise _Thin(f"curve {ci} of {loop.label} is shorter than 3.5 ring thicknesses")
+            tangents = (_unit(loop.curves[ci - 1].end_tangent), _unit(curve.start_tangent))
+            corner = (li, ci) in corner_n
+            nodes.append(_Node(li, ci, 0.0, curve.point(0.0), n_start, corner, *tangents))
+            ts = _curve_params(
+                curve,
+                thickness=thickness,
+                piece=piece,
+                near_start=thickness if n_start == 1 else 0.0,
+                near_end=thickness if n_end == 1 else 0.0,
+            )
+            for t in ts.tolist():
+                tangent = _unit(curve.tangent(t))
+                nodes.append(_Node(li, ci, t, curve.point(t), 2, False, tangent, tangent))
+        loops.append(nodes)
+    return loops
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, float).reshape(2)
+    return v / max(float(np.hypot(*v)), 1e-300)
+
+
+class _Thin(Exception):
+    """The ring is too thick here: halve it and try again."""
+
+
+@dataclass
+class _Builder:
+    """Vertices and edges of the layout under construction, edges found by their end vertices."""
+
+    domain: Domain
+
+    def __post_init__(self):
+        self.vertices: list[LayoutVertex] = []
+        self.edges: list[LayoutEdge] = []
+        self.edge_of: dict[tuple[int, int], int] = {}
+        self.blocks: list[Block] = []
+
+    def vertex(self, point, kind: str = "interior", n: int = 0) -> int:
+        self.vertices.append(LayoutVertex((float(point[0]), float(point[1])), kind, 0, n))
+        return len(self.vertices) - 1
+
+    def edge(self, a: int, b: int, points=None, boundary=(), patch=None) -> int:
+        if points is None:
+            points = [self.vertices[a].point, self.vertices[b].point]
+        self.edges.append(LayoutEdge(a, b, points, boundary, patch))
+        self.edge_of[(a, b)] = len(self.edges) - 1
+        return len(self.edges) - 1
+
+    def ref(self, a: int, b: int) -> Ref:
+        """The edge from vertex ``a`` to vertex ``b``, in that direction."""
+        if (a, b) in self.edge_of:
+            return Ref(self.edge_of[(a, b)], True)
+        return Ref(self.edge_of[(b, a)], False)
+
+    def block(self, *sides) -> None:
+        self.blocks.append(Block(tuple(tuple(s) for s in sides)))
+
+
+def _interior_angle(before: np.ndarray, at: np.ndarray, after: np.ndarray) -> tuple[float, float]:
+    """Direction (angle) from ``at`` to ``after`` and the interior angle to ``before``.
+
+    The domain lies on the left of ``before -> at -> after``; the interior angle is measured
+    counter-clockwise from the direction to ``after`` to the direction to ``before``.
+    """
+    out = math.atan2(after[1] - at[1], after[0] - at[0])
+    back = math.atan2(before[1] - at[1], before[0] - at[0])
+    alpha = (back - out) % (2 * math.pi)
+    return out, alpha if alpha > 0 else 2 * math.pi
+
+
+@dataclass
+class _Ring:
+    """One loop's ring: boundary vertex ids, inner nodes per boundary node, the inner ring."""
+
+    boundary: list[int]
+    rays: list[list[int]]  # per boundary node: ray vertex ids from the forward side back
+    fans: list[list[int]]  # per boundary node: the middle vertex of each fan block
+    inner: list[int]  # the inner polygon's vertex ids, in the loop's direction
+
+
+def _ring(build: _Builder, nodes: list[_Node], thickness: float) -> _Ring:
+    """Boundary vertices, ray and fan vertices of one loop (no edges yet)."""
+    m = len(nodes)
+    pts = [nd.point for nd in nodes]
+    kinds = ["corner" if nd.corner else "boundary" for nd in nodes]
+    boundary = [build.vertex(nd.point, kinds[j], nd.n) for j, nd in enumerate(nodes)]
+    rays: list[list[int]] = [[] for _ in range(m)]
+    fans: list[list[int]] = [[] for _ in range(m)]
+    ones = [j for j in range(m) if nodes[j].n == 1]
+    shared: dict[int, int] = {}
+    for c in ones:
+        before, after = pts[(c - 1) % m], pts[(c + 1) % m]
+        # A kite: right angles at the two neighbours, so a sharp tip's block stays convex
+        # (a parallelogram's angles there approach 180 deg and curved arms push them over).
+        out, alpha = _interior_angle(before, pts[c], after)
+        arm = 0.5 * (np.linalg.norm(before - pts[c]) + np.linalg.norm(after - pts[c]))
+        bisector = out + 0.5 * alpha
+        reach = arm / math.cos(0.5 * alpha)
+        p = build.vertex(pts[c] + reach * np.array([math.cos(bisector), math.sin(bisector)]))
+        shared[(c - 1) % m] = p
+        shared[(c + 1) % m] = p
+    for j in range(m):
+        if nodes[j].n == 1:
+            continue
+        if j in shared:
+            if nodes[j].n != 2:
+                raise _Thin(f"node {format_point(pts[j])} next to a one-element corner")
+            rays[j] = [shared[j]]
+            continue
+        # Rays split the angle between the true tangents: a ray along the curve's normal
+        # cannot cross its neighbour's the way a bisector of two unequal chords can.
+        out = math.atan2(nodes[j].outgoing[1], nodes[j].outgoing[0])
+        alpha = interior_angle(nodes[j].incoming, nodes[j].outgoing)
+        n = nodes[j].n
+        step = alpha / n
+        for k in range(1, n):
+            phi = out + k * step
+            rays[j].append(
+                build.vertex(pts[j] + thickness * np.array([math.cos(phi), math.sin(phi)]))
+            )
+        for k in range(1, n - 1):
+            phi = out + (k + 0.5) * step
+            reach = thickness / max(math.cos(0.5 * step), 0.2)
+            fans[j].append(build.vertex(pts[j] + reach * np.array([math.cos(phi), math.sin(phi)])))
+    inner: list[int] = []
+    for j in range(m):
+        # In the loop's direction a node's inner vertices run from its backward ray to its
+        # forward ray: r_{n-1}, f_{n-2}, r_{n-2}, ..., f_1, r_1.
+        seq = []
+        for k in range(len(rays[j]) - 1, -1, -1):
+            seq.append(rays[j][k])
+            if k > 0:
+                seq.append(fans[j][k - 1])
+        for v in seq:
+            if not inner or inner[-1] != v:
+                inner.append(v)
+    if len(inner) > 1 and inner[0] == inner[-1]:
+        inner.pop()
+    return _Ring(boundary, rays, fans, inner)
+
+
+def _piece(domain: Domain, a: _Node, b: _Node, sample: float):
+    """The boundary piece from node ``a`` to the next node ``b`` of its loop, and its points."""
+    curve = domain.loops[a.loop].curves[a.curve]
+    t1 = b.t if (b.curve == a.curve and b.t > a.t) else 1.0
+    ts = np.asarray(curve.sample_params(sample), float)
+    ts = ts[(ts > a.t) & (ts < t1)]
+    points = curve.point(np.concatenate([[a.t], ts, [t1]]))
+    # Samples a hair from the ends would give a zero first or last direction.
+    step = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    keep = np.concatenate([[True], step > 1e-6 * max(step.sum(), 1e-300)])
+    keep[-1] = True
+    if not keep[-2] and len(points) > 2:
+        keep[-2], keep[-3] = False, True
+    return BoundaryPiece(a.loop, a.curve, a.t, t1), points[keep]
+
+
+def _ring_edges_and_blocks(build: _Builder, nodes: list[_Node], ring: _Ring, mid) -> None:
+    """Boundary pieces, rays and the ring's blocks of one loop (``mid`` splits ring edges)."""
+    domain = build.domain
+    m = len(nodes)
+    sample = domain.tolerance.sample
+    for j in range(m):
+        piece, points = _piece(domain, nodes[j], nodes[(j + 1) % m], sample)
+        name = domain.loops[piece.loop].names[piece.curve]
+        build.edge(ring.boundary[j], ring.boundary[(j + 1) % m], points, (piece,), name)
+        for r in ring.rays[j]:
+            build.edge(ring.boundary[j], r)
+    b = ring.boundary
+    for j in range(m):
+        k = (j + 1) % m
+        if nodes[j].n == 1:
+            before = (j - 1) % m
+            p = ring.rays[k][0]
+            build.block(
+                [build.ref(b[before], b[j])],
+                [build.ref(b[j], b[k])],
+                [build.ref(b[k], p)],
+                [build.ref(p, b[before])],
+            )
+            continue
+        rays, fans = ring.rays[j], ring.fans[j]
+        for f in range(len(fans)):
+            r0, r1, fm = rays[f], rays[f + 1], fans[f]
+            build.block([build.ref(b[j], r0)], mid(r0, fm), mid(fm, r1), [build.ref(r1, b[j])])
+        if nodes[k].n == 1:
+            continue
+        back, fwd = ring.rays[k][-1], rays[0]
+        build.block(
+            [build.ref(b[j], b[k])], [build.ref(b[k], back)], mid(back, fwd), [build.ref(fwd, b[j])]
+        )
+
+
+def _ring_polygons(build: _Builder, first_block: int) -> list[np.ndarray]:
+    """The outline of each ring block made so far, from block ``first_block`` on."""
+    out = []
+    for block in build.blocks[first_block:]:
+        pts = []
+        for side in block.sides:
+            for ref in side:
+                e = build.edges[ref.edge]
+                seg = e.points if ref.forward else e.points[::-1]
+                pts.append(seg[:-1])
+        out.append(np.concatenate(pts))
+    return out
+
+
+def _midpoints(build: _Builder):
+    """``mid(u, v)``: the side chain ``u -> M -> v`` through the midpoint of edge ``uv``."""
+    made: dict[tuple[int, int], int] = {}
+
+    def mid(u: int, v: int) -> list[Ref]:
+        key = (min(u, v), max(u, v))
+        if key not in made:
+            a, b = (np.asarray(build.vertices[x].point) for x in key)
+            made[key] = build.vertex(0.5 * (a + b))
+            build.edge(key[0], made[key])
+            build.edge(made[key], key[1])
+        return [build.ref(u, made[key]), build.ref(made[key], v)]
+
+    return mid
+
+
+def _lattice(polygon, spacing: float) -> np.ndarray:
+    """Hexagonal lattice points inside ``polygon``, at least 0.6 spacing from its boundary."""
+    import shapely
+
+    x0, y0, x1, y1 = polygon.bounds
+    rows = []
+    for i, y in enumerate(np.arange(y0 + 0.5 * spacing, y1, spacing * math.sqrt(3) / 2)):
+        xs = np.arange(x0 + (0.5 + 0.5 * (i % 2)) * spacing, x1, spacing)
+        rows.append(np.column_stack([xs, np.full(len(xs), y)]))
+    if not rows:
+        return np.zeros((0, 2))
+    cand = np.concatenate(rows)
+    cand = cand[shapely.contains_xy(polygon, cand[:, 0], cand[:, 1])]
+    if not len(cand):
+        return cand
+    far = shapely.distance(polygon.boundary, shapely.points(cand)) >= 0.6 * spacing
+    return cand[far]
+
+
+def _signed_areas(pts: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    a, b, c = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
+    u, v = b - a, c - a
+    return 0.5 * (u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
+
+
+def _ccw(pts: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """``tri`` with every triangle counter-clockwise."""
+    tri = tri.copy()
+    cw = _signed_areas(pts, tri) < 0
+    tri[cw] = tri[cw][:, [0, 2, 1]]
+    return tri
+
+
+def _delaunay(polygon, ring_pts: np.ndarray, ring_edges: set, spacing: float):
+    """Delaunay of the ring and an interior lattice, or None when it does not conform."""
+    import shapely
+    from scipy.spatial import Delaunay, QhullError
+
+    pts = np.concatenate([ring_pts, _lattice(polygon, spacing)])
+    try:
+        tri = Delaunay(pts).simplices
+    except (QhullError, ValueError):
+        return None
+    cen = pts[tri].mean(axis=1)
+    tri = _ccw(pts, tri[shapely.contains_xy(polygon, cen[:, 0], cen[:, 1])])
+    edges = {
+        (min(a, b), max(a, b)) for t in tri.tolist() for a, b in itertools.pairwise([*t, t[0]])
+    }
+    areas = _signed_areas(pts, tri)
+    if (
+        not ring_edges <= edges
+        or not math.isclose(areas.sum(), polygon.area, rel_tol=1e-9)
+        or areas.min(initial=1.0) <= 1e-9 * spacing * spacing
+    ):
+        return None
+    return pts, tri
+
+
+def _triangles(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray, spacing: float):
+    """Triangles of the inner polygon: ``(points (k, 2), triangles (t, 3) CCW)``.
+
+    The first ``len(ring_pts)`` points are the ring's (``ring_ids`` index them, ring by ring),
+    the others new interior points. Delaunay over the ring and a lattice when it conforms to
+    the ring, else the constrained Delaunay triangulation of the polygon alone.
+    """
+    import shapely
+
+    ring_edges = {
+        (min(a, b), max(a, b)) for ids in ring_ids for a, b in itertools.pairwise([*ids, ids[0]])
+    }
+    found = _delaunay(polygon, ring_pts, ring_edges, spacing)
+    if found is not None:
+        return found
+    index = {tuple(p): k for k, p in enumerate(ring_pts.tolist())}
+    tri = [
+        [index[tuple(c)] for c in np.asarray(g.exterior.coords)[:3].tolist()]
+        for g in shapely.constrained_delaunay_triangles(polygon).geoms
+    ]
+    return ring_pts, _ccw(ring_pts, np.asarray(tri, int).reshape(-1, 3))
+
+
+def _check_ring(build: _Builder, rings: list[_Ring]):
+    """The inner polygon, once the ring is valid; raises :class:`_Thin` where it is not."""
+    import shapely
+    from shapely.geometry import Polygon
+
+    outlines = _ring_polygons(build, 0)
+    polys = [Polygon(o) for o in outlines]
+    valid = shapely.is_valid(np.asarray(polys, dtype=object))
+    if not valid.all():
+        k = int(np.flatnonzero(~valid)[0])
+        raise _Thin(f"ring block near {format_point(outlines[k].mean(axis=0))} crosses itself")
+    corners_ok = [_convex_corners(build, b) for b in range(len(build.blocks))]
+    if not all(corners_ok):
+        k = corners_ok.index(False)
+        raise _Thin(f"ring block near {format_point(outlines[k].mean(axis=0))} is not convex")
+    coords = [[build.vertices[v].point for v in ring.inner] for ring in rings]
+    if any(len(c) < 3 for c in coords):
+        raise _Thin("an inner ring has fewer than three nodes")
+    inner = Polygon(coords[0], coords[1:])
+    if not inner.is_valid:
+        raise _Thin(f"the inner polygon is not valid: {shapely.is_valid_reason(inner)}")
+    total = inner.area + sum(p.area for p in polys)
+    if not math.isclose(total, build.domain.area, rel_tol=AREA_RELATIVE):
+        raise _Thin(f"the ring and the inner polygon cover {total:.6g} of {build.domain.area:.6g}")
+    return inner
+
+
+def _convex_corners(build: _Builder, block: int) -> bool:
+    """Whether every corner of ring block ``block`` turns left (a convex corner)."""
+    sides = []
+    for side in build.blocks[block].sides:
+        pts = [
+            (build.edges[r.edge].points if r.forward else build.edges[r.edge].points[::-1])
+            for r in side
+        ]
+        sides.append(np.concatenate([pts[0], *(p[1:] for p in pts[1:])]))
+    for k in range(4):
+        arrive = sides[k - 1][-1] - sides[k - 1][-2]
+        leave = sides[k][1] - sides[k][0]
+        if arrive[0] * leave[1] - arrive[1] * leave[0] <= 0:
+            return False
+    return True
+
+
+def _subdivide(build: _Builder, inner, rings: list[_Ring], spacing: float, mid) -> int:
+    """Triangulate the inner polygon and cut each triangle into three blocks; the triangles."""
+    ids = [v for ring in rings for v in ring.inner]
+    ring_pts = np.array([build.vertices[v].point for v in ids], float)
+    local, start = [], 0
+    for ring in rings:
+        local.append(list(range(start, start + len(ring.inner))))
+        start += len(ring.inner)
+    pts, tri = _triangles(inner, local, ring_pts, spacing)
+    if len(tri) and _signed_areas(pts, tri).min() <= 1e-12 * spacing * spacing:
+        raise _Thin("the inner polygon's triangulation has a flat triangle")
+    vid = ids + [build.vertex(p) for p in pts[len(ring_pts) :]]
+    for t in tri.tolist():
+        a, b, c = (vid[x] for x in t)
+        g = build.vertex(pts[t].mean(axis=0))
+        m_ab, m_bc, m_ca = mid(a, b), mid(b, c), mid(c, a)
+        ma, mb, mc = (_middle(build, chain) for chain in (m_ab, m_bc, m_ca))
+        for m in (ma, mb, mc):
+            build.edge(m, g)
+        for m_out, m_in, out_chain, in_chain in (
+            (ma, mc, m_ab, m_ca),
+            (mb, ma, m_bc, m_ab),
+            (mc, mb, m_ca, m_bc),
+        ):
+            build.block([out_chain[0]], [build.ref(m_out, g)], [build.ref(g, m_in)], [in_chain[1]])
+    return len(tri)
+
+
+def _middle(build: _Builder, chain: list[Ref]) -> int:
+    """The midpoint vertex of a chain ``u -> M -> v``."""
+    first = build.edges[chain[0].edge]
+    return first.end if chain[0].forward else first.start
+
+
+def _finished(build: _Builder, method: str, notes) -> BlockLayout:
+    """The layout, with every irregular interior vertex a singularity of index valence - 4.
+
+    A vertex's valence is its element count: one for each block it is a corner of, two for
+    each block whose side runs through it (a ring edge's midpoint is on a ring block's side).
+    """
+    layout = BlockLayout(build.domain, build.vertices, build.edges, build.blocks)
+    valence = np.zeros(len(build.vertices), int)
+    for b in range(len(build.blocks)):
+        corners = set(layout.block_corners(b))
+        for s in range(4):
+            for v in layout.side_vertices(b, s)[:-1]:
+                valence[v] += 1 if v in corners else 2
+    degree = valence
+    vertices = [
+        LayoutVertex(v.point, "singularity", int(degree[k]) - 4)
+        if v.kind == "interior" and degree[k] != 4
+        else v
+        for k, v in enumerate(build.vertices)
+    ]
+    return BlockLayout(build.domain, vertices, build.edges, build.blocks, method, tuple(notes))
+
+
+def fallback_layout(domain: Domain, size: float, *, method: str, reason: str = "") -> BlockLayout:
+    """The pillowed midpoint subdivision of ``domain`` (module docstring), validated.
+
+    Parameters
+    ----------
+    domain : Domain
+    size : float
+        Target element size h.
+    method : str
+        The method whose attempts failed; the layout records ``"<method>+fallback"``.
+    reason : str
+        Why the method's own layouts failed, for the note.
+
+    Raises
+    ------
+    AttemptError
+        When no ring thickness down to 2^-16 h gives a valid ring (a bug to report).
+    """
+    from quadblock.layout.validate import validate_layout
+
+    thickness, piece = float(size), PIECE_LENGTH_IN_H * float(size)
+    why = ""
+    for _ in range(MAX_HALVINGS):
+        build = _Builder(domain)
+        try:
+            loops = _boundary_nodes(domain, thickness=thickness, piece=piece)
+            rings = [_ring(build, nodes, thickness) for nodes in loops]
+            mid = _midpoints(build)
+            for nodes, ring in zip(loops, rings, strict=True):
+                _ring_edges_and_blocks(build, nodes, ring, mid)
+            inner = _check_ring(build, rings)
+            triangles = _subdivide(build, inner, rings, piece, mid)
+        except _Thin as exc:
+            why = str(exc)
+            thickness *= 0.5
+            continue
+        note = (
+            f"fallback decomposition used: a boundary ring {thickness:.3g} thick and the "
+            f"midpoint subdivision of {triangles} triangles ({len(build.blocks)} blocks)"
+            + (f", because the {method} layouts failed: {reason}" if reason else "")
+        )
+        layout = _finished(build, f"{method}+fallback", [note])
+        validate_layout(layout)
+        return layout
+    raise AttemptError(f"fallback decomposition: no valid boundary ring ({why})")
