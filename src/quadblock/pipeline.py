@@ -11,6 +11,55 @@ from dataclasses import dataclass
 from quadblock.errors import OptionError
 from quadblock.geometry.domain import Domain
 from quadblock.layout.model import BlockLayout
+from quadblock.progress import ProgressCallback, stage
+
+#: The default of ``max_elements``: past a few million quads a run takes minutes and its files
+#: hundreds of MB (the 4 x 2 plate at h = 0.001: 8.6 million quads, a 527 MB .vtu, 5 minutes).
+MAX_ELEMENTS = 5_000_000
+
+
+def check_options(
+    *,
+    method: str = "ma",
+    size: float | None = None,
+    smooth: str = "laplace",
+    max_elements: int | None = MAX_ELEMENTS,
+) -> None:
+    """Refuse a bad option before any work, naming the parameter.
+
+    Raises
+    ------
+    OptionError
+        ``method must be one of ma, offset, not 'x'``, ``size must be a positive number, not
+        0``, ...
+
+    Examples
+    --------
+    >>> check_options(smooth="lapalce")
+    Traceback (most recent call last):
+    ...
+    quadblock.errors.OptionError: smooth must be one of none, laplace, not 'lapalce'
+    """
+    import math
+
+    from quadblock.meshing.smooth import SMOOTHING_METHODS
+    from quadblock.singularities import METHODS
+
+    for name, value, choices in (
+        ("method", method, METHODS),
+        ("smooth", smooth, SMOOTHING_METHODS),
+    ):
+        if value not in choices:
+            raise OptionError(f"{name} must be one of {', '.join(choices)}, not {value!r}")
+    for name, value in (("size", size), ("max_elements", max_elements)):
+        if value is None:
+            continue
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            number = math.nan
+        if isinstance(value, bool) or not math.isfinite(number) or number <= 0:
+            raise OptionError(f"{name} must be a positive number, not {value!r}")
 
 
 def resolve_size(domain: Domain, size: float | None) -> float:
@@ -22,15 +71,33 @@ def resolve_size(domain: Domain, size: float | None) -> float:
     """
     from quadblock.medial.tracks import resolve_size as checked_size
 
-    try:
-        h = checked_size(domain, size)
-    except OptionError as exc:
-        raise OptionError(f"--{exc}") from exc
+    h = checked_size(domain, size)
     if h > domain.tolerance.diagonal:
         raise OptionError(
-            f"--size {h:g} is larger than the domain ({domain.tolerance.diagonal:.4g} across)"
+            f"size {h:g} is larger than the domain ({domain.tolerance.diagonal:.4g} across)"
         )
     return h
+
+
+def estimated_elements(domain: Domain, size: float) -> float:
+    """About how many quads of size ``size`` fill ``domain``: its area / size².
+
+    Quads along curved boundaries come out a little smaller than h, so the mesh has somewhat
+    more (the 4 x 2 plate with a hole at h = 0.001: 7.2 million estimated, 8.6 million made).
+    """
+    return float(domain.area) / float(size) ** 2
+
+
+def check_element_count(domain: Domain, size: float, max_elements: int | None) -> None:
+    """Refuse, before any work, a size that would make more than ``max_elements`` quads."""
+    if max_elements is None:
+        return
+    estimate = estimated_elements(domain, size)
+    if estimate > max_elements:
+        raise OptionError(
+            f"size {size:.4g} would make about {estimate:.3g} quads (area {domain.area:.4g} / "
+            f"size²), more than max_elements {max_elements:g}: raise max_elements or the size"
+        )
 
 
 def corner_notes(domain: Domain) -> list[str]:
@@ -63,8 +130,17 @@ def _noted(layout: BlockLayout) -> BlockLayout:
     return replace(layout, notes=(*notes, *layout.notes)) if notes else layout
 
 
-def decompose(domain: Domain, method: str = "ma", size: float | None = None) -> BlockLayout:
+def decompose(
+    domain: Domain,
+    method: str = "ma",
+    size: float | None = None,
+    *,
+    progress: ProgressCallback | None = None,
+) -> BlockLayout:
     """The validated multiblock decomposition of ``domain`` by ``method`` ("ma" or "offset").
+
+    ``progress`` is told when the "singularities" and "partition" stages start and end
+    (:mod:`quadblock.progress`).
 
     Examples
     --------
@@ -76,9 +152,12 @@ def decompose(domain: Domain, method: str = "ma", size: float | None = None) -> 
     from quadblock.layout import block_layout
     from quadblock.singularities import locate_singularities
 
+    check_options(method=method, size=size)
     h = resolve_size(domain, size)
-    found = locate_singularities(domain, method=method, size=h)
-    return _noted(block_layout(domain, found.singularities, h, method=method))
+    with stage(progress, "singularities"):
+        found = locate_singularities(domain, method=method, size=h)
+    with stage(progress, "partition"):
+        return _noted(block_layout(domain, found.singularities, h, method=method))
 
 
 @dataclass(frozen=True, eq=False)
@@ -155,6 +234,9 @@ def mesh(
     size: float | None = None,
     smooth: str = "laplace",
     region: int = 1,
+    *,
+    max_elements: int | None = MAX_ELEMENTS,
+    progress: ProgressCallback | None = None,
 ) -> MeshedDomain:
     """Mesh a domain or a geometry file end to end and return the validated result.
 
@@ -169,6 +251,18 @@ def mesh(
         The adapted Laplacian smoothing of §7, or none.
     region : int
         Which region (1-based) of a file that holds several.
+    max_elements : int or None
+        Refuse, before any work, a size that would give more quads than this (estimated by
+        :func:`estimated_elements`); None: no limit.
+    progress : callable, optional
+        Told when each stage starts and ends (:class:`~quadblock.progress.StageEvent`):
+        "reading", "singularities", "partition", "meshing", "quality".
+
+    Raises
+    ------
+    OptionError
+        A bad option, named by its parameter (``size must be a positive number, not 0``),
+        before any work; or a size that would pass ``max_elements``.
 
     Examples
     --------
@@ -186,18 +280,16 @@ def mesh(
     from quadblock.quality import mesh_quality
     from quadblock.singularities import locate_singularities
 
+    check_options(method=method, size=size, smooth=smooth, max_elements=max_elements)
     if isinstance(source, Domain):
         domain = source
     else:
-        from quadblock.readers import read
-
-        domains = read(source)
-        if not 1 <= region <= len(domains):
-            raise OptionError(f"region {region}: the file holds {len(domains)} region(s)")
-        domain = domains[region - 1]
+        domain = _read_region(source, region, progress)
     h = resolve_size(domain, size)
+    check_element_count(domain, h, max_elements)
     t0 = time.perf_counter()
-    found = locate_singularities(domain, method=method, size=h)
+    with stage(progress, "singularities"):
+        found = locate_singularities(domain, method=method, size=h)
     t1 = time.perf_counter()
     # A layout whose mesh fails (a block folds beyond untangling) gives way to the next
     # valid layout; the first failure is the one reported when none meshes.
@@ -207,7 +299,8 @@ def mesh(
     while True:
         t1 = time.perf_counter()
         try:
-            layout, intervals = next(layouts)
+            with stage(progress, "partition"):
+                layout, intervals = next(layouts)
             layout = _noted(layout)
         except InternalError:
             if first_error is None:
@@ -216,7 +309,8 @@ def mesh(
         t2 = time.perf_counter()
         partition_seconds += t2 - t1
         try:
-            result = mesh_layout(layout, h, smooth=smooth, intervals=intervals)
+            with stage(progress, "meshing", f"{len(layout.blocks)} blocks"):
+                result = mesh_layout(layout, h, smooth=smooth, intervals=intervals)
         except InternalError as exc:
             first_error = first_error or exc
             continue
@@ -227,7 +321,8 @@ def mesh(
             layout = replace(layout, notes=(*layout.notes, note))
         break
     t3 = time.perf_counter()
-    quality = mesh_quality(result.mesh)
+    with stage(progress, "quality", f"{result.mesh.n_quads} quads"):
+        quality = mesh_quality(result.mesh)
     t4 = time.perf_counter()
     seconds = {
         "singularities": t1 - t0,
@@ -239,3 +334,23 @@ def mesh(
         "quality": t4 - t3,
     }
     return MeshedDomain(domain, found, layout, result.mesh, result.intervals, quality, seconds)
+
+
+def _read_region(source, region: int, progress: ProgressCallback | None) -> Domain:
+    """Region ``region`` (1-based) of the geometry file ``source``."""
+    import operator
+
+    from quadblock.readers import read
+
+    try:
+        region = operator.index(region)
+    except TypeError:
+        raise OptionError(f"region must be a whole number, not {region!r}") from None
+    with stage(progress, "reading", str(source)):
+        domains = read(source)
+    if not 1 <= region <= len(domains):
+        held = f"{len(domains)} region" + ("s" if len(domains) != 1 else "")
+        raise OptionError(
+            f"region must be from 1 to {len(domains)} (the file holds {held}), not {region}"
+        )
+    return domains[region - 1]

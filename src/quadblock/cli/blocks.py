@@ -8,28 +8,48 @@ from __future__ import annotations
 
 import argparse
 
-from quadblock.cli.common import add_input_arguments, add_method_arguments, emit_json, read_domains
+from quadblock.cli.common import (
+    add_input_arguments,
+    add_method_arguments,
+    add_plot_window_argument,
+    emit_json,
+    numbered,
+    read_domains,
+)
+from quadblock.cli.progress import StageBar
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input_arguments(parser)
     add_method_arguments(parser)
-    parser.add_argument("--json", action="store_true", help="print the layout as JSON")
-    parser.add_argument("--plot", metavar="PNG", help="draw the blocks and partition lines")
+    parser.add_argument(
+        "--json", action="store_true", help="print the layout as JSON (default: off)"
+    )
+    parser.add_argument(
+        "--plot",
+        metavar="PNG",
+        help="draw the blocks and partition lines; PNG.K.png for region K of several "
+        "(default: none)",
+    )
+    add_plot_window_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     from quadblock.layout.io import layout_to_dict
-    from quadblock.pipeline import decompose
+    from quadblock.pipeline import check_options, decompose
 
-    domains = read_domains(args)
-    layouts = [decompose(d, method=args.method, size=args.size) for d in domains]
+    check_options(method=args.method, size=args.size)
+    stages = ["reading", "singularities", "partition"]
+    with StageBar(stages, quiet=args.quiet, verbose=args.verbose) as bar:
+        domains = read_domains(args, bar)
+        layouts = [decompose(d, method=args.method, size=args.size, progress=bar) for d in domains]
     if args.plot:
         from quadblock.plotting.layout import plot_layout
 
-        for k, layout in enumerate(layouts):
-            path = args.plot if len(layouts) == 1 else _numbered(args.plot, k + 1)
-            plot_layout(layout, path, title=args.file.name)
+        for k, layout in enumerate(layouts, 1):
+            path = args.plot if len(layouts) == 1 else numbered(args.plot, k)
+            title = args.file.name + (f", region {k}" if len(layouts) > 1 else "")
+            plot_layout(layout, path, title=title, window=args.plot_window)
     if args.json:
         data = [layout_to_dict(layout) for layout in layouts]
         emit_json(data[0] if len(data) == 1 else {"regions": len(data), "layouts": data})
@@ -45,10 +65,3 @@ def run(args: argparse.Namespace) -> int:
             for note in layout.notes:
                 print(f"  note: {note}")
     return 0
-
-
-def _numbered(path: str, k: int) -> str:
-    from pathlib import Path
-
-    p = Path(path)
-    return str(p.with_name(f"{p.stem}.{k}{p.suffix}"))

@@ -1,38 +1,97 @@
-"""Pieces the subcommands share: reading the input, choosing a region, writing output."""
+"""Pieces the subcommands share: reading the input, choosing a region, options, messages."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import re
 import sys
 from pathlib import Path
 
 from quadblock.errors import OptionError
 from quadblock.geometry.domain import Domain
+from quadblock.progress import ProgressCallback, stage
+
+#: Library parameter -> the command-line flag that sets it: a library error names the
+#: parameter (``size must be a positive number``), the command line names the flag.
+FLAGS = {
+    "method": "--method",
+    "size": "--size",
+    "smooth": "--smooth",
+    "region": "--region",
+    "max_elements": "--max-elements",
+}
+
+
+def flagged(message: str) -> str:
+    """``message`` of the library with its parameter names turned into the CLI's flags.
+
+    The parameter that starts the message is the one it is about; a name with an underscore
+    cannot be an ordinary word, so it is turned wherever it stands.
+
+    >>> flagged("size 0.001 would make 7e+06 quads, more than max_elements 5e+06")
+    '--size 0.001 would make 7e+06 quads, more than --max-elements 5e+06'
+    >>> flagged("size must be a positive number, not 0")
+    '--size must be a positive number, not 0'
+    """
+    first = re.match(r"(\w+)\b", message)
+    if first and first.group(1) in FLAGS:
+        message = FLAGS[first.group(1)] + message[first.end() :]
+    for name, flag in FLAGS.items():
+        if "_" in name:
+            message = re.sub(rf"(?<![-\w]){name}\b", flag, message)
+    return message
+
+
+def positive_number(text: str) -> float:
+    """argparse type: a finite number > 0 (the message names no flag; argparse adds it)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number, not {text!r}")
+    return value
+
+
+def region_number(text: str) -> int:
+    """argparse type: a region number, 1 or more."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a region number from 1, not {text!r}")
+    return value
 
 
 def add_input_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "file", type=Path, help="geometry file (.json .svg .dxf .geojson .wkt .step .iges)"
-    )
+    from quadblock.readers import READERS
+
+    parser.add_argument("file", type=Path, help=f"geometry file ({' '.join(READERS)})")
     parser.add_argument(
         "--region",
-        type=int,
+        type=region_number,
         default=None,
         metavar="K",
-        help="use only region K (1-based) of a file that holds several",
+        help="use only region K (1-based) of a file that holds several (default: all)",
     )
 
 
-def read_domains(args: argparse.Namespace) -> list[Domain]:
+def read_domains(
+    args: argparse.Namespace, progress: ProgressCallback | None = None
+) -> list[Domain]:
     """The domains of ``args.file``, or only region ``args.region``."""
     from quadblock.readers import read
 
-    domains = read(args.file)
+    with stage(progress, "reading", args.file.name):
+        domains = read(args.file)
     if args.region is None:
         return domains
-    if not 1 <= args.region <= len(domains):
-        raise OptionError(f"--region {args.region}: the file holds {len(domains)} region(s)")
+    if args.region > len(domains):
+        held = f"{len(domains)} region" + ("s" if len(domains) != 1 else "")
+        raise OptionError(f"--region {args.region}: {args.file.name} holds only {held}")
     return [domains[args.region - 1]]
 
 
@@ -45,12 +104,46 @@ def add_method_arguments(parser: argparse.ArgumentParser) -> None:
     from quadblock.singularities import METHODS
 
     parser.add_argument(
-        "--method", choices=METHODS, default="ma", help="medial axis (ma) or inward offset"
+        "--method",
+        choices=METHODS,
+        default="ma",
+        help="where the singularities come from: medial axis (ma) or inward offset "
+        "(default: %(default)s)",
     )
     parser.add_argument(
         "--size",
-        type=float,
+        type=positive_number,
         default=None,
         metavar="H",
         help="target element size (default: 1/40 of the domain's diagonal)",
     )
+
+
+def add_plot_window_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--plot-window",
+        type=plot_window,
+        default=None,
+        metavar="X0,Y0,X1,Y1",
+        help="draw only this rectangle of the domain, for a close-up (default: all of it)",
+    )
+
+
+def plot_window(text: str) -> tuple[float, float, float, float]:
+    """argparse type: ``x0,y0,x1,y1`` with x0 < x1 and y0 < y1."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 4 or not all(map(math.isfinite, values)):
+        raise argparse.ArgumentTypeError(f"must be four numbers x0,y0,x1,y1, not {text!r}")
+    x0, y0, x1, y1 = values
+    if not (x0 < x1 and y0 < y1):
+        raise argparse.ArgumentTypeError(f"must have x0 < x1 and y0 < y1, not {text!r}")
+    return values
+
+
+def numbered(path, k: int) -> str:
+    """``path`` with ``.k`` before its extension: the picture of region k."""
+    p = Path(path)
+    return str(p.with_name(f"{p.stem}.{k}{p.suffix}"))

@@ -7,14 +7,29 @@ from __future__ import annotations
 
 import argparse
 
-from quadblock.cli.common import add_input_arguments, emit_json, read_domains
+from quadblock.cli.common import (
+    add_input_arguments,
+    add_plot_window_argument,
+    emit_json,
+    numbered,
+    read_domains,
+)
+from quadblock.cli.progress import StageBar
 from quadblock.geometry.domain import Domain
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input_arguments(parser)
-    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    parser.add_argument("--plot", metavar="PNG", help="draw the domain and its corners")
+    parser.add_argument(
+        "--json", action="store_true", help="print JSON instead of a table (default: off)"
+    )
+    parser.add_argument(
+        "--plot",
+        metavar="PNG",
+        help="draw the domain and its corners; one picture per region, PNG.K.png for region K "
+        "of several (default: none)",
+    )
+    add_plot_window_argument(parser)
 
 
 def domain_summary(domain: Domain) -> dict:
@@ -88,11 +103,14 @@ def _table(domain: Domain, title: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    domains = read_domains(args)
+    with StageBar(["reading"], quiet=args.quiet, verbose=args.verbose) as bar:
+        domains = read_domains(args, bar)
     if args.plot:
-        from quadblock.plotting.domain import plot_domains
+        from quadblock.plotting.domain import plot_domain
 
-        plot_domains(domains, args.plot, title=args.file.name)
+        for k, domain in enumerate(domains, 1):
+            path = args.plot if len(domains) == 1 else numbered(args.plot, k)
+            plot_domain(domain, path, title=_title(args, k, len(domains)), window=args.plot_window)
     if args.json:
         summaries = [domain_summary(d) for d in domains]
         data = {"file": str(args.file), "regions": len(domains), **summaries[0]}
@@ -101,8 +119,12 @@ def run(args: argparse.Namespace) -> int:
         emit_json(data)
     else:
         for k, d in enumerate(domains, 1):
-            title = f"{args.file.name}" + (
-                f", region {k} of {len(domains)}" if len(domains) > 1 else ""
-            )
-            print(_table(d, title))
+            print(_table(d, _title(args, k, len(domains))))
     return 0
+
+
+def _title(args: argparse.Namespace, k: int, count: int) -> str:
+    """The file's name, and which region when it holds several."""
+    if args.region is not None:
+        return f"{args.file.name}, region {args.region}"
+    return args.file.name + (f", region {k} of {count}" if count > 1 else "")

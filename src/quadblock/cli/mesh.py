@@ -10,9 +10,20 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
-from quadblock.cli.common import add_input_arguments, add_method_arguments, read_domains
+from quadblock.cli.common import (
+    add_input_arguments,
+    add_method_arguments,
+    add_plot_window_argument,
+    positive_number,
+    read_domains,
+)
+from quadblock.cli.progress import StageBar
+from quadblock.meshing.smooth import SMOOTHING_METHODS
+from quadblock.pipeline import MAX_ELEMENTS
+from quadblock.progress import STAGES, stage
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -24,47 +35,84 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="OUT",
-        help="mesh file to write (repeat for several formats)",
+        help="mesh file to write, format by extension (repeat for several formats; "
+        "default: FILE's name with .vtu, next to FILE)",
     )
-    parser.add_argument("--smooth", choices=("none", "laplace"), default="laplace")
-    parser.add_argument("--report", metavar="JSON", help="write the run's report as JSON")
-    parser.add_argument("--plot", metavar="PNG", help="draw the mesh")
-    parser.add_argument("--plot-blocks", metavar="PNG", help="draw the block layout")
-    parser.add_argument("--histograms", metavar="PNG", help="draw the quality histograms")
+    parser.add_argument(
+        "--smooth",
+        choices=SMOOTHING_METHODS,
+        default="laplace",
+        help="adapted Laplacian smoothing of §7, or none (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--max-elements",
+        type=positive_number,
+        default=MAX_ELEMENTS,
+        metavar="N",
+        help="refuse, before any work, a size that would make more quads than N "
+        "(default: %(default)g)",
+    )
+    parser.add_argument(
+        "--report",
+        metavar="REPORT",
+        help="write the run's report: REPORT.json as JSON, REPORT.html as one self-contained "
+        "page with the zoomable mesh and blocks (default: none)",
+    )
+    parser.add_argument(
+        "--plot", metavar="PNG", help="draw the mesh coloured by scaled Jacobian (default: none)"
+    )
+    parser.add_argument(
+        "--plot-blocks",
+        metavar="PNG",
+        help="draw the mesh coloured by block, "
+        "the block borders and singular nodes (default: none)",
+    )
+    parser.add_argument(
+        "--histograms", metavar="PNG", help="draw the quality histograms (default: none)"
+    )
+    add_plot_window_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
-    from quadblock.pipeline import mesh
-    from quadblock.writers import atomic_path
+    from quadblock.pipeline import check_options, mesh
     from quadblock.writers.registry import format_of, write_mesh
 
+    check_options(method=args.method, size=args.size, smooth=args.smooth)
+    if not args.output:
+        # As gmsh does: the mesh goes next to the input, named after it.
+        args.output = [str(args.file.with_suffix(".vtu"))]
     for out in args.output:
         format_of(out)  # an unknown extension is bad input: say so before any work
-    (domain, *others) = read_domains(args)
-    if others:
-        from quadblock.errors import OptionError
-
-        raise OptionError(
-            f"{args.file.name} holds {len(others) + 1} regions: choose one with --region K"
-        )
-    result = mesh(domain, method=args.method, size=args.size, smooth=args.smooth)
-    for out in args.output:
-        write_mesh(out, result.mesh, layout=result.layout, quality=result.quality)
     if args.report:
-        with atomic_path(args.report) as tmp:
-            Path(tmp).write_text(json.dumps(result.report(), indent=2) + "\n", encoding="utf-8")
-    if args.plot:
-        from quadblock.plotting.mesh import plot_mesh
+        report_format(args.report)
+    with StageBar(STAGES, quiet=args.quiet, verbose=args.verbose) as bar:
+        (domain, *others) = read_domains(args, bar)
+        if others:
+            from quadblock.errors import OptionError
 
-        plot_mesh(result, args.plot, title=args.file.name)
-    if args.plot_blocks:
-        from quadblock.plotting.layout import plot_layout
-
-        plot_layout(result.layout, args.plot_blocks, title=args.file.name)
-    if args.histograms:
-        from quadblock.plotting.quality import histograms
-
-        histograms(result.quality, args.histograms)
+            raise OptionError(
+                f"{args.file.name} holds {len(others) + 1} regions: choose one with --region K"
+            )
+        result = mesh(
+            domain,
+            method=args.method,
+            size=args.size,
+            smooth=args.smooth,
+            max_elements=args.max_elements,
+            progress=bar,
+        )
+        with stage(bar, "writing", f"{len(args.output)} file(s)"):
+            for out in args.output:
+                write_mesh(out, result.mesh, layout=result.layout, quality=result.quality)
+            if args.report:
+                write_report(args.report, result, title=args.file.name)
+            _pictures(args, result)
+    if args.verbose:
+        parts = ("intervals", "transfinite", "smoothing", "validation")
+        inside = ", ".join(f"{k} {result.seconds[k]:.3f} s" for k in parts)
+        print(f"  meshing: {inside}", file=sys.stderr)
+    if args.quiet:
+        return 0
     s = result.quality.summary()
     print(
         f"{args.file.name}: {result.mesh.n_quads} quads, {result.mesh.n_points} nodes, "
@@ -80,3 +128,42 @@ def run(args: argparse.Namespace) -> int:
     for out in args.output:
         print(f"  wrote {out}")
     return 0
+
+
+def report_format(path) -> str:
+    """``"json"`` or ``"html"``, by the report's extension; anything else is an option error."""
+    from quadblock.errors import OptionError
+
+    suffix = Path(path).suffix.lower()
+    if suffix in (".json", ".html", ".htm"):
+        return "json" if suffix == ".json" else "html"
+    raise OptionError(f"--report {path}: the name must end in .json or .html")
+
+
+def write_report(path, result, title: str = "") -> None:
+    """The run's report as JSON or as an HTML page, by ``path``'s extension."""
+    if report_format(path) == "html":
+        from quadblock.report_html import write_html_report
+
+        write_html_report(path, result, title=title)
+        return
+    from quadblock.writers import atomic_path
+
+    with atomic_path(path) as tmp:
+        Path(tmp).write_text(json.dumps(result.report(), indent=2) + "\n", encoding="utf-8")
+
+
+def _pictures(args: argparse.Namespace, result) -> None:
+    window = args.plot_window
+    if args.plot:
+        from quadblock.plotting.mesh import plot_mesh
+
+        plot_mesh(result, args.plot, title=args.file.name, window=window)
+    if args.plot_blocks:
+        from quadblock.plotting.mesh import plot_mesh_blocks
+
+        plot_mesh_blocks(result, args.plot_blocks, title=args.file.name, window=window)
+    if args.histograms:
+        from quadblock.plotting.quality import histograms
+
+        histograms(result.quality, args.histograms)

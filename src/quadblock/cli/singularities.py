@@ -9,19 +9,31 @@ from __future__ import annotations
 
 import argparse
 
-from quadblock.cli.common import add_input_arguments, add_method_arguments, emit_json, read_domains
+from quadblock.cli.common import (
+    add_input_arguments,
+    add_method_arguments,
+    add_plot_window_argument,
+    emit_json,
+    numbered,
+    read_domains,
+)
+from quadblock.cli.progress import StageBar
+from quadblock.progress import stage
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input_arguments(parser)
     add_method_arguments(parser)
-    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.add_argument(
+        "--json", action="store_true", help="print JSON instead of a table (default: off)"
+    )
     parser.add_argument(
         "--plot",
         metavar="PNG",
         help="draw the medial axis and tracks (ma) or the offset pattern (offset), and the "
-        "singularities",
+        "singularities; PNG.K.png for region K of several (default: none)",
     )
+    add_plot_window_argument(parser)
 
 
 def track_counts(found) -> dict[str, int]:
@@ -76,20 +88,21 @@ def _table(found, title: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from quadblock.pipeline import check_options
     from quadblock.singularities import locate_singularities
 
-    domains = read_domains(args)
-    results = [locate_singularities(d, method=args.method, size=args.size) for d in domains]
-    if args.plot and args.method == "offset":
-        from quadblock.plotting.offset import plot_offset
-
-        # The offset pattern of one region (the first, or the one --region picked).
-        found = results[0]
-        plot_offset(found.details, found.singularities, args.plot, title=args.file.name)
-    elif args.plot:
-        from quadblock.plotting.medial import plot_medial
-
-        plot_medial(results, args.plot, title=args.file.name)
+    check_options(method=args.method, size=args.size)
+    with StageBar(["reading", "singularities"], quiet=args.quiet, verbose=args.verbose) as bar:
+        domains = read_domains(args, bar)
+        results = []
+        for d in domains:
+            with stage(bar, "singularities", d.name or ""):
+                results.append(locate_singularities(d, method=args.method, size=args.size))
+    if args.plot:
+        for k, found in enumerate(results, 1):
+            path = args.plot if len(results) == 1 else numbered(args.plot, k)
+            title = args.file.name + (f", region {k}" if len(results) > 1 else "")
+            _plot(found, path, title=title, window=args.plot_window)
     if args.json:
         summaries = [singularity_summary(f) for f in results]
         data = {"file": str(args.file), "regions": len(results), **summaries[0]}
@@ -101,3 +114,15 @@ def run(args: argparse.Namespace) -> int:
             title = args.file.name + (f", region {k} of {len(results)}" if len(results) > 1 else "")
             print(_table(found, title))
     return 0
+
+
+def _plot(found, path, *, title: str, window) -> None:
+    """The medial axis and tracks (ma) or the offset pattern (offset) of one region."""
+    if found.method == "offset":
+        from quadblock.plotting.offset import plot_offset
+
+        plot_offset(found.details, found.singularities, path, title=title, window=window)
+    else:
+        from quadblock.plotting.medial import plot_medial
+
+        plot_medial(found, path, title=title, window=window)

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 from quadblock.geometry.domain import Domain
-from quadblock.plotting import figure, save_figure
+from quadblock.plotting import figure, frame, legend_outside, picture_bounds, save_figure, set_title
 
 CURVE_COLOURS = {
     "line": "#1f3b73",
@@ -53,13 +51,14 @@ def draw_domain(ax, domain: Domain, corners: bool = True, fill: bool = True) -> 
     ax.set_aspect("equal")
 
 
-def plot_domains(domains: Sequence[Domain], path, title: str = "") -> None:
-    """Write a picture of ``domains`` with each corner labelled by its n."""
-    fig, ax = figure()
-    for d in domains:
-        draw_domain(ax, d)
-    text = "   ".join(f"χ = {d.chi}, N_R = {d.n_r}" for d in domains)
-    ax.set_title(f"{title}\n{text}" if title else text)
-    ax.legend(loc="best", fontsize=7)
-    ax.autoscale_view()
+def plot_domain(domain: Domain, path, title: str = "", window=None) -> None:
+    """Write a picture of ``domain`` with each corner labelled by its n.
+
+    ``window`` (x0, y0, x1, y1) shows only that rectangle, for a close-up.
+    """
+    fig, ax = figure(9.0, bounds=picture_bounds(domain.bounds, window))
+    draw_domain(ax, domain)
+    set_title(ax, title, f"χ = {domain.chi}, N_R = {domain.n_r}")
+    legend_outside(ax)
+    frame(ax, window)
     save_figure(fig, path)

@@ -6,7 +6,7 @@ import numpy as np
 
 from quadblock.layout.model import BlockLayout
 from quadblock.layout.validate import block_polygon
-from quadblock.plotting import figure, save_figure
+from quadblock.plotting import figure, frame, legend_outside, picture_bounds, save_figure, set_title
 from quadblock.plotting.domain import draw_domain
 
 SINGULARITY_STYLE = {1: ("*", "#1f6fd1", "+1 (valence 5)"), -1: ("v", "#d1321f", "-1 (valence 3)")}
@@ -47,15 +47,13 @@ def draw_layout(ax, layout: BlockLayout, label_blocks: bool = True) -> None:
     ax.set_aspect("equal")
 
 
-def plot_layout(layout: BlockLayout, path, title: str = "") -> None:
-    """Write a picture of the blocks and their partition lines."""
-    fig, ax = figure()
+def plot_layout(layout: BlockLayout, path, title: str = "", window=None) -> None:
+    """Write a picture of the blocks and their partition lines (``window``: a close-up)."""
+    fig, ax = figure(9.0, bounds=picture_bounds(layout.domain.bounds, window))
     draw_layout(ax, layout)
     d = layout.domain
     text = f"{len(layout.blocks)} blocks, χ = {d.chi}, N_R = {d.n_r} ({layout.method})"
-    ax.set_title(f"{title}\n{text}" if title else text)
-    handles, _ = ax.get_legend_handles_labels()
-    if handles:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
-    ax.autoscale_view()
+    set_title(ax, title, text)
+    legend_outside(ax)
+    frame(ax, window)
     save_figure(fig, path)

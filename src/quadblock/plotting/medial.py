@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from quadblock.plotting import figure, save_figure
+from quadblock.plotting import figure, frame, legend_outside, picture_bounds, save_figure, set_title
 from quadblock.plotting.domain import draw_domain
 
 TRACK_COLOURS = {1: "#2ecc71", 2: "#3498db", 3: "#9b59b6", 4: "#f1c40f"}
@@ -118,22 +118,18 @@ def draw_medial(ax, result, radii: bool = True, tracks: bool = True) -> None:
         handles.append(
             Line2D([], [], ls="none", label=f"+1 (valence 5) x{len(pos)}", **POSITIVE_STYLE)
         )
-    ax.legend(
-        handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False
-    )
+    legend_outside(ax, handles)
     ax.set_aspect("equal")
     ax.autoscale_view()
 
 
-def plot_medial(results, path, title: str = "") -> None:
-    """Write a picture of one or more :class:`SingularitySet` of the ``"ma"`` method."""
-    results = list(results)
-    fig, axes = figure(9.0, 6.0)
-    for found in results:
-        draw_medial(axes, found.details)
-    text = "   ".join(
-        f"N_R = {f.n_r}: {f.positive} x (+1), {f.negative} x (-1), h = {f.size:.3g}"
-        for f in results
+def plot_medial(found, path, title: str = "", window=None) -> None:
+    """Write a picture of one :class:`SingularitySet` of the ``"ma"`` method."""
+    fig, ax = figure(9.0, bounds=picture_bounds(found.domain.bounds, window))
+    draw_medial(ax, found.details)
+    text = (
+        f"N_R = {found.n_r}: {found.positive} x (+1), {found.negative} x (-1), h = {found.size:.3g}"
     )
-    axes.set_title(f"{title}\n{text}" if title else text, fontsize=9)
+    set_title(ax, title, text)
+    frame(ax, window)
     save_figure(fig, path)

@@ -1,22 +1,52 @@
-"""Draw a quad mesh: elements coloured by block, irregular nodes marked (paper Figs 19-22)."""
+"""Draw a quad mesh: elements coloured by quality or by block, irregular nodes marked.
+
+Like the paper's Figs 19-22. :func:`plot_mesh` colours each element by its scaled Jacobian,
+:func:`plot_mesh_blocks` by its block, with the block borders (the blocks alone, without the
+mesh, are :func:`quadblock.plotting.layout.plot_layout`).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from quadblock.plotting import figure, save_figure
+from quadblock.plotting import figure, frame, legend_outside, picture_bounds, save_figure, set_title
 from quadblock.plotting.layout import SINGULARITY_STYLE
 
+#: The colour map of the scaled Jacobian, and the range it spans (a quad under 0.5 is poor).
+QUALITY_COLOURS = ("RdYlGn", 0.5, 1.0)
 
-def draw_mesh(ax, mesh, quality=None) -> None:
-    """Draw ``mesh`` (a QuadMesh) on ``ax``: elements by block, block borders, singular nodes."""
+
+def draw_mesh(ax, mesh, quality=None, colour: str = "block"):
+    """Draw ``mesh`` (a QuadMesh) on ``ax``: elements, block borders, singular nodes.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    mesh : QuadMesh
+    quality : QualityReport, optional
+        Marks the interior nodes of valence other than 4; needed for ``colour="quality"``.
+    colour : {"block", "quality"}
+        Fill each element by its block, or by its scaled Jacobian.
+
+    Returns
+    -------
+    matplotlib PolyCollection
+        The elements (a colour bar can be drawn from it).
+    """
     import matplotlib
     from matplotlib.collections import LineCollection, PolyCollection
 
-    colours = matplotlib.colormaps["Pastel1"]
     polys = mesh.points[mesh.quads]
-    faces = [colours(int(b) % colours.N) for b in mesh.block_ids]
-    ax.add_collection(PolyCollection(polys, facecolors=faces, edgecolors="#333", linewidths=0.3))
+    if colour == "quality":
+        name, low, high = QUALITY_COLOURS
+        cells = PolyCollection(polys, cmap=name, edgecolors="#333", linewidths=0.3)
+        cells.set_array(np.asarray(quality.scaled_jacobian))
+        cells.set_clim(low, high)
+    else:
+        colours = matplotlib.colormaps["Pastel1"]
+        faces = [colours(int(b) % colours.N) for b in mesh.block_ids]
+        cells = PolyCollection(polys, facecolors=faces, edgecolors="#333", linewidths=0.3)
+    ax.add_collection(cells)
     # Block borders from the mesh itself: smoothing moves them off the layout's lines.
     outlines = []
     for grid in mesh.block_nodes:
@@ -24,38 +54,56 @@ def draw_mesh(ax, mesh, quality=None) -> None:
         outlines.append(mesh.points[ring])
     ax.add_collection(LineCollection(outlines, colors="k", linewidths=1.0))
     if quality is not None:
-        irregular = quality.interior & (quality.valence != 4)
-        seen = set()
-        for node in np.flatnonzero(irregular):
-            index = int(np.sign(quality.valence[node] - 4))
-            marker, colour, label = SINGULARITY_STYLE.get(index, ("o", "k", "?"))
-            label = f"valence {quality.valence[node]}"
-            ax.plot(
-                *mesh.points[node],
-                marker,
-                color=colour,
-                ms=9,
-                mec="k",
-                mew=0.5,
-                label=None if label in seen else label,
-                zorder=5,
-            )
-            seen.add(label)
+        _mark_singular_nodes(ax, mesh, quality)
     ax.set_aspect("equal")
     ax.autoscale_view()
+    return cells
 
 
-def plot_mesh(result, path, title: str = "") -> None:
-    """Write a picture of a :class:`~quadblock.pipeline.MeshedDomain`."""
-    fig, ax = figure(9, 6)
-    draw_mesh(ax, result.mesh, result.quality)
+def _mark_singular_nodes(ax, mesh, quality) -> None:
+    irregular = quality.interior & (quality.valence != 4)
+    seen = set()
+    for node in np.flatnonzero(irregular):
+        index = int(np.sign(quality.valence[node] - 4))
+        marker, colour, label = SINGULARITY_STYLE.get(index, ("o", "k", "?"))
+        label = f"valence {quality.valence[node]}"
+        ax.plot(
+            *mesh.points[node],
+            marker,
+            color=colour,
+            ms=9,
+            mec="k",
+            mew=0.5,
+            label=None if label in seen else label,
+            zorder=5,
+        )
+        seen.add(label)
+
+
+def _summary(result) -> str:
     s = result.quality.summary()
-    text = (
+    return (
         f"{result.mesh.n_quads} quads, {len(result.layout.blocks)} blocks ({result.layout.method});"
         f" scaled Jacobian min {s['scaled_jacobian_min']:.3f} avg {s['scaled_jacobian_avg']:.3f}"
     )
-    ax.set_title(f"{title}\n{text}" if title else text, fontsize=9)
-    handles, _ = ax.get_legend_handles_labels()
-    if handles:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
+
+
+def plot_mesh(result, path, title: str = "", window=None) -> None:
+    """Write a picture of a :class:`~quadblock.pipeline.MeshedDomain`, by scaled Jacobian."""
+    fig, ax = figure(9.0, bounds=picture_bounds(result.domain.bounds, window))
+    cells = draw_mesh(ax, result.mesh, result.quality, colour="quality")
+    fig.colorbar(cells, ax=ax, label="scaled Jacobian", shrink=0.8, location="bottom")
+    set_title(ax, title, _summary(result))
+    legend_outside(ax)
+    frame(ax, window)
+    save_figure(fig, path)
+
+
+def plot_mesh_blocks(result, path, title: str = "", window=None) -> None:
+    """Write a picture of a :class:`~quadblock.pipeline.MeshedDomain`, coloured by block."""
+    fig, ax = figure(9.0, bounds=picture_bounds(result.domain.bounds, window))
+    draw_mesh(ax, result.mesh, result.quality, colour="block")
+    set_title(ax, title, _summary(result))
+    legend_outside(ax)
+    frame(ax, window)
     save_figure(fig, path)

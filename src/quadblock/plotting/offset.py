@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from quadblock.plotting import figure, save_figure
+from quadblock.plotting import figure, frame, legend_outside, picture_bounds, save_figure, set_title
 from quadblock.plotting.domain import draw_domain
 
 SINGULARITY_STYLE = {
@@ -95,19 +95,18 @@ def draw_offset(ax, pattern, singularities: Sequence = (), radii: bool = True) -
     ax.autoscale_view()
 
 
-def plot_offset(pattern, singularities: Sequence, path, title: str = "") -> None:
+def plot_offset(pattern, singularities: Sequence, path, title: str = "", window=None) -> None:
     """Write a picture of the offset pattern, its GILs and its singularities to ``path``."""
-    fig, ax = figure()
-    draw_offset(ax, pattern, singularities)
     d = pattern.domain
+    fig, ax = figure(9.0, bounds=picture_bounds(d.bounds, window))
+    draw_offset(ax, pattern, singularities)
     total = sum(s.index for s in singularities)
     text = (
         f"inward offset: {len(pattern.steps) - 1} steps of {pattern.distance:.3g}, "
         f"{len(pattern.gils)} GIL(s), χ {pattern.chi[0]} → {max(pattern.chi)} · "
         f"N_R = {d.n_r}, Σ index = {total}"
     )
-    ax.set_title(f"{title}\n{text}" if title else text, fontsize=9)
-    handles, _ = ax.get_legend_handles_labels()
-    if handles:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
+    set_title(ax, title, text)
+    legend_outside(ax)
+    frame(ax, window)
     save_figure(fig, path)
