@@ -11,6 +11,10 @@ via auxiliary subdivision", J. Comput. Des. Eng. 8(3), 2021.
 >>> result = quadblock.mesh(square, method="ma", size=0.1)
 >>> result.quads.shape, result.quality.summary()["inverted"]
 ((100, 4), 0)
+>>> quadblock.mesh(square, size=0)
+Traceback (most recent call last):
+...
+quadblock.errors.OptionError: size must be a positive number, not 0
 """
 
 from quadblock import errors
@@ -23,13 +27,16 @@ from quadblock.geometry.curves import (
     LineSegment,
 )
 from quadblock.geometry.domain import Corner, Domain, Loop
-from quadblock.pipeline import decompose, mesh
+from quadblock.io import write
+from quadblock.pipeline import MAX_ELEMENTS, MeshedDomain, decompose, mesh
+from quadblock.progress import StageEvent
 from quadblock.readers import read
 from quadblock.writers.json_format import write_json
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "MAX_ELEMENTS",
     "BSplineCurve",
     "BezierCurve",
     "CircularArc",
@@ -38,6 +45,8 @@ __all__ = [
     "EllipticalArc",
     "LineSegment",
     "Loop",
+    "MeshedDomain",
+    "StageEvent",
     "__version__",
     "build_domain",
     "decompose",
@@ -45,5 +54,6 @@ __all__ = [
     "errors",
     "mesh",
     "read",
+    "write",
     "write_json",
 ]

@@ -125,7 +125,8 @@ def add_plot_window_argument(parser: argparse.ArgumentParser) -> None:
         type=plot_window,
         default=None,
         metavar="X0,Y0,X1,Y1",
-        help="draw only this rectangle of the domain, for a close-up (default: all of it)",
+        help="draw only this rectangle of the domain, for a close-up; write "
+        "--plot-window=X0,... when X0 is negative (default: all of it)",
     )
 
 

@@ -19,7 +19,8 @@ import math
 import sys
 from pathlib import Path
 
-from quadblock.cli.common import add_input_arguments, emit_json, read_domains
+from quadblock.cli.common import add_input_arguments, emit_json, positive_number, read_domains
+from quadblock.meshing.smooth import SMOOTHING_METHODS
 
 #: Column headers of the text table.
 SHORT = {
@@ -55,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input_arguments(parser)
     parser.add_argument(
         "--size",
-        type=float,
+        type=positive_number,
         default=None,
         metavar="H",
         help="target element size of the MA mesh (default: 1/40 of the domain's diagonal)",
@@ -68,8 +69,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="DIR",
         help="directory of meshes.png, histograms.png, compare.json (default: compare-<stem>/)",
     )
-    parser.add_argument("--json", action="store_true", help="print the table as JSON")
-    parser.add_argument("--smooth", choices=("none", "laplace"), default="laplace")
+    parser.add_argument(
+        "--json", action="store_true", help="print the table as JSON (default: off)"
+    )
+    parser.add_argument(
+        "--smooth",
+        choices=SMOOTHING_METHODS,
+        default="laplace",
+        help="smoothing of quadblock's meshes: adapted Laplacian (§7) or none "
+        "(default: %(default)s)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -66,7 +66,10 @@ def _talk_arguments() -> argparse.ArgumentParser:
     talk = argparse.ArgumentParser(add_help=False)
     group = talk.add_mutually_exclusive_group()
     group.add_argument(
-        "-q", "--quiet", action="store_true", help="no progress and no summary (default: off)"
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="no progress on stderr, and no summary after mesh (default: off)",
     )
     group.add_argument(
         "-v",

@@ -55,6 +55,9 @@ def frame(ax, window=None) -> None:
         x0, y0, x1, y1 = window
         ax.set_xlim(x0, x1)
         ax.set_ylim(y0, y1)
+        # Labels are not clipped by default: those outside the window would widen the picture.
+        for text in ax.texts:
+            text.set_clip_on(True)
 
 
 def set_title(ax, title: str, text: str, width: int = 90) -> None:

@@ -92,7 +92,9 @@ def plot_mesh(result, path, title: str = "", window=None) -> None:
     """Write a picture of a :class:`~quadblock.pipeline.MeshedDomain`, by scaled Jacobian."""
     fig, ax = figure(9.0, bounds=picture_bounds(result.domain.bounds, window))
     cells = draw_mesh(ax, result.mesh, result.quality, colour="quality")
-    fig.colorbar(cells, ax=ax, label="scaled Jacobian", shrink=0.8, location="bottom")
+    fig.colorbar(
+        cells, ax=ax, label="scaled Jacobian", location="bottom", shrink=0.6, fraction=0.04, pad=0.1
+    )
     set_title(ax, title, _summary(result))
     legend_outside(ax)
     frame(ax, window)

@@ -1,0 +1,77 @@
+"""``quadblock.write(path, result)``: one call for every file quadblock writes, as meshio does.
+
+:func:`quadblock.read` (:func:`quadblock.readers.read`) is its other half for geometry.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from quadblock.errors import InputError
+from quadblock.geometry.domain import Domain
+from quadblock.meshing.model import QuadMesh
+from quadblock.pipeline import MeshedDomain
+
+
+def write(path: str | os.PathLike, result, *, file_format: str | None = None) -> None:
+    """Write ``result`` to ``path`` in the format its extension names; whole or not at all.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A mesh format (``.vtu``, ``.vtm``, ``.msh``, ``.p3d``/``.xyz``, ``.cgns``, ``.inp``,
+        ``...blockMeshDict``), ``.html`` for the report page of a meshed domain, or ``.json``
+        for domains.
+    result : MeshedDomain, QuadMesh, Domain or sequence of Domain
+        What :func:`quadblock.mesh` returned, a mesh, or domains.
+    file_format : str, optional
+        A mesh format name (:data:`quadblock.writers.registry.FORMATS`) to override the
+        extension.
+
+    Raises
+    ------
+    InputError
+        When ``path`` asks for a file that ``result`` cannot give (a ``blockMeshDict`` of a bare
+        mesh, a report of domains), naming both.
+    OptionError
+        An extension no writer knows.
+
+    Examples
+    --------
+    >>> import quadblock, tempfile, pathlib
+    >>> from quadblock.readers.json_format import domains_from_dict
+    >>> (square,) = domains_from_dict({"outer": [[0, 0], [1, 0], [1, 1], [0, 1]]})
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "square.inp"
+    >>> quadblock.write(path, quadblock.mesh(square, size=0.5))
+    >>> path.read_text().count("\\n") > 10
+    True
+    """
+    suffix = Path(path).suffix.lower()
+    if isinstance(result, Domain) or (
+        isinstance(result, list | tuple) and all(isinstance(d, Domain) for d in result)
+    ):
+        if suffix != ".json":
+            raise InputError(f"{path}: domains are written as .json, not {suffix or 'this'}")
+        from quadblock.writers.json_format import write_json
+
+        write_json(path, result)
+        return
+    if isinstance(result, MeshedDomain) and suffix in (".html", ".htm"):
+        from quadblock.report_html import write_html_report
+
+        write_html_report(path, result)
+        return
+    from quadblock.writers.registry import write_mesh
+
+    if isinstance(result, MeshedDomain):
+        write_mesh(
+            path, result.mesh, layout=result.layout, quality=result.quality, file_format=file_format
+        )
+    elif isinstance(result, QuadMesh):
+        write_mesh(path, result, file_format=file_format)
+    else:
+        raise InputError(
+            f"{path}: cannot write a {type(result).__name__} (a MeshedDomain, a QuadMesh or "
+            "domains)"
+        )
