@@ -112,7 +112,7 @@ def add_method_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--size",
-        type=positive_number,
+        type=float,  # checked by the library, which names the parameter
         default=None,
         metavar="H",
         help="target element size (default: 1/40 of the domain's diagonal)",

@@ -19,7 +19,7 @@ import math
 import sys
 from pathlib import Path
 
-from quadblock.cli.common import add_input_arguments, emit_json, positive_number, read_domains
+from quadblock.cli.common import add_input_arguments, emit_json, read_domains
 from quadblock.meshing.smooth import SMOOTHING_METHODS
 
 #: Column headers of the text table.
@@ -56,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input_arguments(parser)
     parser.add_argument(
         "--size",
-        type=positive_number,
+        type=float,  # checked by the library, which names the parameter
         default=None,
         metavar="H",
         help="target element size of the MA mesh (default: 1/40 of the domain's diagonal)",
