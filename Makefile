@@ -26,9 +26,10 @@ demo: $(STAMP)
 		-o $(OUT)/plate_with_hole.vtu -o $(OUT)/plate_with_hole.vtm -o $(OUT)/plate_with_hole.msh \
 		-o $(OUT)/plate_with_hole.cgns -o $(OUT)/plate_with_hole.p3d -o $(OUT)/plate_with_hole.inp \
 		-o $(OUT)/plate_with_hole/system/blockMeshDict \
-		--report $(OUT)/plate_with_hole.report.json --report $(OUT)/plate_with_hole.report.html \
-		--plot $(OUT)/plate_with_hole.mesh.png \
+		--report $(OUT)/plate_with_hole.report.json --plot $(OUT)/plate_with_hole.mesh.png \
 		--plot-blocks $(OUT)/plate_with_hole.mesh-blocks.png --histograms $(OUT)/plate_with_hole.quality.png
+	$(BIN)/quadblock mesh $(EXAMPLE) --method ma -q -o $(OUT)/plate_with_hole.msh \
+		--report $(OUT)/plate_with_hole.report.html
 	$(BIN)/quadblock singularities $(EXAMPLE) --method offset --plot $(OUT)/plate_with_hole.offset-singularities.png
 	$(BIN)/quadblock mesh $(EXAMPLE) --method offset -o $(OUT)/plate_with_hole.offset.vtu \
 		--report $(OUT)/plate_with_hole.offset.report.json --plot $(OUT)/plate_with_hole.offset.mesh.png

@@ -131,3 +131,16 @@ def test_wheel_zooms_about_the_pointer(browser, page):
     )
     assert width[1] < 0.7 * width[0]
     assert _errors(browser) == []
+
+
+def test_mesh_command_writes_the_html_report(tmp_path, capsys):
+    import json
+
+    from quadblock.cli.main import main
+
+    source = tmp_path / "plate.json"
+    source.write_text(json.dumps(PLATE_WITH_HOLE.data), encoding="utf-8")
+    page = tmp_path / "report.html"
+    assert main(["mesh", str(source), "-o", str(tmp_path / "m.msh"), "--report", str(page)]) == 0
+    assert f"wrote {page}" in capsys.readouterr().out
+    assert page.read_text(encoding="utf-8").count('<polygon points="') > 100

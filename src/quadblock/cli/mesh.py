@@ -54,11 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--report",
-        action="append",
-        default=[],
         metavar="REPORT",
         help="write the run's report: REPORT.json as JSON, REPORT.html as one self-contained "
-        "page with the zoomable mesh and blocks (repeat for both; default: none)",
+        "page with the zoomable mesh and blocks (default: none)",
     )
     parser.add_argument(
         "--plot", metavar="PNG", help="draw the mesh coloured by scaled Jacobian (default: none)"
@@ -85,8 +83,8 @@ def run(args: argparse.Namespace) -> int:
         args.output = [str(args.file.with_suffix(".vtu"))]
     for out in args.output:
         format_of(out)  # an unknown extension is bad input: say so before any work
-    for report in args.report:
-        report_format(report)
+    if args.report:
+        report_format(args.report)
     with StageBar(STAGES, quiet=args.quiet, verbose=args.verbose) as bar:
         (domain, *others) = read_domains(args, bar)
         if others:
@@ -106,8 +104,8 @@ def run(args: argparse.Namespace) -> int:
         with stage(bar, "writing", f"{len(args.output)} file(s)"):
             for out in args.output:
                 write_mesh(out, result.mesh, layout=result.layout, quality=result.quality)
-            for report in args.report:
-                write_report(report, result, title=args.file.name)
+            if args.report:
+                write_report(args.report, result, title=args.file.name)
             _pictures(args, result)
     if args.verbose:
         parts = ("intervals", "transfinite", "smoothing", "validation")
@@ -127,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
     )
     for note in result.layout.notes:
         print(f"  note: {note}")
-    for out in [*args.output, *args.report]:
+    for out in [*args.output, *([args.report] if args.report else [])]:
         print(f"  wrote {out}")
     return 0
 
