@@ -185,11 +185,11 @@ def test_one_picture_per_region_each_of_a_sensible_size(tmp_path):
 
     from quadblock.plotting import MAX_PIXELS
 
-    source = _write(tmp_path / "many.json", _regions(22))
+    source = _write(tmp_path / "many.json", _regions(4))
     assert main(["info", str(source), "--plot", str(tmp_path / "d.png"), "-q"]) == 0
     pictures = sorted(tmp_path.glob("d.*.png"))
-    assert len(pictures) == 22
-    for picture in pictures[:3]:
+    assert len(pictures) == 4
+    for picture in pictures:
         height, width = imread(picture).shape[:2]
         assert max(height, width) <= MAX_PIXELS and width < 3 * height
 
