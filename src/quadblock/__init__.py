@@ -28,7 +28,8 @@ from quadblock.geometry.curves import (
 )
 from quadblock.geometry.domain import Corner, Domain, Loop
 from quadblock.io import write
-from quadblock.pipeline import MAX_ELEMENTS, MeshedDomain, decompose, mesh
+from quadblock.options import MAX_ELEMENTS
+from quadblock.pipeline import MeshedDomain, decompose, mesh
 from quadblock.progress import StageEvent
 from quadblock.readers import read
 from quadblock.writers.json_format import write_json

@@ -11,55 +11,8 @@ from dataclasses import dataclass
 from quadblock.errors import OptionError
 from quadblock.geometry.domain import Domain
 from quadblock.layout.model import BlockLayout
+from quadblock.options import MAX_ELEMENTS, check_element_count, check_options, check_region
 from quadblock.progress import ProgressCallback, stage
-
-#: The default of ``max_elements``: past a few million quads a run takes minutes and its files
-#: hundreds of MB (the 4 x 2 plate at h = 0.001: 8.6 million quads, a 527 MB .vtu, 5 minutes).
-MAX_ELEMENTS = 5_000_000
-
-
-def check_options(
-    *,
-    method: str = "ma",
-    size: float | None = None,
-    smooth: str = "laplace",
-    max_elements: int | None = MAX_ELEMENTS,
-) -> None:
-    """Refuse a bad option before any work, naming the parameter.
-
-    Raises
-    ------
-    OptionError
-        ``method must be one of ma, offset, not 'x'``, ``size must be a positive number, not
-        0``, ...
-
-    Examples
-    --------
-    >>> check_options(smooth="lapalce")
-    Traceback (most recent call last):
-    ...
-    quadblock.errors.OptionError: smooth must be one of none, laplace, not 'lapalce'
-    """
-    import math
-
-    from quadblock.meshing.smooth import SMOOTHING_METHODS
-    from quadblock.singularities import METHODS
-
-    for name, value, choices in (
-        ("method", method, METHODS),
-        ("smooth", smooth, SMOOTHING_METHODS),
-    ):
-        if value not in choices:
-            raise OptionError(f"{name} must be one of {', '.join(choices)}, not {value!r}")
-    for name, value in (("size", size), ("max_elements", max_elements)):
-        if value is None:
-            continue
-        try:
-            number = float(value)
-        except (TypeError, ValueError):
-            number = math.nan
-        if isinstance(value, bool) or not math.isfinite(number) or number <= 0:
-            raise OptionError(f"{name} must be a positive number, not {value!r}")
 
 
 def resolve_size(domain: Domain, size: float | None) -> float:
@@ -77,27 +30,6 @@ def resolve_size(domain: Domain, size: float | None) -> float:
             f"size {h:g} is larger than the domain ({domain.tolerance.diagonal:.4g} across)"
         )
     return h
-
-
-def estimated_elements(domain: Domain, size: float) -> float:
-    """About how many quads of size ``size`` fill ``domain``: its area / size².
-
-    Quads along curved boundaries come out a little smaller than h, so the mesh has somewhat
-    more (the 4 x 2 plate with a hole at h = 0.001: 7.2 million estimated, 8.6 million made).
-    """
-    return float(domain.area) / float(size) ** 2
-
-
-def check_element_count(domain: Domain, size: float, max_elements: int | None) -> None:
-    """Refuse, before any work, a size that would make more than ``max_elements`` quads."""
-    if max_elements is None:
-        return
-    estimate = estimated_elements(domain, size)
-    if estimate > max_elements:
-        raise OptionError(
-            f"size {size:.4g} would make about {estimate:.3g} quads (area {domain.area:.4g} / "
-            f"size²), more than max_elements {max_elements:g}: raise max_elements or the size"
-        )
 
 
 def corner_notes(domain: Domain) -> list[str]:
@@ -280,7 +212,7 @@ def mesh(
     from quadblock.quality import mesh_quality
     from quadblock.singularities import locate_singularities
 
-    check_options(method=method, size=size, smooth=smooth, max_elements=max_elements)
+    check_options(method=method, size=size, smooth=smooth, max_elements=max_elements, region=region)
     if isinstance(source, Domain):
         domain = source
     else:
@@ -338,19 +270,9 @@ def mesh(
 
 def _read_region(source, region: int, progress: ProgressCallback | None) -> Domain:
     """Region ``region`` (1-based) of the geometry file ``source``."""
-    import operator
-
     from quadblock.readers import read
 
-    try:
-        region = operator.index(region)
-    except TypeError:
-        raise OptionError(f"region must be a whole number, not {region!r}") from None
     with stage(progress, "reading", str(source)):
         domains = read(source)
-    if not 1 <= region <= len(domains):
-        held = f"{len(domains)} region" + ("s" if len(domains) != 1 else "")
-        raise OptionError(
-            f"region must be from 1 to {len(domains)} (the file holds {held}), not {region}"
-        )
+    check_region(region, len(domains))
     return domains[region - 1]

@@ -36,7 +36,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from quadblock.layout.io import layout_to_dict
-    from quadblock.pipeline import check_options, decompose
+    from quadblock.options import check_options
+    from quadblock.pipeline import decompose
 
     check_options(method=args.method, size=args.size)
     stages = ["reading", "singularities", "partition"]

@@ -22,7 +22,7 @@ from quadblock.cli.common import (
 )
 from quadblock.cli.progress import StageBar
 from quadblock.meshing.smooth import SMOOTHING_METHODS
-from quadblock.pipeline import MAX_ELEMENTS
+from quadblock.options import MAX_ELEMENTS
 from quadblock.progress import STAGES, stage
 
 
@@ -74,7 +74,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from quadblock.pipeline import check_options, mesh
+    from quadblock.options import check_options
+    from quadblock.pipeline import mesh
     from quadblock.writers.registry import format_of, write_mesh
 
     check_options(method=args.method, size=args.size, smooth=args.smooth)

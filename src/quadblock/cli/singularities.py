@@ -88,7 +88,7 @@ def _table(found, title: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from quadblock.pipeline import check_options
+    from quadblock.options import check_options
     from quadblock.singularities import locate_singularities
 
     check_options(method=args.method, size=args.size)

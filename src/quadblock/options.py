@@ -1,0 +1,94 @@
+"""The options of :func:`quadblock.mesh` and :func:`quadblock.decompose`, checked before any work.
+
+Every message names the Python parameter (``size must be a positive number, not 0``); the
+command line turns the names into its flags (:func:`quadblock.cli.common.flagged`).
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+
+from quadblock.errors import OptionError
+from quadblock.geometry.domain import Domain
+
+#: The default of ``max_elements``: past a few million quads a run takes minutes and its files
+#: hundreds of MB (the 4 x 2 plate at h = 0.001: 8.6 million quads, a 527 MB .vtu, 5 minutes).
+MAX_ELEMENTS = 5_000_000
+
+
+def check_options(
+    *,
+    method: str = "ma",
+    size: float | None = None,
+    smooth: str = "laplace",
+    max_elements: int | None = MAX_ELEMENTS,
+    region: int = 1,
+) -> None:
+    """Refuse a bad option before any work, naming the parameter.
+
+    Raises
+    ------
+    OptionError
+        ``method must be one of ma, offset, not 'x'``, ``size must be a positive number, not
+        0``, ...
+
+    Examples
+    --------
+    >>> check_options(smooth="lapalce")
+    Traceback (most recent call last):
+    ...
+    quadblock.errors.OptionError: smooth must be one of none, laplace, not 'lapalce'
+    """
+    from quadblock.meshing.smooth import SMOOTHING_METHODS
+    from quadblock.singularities import METHODS
+
+    for name, value, choices in (
+        ("method", method, METHODS),
+        ("smooth", smooth, SMOOTHING_METHODS),
+    ):
+        if value not in choices:
+            raise OptionError(f"{name} must be one of {', '.join(choices)}, not {value!r}")
+    for name, value in (("size", size), ("max_elements", max_elements)):
+        if value is None:
+            continue
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            number = math.nan
+        if isinstance(value, bool) or not math.isfinite(number) or number <= 0:
+            raise OptionError(f"{name} must be a positive number, not {value!r}")
+    try:
+        if operator.index(region) >= 1:
+            return
+    except TypeError:
+        pass
+    raise OptionError(f"region must be a whole number from 1, not {region!r}")
+
+
+def estimated_elements(domain: Domain, size: float) -> float:
+    """About how many quads of size ``size`` fill ``domain``: its area / size².
+
+    Quads along curved boundaries come out a little smaller than h, so the mesh has somewhat
+    more (the 4 x 2 plate with a hole at h = 0.001: 7.2 million estimated, 8.6 million made).
+    """
+    return float(domain.area) / float(size) ** 2
+
+
+def check_element_count(domain: Domain, size: float, max_elements: int | None) -> None:
+    """Refuse, before any work, a size that would make more than ``max_elements`` quads."""
+    if max_elements is None:
+        return
+    estimate = estimated_elements(domain, size)
+    if estimate > max_elements:
+        raise OptionError(
+            f"size {size:.4g} would make about {estimate:.3g} quads (area {domain.area:.4g} / "
+            f"size²), more than max_elements {max_elements:g}: raise max_elements or the size"
+        )
+
+
+def check_region(region: int, count: int) -> None:
+    """Refuse a region number past the ``count`` regions a file holds."""
+    if region > count:
+        held = f"{count} region" + ("s" if count != 1 else "")
+        raise OptionError(f"region must be from 1 to {count} (the file holds {held}), not {region}")
