@@ -9,9 +9,7 @@ valences summing to eq. 1). The output format follows each -o path's extension: 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from pathlib import Path
 
 from quadblock.cli.common import (
     add_input_arguments,
@@ -21,6 +19,7 @@ from quadblock.cli.common import (
     read_domains,
 )
 from quadblock.cli.progress import StageBar
+from quadblock.cli.report import PICTURES, draw_picture, report_format, write_report
 from quadblock.meshing.smooth import SMOOTHING_METHODS
 from quadblock.options import MAX_ELEMENTS
 from quadblock.progress import STAGES, stage
@@ -107,7 +106,15 @@ def run(args: argparse.Namespace) -> int:
                 write_mesh(out, result.mesh, layout=result.layout, quality=result.quality)
             if args.report:
                 write_report(args.report, result, title=args.file.name)
-            _pictures(args, result)
+            for kind in PICTURES:
+                if getattr(args, kind):
+                    draw_picture(
+                        kind,
+                        getattr(args, kind),
+                        result,
+                        title=args.file.name,
+                        window=args.plot_window,
+                    )
     if args.verbose:
         parts = ("intervals", "transfinite", "smoothing", "validation")
         inside = ", ".join(f"{k} {result.seconds[k]:.3f} s" for k in parts)
@@ -129,42 +136,3 @@ def run(args: argparse.Namespace) -> int:
     for out in [*args.output, *([args.report] if args.report else [])]:
         print(f"  wrote {out}")
     return 0
-
-
-def report_format(path) -> str:
-    """``"json"`` or ``"html"``, by the report's extension; anything else is an option error."""
-    from quadblock.errors import OptionError
-
-    suffix = Path(path).suffix.lower()
-    if suffix in (".json", ".html", ".htm"):
-        return "json" if suffix == ".json" else "html"
-    raise OptionError(f"--report {path}: the name must end in .json or .html")
-
-
-def write_report(path, result, title: str = "") -> None:
-    """The run's report as JSON or as an HTML page, by ``path``'s extension."""
-    if report_format(path) == "html":
-        from quadblock.report_html import write_html_report
-
-        write_html_report(path, result, title=title)
-        return
-    from quadblock.writers import atomic_path
-
-    with atomic_path(path) as tmp:
-        Path(tmp).write_text(json.dumps(result.report(), indent=2) + "\n", encoding="utf-8")
-
-
-def _pictures(args: argparse.Namespace, result) -> None:
-    window = args.plot_window
-    if args.plot:
-        from quadblock.plotting.mesh import plot_mesh
-
-        plot_mesh(result, args.plot, title=args.file.name, window=window)
-    if args.plot_blocks:
-        from quadblock.plotting.mesh import plot_mesh_blocks
-
-        plot_mesh_blocks(result, args.plot_blocks, title=args.file.name, window=window)
-    if args.histograms:
-        from quadblock.plotting.quality import histograms
-
-        histograms(result.quality, args.histograms)
