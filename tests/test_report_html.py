@@ -144,3 +144,11 @@ def test_mesh_command_writes_the_html_report(tmp_path, capsys):
     assert main(["mesh", str(source), "-o", str(tmp_path / "m.msh"), "--report", str(page)]) == 0
     assert f"wrote {page}" in capsys.readouterr().out
     assert page.read_text(encoding="utf-8").count('<polygon points="') > 100
+
+
+def test_a_mesh_past_the_cell_limit_keeps_its_blocks_and_says_why(result, monkeypatch):
+    monkeypatch.setattr("quadblock.report_html.MAX_CELLS", 10)
+    text = html_report(result)
+    assert '<polygon points="' not in text and 'id="mesh"' not in text
+    assert f"{result.mesh.n_quads} cells, more than the 10" in text
+    assert text.count('class="block"') == len(result.layout.blocks)
