@@ -101,7 +101,7 @@ def test_completion_script_knows_the_options(shell, capsys):
     ("arguments", "start"),
     [
         (["mesh", "{f}", "--size", "0"], "error: --size must be a positive number"),
-        (["mesh", "{f}", "--size", "abc"], "error: --size must be a float, not 'abc'"),
+        (["mesh", "{f}", "--size", "abc"], "error: --size must be a number, not 'abc'"),
         (["mesh", "{f}", "--smooth", "lapalce"], "error: --smooth must be one of none, laplace"),
         (["blocks", "{f}", "--method", "x"], "error: --method must be one of ma, offset"),
         (["info", "{f}", "--region", "0"], "error: --region must be a region number"),

@@ -35,6 +35,8 @@ def usage_message(message: str) -> str:
 
     >>> usage_message("argument --size: must be a positive number, not '0'")
     "--size must be a positive number, not '0'"
+    >>> usage_message("argument --size: invalid float value: 'abc'")
+    "--size must be a number, not 'abc'"
     >>> usage_message("argument --smooth: invalid choice: 'x' (choose from 'none', 'laplace')")
     "--smooth must be one of none, laplace, not 'x'"
     """
@@ -49,7 +51,8 @@ def usage_message(message: str) -> str:
         flag = flag.split("/")[-1]
         if rest.startswith("invalid ") and " value: " in rest:
             kind, value = rest[len("invalid ") :].split(" value: ", 1)
-            return f"{flag} must be {'an' if kind[0] in 'aeiou' else 'a'} {kind}, not {value}"
+            kind = {"float": "number", "int": "whole number"}.get(kind, kind)
+            return f"{flag} must be a {kind}, not {value}"
         return f"{flag} {rest}"
     return message
 
