@@ -11,6 +11,8 @@ from dataclasses import dataclass
 from quadblock.errors import OptionError
 from quadblock.geometry.domain import Domain
 from quadblock.layout.model import BlockLayout
+from quadblock.options import MAX_ELEMENTS, check_element_count, check_options, check_region
+from quadblock.progress import ProgressCallback, stage
 
 
 def resolve_size(domain: Domain, size: float | None) -> float:
@@ -22,13 +24,10 @@ def resolve_size(domain: Domain, size: float | None) -> float:
     """
     from quadblock.medial.tracks import resolve_size as checked_size
 
-    try:
-        h = checked_size(domain, size)
-    except OptionError as exc:
-        raise OptionError(f"--{exc}") from exc
+    h = checked_size(domain, size)
     if h > domain.tolerance.diagonal:
         raise OptionError(
-            f"--size {h:g} is larger than the domain ({domain.tolerance.diagonal:.4g} across)"
+            f"size {h:g} is larger than the domain ({domain.tolerance.diagonal:.4g} across)"
         )
     return h
 
@@ -63,8 +62,17 @@ def _noted(layout: BlockLayout) -> BlockLayout:
     return replace(layout, notes=(*notes, *layout.notes)) if notes else layout
 
 
-def decompose(domain: Domain, method: str = "ma", size: float | None = None) -> BlockLayout:
+def decompose(
+    domain: Domain,
+    method: str = "ma",
+    size: float | None = None,
+    *,
+    progress: ProgressCallback | None = None,
+) -> BlockLayout:
     """The validated multiblock decomposition of ``domain`` by ``method`` ("ma" or "offset").
+
+    ``progress`` is told when the "singularities" and "partition" stages start and end
+    (:mod:`quadblock.progress`).
 
     Examples
     --------
@@ -76,9 +84,12 @@ def decompose(domain: Domain, method: str = "ma", size: float | None = None) -> 
     from quadblock.layout import block_layout
     from quadblock.singularities import locate_singularities
 
+    check_options(method=method, size=size)
     h = resolve_size(domain, size)
-    found = locate_singularities(domain, method=method, size=h)
-    return _noted(block_layout(domain, found.singularities, h, method=method))
+    with stage(progress, "singularities"):
+        found = locate_singularities(domain, method=method, size=h)
+    with stage(progress, "partition"):
+        return _noted(block_layout(domain, found.singularities, h, method=method))
 
 
 @dataclass(frozen=True, eq=False)
@@ -155,6 +166,9 @@ def mesh(
     size: float | None = None,
     smooth: str = "laplace",
     region: int = 1,
+    *,
+    max_elements: int | None = MAX_ELEMENTS,
+    progress: ProgressCallback | None = None,
 ) -> MeshedDomain:
     """Mesh a domain or a geometry file end to end and return the validated result.
 
@@ -169,6 +183,18 @@ def mesh(
         The adapted Laplacian smoothing of §7, or none.
     region : int
         Which region (1-based) of a file that holds several.
+    max_elements : int or None
+        Refuse, before any work, a size that would give more quads than this (estimated by
+        :func:`estimated_elements`); None: no limit.
+    progress : callable, optional
+        Told when each stage starts and ends (:class:`~quadblock.progress.StageEvent`):
+        "reading", "singularities", "partition", "meshing", "quality".
+
+    Raises
+    ------
+    OptionError
+        A bad option, named by its parameter (``size must be a positive number, not 0``),
+        before any work; or a size that would pass ``max_elements``.
 
     Examples
     --------
@@ -186,18 +212,16 @@ def mesh(
     from quadblock.quality import mesh_quality
     from quadblock.singularities import locate_singularities
 
+    check_options(method=method, size=size, smooth=smooth, max_elements=max_elements, region=region)
     if isinstance(source, Domain):
         domain = source
     else:
-        from quadblock.readers import read
-
-        domains = read(source)
-        if not 1 <= region <= len(domains):
-            raise OptionError(f"region {region}: the file holds {len(domains)} region(s)")
-        domain = domains[region - 1]
+        domain = _read_region(source, region, progress)
     h = resolve_size(domain, size)
+    check_element_count(domain, h, max_elements)
     t0 = time.perf_counter()
-    found = locate_singularities(domain, method=method, size=h)
+    with stage(progress, "singularities"):
+        found = locate_singularities(domain, method=method, size=h)
     t1 = time.perf_counter()
     # A layout whose mesh fails (a block folds beyond untangling) gives way to the next
     # valid layout; the first failure is the one reported when none meshes.
@@ -207,7 +231,8 @@ def mesh(
     while True:
         t1 = time.perf_counter()
         try:
-            layout, intervals = next(layouts)
+            with stage(progress, "partition"):
+                layout, intervals = next(layouts)
             layout = _noted(layout)
         except InternalError:
             if first_error is None:
@@ -216,7 +241,8 @@ def mesh(
         t2 = time.perf_counter()
         partition_seconds += t2 - t1
         try:
-            result = mesh_layout(layout, h, smooth=smooth, intervals=intervals)
+            with stage(progress, "meshing", f"{len(layout.blocks)} blocks"):
+                result = mesh_layout(layout, h, smooth=smooth, intervals=intervals)
         except InternalError as exc:
             first_error = first_error or exc
             continue
@@ -227,7 +253,8 @@ def mesh(
             layout = replace(layout, notes=(*layout.notes, note))
         break
     t3 = time.perf_counter()
-    quality = mesh_quality(result.mesh)
+    with stage(progress, "quality", f"{result.mesh.n_quads} quads"):
+        quality = mesh_quality(result.mesh)
     t4 = time.perf_counter()
     seconds = {
         "singularities": t1 - t0,
@@ -239,3 +266,13 @@ def mesh(
         "quality": t4 - t3,
     }
     return MeshedDomain(domain, found, layout, result.mesh, result.intervals, quality, seconds)
+
+
+def _read_region(source, region: int, progress: ProgressCallback | None) -> Domain:
+    """Region ``region`` (1-based) of the geometry file ``source``."""
+    from quadblock.readers import read
+
+    with stage(progress, "reading", str(source)):
+        domains = read(source)
+    check_region(region, len(domains))
+    return domains[region - 1]
