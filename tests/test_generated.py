@@ -5,9 +5,10 @@ The first :data:`N` shapes of every family, each meshed by both methods at h = d
 conforming, counter-clockwise, the corners' element counts, eq. 1) and the mesh must pass
 :func:`generated.check_mesh`, the checks of tests/test_corpus.py::test_mesh.
 
-Cases that fail today are in :data:`KNOWN_FAILURES`, each an ``xfail(strict=True)`` on
-:class:`~quadblock.errors.QuadblockError`: a fix shows up as XPASS(strict), a new failure (or
-an exception that is not a QuadblockError, a bug) as FAIL. Then move the case out of the dict.
+Every case must mesh. The cases whose method's own layouts all fail, so that the fallback
+decomposition meshes them, are in :data:`NEEDS_FALLBACK`, edited by hand with the reason: a
+case that needs the fallback and is not listed fails, and so does a listed case that no
+longer needs it (take it out of the dict then). Never regenerate the dict from a run.
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ import pytest
 
 import quadblock
 from generated import FAMILIES, check_mesh, shapes
-from quadblock.errors import QuadblockError
 from quadblock.readers.json_format import domains_from_dict
 
 #: Shapes per family: the whole file runs in about a minute on a 2-core machine (120 meshes).
@@ -28,8 +28,9 @@ N = 12
 DIVISOR = 30.0
 METHODS = ("ma", "offset")
 
-#: Cases (``family-seed-method``) that fail today: the start of the message.
-KNOWN_FAILURES: dict[str, str] = {
+#: Cases (``family-seed-method``) that only the fallback decomposition meshes today, with why
+#: the method's own layouts fail. Edited by hand.
+NEEDS_FALLBACK: dict[str, str] = {
     "plate+circle-01-offset": "interval assignment is infeasible: the side equalities of blocks",
 }
 
@@ -41,11 +42,7 @@ def _mesh_params() -> list:
     for name, data in SHAPES:
         for method in METHODS:
             case = f"{name}-{method}"
-            marks = []
-            reason = KNOWN_FAILURES.get(case)
-            if reason is not None:
-                marks.append(pytest.mark.xfail(strict=True, raises=QuadblockError, reason=reason))
-            params.append(pytest.param(data, method, id=case, marks=marks))
+            params.append(pytest.param(data, method, case, id=case))
     return params
 
 
@@ -83,7 +80,7 @@ def _independent_n_r(data: dict) -> int:
 
 def test_known_failures_name_real_cases():
     cases = {f"{name}-{method}" for name, _ in SHAPES for method in METHODS}
-    assert set(KNOWN_FAILURES) <= cases
+    assert set(NEEDS_FALLBACK) <= cases
 
 
 def test_families_have_n_shapes():
@@ -102,8 +99,10 @@ def test_valid_input(data):
     assert domain.polygon().is_valid
 
 
-@pytest.mark.parametrize(("data", "method"), _mesh_params())
-def test_mesh(data, method):
+@pytest.mark.parametrize(("data", "method", "case"), _mesh_params())
+def test_mesh(data, method, case):
     domain = _domain(data)
     result = quadblock.mesh(domain, method=method, size=domain.tolerance.diagonal / DIVISOR)
     check_mesh(domain, result)
+    notes = " | ".join(result.layout.notes)
+    assert result.report()["fallback"] == (case in NEEDS_FALLBACK), notes

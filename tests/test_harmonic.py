@@ -12,7 +12,7 @@ import pytest
 import shapely
 
 from canonical import ANNULUS, CANONICAL, DISC, PLATE_WITH_HOLE, SQUARE
-from quadblock.errors import InternalError
+from quadblock.errors import AttemptError
 from quadblock.partition.crossfield import BoundaryIndex
 from quadblock.partition.harmonic import HarmonicCrossField
 from quadblock.pipeline import resolve_size
@@ -105,7 +105,7 @@ def test_separatrices_leave_along_the_field(shape):
 def test_indices_that_do_not_add_up_to_n_r_are_refused():
     domain = SQUARE.domain()
     lone = Singularity((0.5, 0.5), 1, "given", 0, ())
-    with pytest.raises(InternalError, match="do not close the field along the outer loop"):
+    with pytest.raises(AttemptError, match="do not close the field along the outer loop"):
         HarmonicCrossField.of(domain, [lone], 0.1)
 
 

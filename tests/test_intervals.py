@@ -5,7 +5,7 @@ import pytest
 
 from canonical import SQUARE
 from layouts import HAND_LAYOUTS, rectangle_t_layout, square_1_layout
-from quadblock.errors import InternalError, OptionError
+from quadblock.errors import AttemptError, OptionError
 from quadblock.layout.model import Block, BlockLayout, LayoutEdge, LayoutVertex, SideRef
 from quadblock.meshing.intervals import assign_intervals, infeasible_blocks, side_balance_matrix
 
@@ -125,7 +125,7 @@ def twisted_layout() -> BlockLayout:
 def test_infeasible_chord_raises_naming_its_blocks():
     layout = twisted_layout()
     assert infeasible_blocks(layout) == [0, 1]
-    with pytest.raises(InternalError, match=r"infeasible: .*blocks 0, 1 \("):
+    with pytest.raises(AttemptError, match=r"infeasible: .*blocks 0, 1 \("):
         assign_intervals(layout, 0.5)
 
 

@@ -15,7 +15,7 @@ from layouts import (
     square_2x2_layout,
     triangle_layout,
 )
-from quadblock.errors import InternalError
+from quadblock.errors import MeshCheckError
 from quadblock.meshing.intervals import assign_intervals
 from quadblock.meshing.model import QuadMesh
 from quadblock.meshing.transfinite import transfinite_mesh
@@ -66,7 +66,7 @@ def test_a_flipped_quad_is_caught():
     mesh = tfi(hand, 0.25)
     quads = mesh.quads.copy()
     quads[5] = quads[5, ::-1]
-    with pytest.raises(InternalError, match=r"'orientation' failed: quad 5 at \(0\.375, 0\.375\)"):
+    with pytest.raises(MeshCheckError, match=r"'orientation' failed: quad 5 at \(0\.375, 0\.375\)"):
         validate_mesh(replace(mesh, quads=quads), hand.domain)
 
 
@@ -77,7 +77,7 @@ def test_a_clockwise_mesh_is_caught_though_its_jacobian_looks_perfect():
     # |J| / (|e1| |e2|) is 1 at every corner of these squares, but they run clockwise.
     cross = corner_cross(flipped.points, flipped.quads)
     assert np.allclose(np.abs(cross), 0.0625)
-    with pytest.raises(InternalError, match=r"quad 0 at .* is clockwise"):
+    with pytest.raises(MeshCheckError, match=r"quad 0 at .* is clockwise"):
         validate_mesh(flipped, hand.domain)
 
 
@@ -87,7 +87,7 @@ def test_an_inverted_corner_is_caught():
     points = mesh.points.copy()
     node = int(mesh.block_nodes[0][1, 1])  # interior node at (0.25, 0.25)
     points[node] = (0.55, 0.55)  # beyond the opposite corner of its quad at (0.5, 0.5)
-    with pytest.raises(InternalError, match=r"'orientation' failed: quad .* is inverted at its"):
+    with pytest.raises(MeshCheckError, match=r"'orientation' failed: quad .* is inverted at its"):
         validate_mesh(replace(mesh, points=points), hand.domain)
 
 
@@ -112,7 +112,7 @@ def test_duplicate_nodes_on_a_shared_side_are_caught():
         node_param=np.concatenate([mesh.node_param, np.full(shared.size, np.nan)]),
     )
     with pytest.raises(
-        InternalError,
+        MeshCheckError,
         match=r"'conforming' failed: .* has a quad on one side only but is not on the domain",
     ):
         validate_mesh(broken, hand.domain)
@@ -125,7 +125,7 @@ def test_a_corner_with_the_wrong_number_of_elements_is_caught():
     quads = [[1, 2, 3, 6], [6, 3, 4, 5], [0, 1, 6, 5]]
     mesh = with_curves(domain, points, quads)
     with pytest.raises(
-        InternalError,
+        MeshCheckError,
         match=r"'eq\. \(3\)' failed: the corner at \(0, 1\) \(90\.0°\), node 5, has 2 elements; "
         r"eq\. \(3\) asks 1",
     ):
@@ -138,14 +138,14 @@ def test_a_node_off_the_boundary_is_caught():
     points = mesh.points.copy()
     node = int(np.flatnonzero(mesh.node_curve[:, 0] == 1)[3])
     points[node] *= 1.001  # off the hole's circle, outwards
-    with pytest.raises(InternalError, match=r"'geometry' failed: boundary node .* off its curve"):
+    with pytest.raises(MeshCheckError, match=r"'geometry' failed: boundary node .* off its curve"):
         validate_mesh(replace(mesh, points=points), hand.domain)
 
 
 def test_boundary_edges_must_match_the_quads():
     hand = square_1_layout()
     mesh = tfi(hand, 0.25)
-    with pytest.raises(InternalError, match="is not in boundary_edges"):
+    with pytest.raises(MeshCheckError, match="is not in boundary_edges"):
         validate_mesh(replace(mesh, boundary_edges=mesh.boundary_edges[1:]), hand.domain)
 
 
@@ -153,12 +153,12 @@ def test_singularities_must_be_where_the_layout_says():
     hand = triangle_layout()
     mesh = tfi(hand, 0.2)
     validate_mesh(mesh, hand.domain, hand.singularities)
-    with pytest.raises(InternalError, match="valence 3 but is not at a singularity"):
+    with pytest.raises(MeshCheckError, match="valence 3 but is not at a singularity"):
         validate_mesh(mesh, hand.domain, [])
     ((x, y, _),) = hand.singularities
-    with pytest.raises(InternalError, match=r"has index \+1 but node .* has valence 3"):
+    with pytest.raises(MeshCheckError, match=r"has index \+1 but node .* has valence 3"):
         validate_mesh(mesh, hand.domain, [(x, y, +1)])
-    with pytest.raises(InternalError, match="no irregular interior node at the singularity"):
+    with pytest.raises(MeshCheckError, match="no irregular interior node at the singularity"):
         validate_mesh(mesh, hand.domain, [(x, y, -1), (0.1, 0.2, 1)])
 
 
@@ -180,7 +180,7 @@ def test_the_net_singularity_number_must_be_eq_1s():
     layout = manual_layout(domain, hole + square + frame, blocks)
     mesh = transfinite_mesh(layout, assign_intervals(layout, 0.2))
     with pytest.raises(
-        InternalError,
+        MeshCheckError,
         match=r"'eq\. \(1\)' failed: interior valences sum to \+0 .* N_R = \+4; irregular "
         "nodes: none",
     ):
@@ -202,5 +202,5 @@ def test_areas():
 def test_a_mesh_without_curve_data_is_refused():
     hand = square_1_layout()
     mesh = replace(tfi(hand, 0.5), node_curve=None, node_param=None)
-    with pytest.raises(InternalError, match="no node_curve"):
+    with pytest.raises(MeshCheckError, match="no node_curve"):
         validate_mesh(mesh, hand.domain)

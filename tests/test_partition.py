@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from canonical import ANNULUS, DISC, L_SHAPE, PENTAGON, SQUARE, TRIANGLE
-from quadblock.errors import InternalError
+from quadblock.errors import AttemptError
 from quadblock.layout import block_layout
 from quadblock.layout.io import layout_to_dict
 from quadblock.layout.validate import validate_layout
@@ -106,7 +106,7 @@ def test_validation_rejects_a_missing_singularity():
     singularities = [with_radii(domain, (0, 0), -1)]
     layout = block_layout(domain, singularities, size=0.1)
     stray = Given((0.3, -0.2), 1, ())
-    with pytest.raises(InternalError, match=r"singularity at \(0.3, -0.2\) is not a block corner"):
+    with pytest.raises(AttemptError, match=r"singularity at \(0.3, -0.2\) is not a block corner"):
         validate_layout(layout, [*singularities, stray])
 
 
@@ -116,12 +116,12 @@ def test_validation_rejects_a_wrong_singularity_valence():
     vertices = list(layout.vertices)
     k = next(i for i, v in enumerate(vertices) if v.kind == "singularity")
     vertices[k] = replace(vertices[k], index=1)
-    with pytest.raises(InternalError, match="has 3 blocks around it"):
+    with pytest.raises(AttemptError, match="has 3 blocks around it"):
         validate_layout(replace(layout, vertices=tuple(vertices)))
 
 
 def test_validation_rejects_missing_blocks():
     domain = L_SHAPE.domain()
     layout = block_layout(domain, [], size=0.1)
-    with pytest.raises(InternalError, match="the blocks cover"):
+    with pytest.raises(AttemptError, match="the blocks cover"):
         validate_layout(replace(layout, blocks=layout.blocks[:-1]))

@@ -202,7 +202,7 @@ def test_cli_bad_size(size, tmp_path, capsys):
 
 def test_a_layout_whose_mesh_fails_gives_way_to_the_next(monkeypatch):
     import quadblock.meshing.pipeline as meshing
-    from quadblock.errors import InternalError
+    from quadblock.errors import MeshCheckError
 
     real = meshing.mesh_layout
     calls = []
@@ -210,7 +210,7 @@ def test_a_layout_whose_mesh_fails_gives_way_to_the_next(monkeypatch):
     def first_one_folds(layout, size, smooth="laplace", **options):
         calls.append(layout)
         if len(calls) == 1:
-            raise InternalError("mesh check 'orientation' failed: quad 0 is inverted")
+            raise MeshCheckError("mesh check 'orientation' failed: quad 0 is inverted")
         return real(layout, size, smooth=smooth, **options)
 
     monkeypatch.setattr(meshing, "mesh_layout", first_one_folds)
@@ -220,18 +220,51 @@ def test_a_layout_whose_mesh_fails_gives_way_to_the_next(monkeypatch):
     assert "layout attempt 2" in " ".join(result.layout.notes)
 
 
-def test_when_no_layout_meshes_the_first_failure_is_reported(monkeypatch):
+def test_when_no_layout_meshes_the_fallback_does(monkeypatch):
+    import quadblock.meshing.pipeline as meshing
+    from quadblock.errors import MeshCheckError
+
+    real = meshing.mesh_layout
+
+    def only_the_fallback_meshes(layout, size, smooth="laplace", **options):
+        if not layout.method.endswith("+fallback"):
+            raise MeshCheckError("mesh check 'orientation' failed: quad 0 is inverted")
+        return real(layout, size, smooth=smooth, **options)
+
+    monkeypatch.setattr(meshing, "mesh_layout", only_the_fallback_meshes)
+    result = mesh(PLATE_WITH_HOLE.domain(), method="ma")
+    report = result.report()
+    assert report["fallback"] is True and report["method"] == "ma+fallback"
+    assert any(n.startswith("fallback decomposition used") for n in report["notes"])
+    assert report["notes"][-1].startswith("the mesh of an earlier layout failed: mesh check")
+
+
+def test_a_bug_is_not_retried_away(monkeypatch):
     import quadblock.meshing.pipeline as meshing
     from quadblock.errors import InternalError
 
-    count = iter(range(100))
+    calls = []
+
+    def buggy(layout, size, smooth="laplace", **options):
+        calls.append(layout)
+        raise InternalError("an invariant broke")
+
+    monkeypatch.setattr(meshing, "mesh_layout", buggy)
+    with pytest.raises(InternalError, match=r"^an invariant broke$"):
+        mesh(PLATE_WITH_HOLE.domain(), method="ma")
+    assert len(calls) == 1
+
+
+def test_a_fallback_that_does_not_mesh_is_a_bug(monkeypatch):
+    import quadblock.meshing.pipeline as meshing
+    from quadblock.errors import InternalError, MeshCheckError
 
     def always_folds(layout, size, smooth="laplace", **options):
-        raise InternalError(f"fold number {next(count)}")
+        raise MeshCheckError("mesh check 'orientation' failed: fold")
 
     monkeypatch.setattr(meshing, "mesh_layout", always_folds)
-    with pytest.raises(InternalError, match=r"^fold number 0$"):
-        mesh(DISC.domain(), method="ma")
+    with pytest.raises(InternalError, match=r"^the fallback decomposition did not mesh: mesh"):
+        mesh(PLATE_WITH_HOLE.domain(), method="ma")
 
 
 def test_python_dash_m_runs_the_command_line(tmp_path):

@@ -29,7 +29,7 @@ from paper_shapes import (
     NACA0012_IN_BOX,
     PAPER_SHAPES,
 )
-from quadblock.errors import InternalError, OptionError
+from quadblock.errors import AttemptError, OptionError
 from quadblock.medial.axis import medial_axis
 from quadblock.medial.singularities import medial_singularities, track_indices
 from quadblock.medial.tracks import build_tracks
@@ -365,7 +365,7 @@ def test_methods_are_checked_against_the_known_names():
 def test_check_rejects_a_set_that_breaks_the_invariant():
     domain = TRIANGLE.domain()
     wrong = SingularitySet(domain, "ma", 0.1, (Singularity((0.0, 0.0), 1, "vertex", 0, ()),))
-    with pytest.raises(InternalError, match="N_R = -1"):
+    with pytest.raises(AttemptError, match="N_R = -1"):
         wrong.check()
     right = SingularitySet(domain, "ma", 0.1, (Singularity((0.0, 0.0), -1, "vertex", 0, ()),))
     assert right.check() is right

@@ -23,7 +23,7 @@ from canonical import (
     TRIANGLE,
 )
 from paper_shapes import PAPER_SHAPES
-from quadblock.errors import InternalError, OptionError
+from quadblock.errors import AttemptError, OptionError
 from quadblock.offset import offset_singularities
 from quadblock.readers import read
 from quadblock.readers.json_format import domains_from_dict
@@ -498,7 +498,7 @@ def test_the_check_refuses_a_singularity_out_of_the_domain():
     first = found.singularities[0]
     for point in [(1.0, 0.0), (1.2, 0.0), (0.0, -1.0)]:
         moved = (replace(first, point=point), *found.singularities[1:])
-        with pytest.raises(InternalError, match=r"^offset: .* is not inside the domain"):
+        with pytest.raises(AttemptError, match=r"^offset: .* is not inside the domain"):
             SingularitySet(domain, "offset", found.size, moved).check()
     # Just inside (closer than the sampling tolerance of the polygon) is inside.
     near = (replace(first, point=(1.0 - 1e-5, 0.0)), *found.singularities[1:])
@@ -509,7 +509,7 @@ def test_the_check_names_the_method_and_the_point():
     domain = SQUARE.domain()
     s = Singularity((2.0, 0.5), 1, "offset-last", 0, ((1.0, 0.0), (0.0, 1.0)))
     t = Singularity((0.5, 0.5), -1, "offset-last", 0, ((1.0, 0.0), (0.0, 1.0)))
-    with pytest.raises(InternalError, match=r"^offset: .*\(offset-last\) at \(2, 0\.5\)"):
+    with pytest.raises(AttemptError, match=r"^offset: .*\(offset-last\) at \(2, 0\.5\)"):
         SingularitySet(domain, "offset", 0.1, (s, t)).check()
 
 

@@ -55,3 +55,9 @@ class AttemptError(QuadblockError):
     close, a block that folded. It is caught and the next attempt (and at last the fallback
     decomposition) is tried; it reaches a user only through a bug, as :class:`InternalError`.
     """
+
+
+class MeshCheckError(AttemptError):
+    """A mesh failed :func:`~quadblock.meshing.validate.validate_mesh`: the layout it came from
+    gives way to the next one. Nothing that fails this check is ever written.
+    """

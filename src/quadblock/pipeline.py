@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from quadblock.errors import OptionError
+from quadblock.errors import AttemptError, InternalError, OptionError
 from quadblock.geometry.domain import Domain
 from quadblock.layout.model import BlockLayout
 from quadblock.options import MAX_ELEMENTS, check_element_count, check_options, check_region
@@ -139,6 +139,28 @@ class MeshedDomain:
             for k, name in enumerate(self.mesh.patch_names)
         }
 
+    def singular_nodes(self) -> list[dict]:
+        """The mesh's irregular interior nodes: ``x``, ``y`` and ``valence`` (not 4).
+
+        These are what the mesh has, beside the located set (``singularities``) that the
+        layout started from: cancelled pairs and the fallback's nodes differ between them.
+        """
+        import numpy as np
+
+        mesh = self.mesh
+        valence = np.bincount(mesh.quads.ravel(), minlength=mesh.n_points)
+        interior = np.ones(mesh.n_points, bool)
+        interior[np.unique(mesh.boundary_edges)] = False
+        nodes = np.flatnonzero(interior & (valence != 4))
+        return [
+            {
+                "x": float(mesh.points[v, 0]),
+                "y": float(mesh.points[v, 1]),
+                "valence": int(valence[v]),
+            }
+            for v in nodes
+        ]
+
     def report(self) -> dict:
         """The run's report: counts, quality summary, N_R, singularities, blocks, seconds."""
         return {
@@ -150,6 +172,8 @@ class MeshedDomain:
                 {"x": s.point[0], "y": s.point[1], "index": s.index, "source": s.source}
                 for s in self.singularities.singularities
             ],
+            "mesh_singular_nodes": self.singular_nodes(),
+            "fallback": self.layout.method.endswith("+fallback"),
             "blocks": len(self.layout.blocks),
             "points": int(self.mesh.n_points),
             "quads": int(self.mesh.n_quads),
@@ -206,11 +230,7 @@ def mesh(
     """
     import time
 
-    from quadblock.errors import InternalError
-    from quadblock.layout import block_layouts
-    from quadblock.meshing.pipeline import mesh_layout
     from quadblock.quality import mesh_quality
-    from quadblock.singularities import locate_singularities
 
     check_options(method=method, size=size, smooth=smooth, max_elements=max_elements, region=region)
     if isinstance(source, Domain):
@@ -220,30 +240,23 @@ def mesh(
     h = resolve_size(domain, size)
     check_element_count(domain, h, max_elements)
     t0 = time.perf_counter()
-    with stage(progress, "singularities"):
-        found = locate_singularities(domain, method=method, size=h)
+    found, layouts = _attempts(domain, h, method, progress)
     t1 = time.perf_counter()
     # A layout whose mesh fails (a block folds beyond untangling) gives way to the next
-    # valid layout; the first failure is the one reported when none meshes.
-    layouts = block_layouts(domain, found.singularities, h, method=method)
+    # valid layout, and at last to the fallback decomposition, which cannot fail.
     first_error = None
     partition_seconds = 0.0
     while True:
         t1 = time.perf_counter()
-        try:
-            with stage(progress, "partition"):
-                layout, intervals = next(layouts)
-            layout = _noted(layout)
-        except InternalError:
-            if first_error is None:
-                raise
-            raise first_error from None
+        with stage(progress, "partition"):
+            layout, intervals = next(layouts)
+        layout = _noted(layout)
         t2 = time.perf_counter()
         partition_seconds += t2 - t1
         try:
             with stage(progress, "meshing", f"{len(layout.blocks)} blocks"):
-                result = mesh_layout(layout, h, smooth=smooth, intervals=intervals)
-        except InternalError as exc:
+                layout, result = _mesh_attempt(layout, h, smooth=smooth, intervals=intervals)
+        except AttemptError as exc:
             first_error = first_error or exc
             continue
         if first_error is not None:
@@ -276,3 +289,49 @@ def _read_region(source, region: int, progress: ProgressCallback | None) -> Doma
         domains = read(source)
     check_region(region, len(domains))
     return domains[region - 1]
+
+
+def _attempts(domain: Domain, size: float, method: str, progress):
+    """The located singularities and the generator of ``(layout, intervals)`` to try in turn.
+
+    When the method cannot even locate the singularities (an attempt error of the medial
+    axis or the offsets), the only layout is the fallback decomposition; the singularity
+    set is then empty, and the note says why.
+    """
+    from quadblock.layout import block_layouts, fallback_attempt
+    from quadblock.singularities import SingularitySet, locate_singularities
+
+    try:
+        with stage(progress, "singularities"):
+            found = locate_singularities(domain, method=method, size=size)
+    except AttemptError as exc:
+        reason = f"the singularities could not be located: {exc}"
+        empty = SingularitySet(domain, method, size, ())
+        return empty, iter([fallback_attempt(domain, size, method=method, reason=reason)])
+    return found, block_layouts(domain, found.singularities, size, method=method)
+
+
+def _mesh_attempt(layout: BlockLayout, size: float, *, smooth: str, intervals):
+    """``(layout, result)`` of :func:`~quadblock.meshing.pipeline.mesh_layout`.
+
+    On the fallback layout, a mesh that fails after smoothing is made again without it (the
+    returned layout's note says so), and one that still fails is a bug.
+    """
+    from dataclasses import replace
+
+    from quadblock.meshing.pipeline import mesh_layout
+
+    if not layout.method.endswith("+fallback"):
+        return layout, mesh_layout(layout, size, smooth=smooth, intervals=intervals)
+    try:
+        return layout, mesh_layout(layout, size, smooth=smooth, intervals=intervals)
+    except AttemptError as exc:
+        if smooth == "none":
+            raise InternalError(f"the fallback decomposition did not mesh: {exc}") from exc
+        first = exc
+    try:
+        result = mesh_layout(layout, size, smooth="none", intervals=intervals)
+    except AttemptError as exc:
+        raise InternalError(f"the fallback decomposition did not mesh: {exc}") from exc
+    note = f"the smoothed mesh of the fallback failed ({first}); it is left unsmoothed"
+    return replace(layout, notes=(*layout.notes, note)), result

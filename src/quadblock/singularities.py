@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from quadblock.errors import InputError, InternalError, OptionError
+from quadblock.errors import AttemptError, InputError, OptionError
 from quadblock.geometry.domain import Domain
 
 #: The methods :func:`locate_singularities` knows (checked like an enum).
@@ -122,10 +122,10 @@ class SingularitySet:
 
         bad = [s for s in self.singularities if s.index not in (-1, 1)]
         if bad:
-            raise InternalError(f"{self.method}: a singularity of index {bad[0].index}")
+            raise AttemptError(f"{self.method}: a singularity of index {bad[0].index}")
         name = f" of {self.domain.name!r}" if self.domain.name else ""
         if self.index_sum != self.n_r:
-            raise InternalError(
+            raise AttemptError(
                 f"{self.method}: the singularities{name} sum to {self.index_sum}, "
                 f"but eq. (1) gives N_R = {self.n_r}"
             )
@@ -143,7 +143,7 @@ class SingularitySet:
             if doubt.size == 0:
                 return self
         where = self.singularities[int(doubt[0])]
-        raise InternalError(
+        raise AttemptError(
             f"{self.method}: a singularity{name} of index {where.index:+d} ({where.source}) "
             f"at {format_point(where.point)} is not inside the domain "
             f"({doubt.size} of {len(self.singularities)} are not)"

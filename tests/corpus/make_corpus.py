@@ -21,7 +21,7 @@ Run from the repository root::
     .venv/bin/python tests/corpus/make_corpus.py            # rewrite the data files
     .venv/bin/python tests/corpus/make_corpus.py --report   # mesh everything by both methods
     .venv/bin/python tests/corpus/make_corpus.py --report --update  # ... and write it into
-                         # docs/corpus.md and KNOWN_FAILURES/SLOW of tests/test_corpus.py
+                         # docs/corpus.md (tests/test_corpus.py's lists are edited by hand)
 
 The data is committed; the tests never run this script.
 """
@@ -908,6 +908,8 @@ def run_case(domain, divisor: float, method: str = "ma") -> dict:
             quads=len(result.quads),
             min_sj=summary["scaled_jacobian_min"],
             inverted=summary["inverted"],
+            fallback=result.report()["fallback"],
+            blocks=len(result.layout.blocks),
         )
     out["seconds"] = time.perf_counter() - t0
     return out
@@ -917,13 +919,14 @@ def report(divisor: float, update: bool = False) -> None:
     """Mesh every region by both :data:`METHODS`, print the table and the test file's dicts.
 
     The table has one row per region and method. With ``update``, the table goes into
-    docs/corpus.md and ``KNOWN_FAILURES`` / ``SLOW`` into tests/test_corpus.py (between their
-    BEGIN/END marker lines).
+    docs/corpus.md (between its BEGIN/END marker lines). The lists of tests/test_corpus.py
+    (``NEEDS_FALLBACK``, ``SLOW``) are edited by hand, never from a run: this prints what to
+    compare them with.
     """
     import quadblock
 
     manifest = json.loads((HERE / "manifest.json").read_text())
-    rows, failures, slow, crashes = [], [], [], []
+    rows, failures, slow, crashes, fallbacks = [], [], [], [], []
     table = [
         "| shape | method | source | loops | corners | N_R | blocks | quads | min SJ | s "
         "| result |",
@@ -948,7 +951,9 @@ def report(divisor: float, update: bool = False) -> None:
                         failures.append((case, method, f"{r['stage']}: {r['error']}"))
                     quads = sj = ""
                 else:
-                    result = "ok"
+                    result = "**fallback**" if r["fallback"] else "ok"
+                    if r["fallback"]:
+                        fallbacks.append((case, method))
                     quads, sj = r["quads"], f"{r['min_sj']:.3f}"
                 if r["seconds"] > SLOW_SECONDS:
                     slow.append((case, method))
@@ -961,19 +966,22 @@ def report(divisor: float, update: bool = False) -> None:
     regions = len(rows) // len(METHODS)
     parts, total = [], 0.0
     for method in METHODS:
-        ok = sum(1 for _, m, r in rows if m == method and "error" not in r)
+        ok = sum(1 for _, m, r in rows if m == method and "error" not in r and not r["fallback"])
         seconds = sum(r["seconds"] for _, m, r in rows if m == method)
         total += seconds
-        parts.append(f"{ok} of {regions} regions mesh by {method} ({seconds:.0f} s)")
+        parts.append(
+            f"{ok} of {regions} regions mesh by {method} without the fallback ({seconds:.0f} s)"
+        )
     summary = f"{'; '.join(parts)}; {total:.0f} s in all (h = diagonal / {divisor:g})"
     source = known_failures_source(failures, slow)
-    print(f"\n{summary}\n\n{source}")
+    listed = ", ".join(f"{c} by {m}" for c, m in fallbacks) or "none"
+    # The lists in tests/test_corpus.py are edited by hand: compare them with this.
+    print(f"\n{summary}\n\nneeds the fallback: {listed}\nfailures and slow pairs:\n{source}")
     for case, method, error in crashes:
         print(f"BUG: {case} by {method} raised {error}", file=sys.stderr)
     if update:
         root = HERE.parent.parent
         _replace_between(root / "docs" / "corpus.md", "\n".join([*table, "", summary]))
-        _replace_between(root / "tests" / "test_corpus.py", source)
 
 
 def known_failures_source(failures: list[tuple[str, str, str]], slow: list[tuple[str, str]]) -> str:

@@ -18,6 +18,7 @@ __all__ = [
     "SideRef",
     "block_layout",
     "block_layouts",
+    "fallback_attempt",
 ]
 
 
@@ -37,14 +38,14 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
     Raises
     ------
     InternalError
-        When no valid layout results; the message says where.
+        When not even the fallback decomposition is valid (a bug).
     """
     for layout, _ in block_layouts(domain, singularities, size, method):
         return layout
     raise AssertionError("block_layouts ends with an error, never empty")  # pragma: no cover
 
 
-def block_layouts(domain, singularities, size: float, method: str = "ma"):
+def block_layouts(domain, singularities, size: float, method: str = "ma", *, fallback: bool = True):
     """Every valid layout of :data:`LAYOUT_ATTEMPTS`, in turn (a generator).
 
     Yields ``(layout, intervals)``: the interval counts are the assignment that proved the
@@ -52,12 +53,17 @@ def block_layouts(domain, singularities, size: float, method: str = "ma"):
     mesh of a layout fails (a block whose transfinite map folds beyond repair). Each layout's
     notes say which attempt it is and why the first one failed.
 
+    After the last attempt comes the fallback decomposition
+    (:mod:`quadblock.layout.fallback`), unless ``fallback`` is False.
+
     Raises
     ------
+    AttemptError
+        With ``fallback=False``, after the last attempt, with the first attempt's error.
     InternalError
-        After the last attempt, with the first attempt's error, when none was valid.
+        When the fallback decomposition fails (a bug).
     """
-    from quadblock.errors import InternalError
+    from quadblock.errors import AttemptError
     from quadblock.layout.build import build_layout
     from quadblock.layout.validate import validate_layout
     from quadblock.meshing.intervals import assign_intervals
@@ -92,12 +98,35 @@ def block_layouts(domain, singularities, size: float, method: str = "ma"):
             # A layout whose sides admit no interval assignment (a chord that closes with a
             # twist) is no block decomposition either: try the next choices.
             intervals = assign_intervals(layout, size)
-        except InternalError as exc:
+        except AttemptError as exc:
             first_error = first_error or str(exc)
             continue
         first_error = first_error or "its layout did not mesh"
         yield layout, intervals
-    raise InternalError(first_error)
+    if not fallback:
+        raise AttemptError(first_error)
+    yield fallback_attempt(domain, size, method=method, reason=first_error)
+
+
+def fallback_attempt(domain, size: float, *, method: str, reason: str):
+    """``(layout, intervals)`` of :func:`~quadblock.layout.fallback.fallback_layout`.
+
+    The decomposition that cannot fail: when it does, that is a bug.
+
+    Raises
+    ------
+    InternalError
+        When the fallback layout is not valid or admits no interval assignment.
+    """
+    from quadblock.errors import AttemptError, InternalError
+    from quadblock.layout.fallback import fallback_layout
+    from quadblock.meshing.intervals import assign_intervals
+
+    try:
+        layout = fallback_layout(domain, size, method=method, reason=reason)
+        return layout, assign_intervals(layout, size)
+    except AttemptError as exc:
+        raise InternalError(f"the fallback decomposition failed: {exc}") from exc
 
 
 #: (cross field, tracing size factor, +/- cancellation radius, snapping radius, snapping to

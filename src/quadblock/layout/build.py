@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quadblock.errors import InternalError, format_point
+from quadblock.errors import AttemptError, format_point
 from quadblock.geometry.domain import Domain, elements_at_angle, interior_angle
 from quadblock.layout.model import (
     Block,
@@ -84,7 +84,7 @@ def _boundary_edges(domain, stops: list[_BoundaryStop], vertices, sample_dev):
     for li, loop in enumerate(domain.loops):
         mine = sorted((s for s in stops if s.loop == li), key=lambda s: (s.curve, s.t))
         if not mine:
-            raise InternalError(
+            raise AttemptError(
                 f"block layout: {loop.label} has no vertex; nothing cuts the region around it"
             )
         count = len(loop.curves)
@@ -272,7 +272,7 @@ def _faces_to_blocks(domain: Domain, vertices, edges) -> list[Block]:
             cycle.append(h)
             h = int(nxt[h])
         if any(x in exterior for x in cycle):
-            raise InternalError("block layout: a face runs outside the domain (crossing lines)")
+            raise AttemptError("block layout: a face runs outside the domain (crossing lines)")
         blocks.append(_block_of_cycle(domain, vertices, edges, cycle, tail, angle))
     return blocks
 
@@ -292,7 +292,7 @@ def _block_of_cycle(domain, vertices, edges, cycle, tail, angle) -> Block:
     area = 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
     where = format_point(pts.mean(axis=0))
     if area <= 0:
-        raise InternalError(
+        raise AttemptError(
             f"block layout: the region near {where} is not simply connected (a hole is not cut)"
         )
     # The face's four corners are where its boundary turns most (about 90° each; the outer
@@ -317,7 +317,7 @@ def _block_of_cycle(domain, vertices, edges, cycle, tail, angle) -> Block:
     order = np.argsort(-turning, kind="stable")
     worst = int(np.argmin(turning))
     if turning[worst] < -math.radians(MAX_REFLEX_TURN_DEG):
-        raise InternalError(
+        raise AttemptError(
             f"block layout: the face near {where} has a reflex angle of "
             f"{180 - math.degrees(turning[worst]):.1f} deg at "
             f"{format_point(vertices[int(tail[cycle[worst]])].point)}"
@@ -329,7 +329,7 @@ def _block_of_cycle(domain, vertices, edges, cycle, tail, angle) -> Block:
         or (len(cycle) > 4 and turning[order[4]] > math.radians(MAX_SIDE_TURN_DEG))
     ):
         count = max(strong, int(np.sum(turning > math.radians(MAX_SIDE_TURN_DEG))))
-        raise InternalError(
+        raise AttemptError(
             f"block layout: the face near {where} has {count} corners (a block needs 4)"
         )
     corners = sorted(int(k) for k in order[:4])

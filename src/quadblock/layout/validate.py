@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from quadblock.errors import InternalError, format_point
+from quadblock.errors import AttemptError, format_point
 from quadblock.layout.model import BlockLayout
 
 #: Relative tolerance on the blocks' total area against the domain's.
@@ -38,21 +38,21 @@ def validate_layout(layout: BlockLayout, singularities=()) -> None:
             end = layout.side_vertices(b, s)[-1]
             start = layout.side_vertices(b, (s + 1) % 4)[0]
             if end != start:
-                raise InternalError(f"block layout: block {b} has sides that do not chain")
+                raise AttemptError(f"block layout: block {b} has sides that do not chain")
         outline = block_polygon(layout, b)
         area = _shoelace(outline)
         if area <= 0:
-            raise InternalError(
+            raise AttemptError(
                 f"block layout: block {b} near {format_point(outline.mean(axis=0))} is inverted"
             )
         total += area
     if abs(total - domain.area) > AREA_RELATIVE * domain.area:
-        raise InternalError(
+        raise AttemptError(
             f"block layout: the blocks cover {total:.6g} of the domain's area {domain.area:.6g}"
         )
     v, e, f = len(layout.vertices), len(layout.edges), len(layout.blocks)
     if v - e + f != domain.chi:
-        raise InternalError(f"block layout: V - E + F = {v - e + f}, but chi = {domain.chi}")
+        raise AttemptError(f"block layout: V - E + F = {v - e + f}, but chi = {domain.chi}")
     degree = np.zeros(v, int)
     for edge in layout.edges:
         degree[edge.start] += 1
@@ -65,18 +65,18 @@ def validate_layout(layout: BlockLayout, singularities=()) -> None:
                 elements[vertex] += 1 if vertex in corners else 2
     for k, vertex in enumerate(layout.vertices):
         if vertex.kind == "singularity" and degree[k] != 4 + vertex.index:
-            raise InternalError(
+            raise AttemptError(
                 f"block layout: the singularity at {format_point(vertex.point)} of index "
                 f"{vertex.index:+d} has {degree[k]} blocks around it (needs {4 + vertex.index})"
             )
         if vertex.kind == "corner" and elements[k] != vertex.n:
-            raise InternalError(
+            raise AttemptError(
                 f"block layout: the corner at {format_point(vertex.point)} gets {elements[k]} "
                 f"elements, eq. (3) asks {vertex.n}"
             )
     placed = {tuple(np.round(v.point, 9)) for v in layout.vertices if v.kind == "singularity"}
     for s in singularities:
         if tuple(np.round(s.point, 9)) not in placed:
-            raise InternalError(
+            raise AttemptError(
                 f"block layout: the singularity at {format_point(s.point)} is not a block corner"
             )

@@ -43,7 +43,7 @@ from functools import cached_property
 
 import numpy as np
 
-from quadblock.errors import InternalError
+from quadblock.errors import AttemptError, InternalError
 from quadblock.geometry.curves import LineSegment
 from quadblock.geometry.domain import Domain
 from quadblock.tolerance import MEDIAL_CONTRACT_RELATIVE as CONTRACT_RELATIVE
@@ -626,7 +626,7 @@ def medial_axis(domain: Domain) -> MedialAxis:
     factor = 2.0 ** math.floor(math.log2(SCALE_TARGET / span))
     q = np.rint((pts - origin) * factor)
     if np.any(np.all(q == q[boundary.next], axis=1)):
-        raise InternalError("medial axis: two boundary vertices round to one integer point")
+        raise AttemptError("medial axis: two boundary vertices round to one integer point")
 
     pv = pyvoronoi.Pyvoronoi(1)
     add = pv.AddSegment

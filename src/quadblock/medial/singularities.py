@@ -58,7 +58,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quadblock.errors import InternalError, format_point
+from quadblock.errors import AttemptError, format_point
 from quadblock.medial.tracks import Tracks, altered_radii
 from quadblock.singularities import Singularity
 
@@ -143,7 +143,7 @@ def track_indices(tracks: Tracks) -> np.ndarray:
         if np.any(loop_a != loop_b):
             bad = int(np.flatnonzero(loop_a != loop_b)[0])
             where = format_point(samples.points[a[bad]])
-            raise InternalError(f"medial tracks: a track near {where} spans two loops")
+            raise AttemptError(f"medial tracks: a track near {where} spans two loops")
         length = tracks.axis.boundary.loop_length[loop_a]
         s_a = samples.foot_s[a, sa_side]
         s_b = samples.foot_s[bb, sb_side]

@@ -28,7 +28,7 @@ import math
 import numpy as np
 from scipy import sparse
 
-from quadblock.errors import InternalError, OptionError
+from quadblock.errors import AttemptError, InternalError, OptionError
 from quadblock.layout.model import BlockLayout
 
 
@@ -185,11 +185,11 @@ def assign_intervals(layout: BlockLayout, size: float) -> np.ndarray:
         blocks = infeasible_blocks(layout)
         if blocks:
             names = ", ".join(str(b) for b in blocks)
-            raise InternalError(
+            raise AttemptError(
                 f"interval assignment is infeasible: the side equalities of blocks {names} "
                 "(a chord that does not close) force some edge to 0 intervals"
             )
-        raise InternalError(f"interval assignment failed: {res.message}")
+        raise AttemptError(f"interval assignment failed: {res.message}")
     counts = np.rint(res.x[:n]).astype(np.int64)
     residual = a_eq @ counts if a_eq.shape[0] else np.zeros(0)
     if np.any(counts < 1) or np.any(residual != 0):

@@ -33,7 +33,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from quadblock.errors import InternalError, format_point
+from quadblock.errors import MeshCheckError, format_point
 from quadblock.geometry.domain import Domain
 from quadblock.meshing.model import QuadMesh
 
@@ -42,8 +42,8 @@ _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(8)
 AREA_RELATIVE = 1e-3
 
 
-def _fail(check: str, detail: str) -> InternalError:
-    return InternalError(f"mesh check '{check}' failed: {detail}")
+def _fail(check: str, detail: str) -> MeshCheckError:
+    return MeshCheckError(f"mesh check '{check}' failed: {detail}")
 
 
 def corner_cross(points: np.ndarray, quads: np.ndarray) -> np.ndarray:

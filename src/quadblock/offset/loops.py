@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quadblock.errors import InternalError, format_point
+from quadblock.errors import AttemptError, format_point
 from quadblock.geometry.domain import Domain
 from quadblock.offset.curves import (
     ARC,
@@ -1032,7 +1032,7 @@ def check_chi(before: int, resolution: Resolution, where, step: int) -> None:
     predicted = before + sum(inv.chi_change for inv in resolution.invalid)
     if predicted != resolution.chi:
         gils = sum(inv.is_global for inv in resolution.invalid)
-        raise InternalError(
+        raise AttemptError(
             f"offset step {step} near {format_point(where)}: chi went from {before} to "
             f"{resolution.chi} but the {gils} global invalid loop(s) predict {predicted}"
         )

@@ -53,7 +53,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from quadblock.errors import InternalError, OptionError
+from quadblock.errors import AttemptError, OptionError
 from quadblock.geometry.domain import Domain
 from quadblock.offset.curves import (
     LINE,
@@ -753,7 +753,7 @@ def offset_singularities(
     loops0 = loops_of_domain(domain, tol.sample)
     n0 = _joins_n(loops0, boundary=True)
     if int((2 - n0).sum()) - 4 * domain.chi != domain.n_r:
-        raise InternalError(
+        raise AttemptError(
             f"offset: the biarc boundary of {domain.name or 'the domain'} changed eq. (1)"
         )
     steps = [OffsetStep(0, 0.0, loops0, (tuple(range(len(loops0))),))]
@@ -766,7 +766,7 @@ def offset_singularities(
     i = 0
     while regions:
         if i > limit:
-            raise InternalError(f"offset: still offsetting after {i} steps of {distance:g}")
+            raise AttemptError(f"offset: still offsetting after {i} steps of {distance:g}")
         new_regions: list[list[OffsetLoop]] = []
         invalid: list[InvalidLoop] = []
         for region, base in zip(regions, bases, strict=True):
@@ -813,7 +813,7 @@ def offset_singularities(
         i += 1
     total = sum(s.index for s in found)
     if total != domain.n_r:
-        raise InternalError(
+        raise AttemptError(
             f"offset: the singularities of {domain.name or 'the domain'} sum to {total}, "
             f"but eq. (1) gives N_R = {domain.n_r}"
         )

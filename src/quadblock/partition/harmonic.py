@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quadblock.errors import InternalError
+from quadblock.errors import AttemptError
 from quadblock.geometry.domain import Domain
 
 QUARTER = math.pi / 2
@@ -159,7 +159,7 @@ def _boundary_values(samples: _BoundarySamples, sing_points, sing_coeff, holes):
         mismatch = float(increments.sum())
         if abs(mismatch) > 0.05:
             what = "the outer loop" if li == 0 else f"hole {li}"
-            raise InternalError(
+            raise AttemptError(
                 f"cross field: the singularities' indices do not close the field along "
                 f"{what} (off by {mismatch / QUARTER:+.2f} quarter-turns)"
             )

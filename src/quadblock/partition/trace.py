@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quadblock.errors import InternalError, format_point
+from quadblock.errors import AttemptError, format_point
 from quadblock.geometry.domain import Domain
 from quadblock.partition.crossfield import (
     BoundaryIndex,
@@ -638,7 +638,7 @@ def trace_partition_lines(
             pts = _truncate(pts, cum[k], cut[k])
             end = Endpoint(END_JUNCTION, other, (float(pts[-1][0]), float(pts[-1][1])), at)
         elif end is None:
-            raise InternalError(
+            raise AttemptError(
                 f"a partition line from {src.kind} at {format_point(src.point)} reached "
                 f"neither the boundary nor another line within {max_length:.4g}"
             )

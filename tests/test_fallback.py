@@ -1,0 +1,94 @@
+"""The fallback decomposition (quadblock.layout.fallback): it meshes what the methods cannot.
+
+On every canonical and paper shape and on real corpus outlines, the pillowed midpoint
+subdivision must give a layout that passes the layout validation and a mesh that passes the
+mesh validation (all-quad, conforming, counter-clockwise, eq. 3 at every corner, eq. 1), with
+the boundary ring's eq.-3 counts at every corner. When the method fails, the pipeline uses it
+and says so in the report and the notes.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from canonical import ANNULUS, CANONICAL, PLATE_WITH_HOLE, SQUARE
+from paper_shapes import PAPER_SHAPES
+
+import quadblock
+from quadblock.errors import AttemptError
+from quadblock.layout import fallback_attempt
+from quadblock.layout.fallback import fallback_layout
+from quadblock.meshing.pipeline import mesh_layout
+
+CORPUS = Path(__file__).parent / "corpus"
+REAL = ["glyph_Q.json", "glyph_ampersand.json", "part_gear.dxf", "naca4415_channel_bezier.json"]
+
+
+def _check(domain, size):
+    layout, intervals = fallback_attempt(domain, size, method="ma", reason="testing")
+    result = mesh_layout(layout, size, intervals=intervals)  # validates the mesh
+    assert layout.method == "ma+fallback"
+    assert layout.notes[0].startswith("fallback decomposition used")
+    valence = np.bincount(result.mesh.quads.ravel(), minlength=result.mesh.n_points)
+    for corner in domain.corners:
+        node = np.argmin(np.linalg.norm(result.mesh.points - corner.point, axis=1))
+        assert valence[node] == corner.n
+    return layout, result
+
+
+@pytest.mark.parametrize("shape", [*CANONICAL, *PAPER_SHAPES], ids=lambda s: s.name)
+def test_every_canonical_and_paper_shape(shape):
+    domain = shape.domain()
+    _check(domain, domain.tolerance.diagonal / 20)
+
+
+@pytest.mark.parametrize("name", REAL)
+def test_real_outlines(name):
+    (domain,) = quadblock.read(CORPUS / name)[:1]
+    _check(domain, domain.tolerance.diagonal / 30)
+
+
+def test_every_block_is_four_sided_and_the_blocks_tile_the_domain():
+    domain = PLATE_WITH_HOLE.domain()
+    layout = fallback_layout(domain, 0.2, method="offset")
+    from quadblock.layout.validate import block_polygon
+
+    areas = [abs(_area(block_polygon(layout, b))) for b in range(len(layout.blocks))]
+    assert sum(areas) == pytest.approx(domain.area, rel=2e-3)
+    assert all(len(block.sides) == 4 for block in layout.blocks)
+
+
+def _area(p):
+    x, y = p[:, 0], p[:, 1]
+    return 0.5 * (np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def test_a_hole_without_corners_gets_two_elements_at_every_boundary_node():
+    """The reason for the ring: a bare midpoint subdivision cannot do this on a circle."""
+    domain = ANNULUS.domain()
+    _, result = _check(domain, 0.15)
+    mesh = result.mesh
+    valence = np.bincount(mesh.quads.ravel(), minlength=mesh.n_points)
+    assert set(valence[np.unique(mesh.boundary_edges)]) == {2}
+
+
+def test_the_pipeline_falls_back_when_the_singularities_cannot_be_located(monkeypatch):
+    import quadblock.singularities as singularities
+
+    def fails(domain, method, size):
+        raise AttemptError("offset: still offsetting after 300 steps")
+
+    monkeypatch.setattr(singularities, "locate_singularities", fails)
+    result = quadblock.mesh(SQUARE.domain(), method="offset", size=0.2)
+    report = result.report()
+    assert report["fallback"] and report["singularities"] == []
+    assert "the singularities could not be located: offset: still" in " ".join(report["notes"])
+    assert report["mesh_singular_nodes"]  # the fallback's own irregular nodes
+
+
+def test_the_mesh_singular_nodes_are_reported_beside_the_located_set():
+    report = quadblock.mesh(PLATE_WITH_HOLE.domain(), method="ma").report()
+    assert report["fallback"] is False
+    assert sorted(n["valence"] for n in report["mesh_singular_nodes"]) == [5, 5, 5, 5]
