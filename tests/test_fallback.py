@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from canonical import ANNULUS, CANONICAL, PLATE_WITH_HOLE, SQUARE
-from paper_shapes import PAPER_SHAPES
 
 import quadblock
+from canonical import ANNULUS, CANONICAL, PLATE_WITH_HOLE, SQUARE
+from paper_shapes import PAPER_SHAPES
 from quadblock.errors import AttemptError
 from quadblock.layout import fallback_attempt
 from quadblock.layout.fallback import fallback_layout
