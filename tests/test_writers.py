@@ -71,12 +71,63 @@ def test_vtu_read_back_by_vtk(case, tmp_path):
     for name, values in report.measures().items():
         np.testing.assert_allclose(vtk_to_numpy(cd.GetArray(name)), values, rtol=1e-12)
     field = grid.GetFieldData()
-    names = field.GetAbstractArray("patch_names")
-    assert tuple(names.GetValue(k) for k in range(names.GetNumberOfValues())) == mesh.patch_names
+    for k, name in enumerate(mesh.patch_names):
+        assert vtk_to_numpy(field.GetArray(f"patch:{name}")).tolist() == [k]
     edges = vtk_to_numpy(field.GetArray("boundary_edges")).reshape(-1, 2)
     np.testing.assert_array_equal(edges, mesh.boundary_edges)
     patches = vtk_to_numpy(field.GetArray("boundary_patches"))
     np.testing.assert_array_equal(patches, mesh.boundary_patches)
+
+
+def test_vtu_read_back_by_meshio(case, tmp_path):
+    meshio = pytest.importorskip("meshio")
+    mesh = case.mesh
+    path = tmp_path / "mesh.vtu"
+    write_mesh(path, mesh)
+    got = meshio.read(path)
+    np.testing.assert_allclose(got.points[:, :2], mesh.points, atol=1e-12)
+    (block,) = got.cells
+    assert block.type == "quad"
+    np.testing.assert_array_equal(block.data, mesh.quads)
+    np.testing.assert_array_equal(got.cell_data["block_id"][0], mesh.block_ids)
+    np.testing.assert_array_equal(got.field_data["boundary_patches"], mesh.boundary_patches)
+    np.testing.assert_array_equal(
+        got.field_data["boundary_edges"].reshape(-1, 2), mesh.boundary_edges
+    )
+    names = {key[len("patch:") :]: int(v[0]) for key, v in got.field_data.items() if ":" in key}
+    assert names == {name: k for k, name in enumerate(mesh.patch_names)}
+
+
+def test_vtm_patch_pieces_read_back_by_meshio(tmp_path):
+    meshio = pytest.importorskip("meshio")
+    mesh = curved_t_junction_case().mesh
+    write_mesh(tmp_path / "mesh.vtm", mesh)
+    for k in range(len(mesh.patch_names)):
+        got = meshio.read(tmp_path / "mesh" / f"mesh_{mesh.n_blocks + k}.vtu")
+        (lines,) = got.cells
+        assert lines.type == "line"
+        assert len(lines.data) == int((mesh.boundary_patches == k).sum())
+        edges = mesh.boundary_edges[mesh.boundary_patches == k]
+        np.testing.assert_allclose(got.points[lines.data][..., :2], mesh.points[edges], atol=1e-12)
+
+
+def test_vtu_names_that_xml_cannot_hold_are_replaced(tmp_path):
+    from dataclasses import replace
+
+    pytest.importorskip("vtkmodules")
+    from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
+
+    mesh = rectangle_2x1_case().mesh
+    odd = ('say "hi" <&>', "two\nlines", "bell\x07", "Düse")
+    renamed = replace(mesh, patch_names=odd)
+    path = tmp_path / "mesh.vtu"
+    write_mesh(path, renamed)
+    reader = vtkXMLUnstructuredGridReader()
+    reader.SetFileName(str(path))
+    reader.Update()
+    field = reader.GetOutput().GetFieldData()
+    got = {field.GetArrayName(k) for k in range(field.GetNumberOfArrays())}
+    assert got >= {'patch:say "hi" <&>', "patch:two\nlines", "patch:bell_", "patch:Düse"}
 
 
 def test_vtm_read_back_by_vtk(case, tmp_path):
@@ -116,7 +167,7 @@ def test_vtm_read_back_by_vtk(case, tmp_path):
     assert tuple(got) == mesh.patch_names
     for k in range(patches.GetNumberOfBlocks()):
         lines = patches.GetBlock(k)
-        assert lines.GetNumberOfLines() == int((mesh.boundary_patches == k).sum())
+        assert lines.GetNumberOfCells() == int((mesh.boundary_patches == k).sum())
 
     # Each .vts piece also stands alone.
     piece = vtkXMLStructuredGridReader()
@@ -174,21 +225,46 @@ def test_msh_read_back_by_gmsh(case, tmp_path):
         gmsh.finalize()
 
 
-def test_msh_writer_leaves_a_caller_gmsh_session_open(tmp_path):
+def test_msh_read_back_by_meshio(case, tmp_path):
+    meshio = pytest.importorskip("meshio")
+    mesh = case.mesh
+    path = tmp_path / "mesh.msh"
+    write_mesh(path, mesh)
+    got = meshio.read(path)
+    np.testing.assert_allclose(got.points[:, :2], mesh.points, atol=1e-12)
+    quads = [c.data for c in got.cells if c.type == "quad"]
+    np.testing.assert_array_equal(np.concatenate(quads), mesh.quads)
+    assert set(got.field_data) == {*mesh.patch_names, "domain"}
+    lines = np.concatenate([c.data for c in got.cells if c.type == "line"])
+    np.testing.assert_array_equal(
+        lines, mesh.boundary_edges[np.argsort(mesh.boundary_patches, kind="stable")]
+    )
+
+
+ODD_NAMES = ('say "hi"', "two\nlines", "back\\slash", "domain")
+
+
+def test_msh_names_with_quotes_and_newlines_read_back(tmp_path):
+    from dataclasses import replace
+
+    from quadblock.writers.gmsh_msh import msh_names
+
+    written = msh_names(ODD_NAMES)
+    assert written == ["say _hi_", "two_lines", "back_slash", "domain_2"]
+    mesh = replace(rectangle_2x1_case().mesh, patch_names=ODD_NAMES)
+    path = tmp_path / "mesh.msh"
+    write_mesh(path, mesh)
+    meshio = pytest.importorskip("meshio")
+    assert set(meshio.read(path).field_data) == {*written, "domain"}
     gmsh = pytest.importorskip("gmsh")
     gmsh.initialize(readConfigFiles=False, interruptible=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.model.add("mine")
-        gmsh.option.setNumber("Mesh.MshFileVersion", 2.2)
-        models = gmsh.model.list()
-        write_mesh(tmp_path / "mesh.msh", rectangle_2x1_case().mesh)
-        assert gmsh.isInitialized()
-        assert gmsh.model.getCurrent() == "mine"
-        assert gmsh.model.list() == models
-        assert gmsh.option.getNumber("Mesh.MshFileVersion") == 2.2
+        gmsh.open(str(path))
+        got = {gmsh.model.getPhysicalName(d, t) for d, t in gmsh.model.getPhysicalGroups()}
     finally:
         gmsh.finalize()
+    assert got == {*written, "domain"}
 
 
 # -- Plot3D ------------------------------------------------------------------------------------
@@ -316,18 +392,23 @@ def test_cgns_names_are_made_valid(tmp_path):
     from quadblock.writers.cgns import cgns_names
 
     long = "a very long patch name that CGNS cannot hold"
-    assert cgns_names(["in/out", long, long, ""]) == [
+    assert cgns_names(["in/out", long, long, "", "Düse", "入口"]) == [
         "in_out",
         long[:28],
         long[:24] + "_2",
         "patch",
+        "Duse",
+        "patch_2",
     ]
     mesh = rectangle_2x1_case().mesh
-    renamed = replace(mesh, patch_names=("in/out", long, long + " 2", "x"))
+    renamed = replace(mesh, patch_names=("in/out", long, "Düse", "block_1"))
     path = tmp_path / "mesh.cgns"
     write_mesh(path, renamed)
     (base,) = _children(_load_cgns(path), "CGNSBase_t")
-    assert {f[0] for f in _children(base, "Family_t")} == set(cgns_names(renamed.patch_names))
+    families = {f[0] for f in _children(base, "Family_t")}
+    assert families == set(cgns_names(renamed.patch_names, n_blocks=mesh.n_blocks))
+    assert "block_1" not in families  # the zone's name: the family would be lost
+    assert len(families) == 4
 
 
 def test_foam_names_are_made_valid():
@@ -386,7 +467,7 @@ def test_inp_read_back_by_meshio(case, tmp_path):
     (block,) = got.cells
     assert block.type == "quad"
     np.testing.assert_array_equal(block.data, mesh.quads)
-    names = abaqus_names(mesh.patch_names)
+    names = abaqus_names(mesh.patch_names, n_blocks=mesh.n_blocks)
     for k, name in enumerate(names):
         assert set(got.point_sets[name].tolist()) == _patch_nodes(mesh, k)
     for b in range(mesh.n_blocks):
@@ -435,6 +516,21 @@ def test_abaqus_names_are_valid_and_distinct():
         "a_b",
         "PATCH",
     ]
+
+
+def test_abaqus_names_keep_clear_of_the_files_own_sets(tmp_path):
+    from dataclasses import replace
+
+    meshio = pytest.importorskip("meshio")
+    mesh = replace(rectangle_2x1_case().mesh, patch_names=("nall", "Eall", "block_2", "x"))
+    path = tmp_path / "mesh.inp"
+    write_mesh(path, mesh)
+    nsets = re.findall(r"NSET=(\w+)", path.read_text())
+    elsets = re.findall(r"ELSET=(\w+)", path.read_text())
+    for names in (nsets, elsets):
+        assert len({n.upper() for n in names}) == len(names)  # Abaqus ignores case
+    got = meshio.read(path)
+    assert {"nall_2", "Eall_2", "block_2_2", "x"} <= set(got.point_sets)
 
 
 # -- blockMeshDict (without OpenFOAM; tests/test_openfoam.py runs blockMesh) --------------------
@@ -530,11 +626,11 @@ def test_file_format_overrides_the_extension(tmp_path):
 
 @pytest.mark.parametrize(
     ("module", "path"),
-    [("vtkmodules.vtkIOXML", "m.vtu"), ("CGNS.MAP", "m.cgns"), ("gmsh", "m.msh")],
+    [("CGNS.MAP", "m.cgns")],
 )
 def test_missing_dependency_names_what_to_install(module, path, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, module, None)
-    with pytest.raises(MissingDependencyError, match=r"pip install"):
+    with pytest.raises(MissingDependencyError, match=r"pip install 'quadblock\[cgns\]'"):
         write_mesh(tmp_path / path, rectangle_2x1_case().mesh)
     assert not any(tmp_path.iterdir())
 
@@ -554,27 +650,21 @@ def _fail_after(monkeypatch, target, attribute):
 
 
 def _half_write_text(monkeypatch):
-    """``Path.write_text`` writes half its text, then raises."""
-    from pathlib import Path
+    """``os.write`` writes half of what it is given, then the disk is full."""
+    import errno
+    import os
 
-    real = Path.write_text
+    real = os.write
 
-    def broken(self, data, *args, **kwargs):
-        real(self, data[: len(data) // 2], *args, **kwargs)
-        raise OSError("disk full (simulated)")
+    def broken(fd, data):
+        real(fd, bytes(data[: len(data) // 2]))
+        raise OSError(errno.ENOSPC, "No space left on device (simulated)")
 
-    monkeypatch.setattr(Path, "write_text", broken)
+    monkeypatch.setattr(os, "write", broken)
 
 
 def _inject(fmt, monkeypatch):
-    if fmt in ("vtu", "vtm"):
-        import quadblock.writers.vtk as vtk_writer
-
-        _fail_after(monkeypatch, vtk_writer, "_run")
-    elif fmt == "gmsh":
-        gmsh = pytest.importorskip("gmsh")
-        _fail_after(monkeypatch, gmsh, "write")
-    elif fmt == "cgns":
+    if fmt == "cgns":
         cgns_map = pytest.importorskip("CGNS.MAP")
         _fail_after(monkeypatch, cgns_map, "save")
     else:

@@ -32,8 +32,11 @@ class OptionError(InputError, ValueError):
     """An option has a value outside its valid choices."""
 
 
-class MissingDependencyError(QuadblockError, ImportError):
-    """An optional dependency is not installed; the message names the extra to install."""
+class MissingDependencyError(InputError, ImportError):
+    """An optional dependency is not installed; the message names the extra to install.
+
+    An input error: the user fixes it by installing the extra (or asking for another output).
+    """
 
 
 class InternalError(QuadblockError):
@@ -54,4 +57,12 @@ class AttemptError(QuadblockError):
     """One attempt of a method did not work: a face with five corners, a chord that does not
     close, a block that folded. It is caught and the next attempt (and at last the fallback
     decomposition) is tried; it reaches a user only through a bug, as :class:`InternalError`.
+    """
+
+
+class OutputError(InputError, OSError):
+    """An output cannot be written (permissions, a directory in the way, a full disk, ...).
+
+    The message names the user's path, never a temporary file. It is an :class:`OSError` too,
+    so that code catching the operating system's error still catches it.
     """

@@ -1,27 +1,54 @@
-"""Writers: files written through a temporary file and renamed, never half written."""
+"""Writers: files written through a temporary file and renamed, never half written.
+
+Every writer writes through :func:`atomic_path`; inside a
+:func:`~quadblock.writers.transaction.transaction` the renames wait for the whole run's
+outputs (see :mod:`quadblock.writers.transaction`).
+"""
 
 from __future__ import annotations
 
 import os
-import tempfile
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from quadblock.writers.transaction import current, output_error, transaction
+
 
 @contextmanager
-def atomic_path(path: str | os.PathLike):
-    """Yield a temporary path next to ``path``; rename it onto ``path`` only on success."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
+def atomic_path(
+    path: str | os.PathLike,
+    *,
+    directory: bool = False,
+    check: Callable[[Path], None] | None = None,
+) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``, renamed onto it once the output is whole.
+
+    Parameters
+    ----------
+    path : str or PathLike
+    directory : bool
+        Stage a folder instead of a file (it replaces the folder ``path`` whole).
+    check : callable, optional
+        Called with the temporary path once written (a read-back); raises :class:`OSError`.
+
+    Raises
+    ------
+    OutputError
+        For any :class:`OSError` while writing, naming ``path`` (not the temporary file).
+    """
+    active = current()
+    if active is None:
+        with transaction(), atomic_path(path, directory=directory, check=check) as tmp:
+            yield tmp
+        return
+    tmp = active.stage(path, directory=directory)
     try:
-        yield Path(tmp)
-        # mkstemp makes the file private (0600); give it the permissions a plain open() would.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
+        yield tmp
+    except OSError as exc:
+        active.discard(tmp)
+        raise output_error(path, exc) from exc
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        active.discard(tmp)
         raise
+    active.finish(tmp, check)

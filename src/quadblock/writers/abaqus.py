@@ -12,7 +12,8 @@ What is written::
     <patch>_S<f>, S<f>
 
 Abaqus names start with a letter, hold letters, digits and underscores, and are not
-case-sensitive; a patch name that does not fit is changed (``inlet-1`` to ``inlet_1``,
+case-sensitive; a patch name that does not fit, or that is one of the file's own sets
+(``NALL``, ``EALL``, ``BLOCK_<b>``) in any case, is changed (``inlet-1`` to ``inlet_1``,
 ``2nd`` to ``P_2nd``, a clash gets a number) and a comment line ``** patch 'inlet-1' is set
 INLET_1`` records the change. Meshio's writer is not used: it writes no element-face surfaces.
 """
@@ -26,14 +27,25 @@ import numpy as np
 
 from quadblock.errors import InternalError
 from quadblock.writers import atomic_path
+from quadblock.writers.transaction import write_text
 
 ELEMENT_TYPE = "CPS4"
 _PER_LINE = 16  # Abaqus reads at most 16 entries on a data line of a set
 
 
-def abaqus_names(names) -> list[str]:
-    """Valid, distinct (case-insensitively) Abaqus set names for ``names``."""
-    out, seen = [], set()
+def abaqus_names(names, n_blocks: int = 0) -> list[str]:
+    """Valid, distinct (case-insensitively) Abaqus set names for ``names``.
+
+    ``NALL``, ``EALL`` and ``BLOCK_1 .. BLOCK_<n_blocks>`` are the file's own sets, so they
+    are taken whatever their case.
+
+    Examples
+    --------
+    >>> abaqus_names(["nall", "inlet-1", "2nd", "Inlet_1"])
+    ['nall_2', 'inlet_1', 'P_2nd', 'Inlet_1_2']
+    """
+    out = []
+    seen = {"NALL", "EALL", *(f"BLOCK_{b + 1}" for b in range(n_blocks))}
     for name in names:
         clean = re.sub(r"[^A-Za-z0-9_]", "_", name) or "PATCH"
         if not clean[0].isalpha():
@@ -46,6 +58,13 @@ def abaqus_names(names) -> list[str]:
         seen.add(candidate.upper())
         out.append(candidate)
     return out
+
+
+def patch_set_names(mesh) -> list[str]:
+    """The set names of ``mesh``'s patches (the block sets ``BLOCK_<b>`` are taken)."""
+    block_ids = np.asarray(mesh.block_ids)
+    n_blocks = int(block_ids.max()) + 1 if len(block_ids) else 0
+    return abaqus_names(mesh.patch_names, n_blocks=n_blocks)
 
 
 def _rows(ids) -> list[str]:
@@ -91,7 +110,7 @@ def abaqus_text(mesh, heading: str = "quadblock mesh") -> str:
     for b in np.unique(block_ids):
         lines.append(f"*ELSET, ELSET=BLOCK_{int(b) + 1}")
         lines += _rows(np.flatnonzero(block_ids == b) + 1)
-    names = abaqus_names(mesh.patch_names)
+    names = patch_set_names(mesh)
     element, face = edge_faces(mesh)
     edges = np.asarray(mesh.boundary_edges)
     patches = np.asarray(mesh.boundary_patches)
@@ -124,4 +143,4 @@ def write_abaqus(path: str | os.PathLike, mesh) -> None:
     """
     text = abaqus_text(mesh)
     with atomic_path(path) as tmp:
-        tmp.write_text(text, encoding="ascii")
+        write_text(tmp, text, encoding="ascii")

@@ -13,16 +13,24 @@ The tree follows the SIDS:
   stretch of a face on one patch, named after the patch (``name``, ``name.2``, ... when a zone
   has several), ``BCType`` ``FamilySpecified`` and ``FamilyName`` the patch.
 
-Patch names longer than CGNS allows, or holding a ``/``, are shortened or changed
-(:func:`cgns_names`). The file says ``CGNSLibraryVersion`` 3.4: nothing newer is used, every
-CGNS library since 3.4 reads it, and pyCGNS's own checker refuses later versions.
+Patch names are made valid CGNS names (:func:`cgns_names`): ASCII (accents dropped, other
+characters ``_``), no ``/``, at most 28 characters, distinct from each other and from the zone
+names ``block_<k>`` and the base's, which share the base's namespace with the families.
 
-Vertex index ranges are 1-based. Needs pyCGNS (``pip install pycgns``).
+The file says ``CGNSLibraryVersion`` 3.4: nothing newer is used, every CGNS library since 3.4
+reads it, and pyCGNS's own checker refuses later versions. The written file is read back
+before it replaces the target, and the disk's free room is checked first (HDF5 crashes the
+process when the disk fills up under it).
+
+Vertex index ranges are 1-based. Needs pyCGNS (``pip install 'quadblock[cgns]'``).
 """
 
 from __future__ import annotations
 
+import errno
 import os
+import re
+import unicodedata
 
 import numpy as np
 
@@ -52,20 +60,28 @@ def _pycgns():
 NAME_LENGTH = 32
 
 
-def cgns_names(names) -> list[str]:
+def cgns_names(names, n_blocks: int = 0) -> list[str]:
     """Valid, distinct CGNS node names for the patch names ``names``.
 
-    A CGNS name has at most 32 characters and no ``/``; room is left for the ``.2`` that tells
-    apart several BC nodes of one patch in one zone.
+    A CGNS name is ASCII, has at most 32 characters and no ``/``; room is left for the ``.2``
+    that tells apart several BC nodes of one patch in one zone. Families sit beside the zones
+    ``block_1 .. block_<n_blocks>`` and the base node, so those names are taken.
+
+    Examples
+    --------
+    >>> cgns_names(["wall", "Düse", "block_1", "a/b"], n_blocks=2)
+    ['wall', 'Duse', 'block_1_2', 'a_b']
     """
     out: list[str] = []
+    taken = {BASE_NAME, *(zone_name(b) for b in range(n_blocks))}
     for name in names:
-        clean = name.replace("/", "_").strip()
+        ascii_name = unicodedata.normalize("NFKD", name).encode("ascii", "ignore").decode()
+        clean = re.sub(r"[^\x20-\x7e]|/", "_", ascii_name).strip()
         if clean in ("", ".", ".."):
             clean = "patch"
         clean = clean[: NAME_LENGTH - 4]
         candidate, k = clean, 1
-        while candidate in out:
+        while candidate in out or candidate in taken:
             k += 1
             candidate = f"{clean[: NAME_LENGTH - 8]}_{k}"
         out.append(candidate)
@@ -98,7 +114,7 @@ def cgns_tree(mesh):
     _, cgnslib, ck = _pycgns()
     tree = cgnslib.newCGNSTree(version=3.4)
     base = cgnslib.newCGNSBase(tree, BASE_NAME, 2, 2)
-    names = cgns_names(mesh.patch_names)
+    names = cgns_names(mesh.patch_names, n_blocks=len(mesh.block_nodes))
     for name in names:
         family = cgnslib.newFamily(base, name)
         cgnslib.newFamilyBC(family, ck.UserDefined_s)
@@ -154,8 +170,51 @@ def _unique(name: str, used: dict[str, int]) -> str:
     return name if count == 1 else f"{name}.{count}"
 
 
+#: Bytes an HDF5 file spends on each CGNS node besides its data (group, attributes, name),
+#: a generous bound measured on pyCGNS 6.3 files (about 1.1 KiB a node).
+NODE_OVERHEAD = 4096
+
+
+def _tree_bytes(node) -> int:
+    """An upper estimate of the size of the file holding the tree ``node``."""
+    data = node[1].nbytes if isinstance(node[1], np.ndarray) else 0
+    return NODE_OVERHEAD + data + sum(_tree_bytes(child) for child in node[2])
+
+
+def _check_space(folder: str | os.PathLike, needed: int) -> None:
+    """Refuse to start a write the disk has no room for.
+
+    HDF5 crashes the process (a segmentation fault) when the disk fills up under it, so the
+    room is checked first; the estimate errs on the large side.
+    """
+    stats = os.statvfs(folder)
+    free = stats.f_bavail * stats.f_frsize
+    if free < needed:
+        raise OSError(
+            errno.ENOSPC, f"{os.strerror(errno.ENOSPC)} ({free} bytes free, {needed} needed)"
+        )
+
+
+def _read_back(zones: int):
+    """A check that a written file loads and holds ``zones`` zones."""
+
+    def check(path) -> None:
+        cgns_map, _, _ = _pycgns()
+        try:
+            tree, _, _ = cgns_map.load(str(path))
+        except Exception as exc:  # pyCGNS raises its own kinds for a broken file
+            raise OSError(errno.EIO, f"the file does not read back ({exc})") from exc
+        (base,) = [c for c in tree[2] if c[3] == "CGNSBase_t"]
+        if len([c for c in base[2] if c[3] == "Zone_t"]) != zones:
+            raise OSError(errno.EIO, "the file read back has another number of zones")
+
+    return check
+
+
 def write_cgns(path: str | os.PathLike, mesh) -> None:
     """Write ``mesh`` as a structured multi-zone CGNS/HDF5 file, whole or not at all.
+
+    The file is read back before it replaces ``path``.
 
     Parameters
     ----------
@@ -165,5 +224,6 @@ def write_cgns(path: str | os.PathLike, mesh) -> None:
     """
     cgns_map, _, _ = _pycgns()
     tree = cgns_tree(mesh)
-    with atomic_path(path) as tmp:
+    with atomic_path(path, check=_read_back(mesh.n_blocks)) as tmp:
+        _check_space(tmp.parent, _tree_bytes(tree))
         cgns_map.save(str(tmp), tree)

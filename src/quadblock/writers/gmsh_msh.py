@@ -1,38 +1,91 @@
-"""Gmsh ``.msh`` files (format 4.1), written through the gmsh Python API.
+"""Gmsh ``.msh`` files (format 4.1, ASCII), written here without the gmsh package.
 
-The mesh goes into a fresh gmsh model: one discrete surface holding every node and the quads
-(element type 3), one discrete curve per boundary patch holding its line elements (type 1), a
-physical curve named after each patch and a physical surface named ``domain``. Node tags are
-the mesh's node indices plus one; quads are tagged ``1..m`` in mesh order, lines after them.
+The file holds one discrete surface (tag 1) with every node and the quads (element type 3),
+one discrete curve per boundary patch (tag ``k + 1``) with its line elements (type 1), a
+physical curve named after each patch (physical tag ``k + 1``) and a physical surface named
+``domain`` (the next tag). Node tags are the mesh's node indices plus one; quads are tagged
+``1..m`` in mesh order, lines after them. Gmsh and meshio both read it (tests/test_writers.py).
 
-gmsh keeps global state: a session the caller already opened is left open, with its current
-model and the options touched here restored. Needs gmsh (``pip install 'quadblock[cad]'``).
+Names: gmsh reads a physical name up to the next double quote, newline or carriage return and
+meshio splits the line like a shell would, so quotes, backslashes and control characters
+become ``_``; names are at most :data:`NAME_BYTES` bytes of UTF-8 and distinct (with
+``domain`` reserved) — :func:`msh_names`.
 """
 
 from __future__ import annotations
 
-import itertools
 import os
+import re
 
 import numpy as np
 
-from quadblock.errors import InputError, MissingDependencyError
 from quadblock.writers import atomic_path
+from quadblock.writers.transaction import write_text
 
 #: Name of the physical surface holding every quad.
 SURFACE_GROUP = "domain"
+#: Longest physical name, in bytes: gmsh reads names into a fixed buffer of 256 bytes.
+NAME_BYTES = 200
 
-_counter = itertools.count()
+_UNSAFE = re.compile(r'["\\\x00-\x1f\x7f]')
 
 
-def _gmsh():
-    try:
-        import gmsh
-    except ImportError as exc:  # pragma: no cover - gmsh is a test dependency
-        raise MissingDependencyError(
-            "writing .msh files needs gmsh: pip install 'quadblock[cad]'"
-        ) from exc
-    return gmsh
+def msh_names(names, reserved=(SURFACE_GROUP,)) -> list[str]:
+    """Physical names gmsh and meshio read back unchanged, distinct from each other."""
+    out: list[str] = []
+    seen = set(reserved)
+    for name in names:
+        clean = _UNSAFE.sub("_", name).strip() or "patch"
+        clean = clean.encode("utf-8")[:NAME_BYTES].decode("utf-8", "ignore")
+        candidate, k = clean, 1
+        while candidate in seen:
+            k += 1
+            candidate = f"{clean[: NAME_BYTES - 8]}_{k}"
+        seen.add(candidate)
+        out.append(candidate)
+    return out
+
+
+def _bounds(xy: np.ndarray) -> str:
+    lo, hi = (xy.min(axis=0), xy.max(axis=0)) if len(xy) else (np.zeros(2), np.zeros(2))
+    return f"{float(lo[0])!r} {float(lo[1])!r} 0 {float(hi[0])!r} {float(hi[1])!r} 0"
+
+
+def _rows(first_tag: int, conn: np.ndarray) -> str:
+    table = np.column_stack([np.arange(first_tag, first_tag + len(conn)), conn + 1])
+    return "".join(" ".join(map(str, row)) + "\n" for row in table.tolist())
+
+
+def msh_text(mesh) -> str:
+    """The ``.msh`` file's text (see the module docstring)."""
+    n, m = mesh.n_points, mesh.n_quads
+    names = msh_names(mesh.patch_names)
+    edges = np.asarray(mesh.boundary_edges).reshape(-1, 2)
+    patches = np.asarray(mesh.boundary_patches)
+    points = np.asarray(mesh.points, dtype=float)
+    out = ["$MeshFormat\n4.1 0 8\n$EndMeshFormat\n", "$PhysicalNames\n", f"{len(names) + 1}\n"]
+    out += [f'1 {k + 1} "{name}"\n' for k, name in enumerate(names)]
+    out.append(f'2 {len(names) + 1} "{SURFACE_GROUP}"\n$EndPhysicalNames\n')
+    out += ["$Entities\n", f"0 {len(names)} 1 0\n"]
+    for k in range(len(names)):
+        used = np.unique(edges[patches == k])
+        out.append(f"{k + 1} {_bounds(points[used])} 1 {k + 1} 0\n")
+    curves = " ".join(str(k + 1) for k in range(len(names)))
+    out.append(f"1 {_bounds(points)} 1 {len(names) + 1} {len(names)} {curves}\n$EndEntities\n")
+    out += ["$Nodes\n", f"1 {n} {min(n, 1)} {n}\n", f"2 1 0 {n}\n"]
+    out.append("".join(f"{k}\n" for k in range(1, n + 1)))
+    out.append("".join(f"{x!r} {y!r} 0\n" for x, y in points.tolist()))
+    out.append("$EndNodes\n")
+    total = m + len(edges)
+    out += ["$Elements\n", f"{len(names) + 1} {total} {min(total, 1)} {total}\n"]
+    out += [f"2 1 3 {m}\n", _rows(1, np.asarray(mesh.quads).reshape(-1, 4))]
+    next_tag = m + 1
+    for k in range(len(names)):
+        lines = edges[patches == k]
+        out += [f"1 {k + 1} 1 {len(lines)}\n", _rows(next_tag, lines)]
+        next_tag += len(lines)
+    out.append("$EndElements\n")
+    return "".join(out)
 
 
 def write_msh(path: str | os.PathLike, mesh) -> None:
@@ -43,57 +96,6 @@ def write_msh(path: str | os.PathLike, mesh) -> None:
     path : path ending in ``.msh``
     mesh : QuadMesh
     """
-    gmsh = _gmsh()
-    opened_here = not gmsh.isInitialized()
-    if opened_here:
-        gmsh.initialize(readConfigFiles=False, interruptible=False)
-    previous_model = None if opened_here else gmsh.model.getCurrent()
-    options = ("General.Terminal", "General.Verbosity", "Mesh.MshFileVersion", "Mesh.Binary")
-    saved = {name: gmsh.option.getNumber(name) for name in options}
-    model = f"quadblock-export-{os.getpid()}-{next(_counter)}"
-    try:
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.model.add(model)
-        _fill_model(gmsh, mesh)
-        gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
-        gmsh.option.setNumber("Mesh.Binary", 0)
-        with atomic_path(path) as tmp:
-            gmsh.write(str(tmp))
-    finally:
-        if model in gmsh.model.list():
-            gmsh.model.setCurrent(model)
-            gmsh.model.remove()
-        for name, value in saved.items():
-            gmsh.option.setNumber(name, value)
-        if opened_here:
-            gmsh.finalize()
-        elif previous_model:
-            gmsh.model.setCurrent(previous_model)
-
-
-def _fill_model(gmsh, mesh) -> None:
-    n, m = mesh.n_points, mesh.n_quads
-    patches = np.asarray(mesh.boundary_patches)
-    if len(patches) and not 0 <= patches.min() <= patches.max() < len(mesh.patch_names):
-        # gmsh would drop those edges without a word.
-        raise InputError(
-            f"mesh: a boundary edge names patch {int(patches.max())}, "
-            f"but there are {len(mesh.patch_names)} patch names"
-        )
-    surface = gmsh.model.addDiscreteEntity(2)
-    xyz = np.zeros((n, 3))
-    xyz[:, :2] = mesh.points
-    gmsh.model.mesh.addNodes(2, surface, np.arange(1, n + 1), xyz.ravel())
-    gmsh.model.mesh.addElementsByType(
-        surface, 3, np.arange(1, m + 1), (np.asarray(mesh.quads) + 1).ravel()
-    )
-    next_tag = m + 1
-    edges = np.asarray(mesh.boundary_edges)
-    for k, name in enumerate(mesh.patch_names):
-        lines = edges[patches == k]
-        curve = gmsh.model.addDiscreteEntity(1)
-        tags = np.arange(next_tag, next_tag + len(lines))
-        next_tag += len(lines)
-        gmsh.model.mesh.addElementsByType(curve, 1, tags, (lines + 1).ravel())
-        gmsh.model.addPhysicalGroup(1, [curve], name=name)
-    gmsh.model.addPhysicalGroup(2, [surface], name=SURFACE_GROUP)
+    text = msh_text(mesh)
+    with atomic_path(path) as tmp:
+        write_text(tmp, text)

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 
 from quadblock.geometry.domain import Domain, Loop
 from quadblock.writers import atomic_path
+from quadblock.writers.transaction import write_text
 
 FORMAT_NAME = "quadblock-domain"
 FORMAT_VERSION = 1
@@ -43,4 +44,4 @@ def write_json(path: str | os.PathLike, domains: Sequence[Domain] | Domain) -> N
     if isinstance(domains, Domain):
         domains = [domains]
     with atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(domains_to_dict(domains), indent=1) + "\n", encoding="utf-8")
+        write_text(tmp, json.dumps(domains_to_dict(domains), indent=1) + "\n")

@@ -45,6 +45,7 @@ import numpy as np
 
 from quadblock.errors import InputError, InternalError
 from quadblock.writers import atomic_path
+from quadblock.writers.transaction import write_text
 
 EMPTY_PATCH = "frontAndBack"
 DEFAULT_PATCH = "boundary"
@@ -516,7 +517,7 @@ def write_blockmeshdict(
     """
     text = blockmeshdict_text(layout, intervals, thickness)
     with atomic_path(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+        write_text(tmp, text)
 
 
 def intervals_from_mesh(layout, mesh) -> list[int]:
@@ -528,8 +529,10 @@ def intervals_from_mesh(layout, mesh) -> list[int]:
     Raises
     ------
     InputError
-        When the mesh and the layout do not match (block counts, or an edge counted twice
-        differently).
+        When the mesh and the layout have different numbers of blocks.
+    InternalError
+        When an edge is counted twice differently: the mesh was not made of this layout,
+        or the reading of the counts went wrong.
     """
     if len(mesh.block_nodes) != len(layout.blocks):
         raise InputError(
@@ -550,7 +553,8 @@ def intervals_from_mesh(layout, mesh) -> list[int]:
             for ref, lo, hi in zip(chain, where[:-1], where[1:], strict=True):
                 n = hi - lo
                 if n < 1 or (counts[ref.edge] is not None and counts[ref.edge] != n):
-                    raise InputError(
+                    # A mesh made of this layout counts each edge once: this is a bug.
+                    raise InternalError(
                         f"block {b} side {k}: edge {ref.edge} has {n} intervals in the mesh "
                         f"here and {counts[ref.edge]} elsewhere"
                     )

@@ -35,6 +35,7 @@ import numpy as np
 
 from quadblock.writers import atomic_path
 from quadblock.writers.structured import face_range, face_runs
+from quadblock.writers.transaction import write_text
 
 PATCH_FORMAT = "quadblock-plot3d-patches"
 PATCH_FORMAT_VERSION = 1
@@ -119,12 +120,12 @@ def write_plot3d(path: str | os.PathLike, mesh, patches: bool = True) -> None:
     text = plot3d_text(mesh)
     if not patches:
         with atomic_path(path) as tmp:
-            tmp.write_text(text, encoding="ascii")
+            write_text(tmp, text, encoding="ascii")
         return
     doc = patches_document(mesh, path.name)
     with atomic_path(path) as tmp_grid, atomic_path(patch_file(path)) as tmp_patches:
-        tmp_grid.write_text(text, encoding="ascii")
-        tmp_patches.write_text(_dump(doc), encoding="utf-8")
+        write_text(tmp_grid, text, encoding="ascii")
+        write_text(tmp_patches, _dump(doc))
 
 
 def _dump(doc: dict) -> str:

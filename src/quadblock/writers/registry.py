@@ -3,24 +3,28 @@
 =============== =================================== ============================================
 format          path                                module, optional dependency
 =============== =================================== ============================================
-``vtu``         ``*.vtu``                           :mod:`.vtk`, ``quadblock[vtk]``
-``vtm``         ``*.vtm`` (+ folder of ``.vts``)    :mod:`.vtk`, ``quadblock[vtk]``
-``gmsh``        ``*.msh`` (format 4.1)              :mod:`.gmsh_msh`, ``quadblock[cad]``
-``plot3d``      ``*.p3d``, ``*.xyz``                :mod:`.plot3d`
-``cgns``        ``*.cgns``                          :mod:`.cgns`, pyCGNS
+``vtu``         ``*.vtu``                           :mod:`.vtk`
+``vtm``         ``*.vtm`` (+ folder of ``.vts``)    :mod:`.vtk`
+``gmsh``        ``*.msh`` (format 4.1)              :mod:`.gmsh_msh`
+``plot3d``      ``*.p3d``, ``*.xyz``                :mod:`.plot3d` (+ ``*.patches.json``)
+``cgns``        ``*.cgns``                          :mod:`.cgns`, ``quadblock[cgns]`` (pyCGNS)
 ``abaqus``      ``*.inp``                           :mod:`.abaqus`
 ``blockmesh``   a name ending in ``blockMeshDict``  :mod:`.openfoam` (needs the layout)
 =============== =================================== ============================================
+
+Only CGNS needs a package beyond the core install. Each format changes patch names its own way
+to fit its rules (:func:`written_names`).
 """
 
 from __future__ import annotations
 
+import importlib
 import os
 from pathlib import Path
 
 import numpy as np
 
-from quadblock.errors import InputError, OptionError
+from quadblock.errors import InputError, MissingDependencyError, OptionError
 
 #: Format name -> the path endings it is chosen by.
 FORMATS: dict[str, tuple[str, ...]] = {
@@ -36,6 +40,77 @@ FORMATS: dict[str, tuple[str, ...]] = {
 
 #: Formats written block by block, from ``QuadMesh.block_nodes``.
 STRUCTURED = ("vtm", "plot3d", "cgns")
+
+#: Format -> (module it imports, how to install it), for formats beyond the core install.
+DEPENDENCIES: dict[str, tuple[str, str]] = {
+    "cgns": ("CGNS.MAP", "pip install 'quadblock[cgns]'"),
+}
+
+
+def require(fmt: str) -> None:
+    """Import what format ``fmt`` needs, or say what to install.
+
+    Raises
+    ------
+    MissingDependencyError
+        Naming the extra to install.
+    """
+    if fmt not in DEPENDENCIES:
+        return
+    module, install = DEPENDENCIES[fmt]
+    try:
+        importlib.import_module(module)
+    except ImportError as exc:
+        raise MissingDependencyError(
+            f"writing {fmt} files needs the {module.split('.')[0]} package: {install}"
+        ) from exc
+
+
+def files_of(path: str | os.PathLike) -> list[Path]:
+    """Every path that writing ``path`` makes or replaces (a ``.vtm``'s folder, ...)."""
+    path = Path(path)
+    fmt = format_of(path)
+    if fmt == "vtm":
+        return [path, path.with_suffix("")]
+    if fmt == "plot3d":
+        from quadblock.writers.plot3d import patch_file
+
+        return [path, patch_file(path)]
+    return [path]
+
+
+def written_names(fmt: str, mesh, layout=None) -> list[str]:
+    """The name each of ``mesh.patch_names`` gets in a file of format ``fmt``.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> mesh = SimpleNamespace(patch_names=("wall", 'say "hi"'), block_ids=[0])
+    >>> written_names("gmsh", mesh), written_names("abaqus", mesh)
+    (['wall', 'say _hi_'], ['wall', 'say__hi_'])
+    """
+    names = list(mesh.patch_names)
+    if fmt in ("vtu", "vtm"):
+        from quadblock.writers.vtk import vtk_names
+
+        return vtk_names(names)
+    if fmt == "gmsh":
+        from quadblock.writers.gmsh_msh import msh_names
+
+        return msh_names(names)
+    if fmt == "cgns":
+        from quadblock.writers.cgns import cgns_names
+
+        return cgns_names(names, n_blocks=mesh.n_blocks)
+    if fmt == "abaqus":
+        from quadblock.writers.abaqus import patch_set_names
+
+        return patch_set_names(mesh)
+    if fmt == "blockmesh":
+        from quadblock.writers.openfoam import foam_names
+
+        return foam_names(names)
+    return names
 
 
 def format_of(path: str | os.PathLike) -> str:
@@ -106,6 +181,7 @@ def write_mesh(
     layout=None,
     quality=None,
     file_format: str | None = None,
+    intervals=None,
 ) -> None:
     """Write ``mesh`` in the format its path names; the file appears whole or not at all.
 
@@ -120,6 +196,8 @@ def write_mesh(
         Stored as cell data by the VTK formats; computed there when not given.
     file_format : str, optional
         One of :data:`FORMATS`, to override the choice by file name.
+    intervals : sequence of int, optional
+        Cells along each layout edge, for ``blockMeshDict`` (default: read off ``mesh``).
 
     Raises
     ------
@@ -137,6 +215,7 @@ def write_mesh(
         fmt = file_format
     else:
         raise OptionError(f"unknown mesh format {file_format!r} (known: {', '.join(FORMATS)})")
+    require(fmt)
     check_mesh(mesh)
     if fmt in STRUCTURED and mesh.n_blocks == 0:
         raise InputError(f"{path}: the {fmt} format writes blocks, and the mesh has no block_nodes")
@@ -169,4 +248,6 @@ def write_mesh(
             raise InputError(f"{path}: a blockMeshDict is written from the block layout; pass it")
         from quadblock.writers.openfoam import intervals_from_mesh, write_blockmeshdict
 
-        write_blockmeshdict(path, layout, intervals_from_mesh(layout, mesh))
+        if intervals is None:
+            intervals = intervals_from_mesh(layout, mesh)
+        write_blockmeshdict(path, layout, intervals)

@@ -1,85 +1,128 @@
 """VTK XML files: ``.vtu`` (the whole mesh) and ``.vtm`` (one structured ``.vts`` per block).
 
+Written here, without the vtk package: the XML formats are small and documented ("VTK File
+Formats", XML section), and writing them needs only numpy, zlib and base64. Every data array
+is ``format="binary"``, zlib-compressed the way ``vtkZLibDataCompressor`` does it (a UInt64
+header of block sizes, then the blocks, each base64-encoded on its own), which both VTK and
+meshio read.
+
 ``.vtu``
-    A ``vtkUnstructuredGrid`` of ``VTK_QUAD`` cells (z = 0). Cell data: ``block_id`` and the
+    An ``UnstructuredGrid`` of ``VTK_QUAD`` cells (z = 0). Cell data: ``block_id`` and the
     quality measures of :mod:`quadblock.quality` (``scaled_jacobian``, ``min_angle``,
     ``aspect_ratio``, ``signed_area``). The boundary patches are field data:
-    ``patch_names`` (strings), ``boundary_edges`` ((k, 2) node indices, 0-based) and
-    ``boundary_patches`` ((k,) index into ``patch_names``).
+    ``boundary_edges`` ((k, 2) node indices, 0-based), ``boundary_patches`` ((k,) patch
+    index), and one array ``patch:<name>`` per patch holding its index. (A ``String`` array
+    of names is what VTK itself would write, but meshio cannot read that type.)
 ``.vtm``
-    A ``vtkMultiBlockDataSet`` with two children: ``blocks``, one ``vtkStructuredGrid`` per
-    layout block (from :attr:`QuadMesh.block_nodes`, with the same cell data), and ``patches``,
-    one ``vtkPolyData`` of lines per boundary patch, each named after its patch. VTK writes the
-    pieces in a folder named like the ``.vtm`` file without its extension, next to it.
+    A ``vtkMultiBlockDataSet`` with two children: ``blocks``, one ``StructuredGrid`` (``.vts``)
+    per layout block (from :attr:`QuadMesh.block_nodes`, with the same cell data), and
+    ``patches``, one ``UnstructuredGrid`` of ``VTK_LINE`` cells (``.vtu``) per boundary patch,
+    each named after its patch. The pieces go in a folder named like the ``.vtm`` file without
+    its extension, next to it; file and folder are replaced together.
 
-Both need the ``vtk`` package (``pip install 'quadblock[vtk]'``).
+Names go into XML attributes escaped; characters XML 1.0 cannot hold at all (control
+characters other than tab and newline) become ``_`` (:func:`vtk_names`).
 """
 
 from __future__ import annotations
 
+import base64
 import os
-import shutil
-import tempfile
-from contextlib import contextmanager
+import re
+import zlib
 from pathlib import Path
+from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from quadblock.errors import InternalError, MissingDependencyError
+from quadblock.errors import InternalError
 from quadblock.writers import atomic_path
+from quadblock.writers.transaction import write_text
+
+VTK_LINE = 3
+VTK_QUAD = 9
+#: Uncompressed bytes per zlib block (VTK's own default is 32 KiB; larger blocks compress as
+#: well and keep the header short).
+BLOCK_SIZE = 1 << 20
+#: zlib level 1: the same file size as level 5 to 0.3 % on our meshes, and 2.5 times faster.
+COMPRESSION_LEVEL = 1
+
+_TYPES = {
+    np.dtype(np.int8): "Int8",
+    np.dtype(np.uint8): "UInt8",
+    np.dtype(np.int32): "Int32",
+    np.dtype(np.int64): "Int64",
+    np.dtype(np.float32): "Float32",
+    np.dtype(np.float64): "Float64",
+}
+_HEADER = (
+    '<?xml version="1.0"?>\n<VTKFile type="{kind}" version="1.0" byte_order="LittleEndian" '
+    'header_type="UInt64" compressor="vtkZLibDataCompressor">\n'
+)
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
 
 
-def _vtk():
-    """The VTK classes used here, imported on first use."""
-    try:
-        from vtkmodules.util import numpy_support
-        from vtkmodules.vtkCommonCore import vtkPoints, vtkStringArray
-        from vtkmodules.vtkCommonDataModel import (
-            VTK_QUAD,
-            vtkCellArray,
-            vtkCompositeDataSet,
-            vtkMultiBlockDataSet,
-            vtkPolyData,
-            vtkStructuredGrid,
-            vtkUnstructuredGrid,
-        )
-        from vtkmodules.vtkIOXML import (
-            vtkXMLMultiBlockDataWriter,
-            vtkXMLUnstructuredGridWriter,
-        )
-    except ImportError as exc:
-        raise MissingDependencyError(
-            "writing VTK files needs the vtk package: pip install 'quadblock[vtk]'"
-        ) from exc
-    return {
-        "numpy_support": numpy_support,
-        "vtkPoints": vtkPoints,
-        "vtkStringArray": vtkStringArray,
-        "VTK_QUAD": VTK_QUAD,
-        "vtkCellArray": vtkCellArray,
-        "vtkCompositeDataSet": vtkCompositeDataSet,
-        "vtkMultiBlockDataSet": vtkMultiBlockDataSet,
-        "vtkPolyData": vtkPolyData,
-        "vtkStructuredGrid": vtkStructuredGrid,
-        "vtkUnstructuredGrid": vtkUnstructuredGrid,
-        "vtkXMLMultiBlockDataWriter": vtkXMLMultiBlockDataWriter,
-        "vtkXMLUnstructuredGridWriter": vtkXMLUnstructuredGridWriter,
-    }
+def vtk_names(names) -> list[str]:
+    """The patch names as written: characters XML cannot hold replaced by ``_``."""
+    return [_NOT_XML.sub("_", name) for name in names]
 
 
-def _points(v, xy: np.ndarray):
-    """``vtkPoints`` of ``xy`` ((n, 2) float) at z = 0."""
+def _encoded(values: np.ndarray) -> str:
+    """``values`` as zlib blocks with their header, base64: the text of a binary DataArray."""
+    raw = np.ascontiguousarray(values).astype(values.dtype.newbyteorder("<"), copy=False)
+    data = raw.tobytes()
+    blocks = [
+        zlib.compress(data[k : k + BLOCK_SIZE], COMPRESSION_LEVEL)
+        for k in range(0, len(data), BLOCK_SIZE)
+    ]
+    last = len(data) - (len(blocks) - 1) * BLOCK_SIZE if blocks else 0
+    header = np.array([len(blocks), BLOCK_SIZE, last, *map(len, blocks)], dtype="<u8")
+    return base64.b64encode(header.tobytes()).decode() + base64.b64encode(b"".join(blocks)).decode()
+
+
+def _data_array(name: str | None, values, *, tuples: bool = False) -> str:
+    """One ``<DataArray>`` element; ``values`` ``(n,)`` or ``(n, k)``."""
+    values = np.asarray(values)
+    attrs = [f'type="{_TYPES[values.dtype]}"']
+    if name is not None:
+        attrs.append(f"Name={quoteattr(name)}")
+    if values.ndim == 2:
+        attrs.append(f'NumberOfComponents="{values.shape[1]}"')
+    if tuples:
+        attrs.append(f'NumberOfTuples="{len(values)}"')
+    return f'<DataArray {" ".join(attrs)} format="binary">{_encoded(values)}</DataArray>\n'
+
+
+def _points(xy: np.ndarray) -> str:
     xyz = np.zeros((len(xy), 3))
     xyz[:, :2] = xy
-    pts = v["vtkPoints"]()
-    pts.SetData(v["numpy_support"].numpy_to_vtk(xyz, deep=True))
-    return pts
+    return f"<Points>\n{_data_array(None, xyz)}</Points>\n"
 
 
-def _array(v, name: str, values: np.ndarray):
-    arr = v["numpy_support"].numpy_to_vtk(np.ascontiguousarray(values), deep=True)
-    arr.SetName(name)
-    return arr
+def _cell_data(arrays: dict[str, np.ndarray]) -> str:
+    body = "".join(_data_array(name, values) for name, values in arrays.items())
+    return f"<CellData>\n{body}</CellData>\n"
+
+
+def _unstructured(points, cells: np.ndarray, cell_type: int, cell_data, field_data) -> str:
+    """The text of a ``.vtu`` file of equal-sized cells ``cells`` ((m, k) int)."""
+    m, k = cells.shape
+    field = "".join(_data_array(name, v, tuples=True) for name, v in field_data.items())
+    parts = [
+        _HEADER.format(kind="UnstructuredGrid"),
+        "<UnstructuredGrid>\n",
+        f"<FieldData>\n{field}</FieldData>\n" if field else "",
+        f'<Piece NumberOfPoints="{len(points)}" NumberOfCells="{m}">\n',
+        _points(points),
+        "<Cells>\n",
+        _data_array("connectivity", np.ascontiguousarray(cells, dtype=np.int64).ravel()),
+        _data_array("offsets", np.arange(k, (m + 1) * k, k, dtype=np.int64)[:m]),
+        _data_array("types", np.full(m, cell_type, dtype=np.uint8)),
+        "</Cells>\n",
+        _cell_data(cell_data),
+        "</Piece>\n</UnstructuredGrid>\n</VTKFile>\n",
+    ]
+    return "".join(parts)
 
 
 def _cell_arrays(mesh, quality) -> dict[str, np.ndarray]:
@@ -88,40 +131,20 @@ def _cell_arrays(mesh, quality) -> dict[str, np.ndarray]:
         from quadblock.quality import mesh_quality
 
         quality = mesh_quality(mesh)
-    return {"block_id": np.asarray(mesh.block_ids, dtype=np.int32), **quality.measures()}
+    measures = {k: np.asarray(v, dtype=np.float64) for k, v in quality.measures().items()}
+    return {"block_id": np.asarray(mesh.block_ids, dtype=np.int32), **measures}
 
 
-def _cells(v, conn: np.ndarray):
-    """A ``vtkCellArray`` of equal-sized cells from ``conn`` ((m, k) int)."""
-    cells = v["vtkCellArray"]()
-    k = conn.shape[1] if conn.ndim == 2 else 0
-    offsets = np.arange(0, (len(conn) + 1) * k, max(k, 1), dtype=np.int64)[: len(conn) + 1]
-    cells.SetData(
-        v["numpy_support"].numpy_to_vtkIdTypeArray(offsets, deep=True),
-        v["numpy_support"].numpy_to_vtkIdTypeArray(
-            np.ascontiguousarray(conn, dtype=np.int64).ravel(), deep=True
-        ),
-    )
-    return cells
-
-
-def unstructured_grid(mesh, quality=None):
-    """The mesh as a ``vtkUnstructuredGrid`` (see the module docstring)."""
-    v = _vtk()
-    grid = v["vtkUnstructuredGrid"]()
-    grid.SetPoints(_points(v, mesh.points))
-    grid.SetCells(v["VTK_QUAD"], _cells(v, mesh.quads))
-    for name, values in _cell_arrays(mesh, quality).items():
-        grid.GetCellData().AddArray(_array(v, name, values))
-    names = v["vtkStringArray"]()
-    names.SetName("patch_names")
-    for patch in mesh.patch_names:
-        names.InsertNextValue(patch)
-    field = grid.GetFieldData()
-    field.AddArray(names)
-    field.AddArray(_array(v, "boundary_edges", np.asarray(mesh.boundary_edges, np.int64)))
-    field.AddArray(_array(v, "boundary_patches", np.asarray(mesh.boundary_patches, np.int64)))
-    return grid
+def vtu_text(mesh, quality=None) -> str:
+    """The ``.vtu`` file's text (see the module docstring)."""
+    field = {
+        "boundary_edges": np.asarray(mesh.boundary_edges, np.int64).reshape(-1, 2),
+        "boundary_patches": np.asarray(mesh.boundary_patches, np.int64),
+    }
+    for k, name in enumerate(vtk_names(mesh.patch_names)):
+        field[f"patch:{name}"] = np.array([k], dtype=np.int64)
+    cells = np.asarray(mesh.quads).reshape(-1, 4)
+    return _unstructured(mesh.points, cells, VTK_QUAD, _cell_arrays(mesh, quality), field)
 
 
 def write_vtu(path: str | os.PathLike, mesh, quality=None) -> None:
@@ -134,21 +157,9 @@ def write_vtu(path: str | os.PathLike, mesh, quality=None) -> None:
     quality : QualityReport, optional
         The measures to store as cell data; computed when not given.
     """
-    v = _vtk()
-    grid = unstructured_grid(mesh, quality)
+    text = vtu_text(mesh, quality)
     with atomic_path(path) as tmp:
-        writer = v["vtkXMLUnstructuredGridWriter"]()
-        writer.SetFileName(str(tmp))
-        writer.SetInputData(grid)
-        _run(writer, tmp)
-
-
-def _run(writer, target) -> None:
-    # zlib at level 1: the same file size as VTK's default level 5 to 0.3 % on our meshes,
-    # and 2.5 times faster (1.3 s against 3.4 s for 10^6 quads); any VTK reader reads it.
-    writer.SetCompressionLevel(1)
-    if writer.Write() != 1:
-        raise OSError(f"VTK could not write {target}")
+        write_text(tmp, text)
 
 
 def _quads_of_cells(mesh, grid: np.ndarray) -> np.ndarray:
@@ -170,80 +181,44 @@ def _quads_of_cells(mesh, grid: np.ndarray) -> np.ndarray:
     return owner[order][at]
 
 
-def structured_grids(mesh, quality=None) -> list:
-    """One ``vtkStructuredGrid`` per block, with the cell data of its quads."""
-    v = _vtk()
-    arrays = _cell_arrays(mesh, quality)
-    out = []
-    for grid_nodes in mesh.block_nodes:
-        nj, ni = grid_nodes.shape[0] - 1, grid_nodes.shape[1] - 1
-        sg = v["vtkStructuredGrid"]()
-        sg.SetDimensions(ni + 1, nj + 1, 1)
-        # VTK's point order is i fastest, which is the row-major order of [j, i].
-        sg.SetPoints(_points(v, mesh.points[grid_nodes.ravel()]))
-        cells = _quads_of_cells(mesh, grid_nodes)
-        for name, values in arrays.items():
-            sg.GetCellData().AddArray(_array(v, name, np.asarray(values)[cells]))
-        out.append(sg)
-    return out
+def vts_text(mesh, b: int, arrays: dict[str, np.ndarray]) -> str:
+    """The ``.vts`` text of block ``b``, with ``arrays`` (one value per quad) as cell data."""
+    grid = mesh.block_nodes[b]
+    nj, ni = grid.shape[0] - 1, grid.shape[1] - 1
+    extent = f"0 {ni} 0 {nj} 0 0"
+    cells = _quads_of_cells(mesh, grid)
+    return "".join(
+        [
+            _HEADER.format(kind="StructuredGrid"),
+            f'<StructuredGrid WholeExtent="{extent}">\n<Piece Extent="{extent}">\n',
+            # VTK's point order is i fastest, which is the row-major order of [j, i].
+            _points(mesh.points[grid.ravel()]),
+            _cell_data({name: values[cells] for name, values in arrays.items()}),
+            "</Piece>\n</StructuredGrid>\n</VTKFile>\n",
+        ]
+    )
 
 
-def patch_polydata(mesh) -> list[tuple[str, object]]:
-    """``(name, vtkPolyData)`` of the boundary lines of each patch (points of the whole mesh)."""
-    v = _vtk()
-    out = []
-    for k, name in enumerate(mesh.patch_names):
-        lines = np.asarray(mesh.boundary_edges)[np.asarray(mesh.boundary_patches) == k]
-        used, inverse = np.unique(lines, return_inverse=True)
-        poly = v["vtkPolyData"]()
-        poly.SetPoints(_points(v, mesh.points[used]))
-        poly.SetLines(_cells(v, inverse.reshape(-1, 2)))
-        out.append((name, poly))
-    return out
+def patch_text(mesh, k: int) -> str:
+    """The ``.vtu`` text of the boundary lines of patch ``k`` (its own points)."""
+    lines = np.asarray(mesh.boundary_edges)[np.asarray(mesh.boundary_patches) == k]
+    used, inverse = np.unique(lines, return_inverse=True)
+    return _unstructured(mesh.points[used], inverse.reshape(-1, 2), VTK_LINE, {}, {})
 
 
-def multiblock(mesh, quality=None):
-    """The ``vtkMultiBlockDataSet`` written to ``.vtm`` (see the module docstring)."""
-    v = _vtk()
-    name_key = v["vtkCompositeDataSet"].NAME()
-    blocks = v["vtkMultiBlockDataSet"]()
-    for b, sg in enumerate(structured_grids(mesh, quality)):
-        blocks.SetBlock(b, sg)
-        blocks.GetMetaData(b).Set(name_key, f"block_{b + 1}")
-    patches = v["vtkMultiBlockDataSet"]()
-    for k, (name, poly) in enumerate(patch_polydata(mesh)):
-        patches.SetBlock(k, poly)
-        patches.GetMetaData(k).Set(name_key, name)
-    root = v["vtkMultiBlockDataSet"]()
-    root.SetBlock(0, blocks)
-    root.GetMetaData(0).Set(name_key, "blocks")
-    root.SetBlock(1, patches)
-    root.GetMetaData(1).Set(name_key, "patches")
-    return root
-
-
-@contextmanager
-def _atomic_file_and_folder(path: Path):
-    """Yield a temporary ``.vtm`` path in a scratch folder; move it and its folder into place.
-
-    VTK writes ``name.vtm`` and a folder ``name/`` of pieces that the ``.vtm`` names by relative
-    path. Both are written in a scratch folder next to ``path``; only when VTK succeeded is an
-    old ``name/`` moved away, the new one moved in, then the ``.vtm`` renamed over the old one.
-    """
-    path.parent.mkdir(parents=True, exist_ok=True)
-    scratch = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
-    try:
-        yield scratch / path.name
-        folder, new_folder = path.with_suffix(""), scratch / path.stem
-        old = None
-        if folder.exists():
-            old = scratch / ".old"
-            os.replace(folder, old)
-        if new_folder.exists():
-            os.replace(new_folder, folder)
-        os.replace(scratch / path.name, path)
-    finally:
-        shutil.rmtree(scratch, ignore_errors=True)
+def vtm_text(stem: str, n_blocks: int, patch_names) -> str:
+    """The ``.vtm`` index naming the pieces in the folder ``stem``."""
+    lines = [_HEADER.format(kind="vtkMultiBlockDataSet"), "<vtkMultiBlockDataSet>\n"]
+    lines.append('<Block index="0" name="blocks">\n')
+    for b in range(n_blocks):
+        file = quoteattr(f"{stem}/{stem}_{b}.vts")
+        lines.append(f'<DataSet index="{b}" name="block_{b + 1}" file={file}/>\n')
+    lines.append('</Block>\n<Block index="1" name="patches">\n')
+    for k, name in enumerate(vtk_names(patch_names)):
+        file = quoteattr(f"{stem}/{stem}_{n_blocks + k}.vtu")
+        lines.append(f'<DataSet index="{k}" name={quoteattr(name)} file={file}/>\n')
+    lines.append("</Block>\n</vtkMultiBlockDataSet>\n</VTKFile>\n")
+    return "".join(lines)
 
 
 def write_vtm(path: str | os.PathLike, mesh, quality=None) -> None:
@@ -252,15 +227,18 @@ def write_vtm(path: str | os.PathLike, mesh, quality=None) -> None:
     Parameters
     ----------
     path : path ending in ``.vtm``
-        The pieces go in the folder ``path`` without its suffix.
+        The pieces go in the folder ``path`` without its suffix; file and folder appear
+        together or not at all.
     mesh : QuadMesh
         With ``block_nodes``.
     quality : QualityReport, optional
     """
-    v = _vtk()
-    root = multiblock(mesh, quality)
-    with _atomic_file_and_folder(Path(path)) as tmp:
-        writer = v["vtkXMLMultiBlockDataWriter"]()
-        writer.SetFileName(str(tmp))
-        writer.SetInputData(root)
-        _run(writer, tmp)
+    path = Path(path)
+    stem = path.stem
+    arrays = _cell_arrays(mesh, quality)
+    with atomic_path(path) as tmp, atomic_path(path.with_suffix(""), directory=True) as folder:
+        for b in range(mesh.n_blocks):
+            write_text(folder / f"{stem}_{b}.vts", vts_text(mesh, b, arrays))
+        for k in range(len(mesh.patch_names)):
+            write_text(folder / f"{stem}_{mesh.n_blocks + k}.vtu", patch_text(mesh, k))
+        write_text(tmp, vtm_text(stem, mesh.n_blocks, mesh.patch_names))
