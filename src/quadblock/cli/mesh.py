@@ -3,7 +3,8 @@
 The mesh is validated before anything is written (all-quad, conforming, counter-clockwise, no
 inverted element, boundary on the geometry, corners with the n elements of eq. 3, interior
 valences summing to eq. 1). The output format follows each -o path's extension: .vtu, .vtm,
-.msh, .p3d/.xyz, .cgns, .inp, or a path ending in blockMeshDict.
+.msh, .p3d/.xyz, .cgns, .inp, or a path ending in blockMeshDict. Every output (each -o,
+--report and the pictures) is checked before any work and written all together or not at all.
 """
 
 from __future__ import annotations
@@ -73,18 +74,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from quadblock.cli.outputs import name_mapping, plan_outputs, writing
     from quadblock.options import check_options
     from quadblock.pipeline import mesh
-    from quadblock.writers.registry import format_of, write_mesh
+    from quadblock.writers.registry import write_mesh
 
     check_options(method=args.method, size=args.size, smooth=args.smooth)
     if not args.output:
         # As gmsh does: the mesh goes next to the input, named after it.
         args.output = [str(args.file.with_suffix(".vtu"))]
-    for out in args.output:
-        format_of(out)  # an unknown extension is bad input: say so before any work
     if args.report:
         report_format(args.report)
+    plan = plan_outputs(args)  # every output is checked before any work
     with StageBar(STAGES, quiet=args.quiet, verbose=args.verbose) as bar:
         (domain, *others) = read_domains(args, bar)
         if others:
@@ -101,11 +102,19 @@ def run(args: argparse.Namespace) -> int:
             max_elements=args.max_elements,
             progress=bar,
         )
-        with stage(bar, "writing", f"{len(args.output)} file(s)"):
-            for out in args.output:
-                write_mesh(out, result.mesh, layout=result.layout, quality=result.quality)
+        with stage(bar, "writing", f"{len(args.output)} file(s)"), writing() as warned:
+            for out, fmt in plan.meshes:
+                write_mesh(
+                    out,
+                    result.mesh,
+                    layout=result.layout,
+                    quality=result.quality,
+                    file_format=fmt,
+                    intervals=result.intervals,
+                )
             if args.report:
-                write_report(args.report, result, title=args.file.name)
+                names = name_mapping(plan, result.mesh, result.layout)
+                write_report(args.report, result, title=args.file.name, extra={"outputs": names})
             for kind in PICTURES:
                 if getattr(args, kind):
                     draw_picture(
@@ -115,6 +124,8 @@ def run(args: argparse.Namespace) -> int:
                         title=args.file.name,
                         window=args.plot_window,
                     )
+    for line in warned:
+        print(f"warning: {line}", file=sys.stderr)
     if args.verbose:
         parts = ("intervals", "transfinite", "smoothing", "validation")
         inside = ", ".join(f"{k} {result.seconds[k]:.3f} s" for k in parts)

@@ -44,14 +44,15 @@ BASE_NAME = "Base"
 _NORMAL = {"imin": (0, -1), "imax": (0, 1), "jmin": (1, -1), "jmax": (1, 1)}
 
 
-def _pycgns():
+def pycgns():
+    """pyCGNS's modules ``(CGNS.MAP, cgnslib, cgnskeywords)``, or what to install."""
     try:
         import CGNS.MAP as cgns_map
         import CGNS.PAT.cgnskeywords as keywords
         import CGNS.PAT.cgnslib as cgnslib
     except ImportError as exc:
         raise MissingDependencyError(
-            "writing .cgns files needs pyCGNS: pip install pycgns (the quadblock[cgns] extra)"
+            "writing .cgns files needs pyCGNS: pip install 'quadblock[cgns]'"
         ) from exc
     return cgns_map, cgnslib, keywords
 
@@ -111,7 +112,7 @@ def _transform(run) -> list[int]:
 
 def cgns_tree(mesh):
     """The CGNS/Python tree of ``mesh`` (see the module docstring)."""
-    _, cgnslib, ck = _pycgns()
+    _, cgnslib, ck = pycgns()
     tree = cgnslib.newCGNSTree(version=3.4)
     base = cgnslib.newCGNSBase(tree, BASE_NAME, 2, 2)
     names = cgns_names(mesh.patch_names, n_blocks=len(mesh.block_nodes))
@@ -171,7 +172,7 @@ def _unique(name: str, used: dict[str, int]) -> str:
 
 
 #: Bytes an HDF5 file spends on each CGNS node besides its data (group, attributes, name),
-#: a generous bound measured on pyCGNS 6.3 files (about 1.1 KiB a node).
+#: a generous bound: pyCGNS 6.3 spent about 1.8 KiB a node on a 12-block plate mesh.
 NODE_OVERHEAD = 4096
 
 
@@ -199,7 +200,7 @@ def _read_back(zones: int):
     """A check that a written file loads and holds ``zones`` zones."""
 
     def check(path) -> None:
-        cgns_map, _, _ = _pycgns()
+        cgns_map, _, _ = pycgns()
         try:
             tree, _, _ = cgns_map.load(str(path))
         except Exception as exc:  # pyCGNS raises its own kinds for a broken file
@@ -222,7 +223,7 @@ def write_cgns(path: str | os.PathLike, mesh) -> None:
     mesh : QuadMesh
         With ``block_nodes``.
     """
-    cgns_map, _, _ = _pycgns()
+    cgns_map, _, _ = pycgns()
     tree = cgns_tree(mesh)
     with atomic_path(path, check=_read_back(mesh.n_blocks)) as tmp:
         _check_space(tmp.parent, _tree_bytes(tree))

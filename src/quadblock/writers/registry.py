@@ -18,13 +18,12 @@ to fit its rules (:func:`written_names`).
 
 from __future__ import annotations
 
-import importlib
 import os
 from pathlib import Path
 
 import numpy as np
 
-from quadblock.errors import InputError, MissingDependencyError, OptionError
+from quadblock.errors import InputError, OptionError
 
 #: Format name -> the path endings it is chosen by.
 FORMATS: dict[str, tuple[str, ...]] = {
@@ -41,29 +40,19 @@ FORMATS: dict[str, tuple[str, ...]] = {
 #: Formats written block by block, from ``QuadMesh.block_nodes``.
 STRUCTURED = ("vtm", "plot3d", "cgns")
 
-#: Format -> (module it imports, how to install it), for formats beyond the core install.
-DEPENDENCIES: dict[str, tuple[str, str]] = {
-    "cgns": ("CGNS.MAP", "pip install 'quadblock[cgns]'"),
-}
-
 
 def require(fmt: str) -> None:
-    """Import what format ``fmt`` needs, or say what to install.
+    """Import what format ``fmt`` needs beyond the core install, or say what to install.
 
     Raises
     ------
     MissingDependencyError
         Naming the extra to install.
     """
-    if fmt not in DEPENDENCIES:
-        return
-    module, install = DEPENDENCIES[fmt]
-    try:
-        importlib.import_module(module)
-    except ImportError as exc:
-        raise MissingDependencyError(
-            f"writing {fmt} files needs the {module.split('.')[0]} package: {install}"
-        ) from exc
+    if fmt == "cgns":
+        from quadblock.writers.cgns import pycgns
+
+        pycgns()
 
 
 def files_of(path: str | os.PathLike) -> list[Path]:

@@ -25,7 +25,7 @@ import signal
 import stat
 import tempfile
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -328,3 +328,62 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> None:
 def write_text(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> None:
     """:func:`write_bytes` of ``text`` encoded."""
     write_bytes(path, text.encode(encoding))
+
+
+def _identity(path: Path) -> tuple:
+    """What tells two paths apart: the file itself when it exists (hard links, symlinks)."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return ("path", os.path.realpath(path))
+    return ("inode", st.st_dev, st.st_ino)
+
+
+def _probe_folder(target: Path) -> None:
+    """Raise :class:`OSError` unless files can be made where ``target`` goes."""
+    folder = target.parent
+    while not folder.exists() and folder.parent != folder:
+        folder = folder.parent
+    if not folder.is_dir():
+        raise OSError(errno.ENOTDIR, f"{folder} is a file, not a folder")
+    # os.access says yes to root on a read-only mount: making a file is the only true test.
+    probe = tempfile.mkdtemp(prefix=".quadblock-probe.", dir=folder)
+    os.rmdir(probe)
+
+
+def check_targets(
+    files: Sequence[str | os.PathLike],
+    folders: Sequence[str | os.PathLike] = (),
+    inputs: Sequence[str | os.PathLike] = (),
+) -> None:
+    """Refuse, before any work, outputs that cannot be written or would destroy an input.
+
+    Parameters
+    ----------
+    files, folders : sequences of paths
+        The files, and the folders replaced whole (a ``.vtm``'s pieces), a run will write.
+    inputs : sequence of paths
+        The files the run reads.
+
+    Raises
+    ------
+    OutputError
+        Naming the first output that is an input, is given twice, has a folder (or a file) in
+        its way, or whose folder cannot be made or written.
+    """
+    taken = {_identity(Path(p)): "input" for p in inputs}
+    for target, is_folder in [(Path(p), False) for p in files] + [(Path(p), True) for p in folders]:
+        key = _identity(target)
+        if taken.get(key) == "input":
+            raise OutputError(f"{target}: is an input of this run; it would be overwritten")
+        if key in taken:
+            raise OutputError(f"{target}: is written twice in one run")
+        taken[key] = "output"
+        if not is_folder and target.is_dir():
+            raise OutputError(f"{target}: is a directory")
+        if is_folder and target.exists() and not target.is_dir():
+            raise OutputError(f"{target}: a file is in the way of this folder")
+        try:
+            _probe_folder(target)
+        except OSError as exc:
+            raise output_error(target, exc) from exc
