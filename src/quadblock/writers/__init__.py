@@ -12,6 +12,8 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
+
 from quadblock.writers.transaction import current, output_error, transaction
 
 
@@ -52,3 +54,19 @@ def atomic_path(
         active.discard(tmp)
         raise
     active.finish(tmp, check)
+
+
+def table(row: str, values) -> str:
+    """``row`` (a ``%`` format of one line) filled from the rows of ``values``, all at once.
+
+    Formatting the whole table in one pass is about 3 times faster than a line at a time,
+    which matters at 10^6 elements. ``%d`` formats a float that holds an integer exactly, so
+    that node numbers and coordinates can share one float64 array (exact below 2^53).
+
+    Examples
+    --------
+    >>> table("%d %r\\n", [[1, 0.5], [2, 0.25]])
+    '1 0.5\\n2 0.25\\n'
+    """
+    values = np.asarray(values)
+    return (row * len(values)) % tuple(values.ravel().tolist())

@@ -26,7 +26,7 @@ import re
 import numpy as np
 
 from quadblock.errors import InternalError
-from quadblock.writers import atomic_path
+from quadblock.writers import atomic_path, table
 from quadblock.writers.transaction import write_text
 
 ELEMENT_TYPE = "CPS4"
@@ -102,10 +102,11 @@ def abaqus_text(mesh, heading: str = "quadblock mesh") -> str:
     """The ``.inp`` text of ``mesh`` (see the module docstring)."""
     lines = ["*HEADING", heading, f"** {mesh.n_points} nodes, {mesh.n_quads} {ELEMENT_TYPE}"]
     lines.append("*NODE, NSET=NALL")
-    lines += [f"{k + 1}, {x:.17g}, {y:.17g}" for k, (x, y) in enumerate(mesh.points)]
+    nodes = np.column_stack([np.arange(1, mesh.n_points + 1), mesh.points])
+    lines += table("%d, %.17g, %.17g\n", nodes).splitlines()
     lines.append(f"*ELEMENT, TYPE={ELEMENT_TYPE}, ELSET=EALL")
-    quads = np.asarray(mesh.quads) + 1
-    lines += [f"{k + 1}, {a}, {b}, {c}, {d}" for k, (a, b, c, d) in enumerate(quads)]
+    quads = np.column_stack([np.arange(1, mesh.n_quads + 1), np.asarray(mesh.quads) + 1])
+    lines += table("%d, %d, %d, %d, %d\n", quads).splitlines()
     block_ids = np.asarray(mesh.block_ids)
     for b in np.unique(block_ids):
         lines.append(f"*ELSET, ELSET=BLOCK_{int(b) + 1}")

@@ -19,7 +19,7 @@ import re
 
 import numpy as np
 
-from quadblock.writers import atomic_path
+from quadblock.writers import atomic_path, table
 from quadblock.writers.transaction import write_text
 
 #: Name of the physical surface holding every quad.
@@ -52,8 +52,8 @@ def _bounds(xy: np.ndarray) -> str:
 
 
 def _rows(first_tag: int, conn: np.ndarray) -> str:
-    table = np.column_stack([np.arange(first_tag, first_tag + len(conn)), conn + 1])
-    return "".join(" ".join(map(str, row)) + "\n" for row in table.tolist())
+    table_ = np.column_stack([np.arange(first_tag, first_tag + len(conn)), conn + 1])
+    return table(" ".join(["%d"] * table_.shape[1]) + "\n", table_) if len(conn) else ""
 
 
 def msh_text(mesh) -> str:
@@ -73,8 +73,8 @@ def msh_text(mesh) -> str:
     curves = " ".join(str(k + 1) for k in range(len(names)))
     out.append(f"1 {_bounds(points)} 1 {len(names) + 1} {len(names)} {curves}\n$EndEntities\n")
     out += ["$Nodes\n", f"1 {n} {min(n, 1)} {n}\n", f"2 1 0 {n}\n"]
-    out.append("".join(f"{k}\n" for k in range(1, n + 1)))
-    out.append("".join(f"{x!r} {y!r} 0\n" for x, y in points.tolist()))
+    out.append(table("%d\n", np.arange(1, n + 1).reshape(-1, 1)))
+    out.append(table("%r %r 0\n", points))
     out.append("$EndNodes\n")
     total = m + len(edges)
     out += ["$Elements\n", f"{len(names) + 1} {total} {min(total, 1)} {total}\n"]
