@@ -241,7 +241,7 @@ def test_msh_read_back_by_meshio(case, tmp_path):
     )
 
 
-ODD_NAMES = ('say "hi"', "two\nlines", "back\\slash", "domain")
+ODD_NAMES = ('say "hi"', "two\nlines", "back\\slash", "domain", "Düse")
 
 
 def test_msh_names_with_quotes_and_newlines_read_back(tmp_path):
@@ -250,8 +250,10 @@ def test_msh_names_with_quotes_and_newlines_read_back(tmp_path):
     from quadblock.writers.gmsh_msh import msh_names
 
     written = msh_names(ODD_NAMES)
-    assert written == ["say _hi_", "two_lines", "back_slash", "domain_2"]
-    mesh = replace(rectangle_2x1_case().mesh, patch_names=ODD_NAMES)
+    assert written == ["say _hi_", "two_lines", "back_slash", "domain_2", "Düse"]
+    mesh = rectangle_2x1_case().mesh
+    patches = np.arange(len(mesh.boundary_edges)) % len(ODD_NAMES)
+    mesh = replace(mesh, boundary_patches=patches, patch_names=ODD_NAMES)
     path = tmp_path / "mesh.msh"
     write_mesh(path, mesh)
     meshio = pytest.importorskip("meshio")

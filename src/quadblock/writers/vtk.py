@@ -63,8 +63,22 @@ _NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
 
 
 def vtk_names(names) -> list[str]:
-    """The patch names as written: characters XML cannot hold replaced by ``_``."""
-    return [_NOT_XML.sub("_", name) for name in names]
+    """The patch names as written: characters XML cannot hold become ``_``, clashes numbered.
+
+    Examples
+    --------
+    >>> vtk_names(["wall", "bell\\x07", "bell\\x08", 'say "hi"'])
+    ['wall', 'bell_', 'bell__2', 'say "hi"']
+    """
+    out: list[str] = []
+    for name in names:
+        clean = _NOT_XML.sub("_", name)
+        candidate, k = clean, 1
+        while candidate in out:
+            k += 1
+            candidate = f"{clean}_{k}"
+        out.append(candidate)
+    return out
 
 
 def _encoded(values: np.ndarray) -> str:
