@@ -229,6 +229,18 @@ def test_a_file_in_the_way_of_a_folder_is_refused(source, tmp_path, monkeypatch,
     assert "a file is in the way" in capsys.readouterr().err
 
 
+def test_nothing_may_lie_in_a_folder_that_an_output_replaces(source, tmp_path, monkeypatch, capsys):
+    _no_work(monkeypatch)
+    (tmp_path / "m").mkdir()
+    assert _mesh(source, "-o", str(tmp_path / "m.vtm"), "--report", str(tmp_path / "m/r.json")) == 2
+    assert "which an output replaces whole" in capsys.readouterr().err
+    inner = tmp_path / "case" / "rect.json"
+    inner.parent.mkdir()
+    inner.write_text(source.read_text())
+    assert _mesh(inner, "-o", str(tmp_path / "case.vtm")) == 2
+    assert inner.exists()
+
+
 def test_the_same_output_twice_is_refused(source, tmp_path, monkeypatch, capsys):
     _no_work(monkeypatch)
     out = str(tmp_path / "m.inp")

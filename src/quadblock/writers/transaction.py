@@ -368,9 +368,15 @@ def check_targets(
     Raises
     ------
     OutputError
-        Naming the first output that is an input, is given twice, has a folder (or a file) in
-        its way, or whose folder cannot be made or written.
+        Naming the first output that is an input, is given twice, lies in a folder that
+        another output replaces whole (so would an input), has a folder (or a file) in its way,
+        or whose folder cannot be made or written.
     """
+    replaced = [os.path.realpath(p) + os.sep for p in folders]
+    for path in [*files, *inputs]:
+        inside = [f for f in replaced if os.path.realpath(path).startswith(f)]
+        if inside:
+            raise OutputError(f"{path}: is in {inside[0][:-1]}, which an output replaces whole")
     taken = {_identity(Path(p)): "input" for p in inputs}
     for target, is_folder in [(Path(p), False) for p in files] + [(Path(p), True) for p in folders]:
         key = _identity(target)
