@@ -473,5 +473,6 @@ def test_missing_gmsh(tmp_path, monkeypatch):
     path.write_text("ISO-10303-21;\n")
     with pytest.raises(MissingDependencyError) as info:
         read(path)
-    assert str(info.value) == "reading STEP/IGES needs gmsh: pip install 'quadblock[cad]'"
+    # An input error (exit 2), so the reader names the file first.
+    assert str(info.value) == f"{path}: reading STEP/IGES needs gmsh: pip install 'quadblock[cad]'"
     assert isinstance(info.value, ImportError)
