@@ -477,6 +477,52 @@ def test_inp_read_back_by_meshio(case, tmp_path):
         np.testing.assert_array_equal(np.sort(cells), np.flatnonzero(mesh.block_ids == b))
 
 
+def test_inp_runs_in_calculix_with_its_sets_and_surfaces(tmp_path):
+    """Uniaxial tension of the 2 x 1 plate: a pressure on the ``outlet`` surface, ``inlet``
+    held in x and one corner in y. Bilinear elements give the exact linear field, so the
+    outlet moves sigma L / E: wrong sets or wrong face numbers would not."""
+    ccx = shutil.which("ccx")
+    if ccx is None:
+        pytest.skip("CalculiX (ccx, Debian package calculix-ccx) is not installed")
+    mesh = rectangle_2x1_case().mesh
+    write_mesh(tmp_path / "job.inp", mesh)
+    corner = int(np.flatnonzero(np.all(mesh.points == 0.0, axis=1))[0]) + 1
+    e, sigma, length = 1000.0, 1.0, 2.0
+    analysis = f"""*NSET, NSET=CORNER
+{corner}
+*MATERIAL, NAME=M
+*ELASTIC
+{e}, 0.3
+*SOLID SECTION, ELSET=EALL, MATERIAL=M
+1.
+*STEP
+*STATIC
+*BOUNDARY
+inlet, 1, 1
+CORNER, 2, 2
+*DSLOAD
+outlet, P, {-sigma}
+*NODE PRINT, NSET=outlet
+U
+*END STEP
+"""
+    with open(tmp_path / "job.inp", "a") as f:
+        f.write(analysis)
+    run = subprocess.run(
+        [ccx, "-i", "job"], cwd=tmp_path, capture_output=True, text=True, check=False
+    )
+    assert run.returncode == 0, run.stdout[-2000:]
+    assert "*ERROR" not in run.stdout, run.stdout[-2000:]
+    rows = [
+        [float(v) for v in line.split()]
+        for line in (tmp_path / "job.dat").read_text().splitlines()
+        if re.fullmatch(r"\s*\d+(\s+\S+){3}\s*", line)
+    ]
+    u1 = np.array([r[1] for r in rows])
+    assert len(u1) == len(_patch_nodes(mesh, mesh.patch_names.index("outlet")))
+    np.testing.assert_allclose(u1, sigma * length / e, rtol=1e-6)
+
+
 def test_inp_surfaces_name_the_faces_on_each_patch(tmp_path):
     mesh = curved_t_junction_case().mesh
     path = tmp_path / "mesh.inp"
