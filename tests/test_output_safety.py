@@ -8,6 +8,7 @@ stop writes), a SIGTERM sent from inside a writer.
 from __future__ import annotations
 
 import errno
+import importlib
 import json
 import os
 import signal
@@ -477,3 +478,20 @@ def test_interval_counts_that_disagree_are_an_internal_error():
     grids[0] = grids[0][:, :-1]  # block 0 now has one interval fewer along its bottom edge
     with pytest.raises(InternalError, match="intervals in the mesh here"):
         intervals_from_mesh(case.layout, replace(case.mesh, block_nodes=tuple(grids)))
+
+
+def test_a_sigterm_during_the_renames_waits_until_they_are_done(tmp_path, monkeypatch):
+    module = importlib.import_module("quadblock.writers.transaction")
+
+    real = module.Transaction.commit
+
+    def commit_while_killed(self):
+        os.kill(os.getpid(), signal.SIGTERM)  # held back until every rename is done
+        real(self)
+
+    monkeypatch.setattr(module.Transaction, "commit", commit_while_killed)
+    with pytest.raises(KeyboardInterrupt), transaction(handle_sigterm=True):
+        for name in ("a.txt", "b.txt"):
+            with atomic_path(tmp_path / name) as tmp:
+                write_text(tmp, name)
+    assert _files(tmp_path) == {"a.txt", "b.txt"}

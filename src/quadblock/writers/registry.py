@@ -196,7 +196,10 @@ def write_mesh(
         A mesh whose arrays do not fit together (:func:`check_mesh`), ``blockMeshDict``
         without a layout, or a layout that does not match the mesh.
     MissingDependencyError
-        When the format's optional dependency is not installed.
+        When the format's optional dependency is not installed (an input error).
+    OutputError
+        When the file cannot be written (permissions, a folder in the way, a full disk),
+        naming ``path``; nothing is left behind.
     """
     if file_format is None:
         fmt = format_of(path)

@@ -217,6 +217,8 @@ class Transaction:
                 raise output_error(entry.target, exc) from exc
         for old in old_folders:
             shutil.rmtree(old, ignore_errors=True)
+        for folder in {entry.target.parent for entry in self._staged}:
+            _fsync_path(folder)  # the renames themselves survive a crash
         self._staged.clear()
         self._made_folders.clear()
 
@@ -290,13 +292,16 @@ def transaction(*, handle_sigterm: bool = False) -> Iterator[Transaction]:
     active = Transaction()
     token = _current.set(active)
     guard = _terminate_as_interrupt() if handle_sigterm else _nothing()
+    hold = _signals_held if handle_sigterm else _nothing
     try:
         with guard:
             try:
                 yield active
-                active.commit()
+                with hold():
+                    active.commit()
             except BaseException:
-                active.abort()
+                with hold():
+                    active.abort()
                 raise
     finally:
         _current.reset(token)
@@ -305,6 +310,28 @@ def transaction(*, handle_sigterm: bool = False) -> Iterator[Transaction]:
 @contextmanager
 def _nothing() -> Iterator[None]:
     yield
+
+
+@contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back while the renames (or the clean-up) run, not half of them.
+
+    A signal that arrives meanwhile is noted, and raised again when the block ends. (Masking
+    the signals would not do: another thread that does not mask them would take them.)
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    arrived: list[int] = []
+    held = (signal.SIGINT, signal.SIGTERM)
+    previous = {s: signal.signal(s, lambda signum, frame: arrived.append(signum)) for s in held}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        for signum in dict.fromkeys(arrived):
+            signal.raise_signal(signum)
 
 
 def write_bytes(path: str | os.PathLike, data: bytes) -> None:
