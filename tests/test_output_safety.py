@@ -319,10 +319,12 @@ def test_a_new_file_gets_the_mode_open_would_give(tmp_path):
 
 def test_the_report_maps_patch_names_to_the_names_written(source, tmp_path):
     report = tmp_path / "r.json"
-    outs = ["m.msh", "m.inp", "m.vtu"]
+    outs = ["m.msh", "m.inp", "m.vtu", "blockMeshDict"]
     options = [f for out in outs for f in ("-o", str(tmp_path / out))]
     assert _mesh(source, *options, "--report", str(report)) == 0
     outputs = json.loads(report.read_text())["outputs"]
+    foam = outputs[str(tmp_path / "blockMeshDict")]["patch_names"]['in "let"']
+    assert f"\n    {foam}\n    {{\n        type patch;" in (tmp_path / "blockMeshDict").read_text()
     assert outputs[str(tmp_path / "m.msh")]["patch_names"]['in "let"'] == "in _let_"
     assert outputs[str(tmp_path / "m.inp")]["patch_names"]['in "let"'] == "in__let_"
     assert outputs[str(tmp_path / "m.vtu")]["patch_names"]['in "let"'] == 'in "let"'

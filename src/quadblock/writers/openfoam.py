@@ -81,6 +81,13 @@ def foam_names(names: Sequence[str], reserved: Sequence[str] = (EMPTY_PATCH,)) -
     return out
 
 
+def foam_patch_names(layout) -> dict[str, str]:
+    """Each boundary patch name of ``layout`` -> its name in the ``blockMeshDict``."""
+    names = [e.patch or DEFAULT_PATCH for e in layout.edges if e.on_boundary]
+    unique = list(dict.fromkeys(names))
+    return dict(zip(unique, foam_names(unique), strict=True))
+
+
 # -- geometry of layout edges ----------------------------------------------------------------
 
 
@@ -350,9 +357,8 @@ def foam_blocks(layout, intervals) -> FoamBlocks:
             return vertex(("b", b, i, j), lambda: tfi(b, i, j, ni, nj))
         return vertex(key, lambda: key_point(key))
 
-    names = [e.patch or DEFAULT_PATCH for e in layout.edges if e.on_boundary]
-    unique = list(dict.fromkeys(names))
-    foam = dict(zip(unique, foam_names(unique), strict=True))
+    foam = foam_patch_names(layout)
+    unique = list(foam)
     hexes: list = []
     edges: dict = {}
     patches: dict = {foam[n]: [] for n in unique}

@@ -96,9 +96,12 @@ def written_names(fmt: str, mesh, layout=None) -> list[str]:
 
         return patch_set_names(mesh)
     if fmt == "blockmesh":
-        from quadblock.writers.openfoam import foam_names
+        from quadblock.writers.openfoam import foam_names, foam_patch_names
 
-        return foam_names(names)
+        if layout is None:
+            return foam_names(names)
+        written = foam_patch_names(layout)
+        return [written.get(name, name) for name in names]
     return names
 
 
