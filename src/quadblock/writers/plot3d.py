@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from quadblock.writers import atomic_path
+from quadblock.writers import atomic_path, table
 from quadblock.writers.structured import face_range, face_runs
 from quadblock.writers.transaction import write_text
 
@@ -50,10 +50,11 @@ def patch_file(path: str | os.PathLike) -> Path:
 
 def _values(values: np.ndarray) -> str:
     """Numbers ``_PER_LINE`` to a line, with every digit a float64 has."""
-    lines = []
-    for start in range(0, len(values), _PER_LINE):
-        lines.append(" ".join(f"{v:.17g}" for v in values[start : start + _PER_LINE]))
-    return "\n".join(lines) + "\n"
+    whole = len(values) - len(values) % _PER_LINE
+    text = table(" ".join(["%.17g"] * _PER_LINE) + "\n", values[:whole].reshape(-1, _PER_LINE))
+    if whole < len(values):
+        text += table(" ".join(["%.17g"] * (len(values) - whole)) + "\n", values[None, whole:])
+    return text
 
 
 def plot3d_text(mesh) -> str:
