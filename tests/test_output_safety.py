@@ -497,3 +497,19 @@ def test_a_sigterm_during_the_renames_waits_until_they_are_done(tmp_path, monkey
             with atomic_path(tmp_path / name) as tmp:
                 write_text(tmp, name)
     assert _files(tmp_path) == {"a.txt", "b.txt"}
+
+
+def test_a_pycgns_error_names_the_users_path(tmp_path, monkeypatch):
+    cgns_map = pytest.importorskip("CGNS.MAP")
+
+    def refused(path, tree, *args, **kwargs):
+        raise RuntimeError(104, f"Cannot create new file [{path}]")
+
+    monkeypatch.setattr(cgns_map, "save", refused)
+    with pytest.raises(OutputError) as info:
+        write_mesh(tmp_path / "m.cgns", rectangle_2x1_case().mesh)
+    target = tmp_path / "m.cgns"
+    assert str(info.value) == (
+        f"{target}: cannot write it: pyCGNS: Cannot create new file [{target}]"
+    )
+    assert _files(tmp_path) == set()

@@ -227,4 +227,9 @@ def write_cgns(path: str | os.PathLike, mesh) -> None:
     tree = cgns_tree(mesh)
     with atomic_path(path, check=_read_back(mesh.n_blocks)) as tmp:
         _check_space(tmp.parent, _tree_bytes(tree))
-        cgns_map.save(str(tmp), tree)
+        try:
+            cgns_map.save(str(tmp), tree)
+        except Exception as exc:  # pyCGNS's CHLoneException, which names the temporary file
+            reason = exc.args[-1] if exc.args else type(exc).__name__
+            reason = str(reason).replace(str(tmp), str(path))
+            raise OSError(errno.EIO, f"pyCGNS: {reason}") from exc
