@@ -513,3 +513,12 @@ def test_a_pycgns_error_names_the_users_path(tmp_path, monkeypatch):
         f"{target}: cannot write it: pyCGNS: Cannot create new file [{target}]"
     )
     assert _files(tmp_path) == set()
+
+
+def test_a_failed_check_drops_only_that_output(tmp_path):
+    with transaction():
+        with pytest.raises(OutputError), atomic_path(tmp_path / "bad.png") as tmp:
+            write_text(tmp, "not a png")
+        with atomic_path(tmp_path / "good.txt") as tmp:
+            write_text(tmp, "good")
+    assert _files(tmp_path) == {"good.txt"}

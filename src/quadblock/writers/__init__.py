@@ -47,13 +47,13 @@ def atomic_path(
     tmp = active.stage(path, directory=directory)
     try:
         yield tmp
+        active.finish(tmp, check)
     except OSError as exc:
         active.discard(tmp)
         raise output_error(path, exc) from exc
     except BaseException:
         active.discard(tmp)
         raise
-    active.finish(tmp, check)
 
 
 def table(row: str, values) -> str:
