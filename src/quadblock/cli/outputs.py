@@ -2,16 +2,17 @@
 
 :func:`plan_outputs` checks every output option before meshing starts (the extension is one a
 writer knows, the optional package it needs is installed, its folder can be made or written,
-it is not an input, no path is given twice). :func:`write_outputs` writes them in one
-:func:`~quadblock.writers.transaction.transaction`: the files appear together when every one
-of them is whole, and a failure (a full disk, Ctrl-C, SIGTERM) leaves none behind.
+it is not an input, no path is given twice). Inside :func:`writing`, every file is written in
+one :func:`~quadblock.writers.transaction.transaction`: the files appear together when every
+one of them is whole, and a failure (a full disk, Ctrl-C, SIGTERM) leaves none behind.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,14 +30,15 @@ class OutputPlan:
     ----------
     meshes : tuple of (Path, str)
         Each ``-o`` path and its format.
-    report : Path or None
-    pictures : tuple of (str, Path)
-        ``(attribute, path)`` of each picture option given.
+    files : tuple of Path
+        Every file the run writes (companion files, the report and the pictures included).
+    folders : tuple of Path
+        Every folder the run replaces whole (the pieces of a ``.vtm``).
     """
 
     meshes: tuple[tuple[Path, str], ...]
-    report: Path | None
-    pictures: tuple[tuple[str, Path], ...]
+    files: tuple[Path, ...]
+    folders: tuple[Path, ...]
 
 
 def _picture_suffixes() -> set[str]:
@@ -57,7 +59,7 @@ def plan_outputs(args: argparse.Namespace) -> OutputPlan:
     OutputError
         A path that is an input, is given twice, or cannot be written.
     """
-    from quadblock.writers.registry import files_of, format_of, require
+    from quadblock.writers.registry import files_of, folders_of, format_of, require
     from quadblock.writers.transaction import check_targets
 
     meshes = []
@@ -79,15 +81,11 @@ def plan_outputs(args: argparse.Namespace) -> OutputPlan:
             )
         pictures.append((attribute, Path(path)))
     report = Path(args.report) if args.report else None
-    files, folders = [], []
-    for path, _ in meshes:
-        written = files_of(path)
-        files.append(written[0])
-        for extra in written[1:]:
-            (folders if extra.suffix == "" else files).append(extra)
+    files = [f for path, _ in meshes for f in files_of(path)]
+    folders = [f for path, _ in meshes for f in folders_of(path)]
     files += [p for _, p in pictures] + ([report] if report else [])
     check_targets(files, folders, inputs=[args.file])
-    return OutputPlan(tuple(meshes), report, tuple(pictures))
+    return OutputPlan(tuple(meshes), tuple(files), tuple(folders))
 
 
 def name_mapping(plan: OutputPlan, mesh, layout) -> dict[str, dict]:
@@ -104,50 +102,19 @@ def name_mapping(plan: OutputPlan, mesh, layout) -> dict[str, dict]:
     return out
 
 
-def write_outputs(plan: OutputPlan, result, *, title: str = "") -> list[str]:
-    """Write every output of ``plan`` for ``result``; all appear or none does.
+@contextmanager
+def writing() -> Iterator[list[str]]:
+    """Write the run's outputs in the block: all appear when it ends, or none does.
 
-    Returns
-    -------
-    list of str
-        One line per warning raised while writing (numpy's, matplotlib's), for the CLI to
-        show as ``warning:`` lines instead of Python's raw warning output.
+    Yields a list that, once the block is done, holds one line per warning raised while
+    writing (numpy's, matplotlib's), for the CLI to show as ``warning:`` lines instead of
+    Python's raw warning output. SIGTERM unwinds the block as Ctrl-C does.
     """
-    from quadblock.writers.registry import write_mesh
-    from quadblock.writers.transaction import transaction, write_text
+    from quadblock.writers.transaction import transaction
 
-    with warnings.catch_warnings(record=True) as caught, transaction(handle_sigterm=True):
+    lines: list[str] = []
+    with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        for path, fmt in plan.meshes:
-            write_mesh(
-                path,
-                result.mesh,
-                layout=result.layout,
-                quality=result.quality,
-                file_format=fmt,
-                intervals=result.intervals,
-            )
-        if plan.report is not None:
-            from quadblock.writers import atomic_path
-
-            report = {**result.report(), "outputs": name_mapping(plan, result.mesh, result.layout)}
-            with atomic_path(plan.report) as tmp:
-                write_text(tmp, json.dumps(report, indent=2) + "\n")
-        for attribute, path in plan.pictures:
-            _draw(attribute, path, result, title)
-    return list(dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught))
-
-
-def _draw(attribute: str, path: Path, result, title: str) -> None:
-    if attribute == "plot":
-        from quadblock.plotting.mesh import plot_mesh
-
-        plot_mesh(result, path, title=title)
-    elif attribute == "plot_blocks":
-        from quadblock.plotting.layout import plot_layout
-
-        plot_layout(result.layout, path, title=title)
-    else:
-        from quadblock.plotting.quality import histograms
-
-        histograms(result.quality, path)
+        with transaction(handle_sigterm=True):
+            yield lines
+    lines += dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught)

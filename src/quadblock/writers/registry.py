@@ -56,16 +56,19 @@ def require(fmt: str) -> None:
 
 
 def files_of(path: str | os.PathLike) -> list[Path]:
-    """Every path that writing ``path`` makes or replaces (a ``.vtm``'s folder, ...)."""
+    """Every file that writing ``path`` makes or replaces (a Plot3D grid's patch file, ...)."""
     path = Path(path)
-    fmt = format_of(path)
-    if fmt == "vtm":
-        return [path, path.with_suffix("")]
-    if fmt == "plot3d":
+    if format_of(path) == "plot3d":
         from quadblock.writers.plot3d import patch_file
 
         return [path, patch_file(path)]
     return [path]
+
+
+def folders_of(path: str | os.PathLike) -> list[Path]:
+    """Every folder that writing ``path`` replaces whole (a ``.vtm``'s pieces)."""
+    path = Path(path)
+    return [path.with_suffix("")] if format_of(path) == "vtm" else []
 
 
 def written_names(fmt: str, mesh, layout=None) -> list[str]:
