@@ -315,6 +315,7 @@ def test_a_new_file_gets_the_mode_open_would_give(tmp_path):
         os.umask(umask)
     assert (tmp_path / "m.inp").stat().st_mode & 0o777 == 0o644
     assert (tmp_path / "m").stat().st_mode & 0o777 == 0o755
+    assert {p.stat().st_mode & 0o777 for p in (tmp_path / "m").iterdir()} == {0o644}
 
 
 def test_the_report_maps_patch_names_to_the_names_written(source, tmp_path):

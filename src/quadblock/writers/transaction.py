@@ -341,7 +341,8 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> None:
     accounted for, and a write that makes no progress is a full disk.
     """
     view = memoryview(data)
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    # A new file gets the mode open() gives (the umask applies); a staged one is set on commit.
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
     try:
         while view:
             written = os.write(fd, view[: 1 << 24])
