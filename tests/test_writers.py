@@ -14,6 +14,8 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from quadblock.errors import InputError, MissingDependencyError, OptionError
 from quadblock.quality import mesh_quality
@@ -764,3 +766,59 @@ def test_inconsistent_mesh_is_refused_before_anything_is_written(fmt, tmp_path):
     with pytest.raises(InputError, match=r"quad \d+ names node 999"):
         write_mesh(tmp_path / WRITE_TARGETS[fmt], outside, layout=case.layout)
     assert list(tmp_path.iterdir()) == []
+
+
+# -- any patch names, in every format -----------------------------------------------------------
+
+_ANY_NAME = st.text(st.characters(codec="utf-8", exclude_categories=("Cs",)), max_size=40)
+
+
+def _msh_names_read(path) -> set[str]:
+    meshio = pytest.importorskip("meshio")
+    return set(meshio.read(path).field_data) - {"domain"}
+
+
+def _vtu_names_read(path) -> set[str]:
+    meshio = pytest.importorskip("meshio")
+    keys = meshio.read(path).field_data
+    return {k[len("patch:") :] for k in keys if k.startswith("patch:")}
+
+
+def _inp_names_read(path) -> set[str]:
+    meshio = pytest.importorskip("meshio")
+    return set(meshio.read(path).point_sets)
+
+
+def _cgns_names_read(path) -> set[str]:
+    (base,) = _children(_load_cgns(path), "CGNSBase_t")
+    return {f[0] for f in _children(base, "Family_t")}
+
+
+NAME_READERS = {
+    "gmsh": ("m.msh", _msh_names_read),
+    "vtu": ("m.vtu", _vtu_names_read),
+    "abaqus": ("m.inp", _inp_names_read),
+    "cgns": ("m.cgns", _cgns_names_read),
+}
+
+
+@pytest.mark.parametrize("fmt", sorted(NAME_READERS))
+@settings(
+    max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(names=st.lists(_ANY_NAME, min_size=4, max_size=4))
+def test_any_patch_names_read_back_as_the_names_written(fmt, names, tmp_path_factory):
+    """Whatever the input calls its patches, each format's reader finds the names
+    ``written_names`` says, all distinct, one per patch."""
+    from dataclasses import replace
+
+    from quadblock.writers.registry import written_names
+
+    mesh = replace(rectangle_2x1_case().mesh, patch_names=tuple(names))
+    name, read_names = NAME_READERS[fmt]
+    path = tmp_path_factory.mktemp(fmt) / name
+    write_mesh(path, mesh)
+    written = written_names(fmt, mesh)
+    distinct = {w.upper() for w in written} if fmt == "abaqus" else set(written)
+    assert len(distinct) == len(written)  # Abaqus ignores case
+    assert read_names(path) >= set(written)
