@@ -399,7 +399,7 @@ def test_cgns_names_are_made_valid(tmp_path):
     assert cgns_names(["in/out", long, long, "", "Düse", "入口"]) == [
         "in_out",
         long[:28],
-        long[:24] + "_2",
+        long[:26] + "_2",
         "patch",
         "Duse",
         "patch_2",

@@ -8,7 +8,7 @@ outputs (see :mod:`quadblock.writers.transaction`).
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -70,3 +70,43 @@ def table(row: str, values) -> str:
     """
     values = np.asarray(values)
     return (row * len(values)) % tuple(values.ravel().tolist())
+
+
+def distinct_names(
+    names: Iterable[str],
+    *,
+    taken: Iterable[str] = (),
+    fold: Callable[[str], str] = str,
+    limit: int | None = None,
+) -> list[str]:
+    """``names`` in order, each one met before (or taken) suffixed ``_2``, ``_3``, ... to be new.
+
+    Parameters
+    ----------
+    names : iterable of str
+    taken : iterable of str
+        Names the file uses itself.
+    fold : callable
+        Names equal after ``fold`` clash (``str.upper`` where the format ignores case).
+    limit : int, optional
+        Longest name: a suffixed name is cut to make room for its suffix.
+
+    Examples
+    --------
+    >>> distinct_names(["wall", "wall", "inlet", "wall"])
+    ['wall', 'wall_2', 'inlet', 'wall_3']
+    >>> distinct_names(["nall", "Wall", "wall"], taken=["NALL"], fold=str.upper)
+    ['nall_2', 'Wall', 'wall_2']
+    """
+    seen = {fold(name) for name in taken}
+    out: list[str] = []
+    for name in names:
+        candidate, k = name, 1
+        while fold(candidate) in seen:
+            k += 1
+            suffix = f"_{k}"
+            stem = name if limit is None else name[: limit - len(suffix)]
+            candidate = stem + suffix
+        seen.add(fold(candidate))
+        out.append(candidate)
+    return out

@@ -26,11 +26,13 @@ import re
 import numpy as np
 
 from quadblock.errors import InternalError
-from quadblock.writers import atomic_path, table
+from quadblock.writers import atomic_path, distinct_names, table
 from quadblock.writers.transaction import write_text
 
 ELEMENT_TYPE = "CPS4"
 _PER_LINE = 16  # Abaqus reads at most 16 entries on a data line of a set
+#: Longest set name: Abaqus reads 80 characters, and "_S<f>" is added for the face sets.
+LONGEST = 77
 
 
 def abaqus_names(names, n_blocks: int = 0) -> list[str]:
@@ -44,20 +46,13 @@ def abaqus_names(names, n_blocks: int = 0) -> list[str]:
     >>> abaqus_names(["nall", "inlet-1", "2nd", "Inlet_1"])
     ['nall_2', 'inlet_1', 'P_2nd', 'Inlet_1_2']
     """
-    out = []
-    seen = {"NALL", "EALL", *(f"BLOCK_{b + 1}" for b in range(n_blocks))}
+    cleaned = []
     for name in names:
         clean = re.sub(r"[^A-Za-z0-9_]", "_", name) or "PATCH"
-        if not clean[0].isalpha():
-            clean = "P_" + clean
-        clean = clean[:70]
-        candidate, k = clean, 1
-        while candidate.upper() in seen:
-            k += 1
-            candidate = f"{clean}_{k}"
-        seen.add(candidate.upper())
-        out.append(candidate)
-    return out
+        # 80 characters at most, with room for the "_S<f>" of the element sets.
+        cleaned.append((clean if clean[0].isalpha() else "P_" + clean)[:LONGEST])
+    taken = ["NALL", "EALL", *(f"BLOCK_{b + 1}" for b in range(n_blocks))]
+    return distinct_names(cleaned, taken=taken, fold=str.upper, limit=LONGEST)
 
 
 def patch_set_names(mesh) -> list[str]:

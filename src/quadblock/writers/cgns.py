@@ -35,7 +35,7 @@ import unicodedata
 import numpy as np
 
 from quadblock.errors import MissingDependencyError
-from quadblock.writers import atomic_path
+from quadblock.writers import atomic_path, distinct_names
 from quadblock.writers.structured import face_range, face_runs
 
 BASE_NAME = "Base"
@@ -73,20 +73,13 @@ def cgns_names(names, n_blocks: int = 0) -> list[str]:
     >>> cgns_names(["wall", "Düse", "block_1", "a/b"], n_blocks=2)
     ['wall', 'Duse', 'block_1_2', 'a_b']
     """
-    out: list[str] = []
-    taken = {BASE_NAME, *(zone_name(b) for b in range(n_blocks))}
+    cleaned = []
     for name in names:
         ascii_name = unicodedata.normalize("NFKD", name).encode("ascii", "ignore").decode()
         clean = re.sub(r"[^\x20-\x7e]|/", "_", ascii_name).strip()
-        if clean in ("", ".", ".."):
-            clean = "patch"
-        clean = clean[: NAME_LENGTH - 4]
-        candidate, k = clean, 1
-        while candidate in out or candidate in taken:
-            k += 1
-            candidate = f"{clean[: NAME_LENGTH - 8]}_{k}"
-        out.append(candidate)
-    return out
+        cleaned.append("patch" if clean in ("", ".", "..") else clean[: NAME_LENGTH - 4])
+    taken = [BASE_NAME, *(zone_name(b) for b in range(n_blocks))]
+    return distinct_names(cleaned, taken=taken, limit=NAME_LENGTH - 4)
 
 
 def zone_name(block: int) -> str:

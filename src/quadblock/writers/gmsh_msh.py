@@ -19,7 +19,7 @@ import re
 
 import numpy as np
 
-from quadblock.writers import atomic_path, table
+from quadblock.writers import atomic_path, distinct_names, table
 from quadblock.writers.transaction import write_text
 
 #: Name of the physical surface holding every quad.
@@ -32,18 +32,12 @@ _UNSAFE = re.compile(r'["\\\x00-\x1f\x7f]')
 
 def msh_names(names, reserved=(SURFACE_GROUP,)) -> list[str]:
     """Physical names gmsh and meshio read back unchanged, distinct from each other."""
-    out: list[str] = []
-    seen = set(reserved)
+    cleaned = []
     for name in names:
         clean = _UNSAFE.sub("_", name).strip() or "patch"
-        clean = clean.encode("utf-8")[:NAME_BYTES].decode("utf-8", "ignore")
-        candidate, k = clean, 1
-        while candidate in seen:
-            k += 1
-            candidate = f"{clean[: NAME_BYTES - 8]}_{k}"
-        seen.add(candidate)
-        out.append(candidate)
-    return out
+        # Cut to NAME_BYTES less room for a suffix, on a character boundary.
+        cleaned.append(clean.encode("utf-8")[: NAME_BYTES - 8].decode("utf-8", "ignore"))
+    return distinct_names(cleaned, taken=reserved)
 
 
 def _bounds(xy: np.ndarray) -> str:

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadblock.errors import InputError, InternalError
-from quadblock.writers import atomic_path
+from quadblock.writers import atomic_path, distinct_names
 from quadblock.writers.transaction import write_text
 
 EMPTY_PATCH = "frontAndBack"
@@ -66,19 +66,11 @@ FoamFile
 
 def foam_names(names: Sequence[str], reserved: Sequence[str] = (EMPTY_PATCH,)) -> list[str]:
     """Valid, distinct OpenFOAM patch names (letters, digits, ``_``; starting with a letter)."""
-    out: list[str] = []
-    seen = set(reserved)
+    cleaned = []
     for name in names:
         clean = re.sub(r"[^A-Za-z0-9_]", "_", name) or "patch"
-        if not clean[0].isalpha():
-            clean = "patch_" + clean
-        candidate, k = clean, 1
-        while candidate in seen:
-            k += 1
-            candidate = f"{clean}_{k}"
-        seen.add(candidate)
-        out.append(candidate)
-    return out
+        cleaned.append(clean if clean[0].isalpha() else "patch_" + clean)
+    return distinct_names(cleaned, taken=reserved)
 
 
 def foam_patch_names(layout) -> dict[str, str]:

@@ -36,7 +36,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from quadblock.errors import InternalError
-from quadblock.writers import atomic_path
+from quadblock.writers import atomic_path, distinct_names
 from quadblock.writers.transaction import write_text
 
 VTK_LINE = 3
@@ -70,15 +70,7 @@ def vtk_names(names) -> list[str]:
     >>> vtk_names(["wall", "bell\\x07", "bell\\x08", 'say "hi"'])
     ['wall', 'bell_', 'bell__2', 'say "hi"']
     """
-    out: list[str] = []
-    for name in names:
-        clean = _NOT_XML.sub("_", name)
-        candidate, k = clean, 1
-        while candidate in out:
-            k += 1
-            candidate = f"{clean}_{k}"
-        out.append(candidate)
-    return out
+    return distinct_names(_NOT_XML.sub("_", name) for name in names)
 
 
 def _encoded(values: np.ndarray) -> str:
