@@ -523,3 +523,43 @@ def test_a_failed_check_drops_only_that_output(tmp_path):
         with atomic_path(tmp_path / "good.txt") as tmp:
             write_text(tmp, "good")
     assert _files(tmp_path) == {"good.txt"}
+
+
+CHILD = """
+import sys, time
+from pathlib import Path
+from quadblock.writers import atomic_path
+from quadblock.writers.transaction import transaction, write_text
+
+folder = Path(sys.argv[1])
+try:
+    with transaction(handle_sigterm=True):
+        with atomic_path(folder / "a.inp") as tmp:
+            write_text(tmp, "a")
+        with atomic_path(folder / "b.msh") as tmp:
+            write_text(tmp, "b")
+            (folder.parent / "ready").write_text("")  # the parent sends SIGTERM now
+            time.sleep(30)
+except KeyboardInterrupt:
+    sys.exit(130)
+"""
+
+
+def test_a_process_killed_by_sigterm_while_writing_leaves_nothing(tmp_path):
+    import subprocess
+    import time
+
+    folder = tmp_path / "out"
+    folder.mkdir()
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    child = subprocess.Popen([sys.executable, "-c", CHILD, str(folder)], env=env)
+    try:
+        deadline = time.monotonic() + 20
+        while not (tmp_path / "ready").exists() and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert len(_files(folder)) == 2  # the two temporary files
+        child.send_signal(signal.SIGTERM)
+        assert child.wait(timeout=20) == 130
+    finally:
+        child.kill()
+    assert _files(folder) == set()
