@@ -563,3 +563,52 @@ def test_a_process_killed_by_sigterm_while_writing_leaves_nothing(tmp_path):
     finally:
         child.kill()
     assert _files(folder) == set()
+
+
+def test_a_failed_rename_puts_every_target_back(tmp_path, monkeypatch):
+    (tmp_path / "a.txt").write_text("old a")
+    (tmp_path / "m").mkdir()
+    (tmp_path / "m" / "old.vts").write_text("old piece")
+    real = os.replace
+
+    def refuse_c(src, dst, *args, **kwargs):
+        if str(dst).endswith("c.txt"):
+            raise OSError(errno.EACCES, os.strerror(errno.EACCES))
+        return real(src, dst, *args, **kwargs)
+
+    monkeypatch.setattr(os, "replace", refuse_c)
+    with pytest.raises(OutputError, match=r"c\.txt: cannot write it: Permission denied"):
+        with transaction():
+            for name in ("a.txt", "b.txt"):
+                with atomic_path(tmp_path / name) as tmp:
+                    write_text(tmp, f"new {name}")
+            with atomic_path(tmp_path / "m", directory=True) as folder:
+                write_text(folder / "new.vts", "new piece")
+            with atomic_path(tmp_path / "c.txt") as tmp:
+                write_text(tmp, "new c")
+    assert _files(tmp_path) == {"a.txt", "m", "m/old.vts"}
+    assert (tmp_path / "a.txt").read_text() == "old a"
+    assert (tmp_path / "m" / "old.vts").read_text() == "old piece"
+
+
+def test_without_hard_links_a_failed_rename_still_puts_files_back(tmp_path, monkeypatch):
+    (tmp_path / "a.txt").write_text("old a")
+
+    def no_links(*args, **kwargs):
+        raise OSError(errno.EPERM, os.strerror(errno.EPERM))
+
+    real = os.replace
+
+    def refuse_b(src, dst, *args, **kwargs):
+        if str(dst).endswith("b.txt"):
+            raise OSError(errno.EACCES, os.strerror(errno.EACCES))
+        return real(src, dst, *args, **kwargs)
+
+    monkeypatch.setattr(os, "link", no_links)
+    monkeypatch.setattr(os, "replace", refuse_b)
+    with pytest.raises(OutputError), transaction():
+        for name in ("a.txt", "b.txt"):
+            with atomic_path(tmp_path / name) as tmp:
+                write_text(tmp, "new")
+    assert _files(tmp_path) == {"a.txt"}
+    assert (tmp_path / "a.txt").read_text() == "old a"

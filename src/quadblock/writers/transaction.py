@@ -185,38 +185,32 @@ class Transaction:
         self._staged.remove(entry)
 
     def commit(self) -> None:
-        """Rename every staged file onto its target; the old folder of a staged folder goes.
+        """Rename every staged file onto its target, or put every target back as it was.
+
+        An old file is kept as a hard link until every rename is done (moved aside where the
+        file system has no hard links), an old folder is moved aside; if a rename fails, the
+        targets done so far get their old contents back and new ones are removed.
 
         Raises
         ------
         InternalError
             When a staged file was never finished.
         OutputError
-            When a rename fails (the renames done until then stay).
+            When a rename fails.
         """
         unfinished = [str(s.target) for s in self._staged if not s.ready]
         if unfinished:
             raise InternalError(f"outputs never finished: {', '.join(unfinished)}")
-        old_folders = []
+        done: list[tuple[_Staged, Path | None]] = []
         for entry in self._staged:
             try:
-                if entry.target.exists():
-                    os.chmod(entry.temporary, stat.S_IMODE(entry.target.stat().st_mode))
-                else:
-                    os.chmod(entry.temporary, _new_mode(entry.directory))
-                if entry.directory and entry.target.exists():
-                    old = Path(
-                        tempfile.mkdtemp(
-                            prefix=f".{entry.target.name}.old.", dir=entry.target.parent
-                        )
-                    )
-                    os.replace(entry.target, old / entry.target.name)
-                    old_folders.append(old)
-                os.replace(entry.temporary, entry.target)
+                done.append((entry, _install(entry)))
             except OSError as exc:
+                _roll_back(done)
                 raise output_error(entry.target, exc) from exc
-        for old in old_folders:
-            shutil.rmtree(old, ignore_errors=True)
+        for _, old in done:
+            if old is not None:
+                _remove(old.parent)
         for folder in {entry.target.parent for entry in self._staged}:
             _fsync_path(folder)  # the renames themselves survive a crash
         self._staged.clear()
@@ -233,6 +227,40 @@ class Transaction:
             except OSError:
                 pass  # not empty: something else put a file there since
         self._made_folders.clear()
+
+
+def _install(entry: _Staged) -> Path | None:
+    """Rename ``entry``'s temporary onto its target; return where the old target is kept."""
+    target = entry.target
+    exists = target.exists()
+    os.chmod(
+        entry.temporary,
+        stat.S_IMODE(target.stat().st_mode) if exists else _new_mode(entry.directory),
+    )
+    old = None
+    if exists:
+        old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old.", dir=target.parent)) / target.name
+        try:
+            if entry.directory:
+                raise IsADirectoryError  # a folder cannot be replaced whole
+            os.link(target, old)  # a file stays in place until the rename replaces it
+        except OSError:
+            os.replace(target, old)  # moved aside (a folder, or no hard links here)
+    os.replace(entry.temporary, target)
+    return old
+
+
+def _roll_back(done: list[tuple[_Staged, Path | None]]) -> None:
+    """Put back the targets of the renames ``done``: old contents back, new targets gone."""
+    for entry, old in reversed(done):
+        try:
+            if old is None or entry.directory:
+                _remove(entry.target)  # new, or a folder to swap back
+            if old is not None:
+                os.replace(old, entry.target)
+                _remove(old.parent)
+        except OSError:
+            pass  # put back what can be; the error that stopped the commit is raised
 
 
 def _remove(path: Path) -> None:
