@@ -565,18 +565,23 @@ def test_a_process_killed_by_sigterm_while_writing_leaves_nothing(tmp_path):
     assert _files(folder) == set()
 
 
+def _refuse_renames_onto(monkeypatch, name: str) -> None:
+    """``os.replace`` onto a path ending in ``name`` fails with EACCES."""
+    real = os.replace
+
+    def refuse(src, dst, *args, **kwargs):
+        if str(dst).endswith(name):
+            raise OSError(errno.EACCES, os.strerror(errno.EACCES))
+        return real(src, dst, *args, **kwargs)
+
+    monkeypatch.setattr(os, "replace", refuse)
+
+
 def test_a_failed_rename_puts_every_target_back(tmp_path, monkeypatch):
     (tmp_path / "a.txt").write_text("old a")
     (tmp_path / "m").mkdir()
     (tmp_path / "m" / "old.vts").write_text("old piece")
-    real = os.replace
-
-    def refuse_c(src, dst, *args, **kwargs):
-        if str(dst).endswith("c.txt"):
-            raise OSError(errno.EACCES, os.strerror(errno.EACCES))
-        return real(src, dst, *args, **kwargs)
-
-    monkeypatch.setattr(os, "replace", refuse_c)
+    _refuse_renames_onto(monkeypatch, "c.txt")
     with pytest.raises(OutputError, match=r"c\.txt: cannot write it: Permission denied"):
         with transaction():
             for name in ("a.txt", "b.txt"):
@@ -597,15 +602,8 @@ def test_without_hard_links_a_failed_rename_still_puts_files_back(tmp_path, monk
     def no_links(*args, **kwargs):
         raise OSError(errno.EPERM, os.strerror(errno.EPERM))
 
-    real = os.replace
-
-    def refuse_b(src, dst, *args, **kwargs):
-        if str(dst).endswith("b.txt"):
-            raise OSError(errno.EACCES, os.strerror(errno.EACCES))
-        return real(src, dst, *args, **kwargs)
-
     monkeypatch.setattr(os, "link", no_links)
-    monkeypatch.setattr(os, "replace", refuse_b)
+    _refuse_renames_onto(monkeypatch, "b.txt")
     with pytest.raises(OutputError), transaction():
         for name in ("a.txt", "b.txt"):
             with atomic_path(tmp_path / name) as tmp:

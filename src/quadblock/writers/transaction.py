@@ -240,14 +240,20 @@ def _install(entry: _Staged) -> Path | None:
     old = None
     if exists:
         old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old.", dir=target.parent)) / target.name
-        try:
-            if entry.directory:
-                raise IsADirectoryError  # a folder cannot be replaced whole
-            os.link(target, old)  # a file stays in place until the rename replaces it
-        except OSError:
-            os.replace(target, old)  # moved aside (a folder, or no hard links here)
+        # A file stays in place until the rename replaces it; a folder cannot be replaced
+        # whole, and some file systems have no hard links: those are moved aside.
+        if entry.directory or not _hard_link(target, old):
+            os.replace(target, old)
     os.replace(entry.temporary, target)
     return old
+
+
+def _hard_link(path: Path, link: Path) -> bool:
+    try:
+        os.link(path, link)
+    except OSError:
+        return False
+    return True
 
 
 def _roll_back(done: list[tuple[_Staged, Path | None]]) -> None:
