@@ -244,8 +244,8 @@ def test_nothing_may_lie_in_a_folder_that_an_output_replaces(source, tmp_path, m
 
 def test_the_same_output_twice_is_refused(source, tmp_path, monkeypatch, capsys):
     _no_work(monkeypatch)
-    out = str(tmp_path / "m.inp")
-    assert _mesh(source, "-o", out, "--report", out) == 2
+    out = str(tmp_path / "m.png")
+    assert _mesh(source, "--plot", out, "--histograms", out) == 2
     assert "written twice" in capsys.readouterr().err
 
 

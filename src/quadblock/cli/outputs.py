@@ -16,10 +16,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+from quadblock.cli.report import PICTURES
 from quadblock.errors import OptionError
-
-#: The options that draw pictures, and the attribute of ``args`` each sets.
-PICTURES = {"--plot": "plot", "--plot-blocks": "plot_blocks", "--histograms": "histograms"}
 
 
 @dataclass(frozen=True)
@@ -69,12 +67,13 @@ def plan_outputs(args: argparse.Namespace) -> OutputPlan:
         meshes.append((Path(out), fmt))
     pictures = []
     suffixes = None
-    for flag, attribute in PICTURES.items():
+    for attribute in PICTURES:
         path = getattr(args, attribute, None)
         if path is None:
             continue
         suffixes = suffixes or _picture_suffixes()
         if Path(path).suffix.lower() not in suffixes:
+            flag = "--" + attribute.replace("_", "-")
             raise OptionError(
                 f"{flag} {path}: no picture format for this file name "
                 f"(known: {', '.join(sorted(suffixes))})"
