@@ -66,7 +66,12 @@ def write(path: str | os.PathLike, result, *, file_format: str | None = None) ->
 
     if isinstance(result, MeshedDomain):
         write_mesh(
-            path, result.mesh, layout=result.layout, quality=result.quality, file_format=file_format
+            path,
+            result.mesh,
+            layout=result.layout,
+            quality=result.quality,
+            file_format=file_format,
+            intervals=result.intervals,  # the run's own counts, not read back off the mesh
         )
     elif isinstance(result, QuadMesh):
         write_mesh(path, result, file_format=file_format)
