@@ -60,10 +60,23 @@ class _Staged:
     ready: bool = False
 
 
-def _new_mode(directory: bool) -> int:
+def _umask() -> int:
+    """The process's umask, read without setting it where Linux tells it (other threads may
+    be making files meanwhile); elsewhere set and set back."""
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except OSError:
+        pass
     umask = os.umask(0)
     os.umask(umask)
-    return (0o777 if directory else 0o666) & ~umask
+    return umask
+
+
+def _new_mode(directory: bool) -> int:
+    return (0o777 if directory else 0o666) & ~_umask()
 
 
 def _fsync_path(path: Path) -> None:
