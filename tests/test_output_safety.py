@@ -456,6 +456,19 @@ def test_vtk_msh_and_inp_are_written_without_vtk_or_gmsh(module, tmp_path, monke
     assert len(list((tmp_path / "m").glob("*.vts"))) == mesh.n_blocks
 
 
+def test_the_mesh_command_writes_every_core_format_without_vtk_or_gmsh(
+    source, tmp_path, monkeypatch
+):
+    for module in ("vtk", "vtkmodules", "gmsh", "CGNS"):
+        for name in [m for m in sys.modules if m == module or m.startswith(f"{module}.")]:
+            monkeypatch.delitem(sys.modules, name)
+        monkeypatch.setitem(sys.modules, module, None)
+    outputs = ["m.vtu", "m.vtm", "m.msh", "m.inp", "m.p3d", "blockMeshDict"]
+    options = [f for out in outputs for f in ("-o", str(tmp_path / out))]
+    assert _mesh(source, *options) == 0
+    assert all((tmp_path / out).is_file() for out in outputs)
+
+
 def test_the_all_extra_installs_every_optional_part():
     import tomllib
     from pathlib import Path
