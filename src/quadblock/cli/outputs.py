@@ -78,11 +78,10 @@ def plan_outputs(args: argparse.Namespace) -> OutputPlan:
                 f"{flag} {path}: no picture format for this file name "
                 f"(known: {', '.join(sorted(suffixes))})"
             )
-        pictures.append((attribute, Path(path)))
-    report = Path(args.report) if args.report else None
+        pictures.append(Path(path))
     files = [f for path, _ in meshes for f in files_of(path)]
     folders = [f for path, _ in meshes for f in folders_of(path)]
-    files += [p for _, p in pictures] + ([report] if report else [])
+    files += pictures + ([Path(args.report)] if args.report else [])
     check_targets(files, folders, inputs=[args.file])
     return OutputPlan(tuple(meshes), tuple(files), tuple(folders))
 
