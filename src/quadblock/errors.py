@@ -32,8 +32,11 @@ class OptionError(InputError, ValueError):
     """An option has a value outside its valid choices."""
 
 
-class MissingDependencyError(QuadblockError, ImportError):
-    """An optional dependency is not installed; the message names the extra to install."""
+class MissingDependencyError(InputError, ImportError):
+    """An optional dependency is not installed; the message names the extra to install.
+
+    An input error: the user fixes it by installing the extra (or asking for another output).
+    """
 
 
 class InternalError(QuadblockError):
@@ -60,4 +63,12 @@ class AttemptError(QuadblockError):
 class MeshCheckError(AttemptError):
     """A mesh failed :func:`~quadblock.meshing.validate.validate_mesh`: the layout it came from
     gives way to the next one. Nothing that fails this check is ever written.
+    """
+
+
+class OutputError(InputError, OSError):
+    """An output cannot be written (permissions, a directory in the way, a full disk, ...).
+
+    The message names the user's path, never a temporary file. It is an :class:`OSError` too,
+    so that code catching the operating system's error still catches it.
     """

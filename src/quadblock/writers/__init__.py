@@ -1,27 +1,112 @@
-"""Writers: files written through a temporary file and renamed, never half written."""
+"""Writers: files written through a temporary file and renamed, never half written.
+
+Every writer writes through :func:`atomic_path`; inside a
+:func:`~quadblock.writers.transaction.transaction` the renames wait for the whole run's
+outputs (see :mod:`quadblock.writers.transaction`).
+"""
 
 from __future__ import annotations
 
 import os
-import tempfile
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
+
+from quadblock.writers.transaction import current, output_error, transaction
+
 
 @contextmanager
-def atomic_path(path: str | os.PathLike):
-    """Yield a temporary path next to ``path``; rename it onto ``path`` only on success."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
+def atomic_path(
+    path: str | os.PathLike,
+    *,
+    directory: bool = False,
+    check: Callable[[Path], None] | None = None,
+) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``, renamed onto it once the output is whole.
+
+    Parameters
+    ----------
+    path : str or PathLike
+    directory : bool
+        Stage a folder instead of a file (it replaces the folder ``path`` whole).
+    check : callable, optional
+        Called with the temporary path once written (a read-back); raises :class:`OSError`.
+
+    Raises
+    ------
+    OutputError
+        For any :class:`OSError` while writing, naming ``path`` (not the temporary file).
+    """
+    active = current()
+    if active is None:
+        with transaction(), atomic_path(path, directory=directory, check=check) as tmp:
+            yield tmp
+        return
+    tmp = active.stage(path, directory=directory)
     try:
-        yield Path(tmp)
-        # mkstemp makes the file private (0600); give it the permissions a plain open() would.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
+        yield tmp
+        active.finish(tmp, check)
+    except OSError as exc:
+        active.discard(tmp)
+        raise output_error(path, exc) from exc
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        active.discard(tmp)
         raise
+
+
+def table(row: str, values) -> str:
+    """``row`` (a ``%`` format of one line) filled from the rows of ``values``, all at once.
+
+    Formatting the whole table in one pass is about 3 times faster than a line at a time,
+    which matters at 10^6 elements. ``%d`` formats a float that holds an integer exactly, so
+    that node numbers and coordinates can share one float64 array (exact below 2^53).
+
+    Examples
+    --------
+    >>> table("%d %r\\n", [[1, 0.5], [2, 0.25]])
+    '1 0.5\\n2 0.25\\n'
+    """
+    values = np.asarray(values)
+    return (row * len(values)) % tuple(values.ravel().tolist())
+
+
+def distinct_names(
+    names: Iterable[str],
+    *,
+    taken: Iterable[str] = (),
+    fold: Callable[[str], str] = str,
+    limit: int | None = None,
+) -> list[str]:
+    """``names`` in order, each one met before (or taken) suffixed ``_2``, ``_3``, ... to be new.
+
+    Parameters
+    ----------
+    names : iterable of str
+    taken : iterable of str
+        Names the file uses itself.
+    fold : callable
+        Names equal after ``fold`` clash (``str.upper`` where the format ignores case).
+    limit : int, optional
+        Longest name: a suffixed name is cut to make room for its suffix.
+
+    Examples
+    --------
+    >>> distinct_names(["wall", "wall", "inlet", "wall"])
+    ['wall', 'wall_2', 'inlet', 'wall_3']
+    >>> distinct_names(["nall", "Wall", "wall"], taken=["NALL"], fold=str.upper)
+    ['nall_2', 'Wall', 'wall_2']
+    """
+    seen = {fold(name) for name in taken}
+    out: list[str] = []
+    for name in names:
+        candidate, k = name, 1
+        while fold(candidate) in seen:
+            k += 1
+            suffix = f"_{k}"
+            stem = name if limit is None else name[: limit - len(suffix)]
+            candidate = stem + suffix
+        seen.add(fold(candidate))
+        out.append(candidate)
+    return out

@@ -44,7 +44,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadblock.errors import InputError, InternalError
-from quadblock.writers import atomic_path
+from quadblock.writers import atomic_path, distinct_names
+from quadblock.writers.transaction import write_text
 
 EMPTY_PATCH = "frontAndBack"
 DEFAULT_PATCH = "boundary"
@@ -65,19 +66,18 @@ FoamFile
 
 def foam_names(names: Sequence[str], reserved: Sequence[str] = (EMPTY_PATCH,)) -> list[str]:
     """Valid, distinct OpenFOAM patch names (letters, digits, ``_``; starting with a letter)."""
-    out: list[str] = []
-    seen = set(reserved)
+    cleaned = []
     for name in names:
         clean = re.sub(r"[^A-Za-z0-9_]", "_", name) or "patch"
-        if not clean[0].isalpha():
-            clean = "patch_" + clean
-        candidate, k = clean, 1
-        while candidate in seen:
-            k += 1
-            candidate = f"{clean}_{k}"
-        seen.add(candidate)
-        out.append(candidate)
-    return out
+        cleaned.append(clean if clean[0].isalpha() else "patch_" + clean)
+    return distinct_names(cleaned, taken=reserved)
+
+
+def foam_patch_names(layout) -> dict[str, str]:
+    """Each boundary patch name of ``layout`` -> its name in the ``blockMeshDict``."""
+    names = [e.patch or DEFAULT_PATCH for e in layout.edges if e.on_boundary]
+    unique = list(dict.fromkeys(names))
+    return dict(zip(unique, foam_names(unique), strict=True))
 
 
 # -- geometry of layout edges ----------------------------------------------------------------
@@ -349,9 +349,8 @@ def foam_blocks(layout, intervals) -> FoamBlocks:
             return vertex(("b", b, i, j), lambda: tfi(b, i, j, ni, nj))
         return vertex(key, lambda: key_point(key))
 
-    names = [e.patch or DEFAULT_PATCH for e in layout.edges if e.on_boundary]
-    unique = list(dict.fromkeys(names))
-    foam = dict(zip(unique, foam_names(unique), strict=True))
+    foam = foam_patch_names(layout)
+    unique = list(foam)
     hexes: list = []
     edges: dict = {}
     patches: dict = {foam[n]: [] for n in unique}
@@ -516,7 +515,7 @@ def write_blockmeshdict(
     """
     text = blockmeshdict_text(layout, intervals, thickness)
     with atomic_path(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+        write_text(tmp, text)
 
 
 def intervals_from_mesh(layout, mesh) -> list[int]:
@@ -528,8 +527,10 @@ def intervals_from_mesh(layout, mesh) -> list[int]:
     Raises
     ------
     InputError
-        When the mesh and the layout do not match (block counts, or an edge counted twice
-        differently).
+        When the mesh and the layout have different numbers of blocks.
+    InternalError
+        When an edge is counted twice differently: the mesh was not made of this layout,
+        or the reading of the counts went wrong.
     """
     if len(mesh.block_nodes) != len(layout.blocks):
         raise InputError(
@@ -550,7 +551,8 @@ def intervals_from_mesh(layout, mesh) -> list[int]:
             for ref, lo, hi in zip(chain, where[:-1], where[1:], strict=True):
                 n = hi - lo
                 if n < 1 or (counts[ref.edge] is not None and counts[ref.edge] != n):
-                    raise InputError(
+                    # A mesh made of this layout counts each edge once: this is a bug.
+                    raise InternalError(
                         f"block {b} side {k}: edge {ref.edge} has {n} intervals in the mesh "
                         f"here and {counts[ref.edge]} elsewhere"
                     )
