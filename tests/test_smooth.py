@@ -1,29 +1,42 @@
-"""Adapted Laplacian smoothing (paper §7): better or equal quality, nodes kept on the curves."""
+"""Smoothing (paper §7): never a lower minimum scaled Jacobian, never an inverted quad, no
+lower share above 0.95 on the paper's shapes, nodes kept on the curves."""
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from layouts import HAND_LAYOUTS, disc_layout, disc_uneven_layout, square_off_centre_layout
+import quadblock
+from canonical import CANONICAL
+from layouts import (
+    HAND_LAYOUTS,
+    disc_layout,
+    disc_uneven_layout,
+    rectangle_t_layout,
+    square_off_centre_layout,
+)
+from paper_shapes import PAPER_SHAPES
 from quadblock.errors import OptionError
 from quadblock.geometry.curves import CircularArc
 from quadblock.meshing.intervals import assign_intervals
 from quadblock.meshing.pipeline import layout_singularities, mesh_layout
 from quadblock.meshing.smooth import (
     SMOOTHING_METHODS,
-    adjacency,
     boundary_targets,
-    independent_classes,
     smoothed,
-    worst_corner_jacobian,
+    uniform_spacing,
 )
 from quadblock.meshing.transfinite import transfinite_mesh
 from quadblock.meshing.validate import validate_mesh
+from quadblock.quality import GOOD_SCALED_JACOBIAN, quad_quality
+from quadblock.readers.json_format import domains_from_dict
 
 ROUNDING = 1e-12
+CORPUS = Path(__file__).parent / "corpus"
 
 
 def scaled_jacobian(points, quads):
@@ -55,6 +68,7 @@ def test_smoothing_never_lowers_the_minimum_scaled_jacobian(hand, h):
     # valence-3 node that stays 120° may come out one ulp apart).
     assert after_sj.min() >= before_sj.min() - ROUNDING
     assert after_sj.min() > 0
+    assert not quad_quality(after.points, after.quads).inverted.any()
 
 
 @pytest.mark.parametrize("h", [0.3, 0.1])
@@ -145,34 +159,6 @@ def test_a_grid_of_perfect_rectangles_is_left_alone():
     assert np.array_equal(after.points, mesh.points)
 
 
-def test_independent_classes_share_no_quad(hand):
-    mesh = tfi(hand, 0.1)
-    classes = independent_classes(mesh)
-    colour = np.full(mesh.n_points, -1)
-    for c, nodes in enumerate(classes):
-        assert np.all(colour[nodes] == -1)
-        colour[nodes] = c
-    assert np.all(colour >= 0)
-    per_quad = np.sort(colour[mesh.quads], axis=1)
-    assert np.all(per_quad[:, 1:] != per_quad[:, :-1])
-
-
-def test_adjacency_counts_each_edge_once_per_quad():
-    hand = disc_layout()
-    mesh = tfi(hand, 0.2)
-    a = adjacency(mesh.quads, mesh.n_points)
-    assert (a != a.T).nnz == 0
-    valence = np.bincount(mesh.quads.ravel(), minlength=mesh.n_points)
-    interior = mesh.node_curve[:, 0] < 0
-    assert np.array_equal(np.asarray(a.sum(axis=1)).ravel()[interior], 2 * valence[interior])
-
-
-def test_worst_corner_jacobian_matches_the_independent_one(hand):
-    mesh = tfi(hand, 0.2)
-    ours = worst_corner_jacobian(mesh.points[:, 0], mesh.points[:, 1], mesh.quads)
-    assert np.allclose(ours, scaled_jacobian(mesh.points, mesh.quads), atol=1e-14)
-
-
 def test_unknown_method_lists_the_choices():
     hand = disc_layout()
     mesh = tfi(hand, 0.3)
@@ -193,3 +179,68 @@ def test_any_size_gives_a_valid_mesh_no_worse_than_tfi(make, h):
     raw = mesh_layout(hand.layout, h, smooth="none")
     after = scaled_jacobian(result.mesh.points, result.mesh.quads).min()
     assert after >= scaled_jacobian(raw.mesh.points, raw.mesh.quads).min() - ROUNDING
+
+
+def test_a_custom_spacing_places_the_boundary_nodes():
+    """The hook for graded sizes: the spacing function decides the arc-length targets."""
+    hand = rectangle_t_layout()
+    mesh = tfi(hand, 0.1)
+    calls = []
+
+    def squeezed(loop, start, end, count):
+        calls.append((loop, count))
+        return start + (end - start) * np.linspace(0.0, 1.0, count + 1) ** 2
+
+    (even,) = boundary_targets(mesh, hand.domain, uniform_spacing)
+    (graded,) = boundary_targets(mesh, hand.domain, squeezed)
+    assert calls and all(loop == 0 for loop, _ in calls)
+    assert not np.array_equal(graded.nodes, even.nodes) or not np.allclose(
+        graded.target, even.target
+    )
+
+
+def _smoothing_keeps_quality(domain, method, h):
+    """TFI (the pipeline without smoothing) against its smoothed copy."""
+    raw = quadblock.mesh(domain, method=method, size=h, smooth="none").mesh
+    after = smoothed(raw, domain)
+    validate_mesh(after, domain)
+    before, now = quad_quality(raw.points, raw.quads), quad_quality(after.points, after.quads)
+    assert now.scaled_jacobian.min() >= before.scaled_jacobian.min() - ROUNDING
+    assert not now.inverted.any()
+    return before, now
+
+
+def _share(report) -> float:
+    return float(np.mean(report.scaled_jacobian > GOOD_SCALED_JACOBIAN))
+
+
+@pytest.mark.parametrize("shape", CANONICAL, ids=lambda s: s.name)
+@pytest.mark.parametrize("method", ["ma", "offset"])
+def test_smoothing_never_lowers_the_minimum_on_the_canonical_shapes(shape, method):
+    (domain,) = domains_from_dict(shape.data)
+    _smoothing_keeps_quality(domain, method, domain.tolerance.diagonal / 20)
+
+
+@pytest.mark.parametrize("shape", PAPER_SHAPES, ids=lambda s: s.name)
+@pytest.mark.parametrize("method", ["ma", "offset"])
+def test_smoothing_raises_the_share_above_095_on_the_paper_shapes(shape, method):
+    (domain,) = domains_from_dict(shape.data)
+    before, now = _smoothing_keeps_quality(domain, method, domain.tolerance.diagonal / 40)
+    assert _share(now) >= _share(before)
+
+
+def _corpus_regions() -> list:
+    manifest = json.loads((CORPUS / "manifest.json").read_text())
+    return [
+        pytest.param(name, region, id=f"{name}#{region}")
+        for name in sorted(manifest)
+        for region in range(1, len(manifest[name]["loops"]) + 1)
+    ]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "region"), _corpus_regions())
+def test_smoothing_never_lowers_the_minimum_on_the_corpus(name, region):
+    domain = quadblock.read(CORPUS / name)[region - 1]
+    # The offset method meshes every region of the corpus; the smoothing is the same for both.
+    _smoothing_keeps_quality(domain, "offset", domain.tolerance.diagonal / 30)

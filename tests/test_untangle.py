@@ -10,7 +10,6 @@ from layouts import HAND_LAYOUTS, manual_layout
 from quadblock.meshing.intervals import assign_intervals
 from quadblock.meshing.model import QuadMesh
 from quadblock.meshing.pipeline import mesh_layout
-from quadblock.meshing.smooth import worst_corner_jacobian
 from quadblock.meshing.transfinite import transfinite_mesh
 from quadblock.meshing.untangle import (
     folded_blocks,
@@ -19,6 +18,7 @@ from quadblock.meshing.untangle import (
     untangled,
 )
 from quadblock.meshing.validate import corner_cross, validate_mesh
+from quadblock.quality import scaled_jacobian
 from quadblock.readers.json_format import domains_from_dict
 
 CORPUS = Path(__file__).parent / "corpus"
@@ -70,7 +70,7 @@ def inverted(mesh: QuadMesh) -> np.ndarray:
 
 def min_scaled_jacobian(mesh: QuadMesh) -> float:
     p = mesh.points
-    return float(worst_corner_jacobian(p[:, 0], p[:, 1], mesh.quads).min())
+    return float(scaled_jacobian(p, mesh.quads).min())
 
 
 #: (outer radius, h): the band's TFI folds in each, and each has 2 or more interior rows.

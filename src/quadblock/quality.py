@@ -49,14 +49,50 @@ def _cross(a, b) -> np.ndarray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
+def edge_vectors(points, quads) -> tuple[np.ndarray, np.ndarray]:
+    """The edges ``e[:, k] = p[k + 1] - p[k]`` of each quad, as x and y components.
+
+    Parameters
+    ----------
+    points : (n, 2) float
+    quads : (m, 4) int
+
+    Returns
+    -------
+    ex, ey : (m, 4) float
+        Edge ``k`` runs from corner ``k`` to corner ``k + 1`` (mod 4).
+    """
+    quads = np.asarray(quads, dtype=np.int64).reshape(-1, 4)
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    out = []
+    for axis in (0, 1):
+        # One contiguous coordinate gathered once: this runs on every optimisation step.
+        p = np.ascontiguousarray(points[:, axis])[quads]
+        e = np.empty_like(p)
+        np.subtract(p[:, 1:], p[:, :3], out=e[:, :3])
+        np.subtract(p[:, 0], p[:, 3], out=e[:, 3])
+        out.append(e)
+    return out[0], out[1]
+
+
+def corner_cross(ex: np.ndarray, ey: np.ndarray) -> np.ndarray:
+    """The Jacobian ``e[k - 1] x e[k]`` at each corner from :func:`edge_vectors`: ``(m, 4)``.
+
+    The one place the corner Jacobian is written: :func:`corner_jacobians`,
+    :func:`scaled_jacobian` and the Winslow functional of
+    :mod:`~quadblock.meshing.untangle` all take it from here.
+    """
+    px, py = np.roll(ex, 1, axis=1), np.roll(ey, 1, axis=1)
+    return px * ey - py * ex
+
+
 def corner_jacobians(points, quads) -> np.ndarray:
     """The Jacobian at each corner: ``(e[k-1]) x (e[k])``, ``(m, 4)`` float.
 
     Corner ``k`` sits between the edge arriving from corner ``k - 1`` and the one leaving to
     corner ``k + 1``; a counter-clockwise convex quad has all four positive.
     """
-    e = _edges(points, quads)
-    return _cross(np.roll(e, 1, axis=1), e)
+    return corner_cross(*edge_vectors(points, quads))
 
 
 def scaled_jacobian(points, quads) -> np.ndarray:
@@ -78,14 +114,17 @@ def scaled_jacobian(points, quads) -> np.ndarray:
     >>> scaled_jacobian(pts, [[0, 1, 2, 3]]).tolist(), scaled_jacobian(pts, [[0, 3, 2, 1]]).tolist()
     ([1.0], [-1.0])
     """
-    e = _edges(points, quads)
-    length = np.linalg.norm(e, axis=2)
-    jac = _cross(np.roll(e, 1, axis=1), e)
-    denom = np.roll(length, 1, axis=1) * length
+    ex, ey = edge_vectors(points, quads)
+    jac = corner_cross(ex, ey)
+    length = np.hypot(ex, ey)
     degenerate = (length <= np.finfo(float).tiny).any(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        value = (jac / np.where(denom > 0, denom, 1.0)).min(axis=1)
-    return np.where(degenerate, 0.0, value)
+    denom = np.roll(length, 1, axis=1)
+    denom *= length
+    denom[denom <= 0] = 1.0
+    jac /= denom
+    value = jac.min(axis=1)
+    value[degenerate] = 0.0
+    return value
 
 
 def corner_angles(points, quads) -> np.ndarray:

@@ -28,8 +28,10 @@ smoothing of tetrahedral meshes*, 2003) it is finite everywhere and its minimum 
 corner to the positive side. ``delta`` follows the worst corner, round after round, until the
 block is untangled; then a last round with a vanishing ``delta`` (``r(J) = J`` where ``J > 0``,
 a barrier at ``J = 0``) moves it towards the Winslow grid without folding it again. Functional
-and gradient are numpy expressions over the block's ``(j, i)`` grid; the minimiser is scipy's
-L-BFGS-B.
+and gradient are numpy expressions over the quads' corners (:func:`winslow`, the corner
+Jacobians of :mod:`quadblock.quality`); the minimiser is scipy's L-BFGS-B
+(:func:`minimised_winslow`). The smoothing of :mod:`~quadblock.meshing.smooth` minimises the
+same functional over the whole mesh.
 
 Only blocks with an inverted or degenerate quad are touched, only their interior nodes move
 (the sides, which neighbouring blocks share, stay), and a block that is still folded when its
@@ -38,9 +40,12 @@ budget is spent keeps its transfinite interior (validation then reports the fold
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from quadblock.meshing.model import QuadMesh
+from quadblock.quality import corner_cross, corner_jacobians, edge_vectors, scaled_jacobian
 
 #: Rounds of minimisation per folded block, each with its own ``delta``.
 DEFAULT_ROUNDS = 10
@@ -54,6 +59,20 @@ _EPS = 0.1
 _BARRIER = 1e-8
 
 
+def grid_quads(shape: tuple[int, int]) -> np.ndarray:
+    """The quads of a structured ``(nj + 1, ni + 1)`` grid of nodes numbered row by row.
+
+    Returns
+    -------
+    quads : (nj * ni, 4) int
+        Quad ``[j, i]`` is ``[j, i], [j, i+1], [j+1, i+1], [j+1, i]``, counter-clockwise when
+        ``i`` runs along x and ``j`` along y.
+    """
+    ids = np.arange(shape[0] * shape[1]).reshape(shape)
+    corners = (ids[:-1, :-1], ids[:-1, 1:], ids[1:, 1:], ids[1:, :-1])
+    return np.stack(corners, axis=-1).reshape(-1, 4)
+
+
 def grid_corner_cross(grid: np.ndarray) -> np.ndarray:
     """The corner Jacobians of the quads of a structured block.
 
@@ -65,9 +84,8 @@ def grid_corner_cross(grid: np.ndarray) -> np.ndarray:
     Returns
     -------
     cross : (4, nj, ni) float
-        At corner ``k`` of each quad, ``(p[k+1] - p[k]) x (p[k-1] - p[k])``, as
-        :func:`~quadblock.meshing.validate.corner_cross` computes it: positive everywhere on a
-        block with no inverted or degenerate quad.
+        At corner ``k`` of each quad, :func:`quadblock.quality.corner_jacobians`: positive
+        everywhere on a block with no inverted or degenerate quad.
 
     Examples
     --------
@@ -75,163 +93,159 @@ def grid_corner_cross(grid: np.ndarray) -> np.ndarray:
     >>> grid_corner_cross(g)[:, 0, 0].tolist()
     [2.0, 2.0, 2.0, 2.0]
     """
-    return _corner_cross(grid[..., 0], grid[..., 1])
-
-
-def _sides(x: np.ndarray, y: np.ndarray):
-    """The quads' edge vectors of a block: ``(hx, hy)`` along ``i``, ``(vx, vy)`` along ``j``.
-
-    Quad ``[j, i]`` has ``h[j, i]`` at the bottom, ``h[j + 1, i]`` at the top, ``v[j, i]`` on
-    the left and ``v[j, i + 1]`` on the right, and its corner Jacobians are the cross products
-    ``bottom x left, bottom x right, top x right, top x left`` (corners 0 to 3). Each edge is
-    one subtraction, the same as in
-    :func:`~quadblock.meshing.validate.corner_cross`, so the signs agree exactly with it.
-    """
-    return np.diff(x, axis=1), np.diff(y, axis=1), np.diff(x, axis=0), np.diff(y, axis=0)
-
-
-#: ``(rows of h, columns of v)`` of corners 0 to 3 (see :func:`_sides`).
-_PAIRS = (
-    (slice(None, -1), slice(None, -1)),
-    (slice(None, -1), slice(1, None)),
-    (slice(1, None), slice(1, None)),
-    (slice(1, None), slice(None, -1)),
-)
-
-
-def _corner_cross(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """:func:`grid_corner_cross` of the grid whose coordinates are ``x, y`` ((nj+1, ni+1))."""
-    hx, hy, vx, vy = _sides(x, y)
-    out = np.empty((4, x.shape[0] - 1, x.shape[1] - 1))
-    for k, (rows, cols) in enumerate(_PAIRS):
-        out[k] = hx[rows] * vy[:, cols] - hy[rows] * vx[:, cols]
-    return out
-
-
-def _is_folded(x: np.ndarray, y: np.ndarray) -> bool:
-    """Whether a corner Jacobian of the block ``x, y`` is ``<= 0`` (:func:`_corner_cross`)."""
-    hx, hy, vx, vy = _sides(x, y)
-    # Into two buffers, one corner at a time: this runs on every block of every mesh.
-    cross = np.empty((x.shape[0] - 1, x.shape[1] - 1))
-    other = np.empty_like(cross)
-    for rows, cols in _PAIRS:
-        np.multiply(hx[rows], vy[:, cols], out=cross)
-        cross -= np.multiply(hy[rows], vx[:, cols], out=other)
-        if cross.min() <= 0.0:
-            return True
-    return False
+    nj, ni = grid.shape[0] - 1, grid.shape[1] - 1
+    cross = corner_jacobians(grid.reshape(-1, 2), grid_quads(grid.shape[:2]))
+    return cross.T.reshape(4, nj, ni)
 
 
 def folded_blocks(mesh: QuadMesh) -> np.ndarray:
     """The blocks of ``mesh`` that have a quad with a corner Jacobian ``<= 0``.
 
-    The test of :func:`~quadblock.meshing.validate.validate_mesh`'s orientation check, block by
-    block on the structured grids (slices, no gathering of the quads' corners).
+    The test of :func:`~quadblock.meshing.validate.validate_mesh`'s orientation check: a quad
+    whose scaled Jacobian is not positive.
 
     Returns
     -------
     blocks : (k,) int
         Sorted block ids; none for a mesh without ``block_nodes``.
     """
-    x, y = mesh.points[:, 0], mesh.points[:, 1]
-    folded = [
-        b
-        for b, nodes in enumerate(mesh.block_nodes)
-        if min(nodes.shape) > 1 and _is_folded(x[nodes], y[nodes])
-    ]
-    return np.array(folded, dtype=np.int64)
+    if not mesh.block_nodes:
+        return np.zeros(0, dtype=np.int64)
+    bad = scaled_jacobian(mesh.points, mesh.quads) <= 0.0
+    return np.unique(mesh.block_ids[bad]).astype(np.int64)
 
 
-def _place(z: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
-    """Write ``z`` (the interior ``x`` then ``y``, row by row) into the interior of ``x, y``."""
-    inner = (x.shape[0] - 2, x.shape[1] - 2)
-    half = z.size // 2
-    x[1:-1, 1:-1] = z[:half].reshape(inner)
-    y[1:-1, 1:-1] = z[half:].reshape(inner)
+def winslow(
+    points: np.ndarray, quads: np.ndarray, delta: float, orthogonality: float = 0.0
+) -> tuple[float, np.ndarray]:
+    """The regularised discrete Winslow functional of a quad mesh and its gradient.
 
-
-def _winslow(z: np.ndarray, x: np.ndarray, y: np.ndarray, delta: float) -> tuple[float, np.ndarray]:
-    """The regularised Winslow functional of a block and its gradient in the interior nodes.
-
-    ``x, y`` ((nj + 1, ni + 1) float) hold the fixed sides; their interior is overwritten with
-    ``z``, the interior ``x`` then ``y`` row by row. ``delta`` regularises the corner Jacobians.
-    At each corner the two edges are a bottom or top edge ``h`` and a left or right edge ``v``
-    of the quad (:func:`_sides`), up to sign, so the corner's term is
-    ``(|h|^2 + |v|^2) / r(h x v)`` and the gradient is taken in the edges, then in the nodes.
-    """
-    _place(z, x, y)
-    hx, hy, vx, vy = _sides(x, y)
-    ghx, ghy, gvx, gvy = (np.zeros_like(a) for a in (hx, hy, vx, vy))
-    delta2 = delta * delta
-    value = 0.0
-    for rows, cols in _PAIRS:
-        ax, ay, bx, by = hx[rows], hy[rows], vx[:, cols], vy[:, cols]
-        jac = ax * by - ay * bx
-        root = np.sqrt(jac * jac + 4.0 * delta2)
-        # r(J) = (J + root) / 2 > 0 for every J, and dr/dJ = r / root; for J < 0 it is
-        # computed as 2 delta^2 / (root - J), which does not cancel to 0.
-        r = 0.5 * (jac + root)
-        neg = jac < 0
-        r[neg] = 2.0 * delta2 / (root[neg] - jac[neg])
-        two_over_r = 2.0 / r
-        num = ax * ax + ay * ay + bx * bx + by * by
-        value += float(np.sum(num * (0.5 * two_over_r)))
-        w = num / (r * root)
-        # d/da of num / r(J) is 2 a / r - w dJ/da, with dJ/da = (by, -bx), dJ/db = (-ay, ax).
-        ghx[rows] += two_over_r * ax - w * by
-        ghy[rows] += two_over_r * ay + w * bx
-        gvx[:, cols] += two_over_r * bx + w * ay
-        gvy[:, cols] += two_over_r * by - w * ax
-    # An edge is its end node minus its start node.
-    gx, gy = np.zeros_like(x), np.zeros_like(y)
-    for g, gh, gv in ((gx, ghx, gvx), (gy, ghy, gvy)):
-        g[:, 1:] += gh
-        g[:, :-1] -= gh
-        g[1:, :] += gv
-        g[:-1, :] -= gv
-    return value, np.concatenate([gx[1:-1, 1:-1].ravel(), gy[1:-1, 1:-1].ravel()])
-
-
-def untangle_grid(
-    grid: np.ndarray,
-    rounds: int = DEFAULT_ROUNDS,
-    iterations: int = DEFAULT_ITERATIONS,
-) -> np.ndarray | None:
-    """The Winslow grid of a folded structured block, its sides fixed.
+    ``F = sum over quads, corners k of (|e[k-1]|^2 + |e[k]|^2) / r(J_k)`` with ``J_k`` the
+    corner Jacobian (:func:`quadblock.quality.corner_cross`) and
+    ``r(J) = (J + sqrt(J^2 + 4 delta^2)) / 2``. Each term is the condition number of the
+    corner's Jacobian matrix, 2 for a square corner, whatever the element's size. With
+    ``orthogonality = mu`` the functional also has ``mu (e[k-1] . e[k])^2 / r(J_k)^2``, the
+    ``cot^2`` of the corner's angle: it asks for right angles alone, not for equal sides.
 
     Parameters
     ----------
-    grid : (nj + 1, ni + 1, 2) float
-        The block's nodes ``[j, i]`` (its transfinite interpolation, say).
-    rounds : int
-        Minimisations of the regularised functional at most, each with the ``delta`` of the
-        worst corner before it; each stops as soon as no corner is inverted.
-    iterations : int
-        L-BFGS iterations per round at most, and of the last (barrier) round.
+    points : (n, 2) float
+    quads : (m, 4) int
+    delta : float
+        Regularisation, in the units of ``J`` (a small value is a barrier at ``J = 0``).
+    orthogonality : float
+        Weight of the ``cot^2`` terms.
 
     Returns
     -------
-    grid : (nj + 1, ni + 1, 2) float or None
-        The sides of ``grid`` unchanged and an interior in which every corner Jacobian is
-        positive; None when the rounds end with a fold still there (or the block has no
-        interior node to move).
+    value : float
+    gradient : (n, 2) float
+        ``dF / dpoints``.
     """
-    grid = np.asarray(grid, dtype=float)
-    if grid.shape[0] < 3 or grid.shape[1] < 3:
+    ex, ey = edge_vectors(points, quads)
+    jac = corner_cross(ex, ey)
+    delta2 = delta * delta
+    root = np.sqrt(jac * jac + 4.0 * delta2)
+    # r(J) > 0 for every J and dr/dJ = r / root; for J < 0 it is computed as
+    # 2 delta^2 / (root - J), which does not cancel to 0.
+    r = 0.5 * (jac + root)
+    neg = jac < 0
+    r[neg] = 2.0 * delta2 / (root[neg] - jac[neg])
+    length2 = ex * ex + ey * ey
+    num = length2 + np.roll(length2, 1, axis=1)
+    two_over_r = 2.0 / r
+    value = float(np.sum(num * (0.5 * two_over_r)))
+    w = num / (r * root)
+    # Corner k joins the previous edge p = e[k-1] and the current one c = e[k]:
+    # J = p x c, dJ/dc = (-p_y, p_x), dJ/dp = (c_y, -c_x), and d(num / r) = 2 e / r - w dJ.
+    px, py = np.roll(ex, 1, axis=1), np.roll(ey, 1, axis=1)
+    cx, cy = two_over_r * ex + w * py, two_over_r * ey - w * px
+    qx, qy = two_over_r * px - w * ey, two_over_r * py + w * ex
+    if orthogonality:
+        # mu (p . c)^2 / r^2, cot^2 of the corner's angle: the angle alone, not the aspect.
+        dot = px * ex + py * ey
+        value += orthogonality * float(np.sum((dot / r) ** 2))
+        u = 2.0 * orthogonality * dot / (r * r)
+        v = u * dot / root
+        cx += u * px + v * py
+        cy += u * py - v * px
+        qx += u * ex - v * ey
+        qy += u * ey + v * ex
+    gx = cx + np.roll(qx, -1, axis=1)
+    gy = cy + np.roll(qy, -1, axis=1)
+    # Edge k is node k + 1 minus node k.
+    n = len(points)
+    flat = np.asarray(quads, dtype=np.int64).ravel()
+    gradient = np.empty((n, 2))
+    for axis, g in enumerate((gx, gy)):
+        per_node = np.roll(g, 1, axis=1) - g
+        gradient[:, axis] = np.bincount(flat, weights=per_node.ravel(), minlength=n)
+    return value, gradient
+
+
+@dataclass(frozen=True)
+class WinslowSettings:
+    """What :func:`minimised_winslow` minimises and how hard it tries.
+
+    Attributes
+    ----------
+    rounds : int
+        Minimisations of the regularised functional at most while a corner is inverted, each
+        with the ``delta`` of the worst corner before it.
+    iterations : int
+        L-BFGS iterations per round at most, and of the last (barrier) round.
+    orthogonality : float
+        Weight ``mu`` of the corners' ``cot^2`` added to the functional (:func:`winslow`):
+        0 is Winslow's functional alone.
+    """
+
+    rounds: int = DEFAULT_ROUNDS
+    iterations: int = DEFAULT_ITERATIONS
+    orthogonality: float = 0.0
+
+
+def minimised_winslow(
+    points: np.ndarray,
+    quads: np.ndarray,
+    free: np.ndarray,
+    budget: WinslowSettings,
+) -> np.ndarray | None:
+    """``points`` with the ``free`` nodes moved to lower the Winslow functional (:func:`winslow`).
+
+    While a corner is inverted, rounds of the regularised functional untangle the mesh; once
+    none is, a round with a vanishing ``delta`` (a barrier at ``J = 0``) moves it towards the
+    Winslow mesh without folding it again.
+
+    Parameters
+    ----------
+    points : (n, 2) float
+    quads : (m, 4) int
+    free : (n,) bool
+        The nodes that may move; the others stay exactly where they are.
+    budget : WinslowSettings
+
+    Returns
+    -------
+    points : (n, 2) float or None
+        Every corner Jacobian positive; None when the rounds end with a fold still there (or
+        no node is free).
+    """
+    points = np.asarray(points, dtype=float)
+    free = np.asarray(free, dtype=bool)
+    if not free.any():
         return None
     # Work in units where the median corner Jacobian is 1: delta, eps and L-BFGS's tolerances
     # are then the same for a font glyph and a part in metres.
-    centre = grid.reshape(-1, 2).mean(axis=0)
-    scale = float(np.sqrt(np.median(np.abs(grid_corner_cross(grid)))))
+    centre = points.mean(axis=0)
+    scale = float(np.sqrt(np.median(np.abs(corner_jacobians(points, quads)))))
     if not np.isfinite(scale) or scale <= 0:
         return None
-    x = (grid[..., 0] - centre[0]) / scale
-    y = (grid[..., 1] - centre[1]) / scale
-    z = np.concatenate([x[1:-1, 1:-1].ravel(), y[1:-1, 1:-1].ravel()])
+    work = (points - centre) / scale
+    z = work[free].ravel()
 
     def worst(z: np.ndarray) -> float:
-        _place(z, x, y)
-        return float(_corner_cross(x, y).min())
+        work[free] = z.reshape(-1, 2)
+        return float(corner_jacobians(work, quads).min())
 
     def run(z: np.ndarray, delta: float, stop_when_untangled: bool) -> np.ndarray:
         from scipy.optimize import minimize
@@ -240,9 +254,12 @@ def untangle_grid(
         best = [z]
 
         def fun(z):
-            value, gradient = _winslow(z, x, y, delta)
-            # The barrier's inverted side: a value L-BFGS-B's line search backs off from.
-            return (value, gradient) if np.isfinite(value) else (1e300, np.zeros_like(z))
+            work[free] = z.reshape(-1, 2)
+            value, gradient = winslow(work, quads, delta, budget.orthogonality)
+            if not np.isfinite(value):
+                # The barrier's inverted side: a value L-BFGS-B's line search backs off from.
+                return 1e300, np.zeros_like(z)
+            return value, gradient[free].ravel()
 
         def callback(intermediate_result):
             best[0] = intermediate_result.x
@@ -257,26 +274,61 @@ def untangle_grid(
                 jac=True,
                 method="L-BFGS-B",
                 callback=callback,
-                options={"maxiter": iterations},
+                options={"maxiter": budget.iterations},
             )
-        return result.x if np.isfinite(fun(result.x)[0]) else best[0]
+        return result.x if fun(result.x)[0] < 1e300 else best[0]
 
-    for _ in range(rounds):
+    for _ in range(budget.rounds):
         low = worst(z)
         if low > 0:
             break
         z = run(z, float(np.sqrt(_EPS * (_EPS - low))), True)
     if worst(z) <= 0:
         return None
-    # Untangled: the barrier round settles it towards the Winslow grid and cannot fold it.
+    # Untangled: the barrier round settles it towards the Winslow mesh and cannot fold it.
     polished = run(z, _BARRIER, False)
     if worst(polished) > 0:
         z = polished
-    _place(z, x, y)
-    out = np.stack([x * scale + centre[0], y * scale + centre[1]], axis=-1)
-    # The sides exactly as they were (the round trip through the units may round them).
-    out[0], out[-1], out[:, 0], out[:, -1] = grid[0], grid[-1], grid[:, 0], grid[:, -1]
+    work[free] = z.reshape(-1, 2)
+    out = work * scale + centre
+    # The fixed nodes exactly as they were (the round trip through the units may round them).
+    out[~free] = points[~free]
     return out
+
+
+def untangle_grid(
+    grid: np.ndarray,
+    rounds: int = DEFAULT_ROUNDS,
+    iterations: int = DEFAULT_ITERATIONS,
+) -> np.ndarray | None:
+    """The Winslow grid of a folded structured block, its sides fixed.
+
+    Parameters
+    ----------
+    grid : (nj + 1, ni + 1, 2) float
+        The block's nodes ``[j, i]`` (its transfinite interpolation, say).
+    rounds, iterations : int
+        The :class:`WinslowSettings`.
+
+    Returns
+    -------
+    grid : (nj + 1, ni + 1, 2) float or None
+        The sides of ``grid`` unchanged and an interior in which every corner Jacobian is
+        positive; None when the rounds end with a fold still there (or the block has no
+        interior node to move).
+    """
+    grid = np.asarray(grid, dtype=float)
+    if grid.shape[0] < 3 or grid.shape[1] < 3:
+        return None
+    free = np.zeros(grid.shape[:2], dtype=bool)
+    free[1:-1, 1:-1] = True
+    out = minimised_winslow(
+        grid.reshape(-1, 2),
+        grid_quads(grid.shape[:2]),
+        free.ravel(),
+        WinslowSettings(rounds, iterations),
+    )
+    return None if out is None else out.reshape(grid.shape)
 
 
 def untangled(
