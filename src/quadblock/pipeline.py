@@ -141,6 +141,8 @@ class MeshedDomain:
 
     def report(self) -> dict:
         """The run's report: counts, quality summary, N_R, singularities, blocks, seconds."""
+        from quadblock.layout.measures import layout_measures
+
         return {
             "domain": self.domain.name,
             "method": self.layout.method,
@@ -151,6 +153,7 @@ class MeshedDomain:
                 for s in self.singularities.singularities
             ],
             "blocks": len(self.layout.blocks),
+            "layout_measures": layout_measures(self.layout, self.intervals).to_dict(),
             "points": int(self.mesh.n_points),
             "quads": int(self.mesh.n_quads),
             "patches": list(self.mesh.patch_names),

@@ -52,7 +52,14 @@ def run(args: argparse.Namespace) -> int:
             title = args.file.name + (f", region {k}" if len(layouts) > 1 else "")
             plot_layout(layout, path, title=title, window=args.plot_window)
     if args.json:
-        data = [layout_to_dict(layout) for layout in layouts]
+        from quadblock.meshing.intervals import assign_intervals
+        from quadblock.pipeline import resolve_size
+
+        # The interval counts the mesh would have, for the layout's measures.
+        data = [
+            layout_to_dict(layout, assign_intervals(layout, resolve_size(layout.domain, args.size)))
+            for layout in layouts
+        ]
         emit_json(data[0] if len(data) == 1 else {"regions": len(data), "layouts": data})
     else:
         for k, layout in enumerate(layouts, 1):

@@ -2,15 +2,24 @@
 
 from __future__ import annotations
 
+from quadblock.layout.measures import layout_measures
 from quadblock.layout.model import BlockLayout
 
 FORMAT_NAME = "quadblock-layout"
 FORMAT_VERSION = 1
 
 
-def layout_to_dict(layout: BlockLayout) -> dict:
-    """The layout as plain JSON-ready data."""
-    return {
+def layout_to_dict(layout: BlockLayout, intervals=None) -> dict:
+    """The layout as plain JSON-ready data.
+
+    Parameters
+    ----------
+    layout : BlockLayout
+    intervals : (n_edges,) int, optional
+        Elements along each edge; when given, the data also has ``"intervals"`` and the
+        layout's ``"measures"`` (:func:`~quadblock.layout.measures.layout_measures`).
+    """
+    data = {
         "format": FORMAT_NAME,
         "version": FORMAT_VERSION,
         "method": layout.method,
@@ -47,3 +56,7 @@ def layout_to_dict(layout: BlockLayout) -> dict:
         ],
         "notes": list(layout.notes),
     }
+    if intervals is not None:
+        data["intervals"] = [int(c) for c in intervals]
+        data["measures"] = layout_measures(layout, intervals).to_dict()
+    return data
