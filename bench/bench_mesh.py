@@ -33,8 +33,8 @@ def _one(quads: int, iterations: int | None) -> dict:
     probe = 0.02
     c = mesh_layout(hand.layout, probe).mesh.n_quads * probe**2
     size = math.sqrt(c / quads)
-    sweeps = DEFAULT_ITERATIONS if iterations is None else iterations
-    result = mesh_layout(hand.layout, size, iterations=sweeps)
+    iters = DEFAULT_ITERATIONS if iterations is None else iterations
+    result = mesh_layout(hand.layout, size, iterations=iters)
     t = result.timings
     peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return {
@@ -42,7 +42,7 @@ def _one(quads: int, iterations: int | None) -> dict:
         "h": size,
         "quads": result.mesh.n_quads,
         "nodes": result.mesh.n_points,
-        "sweeps": sweeps,
+        "iterations": iters,
         "intervals": t.intervals,
         "transfinite": t.transfinite,
         "smoothing": t.smoothing,
@@ -55,7 +55,7 @@ def _one(quads: int, iterations: int | None) -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quads", type=int, nargs="*", default=list(TARGETS))
-    parser.add_argument("--iterations", type=int, default=None, help="smoothing sweeps")
+    parser.add_argument("--iterations", type=int, default=None, help="smoothing L-BFGS iterations")
     parser.add_argument("--one", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:
@@ -63,7 +63,7 @@ def main(argv=None) -> int:
         return 0
     print(f"# {platform.platform()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     header = (
-        f"| {'target':>9} | {'quads':>9} | {'nodes':>9} | {'sweeps':>6} | {'intervals':>9} "
+        f"| {'target':>9} | {'quads':>9} | {'nodes':>9} | {'iters':>6} | {'intervals':>9} "
         f"| {'TFI':>6} | {'smooth':>6} | {'validate':>8} | {'total':>6} | {'peak MiB':>8} |"
     )
     print(header)
@@ -76,7 +76,7 @@ def main(argv=None) -> int:
         row = json.loads(subprocess.run(cmd, check=True, capture_output=True, env=env).stdout)
         print(
             f"| {row['target']:>9,} | {row['quads']:>9,} | {row['nodes']:>9,} "
-            f"| {row['sweeps']:>6} | {row['intervals']:>9.3f} | {row['transfinite']:>6.3f} "
+            f"| {row['iterations']:>6} | {row['intervals']:>9.3f} | {row['transfinite']:>6.3f} "
             f"| {row['smoothing']:>6.3f} | {row['validation']:>8.3f} | {row['total']:>6.3f} "
             f"| {row['peak_mib']:>8.0f} |"
         )

@@ -66,8 +66,9 @@ def edge_vectors(points, quads) -> tuple[np.ndarray, np.ndarray]:
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     out = []
     for axis in (0, 1):
-        # One contiguous coordinate gathered once: this runs on every optimisation step.
-        p = np.ascontiguousarray(points[:, axis])[quads]
+        # One coordinate gathered at a time, straight from the strided column (no copy of
+        # all the points: a caller may pass a few quads of a large mesh).
+        p = points[:, axis][quads]
         e = np.empty_like(p)
         np.subtract(p[:, 1:], p[:, :3], out=e[:, :3])
         np.subtract(p[:, 0], p[:, 3], out=e[:, 3])

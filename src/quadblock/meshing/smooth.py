@@ -29,7 +29,9 @@ distribution along the geometry edge" and then smooths the interior. Here:
    scaled Jacobian is the quality report's (:func:`quadblock.quality.scaled_jacobian`).
 4. **Choice.** Both starts are optimised, the transfinite mesh as it is and the one with the
    evened boundary, and the better of them and of the input is kept: the most quads above
-   0.95, then the higher minimum. The evened boundary alone lowers that share (median
+   0.95, then the higher minimum. A mesh of more than :data:`_ACTIVE_QUADS` quads keeps
+   its transfinite boundary: only its worst regions move, which cannot follow a boundary
+   that moved everywhere. The evened boundary alone lowers that share (median
    70.7 % on the same meshes), and after the optimisation it wins on 10 of them.
 
 Topology never changes: singularities and corners keep their valence.
@@ -52,7 +54,7 @@ from quadblock.quality import GOOD_SCALED_JACOBIAN, scaled_jacobian
 
 SMOOTHING_METHODS = ("none", "laplace")
 #: L-BFGS iterations of the interior optimisation.
-DEFAULT_ITERATIONS = 100
+DEFAULT_ITERATIONS = 60
 _END_PARAM = 1e-12
 #: Weight of the corners' cot^2 in the optimised functional (see the module's docstring).
 ORTHOGONALITY = 64.0
@@ -244,7 +246,10 @@ def smoothed(
     budget = WinslowSettings(iterations=int(iterations), orthogonality=ORTHOGONALITY)
     sj = scaled_jacobian(mesh.points, mesh.quads)
     best = (mesh, sj)
-    evened = _evened_boundary(mesh, domain, spacing)
+    # The evened boundary needs the whole interior to follow it: it is tried only on a mesh
+    # whose whole interior the optimisation moves (see _optimised).
+    whole = mesh.n_quads <= _ACTIVE_QUADS
+    evened = _evened_boundary(mesh, domain, spacing) if whole else mesh
     starts = (mesh,) if evened is mesh else (mesh, evened)
     for start in starts:
         start_sj = sj if start is mesh else scaled_jacobian(start.points, start.quads)
