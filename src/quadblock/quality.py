@@ -39,12 +39,6 @@ GOOD_SCALED_JACOBIAN = 0.95
 POOR_SCALED_JACOBIAN = 0.85
 
 
-def _edges(points, quads) -> np.ndarray:
-    """Edge vectors ``e[:, k] = p[k + 1] - p[k]``: ``(m, 4, 2)`` float."""
-    p = np.asarray(points, dtype=float)[np.asarray(quads, dtype=np.int64)]
-    return np.roll(p, -1, axis=1) - p
-
-
 def _cross(a, b) -> np.ndarray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
@@ -128,21 +122,31 @@ def scaled_jacobian(points, quads) -> np.ndarray:
     return value
 
 
+def _corner_cosines(points, quads) -> np.ndarray:
+    """``cos`` of the angle at each corner, ``(m, 4)``; 1 (an angle of 0) where an edge is 0."""
+    ex, ey = edge_vectors(points, quads)
+    length = np.hypot(ex, ey)
+    denom = np.roll(length, 1, axis=1)
+    denom *= length
+    dot = np.roll(ex, 1, axis=1) * ex
+    dot += np.roll(ey, 1, axis=1) * ey
+    degenerate = denom <= 0
+    denom[degenerate] = 1.0
+    cosine = np.negative(dot, out=dot)
+    cosine /= denom
+    cosine[degenerate] = 1.0
+    return np.clip(cosine, -1.0, 1.0, out=cosine)
+
+
 def corner_angles(points, quads) -> np.ndarray:
     """The angle (degrees, in ``[0, 180]``) at each corner: ``(m, 4)`` float."""
-    e = _edges(points, quads)
-    length = np.linalg.norm(e, axis=2)
-    prev = np.roll(e, 1, axis=1)
-    denom = np.roll(length, 1, axis=1) * length
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cosine = -(prev * e).sum(axis=2) / np.where(denom > 0, denom, 1.0)
-    angle = np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0)))
-    return np.where(denom > 0, angle, 0.0)
+    return np.degrees(np.arccos(_corner_cosines(points, quads)))
 
 
 def min_angle(points, quads) -> np.ndarray:
     """The smallest corner angle of each quad, degrees: ``(m,)`` float (90 for a rectangle)."""
-    return corner_angles(points, quads).min(axis=1)
+    # arccos decreases: the smallest angle is that of the largest cosine, one arccos per quad.
+    return np.degrees(np.arccos(_corner_cosines(points, quads).max(axis=1)))
 
 
 def aspect_ratio(points, quads) -> np.ndarray:
@@ -163,9 +167,10 @@ def aspect_ratio(points, quads) -> np.ndarray:
     >>> aspect_ratio(np.array([[0, 0], [4, 0], [4, 1], [0, 1.0]]), [[0, 1, 2, 3]]).tolist()
     [2.5]
     """
-    e = _edges(points, quads)
-    length = np.linalg.norm(e, axis=2)
-    denom = np.abs(_cross(e[:, 0], e[:, 1])) + np.abs(_cross(e[:, 2], e[:, 3]))
+    ex, ey = edge_vectors(points, quads)
+    length = np.hypot(ex, ey)
+    denom = np.abs(ex[:, 0] * ey[:, 1] - ey[:, 0] * ex[:, 1])
+    denom += np.abs(ex[:, 2] * ey[:, 3] - ey[:, 2] * ex[:, 3])
     numer = 0.5 * length.max(axis=1) * length.sum(axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(denom > np.finfo(float).tiny, numer / np.where(denom > 0, denom, 1), np.inf)
