@@ -244,3 +244,24 @@ def test_smoothing_never_lowers_the_minimum_on_the_corpus(name, region):
     domain = quadblock.read(CORPUS / name)[region - 1]
     # The offset method meshes every region of the corpus; the smoothing is the same for both.
     _smoothing_keeps_quality(domain, "offset", domain.tolerance.diagonal / 30)
+
+
+def test_moves_that_would_fold_or_lower_quads_are_taken_back(hand):
+    """The guarantee does not rest on the optimiser: scrambled interior nodes, put back in
+    halves where they lower a quad too far, give a mesh no worse than TFI."""
+    from quadblock.meshing.smooth import _no_worse
+
+    rng = np.random.default_rng(5)
+    mesh = tfi(hand, 0.1)
+    edge = np.linalg.norm(mesh.points[mesh.quads[:, 1]] - mesh.points[mesh.quads[:, 0]], axis=1)
+    free = mesh.node_curve[:, 0] < 0
+    points = mesh.points.copy()
+    points[free] += rng.normal(0.0, 0.6 * edge.mean(), (int(free.sum()), 2))
+    scrambled = mesh.with_points(points)
+    before_sj = scaled_jacobian(mesh.points, mesh.quads)
+    assert scaled_jacobian(points, mesh.quads).min() < 0
+    after, after_sj = _no_worse(mesh, scrambled, before_sj)
+    assert np.allclose(after_sj, scaled_jacobian(after.points, after.quads))
+    assert after_sj.min() >= before_sj.min() - ROUNDING
+    assert not quad_quality(after.points, after.quads).inverted.any()
+    validate_mesh(after, hand.domain, layout_singularities(hand.layout, after))

@@ -12,10 +12,14 @@ from quadblock.meshing.model import QuadMesh
 from quadblock.meshing.pipeline import mesh_layout
 from quadblock.meshing.transfinite import transfinite_mesh
 from quadblock.meshing.untangle import (
+    WinslowSettings,
     folded_blocks,
     grid_corner_cross,
+    grid_quads,
+    minimised_winslow,
     untangle_grid,
     untangled,
+    winslow,
 )
 from quadblock.meshing.validate import corner_cross, validate_mesh
 from quadblock.quality import scaled_jacobian
@@ -201,3 +205,41 @@ def test_glyph_s_meshes():
     result = quadblock.mesh(CORPUS / "glyph_S.json", method="ma", size=h)  # validated inside
     assert len(result.quads) > 0
     assert result.quality.scaled_jacobian.min() > 0.1
+
+
+@pytest.mark.parametrize(("delta", "orthogonality"), [(1e-3, 0.0), (0.3, 0.0), (1e-3, 64.0)])
+def test_winslow_gradient_matches_finite_differences(delta, orthogonality):
+    rng = np.random.default_rng(3)
+    points = np.stack(np.meshgrid(np.arange(5.0), np.arange(4.0)), -1).reshape(-1, 2)
+    points += rng.normal(0.0, 0.15, points.shape)
+    quads = grid_quads((4, 5))
+    _, gradient = winslow(points, quads, delta, orthogonality)
+    step = 1e-6
+    numeric = np.empty_like(gradient)
+    for k in np.ndindex(points.shape):
+        plus, minus = points.copy(), points.copy()
+        plus[k] += step
+        minus[k] -= step
+        numeric[k] = (
+            winslow(plus, quads, delta, orthogonality)[0]
+            - winslow(minus, quads, delta, orthogonality)[0]
+        ) / (2 * step)
+    assert np.allclose(gradient, numeric, rtol=1e-6, atol=1e-6 * np.abs(gradient).max())
+
+
+def test_winslow_of_a_square_grid_is_two_per_corner():
+    points = np.stack(np.meshgrid(np.arange(3.0), np.arange(3.0)), -1).reshape(-1, 2)
+    value, gradient = winslow(points, grid_quads((3, 3)), 1e-12, 64.0)
+    assert value == pytest.approx(2.0 * 4 * 4)
+    assert np.abs(gradient[4]).max() < 1e-9  # the middle node is where the minimum has it
+
+
+def test_minimised_winslow_moves_only_the_free_nodes():
+    points = np.stack(np.meshgrid(np.arange(4.0), np.arange(4.0)), -1).reshape(-1, 2)
+    free = np.zeros(16, dtype=bool)
+    free[[5, 6, 9, 10]] = True
+    skewed = points.copy()
+    skewed[free] += (0.3, 0.2)
+    out = minimised_winslow(skewed, grid_quads((4, 4)), free, WinslowSettings())
+    assert np.array_equal(out[~free], skewed[~free])
+    assert np.allclose(out[free], points[free], atol=1e-4)

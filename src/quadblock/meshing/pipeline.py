@@ -1,7 +1,8 @@
 """From a block layout to a smoothed, validated quad mesh (paper §7), with stage timings.
 
 intervals (integer program) -> transfinite blocks (Winslow-untangled where they fold) ->
-adapted Laplacian -> validation
+smoothing (boundary evened out, interior optimised: :mod:`~quadblock.meshing.smooth`) ->
+validation
 """
 
 from __future__ import annotations
@@ -85,7 +86,7 @@ def mesh_layout(
     smooth : {"none", "laplace"}
         Smoothing method (:data:`~quadblock.meshing.smooth.SMOOTHING_METHODS`).
     iterations : int
-        Smoothing sweeps.
+        L-BFGS iterations of the smoothing's interior optimisation.
     validate : bool
         Run :func:`~quadblock.meshing.validate.validate_mesh` on the result (with the layout's
         singular vertices); its time is 0 when skipped.
@@ -110,7 +111,7 @@ def mesh_layout(
     counts = assign_intervals(layout, size) if intervals is None else intervals
     t1 = time.perf_counter()
     # A block whose transfinite interpolation folds gets the Winslow grid of its sides instead:
-    # the smoothing never lowers the worst quad, so it could not unfold it. Part of the
+    # the smoothing never lowers the worst quad, so it would not unfold it. Part of the
     # transfinite stage (the block meshes); folded blocks are rare, the check is one pass.
     mesh = untangled(transfinite_mesh(layout, counts))
     t2 = time.perf_counter()

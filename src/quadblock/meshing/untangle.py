@@ -3,8 +3,8 @@
 A Coons patch is exact on its four sides but knows nothing of the domain between them: in a
 strongly curved block (an S-shaped band meshed as one block, say), the sides' node
 distributions shift against each other, the straight blends of the patch cut across the
-concave side and quads fold. The smart Laplacian of :mod:`~quadblock.meshing.smooth` never
-lowers the worst quad, so it cannot repair them. Structured-grid generators repair them with
+concave side and quads fold. The smoothing of :mod:`~quadblock.meshing.smooth` never
+lowers the worst quad, so it does not repair them. Structured-grid generators repair them with
 elliptic grid generation: the block's interior is the solution of the Winslow equations
 (Winslow 1967; Thompson, Warsi & Mastin, *Numerical Grid Generation*, 1985, ch. 6)
 
