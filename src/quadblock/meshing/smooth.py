@@ -18,21 +18,24 @@ distribution along the geometry edge" and then smooths the interior. Here:
    :data:`ORTHOGONALITY`, the kernel the untangling uses) by L-BFGS-B, with a barrier at a
    zero corner Jacobian: no element folds on the way. Winslow's functional alone (the sum of
    the corners' condition numbers) also evens out the sides of the elements and, against
-   fixed sides, trades right angles for it: on the 113 example and corpus meshes it left the
-   median share of scaled Jacobians above 0.95 at 74.5 % (TFI 75.9 %); with the ``cot^2``
-   weight 64 it is 93.7 %. Only the region around the poor quads moves in a large mesh
+   fixed sides, trades right angles for it: from the evened boundary it left the median
+   share of scaled Jacobians above 0.95 of the 113 example and corpus meshes of
+   ``bench/bench_smooth.py`` at 74.5 % (TFI: 75.9 %); with the ``cot^2`` weight 64 and the
+   choice below it is 93.4 %. Only the region round the poor quads moves in a large mesh
    (:data:`_ACTIVE_QUADS`).
 3. **Guarantee.** A quad whose scaled Jacobian ended below both its own value before
-   smoothing and the mesh's minimum before smoothing (or 0) has the moves of its nodes
-   halved, then taken back, until no such quad is left (at worst the input mesh itself). The
-   mesh's minimum scaled Jacobian therefore never decreases and no element inverts; the
-   scaled Jacobian is the quality report's (:func:`quadblock.quality.scaled_jacobian`).
+   smoothing and the mesh's minimum before smoothing (0 if that is negative) has the moves
+   of its nodes halved, then taken back, until no such quad is left (at worst the input mesh
+   itself). The mesh's minimum scaled Jacobian therefore never decreases and no element that
+   was not inverted becomes so; the scaled Jacobian is the quality report's
+   (:func:`quadblock.quality.scaled_jacobian`).
 4. **Choice.** Both starts are optimised, the transfinite mesh as it is and the one with the
    evened boundary, and the better of them and of the input is kept: the most quads above
    0.95, then the higher minimum. A mesh of more than :data:`_ACTIVE_QUADS` quads keeps
    its transfinite boundary: only its worst regions move, which cannot follow a boundary
-   that moved everywhere. The evened boundary alone lowers that share (median
-   70.7 % on the same meshes), and after the optimisation it wins on 10 of them.
+   that moved everywhere. The evened boundary with the interior re-mapped but not optimised
+   lowers that share (median 70.7 % on the same meshes), and once optimised it was the
+   better start on 10 of the 113.
 
 Topology never changes: singularities and corners keep their valence.
 """
