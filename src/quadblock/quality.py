@@ -43,6 +43,12 @@ def _cross(a, b) -> np.ndarray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
+#: Column orders of an ``(m, 4)`` corner array: corner ``k - 1`` and ``k + 1`` at ``k``
+#: (``np.roll`` does the same, at several times the cost on small meshes).
+PREVIOUS_CORNER = np.array([3, 0, 1, 2])
+NEXT_CORNER = np.array([1, 2, 3, 0])
+
+
 def edge_vectors(points, quads) -> tuple[np.ndarray, np.ndarray]:
     """The edges ``e[:, k] = p[k + 1] - p[k]`` of each quad, as x and y components.
 
@@ -77,7 +83,7 @@ def corner_cross(ex: np.ndarray, ey: np.ndarray) -> np.ndarray:
     :func:`scaled_jacobian` and the Winslow functional of
     :mod:`~quadblock.meshing.untangle` all take it from here.
     """
-    px, py = np.roll(ex, 1, axis=1), np.roll(ey, 1, axis=1)
+    px, py = ex[:, PREVIOUS_CORNER], ey[:, PREVIOUS_CORNER]
     return px * ey - py * ex
 
 
@@ -113,7 +119,7 @@ def scaled_jacobian(points, quads) -> np.ndarray:
     jac = corner_cross(ex, ey)
     length = np.hypot(ex, ey)
     degenerate = (length <= np.finfo(float).tiny).any(axis=1)
-    denom = np.roll(length, 1, axis=1)
+    denom = length[:, PREVIOUS_CORNER]
     denom *= length
     denom[denom <= 0] = 1.0
     jac /= denom
@@ -126,10 +132,10 @@ def _corner_cosines(points, quads) -> np.ndarray:
     """``cos`` of the angle at each corner, ``(m, 4)``; 1 (an angle of 0) where an edge is 0."""
     ex, ey = edge_vectors(points, quads)
     length = np.hypot(ex, ey)
-    denom = np.roll(length, 1, axis=1)
+    denom = length[:, PREVIOUS_CORNER]
     denom *= length
-    dot = np.roll(ex, 1, axis=1) * ex
-    dot += np.roll(ey, 1, axis=1) * ey
+    dot = ex[:, PREVIOUS_CORNER] * ex
+    dot += ey[:, PREVIOUS_CORNER] * ey
     degenerate = denom <= 0
     denom[degenerate] = 1.0
     cosine = np.negative(dot, out=dot)

@@ -45,7 +45,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadblock.meshing.model import QuadMesh
-from quadblock.quality import corner_cross, corner_jacobians, edge_vectors, scaled_jacobian
+from quadblock.quality import (
+    NEXT_CORNER,
+    PREVIOUS_CORNER,
+    corner_cross,
+    corner_jacobians,
+    edge_vectors,
+    scaled_jacobian,
+)
 
 #: Rounds of minimisation per folded block, each with its own ``delta``.
 DEFAULT_ROUNDS = 10
@@ -152,13 +159,13 @@ def winslow(
     neg = jac < 0
     r[neg] = 2.0 * delta2 / (root[neg] - jac[neg])
     length2 = ex * ex + ey * ey
-    num = length2 + np.roll(length2, 1, axis=1)
+    num = length2 + length2[:, PREVIOUS_CORNER]
     two_over_r = 2.0 / r
     value = float(np.sum(num * (0.5 * two_over_r)))
     w = num / (r * root)
     # Corner k joins the previous edge p = e[k-1] and the current one c = e[k]:
     # J = p x c, dJ/dc = (-p_y, p_x), dJ/dp = (c_y, -c_x), and d(num / r) = 2 e / r - w dJ.
-    px, py = np.roll(ex, 1, axis=1), np.roll(ey, 1, axis=1)
+    px, py = ex[:, PREVIOUS_CORNER], ey[:, PREVIOUS_CORNER]
     cx, cy = two_over_r * ex + w * py, two_over_r * ey - w * px
     qx, qy = two_over_r * px - w * ey, two_over_r * py + w * ex
     if orthogonality:
@@ -171,14 +178,14 @@ def winslow(
         cy += u * py - v * px
         qx += u * ex - v * ey
         qy += u * ey + v * ex
-    gx = cx + np.roll(qx, -1, axis=1)
-    gy = cy + np.roll(qy, -1, axis=1)
+    gx = cx + qx[:, NEXT_CORNER]
+    gy = cy + qy[:, NEXT_CORNER]
     # Edge k is node k + 1 minus node k.
     n = len(points)
     flat = np.asarray(quads, dtype=np.int64).ravel()
     gradient = np.empty((n, 2))
     for axis, g in enumerate((gx, gy)):
-        per_node = np.roll(g, 1, axis=1) - g
+        per_node = g[:, PREVIOUS_CORNER] - g
         gradient[:, axis] = np.bincount(flat, weights=per_node.ravel(), minlength=n)
     return value, gradient
 
