@@ -31,11 +31,11 @@ distribution along the geometry edge" and then smooths the interior. Here:
    (:func:`quadblock.quality.scaled_jacobian`).
 4. **Choice.** Both starts are optimised, the transfinite mesh as it is and the one with the
    evened boundary, and the better of them and of the input is kept: the most quads above
-   0.95, then the higher minimum. A mesh of more than :data:`_ACTIVE_QUADS` quads keeps
-   its transfinite boundary: only its worst regions move, which cannot follow a boundary
-   that moved everywhere. The evened boundary with the interior re-mapped but not optimised
-   lowers that share (median 70.7 % on the same meshes), and once optimised it was the
-   better start on 10 of the 113.
+   0.95, then the higher minimum; the evened one on a tie. A mesh of more than
+   :data:`_ACTIVE_QUADS` quads keeps its transfinite boundary: only its worst regions move,
+   which cannot follow a boundary that moved everywhere. The evened boundary with the
+   interior re-mapped but not optimised lowers that share (median 70.7 % on the same
+   meshes); once optimised it is kept on 20 of the 113.
 
 Topology never changes: singularities and corners keep their valence.
 """
@@ -253,7 +253,8 @@ def smoothed(
     # whose whole interior the optimisation moves (see _optimised).
     whole = mesh.n_quads <= _ACTIVE_QUADS
     evened = _evened_boundary(mesh, domain, spacing) if whole else mesh
-    starts = (mesh,) if evened is mesh else (mesh, evened)
+    # The evened start first: on a tie (same share above 0.95, same minimum) it is kept.
+    starts = (mesh,) if evened is mesh else (evened, mesh)
     for start in starts:
         start_sj = sj if start is mesh else scaled_jacobian(start.points, start.quads)
         candidate = _optimised(start, budget, start_sj)
