@@ -163,6 +163,8 @@ class MeshedDomain:
 
     def report(self) -> dict:
         """The run's report: counts, quality summary, N_R, singularities, blocks, seconds."""
+        from quadblock.layout.measures import layout_measures
+
         return {
             "domain": self.domain.name,
             "method": self.layout.method,
@@ -175,6 +177,7 @@ class MeshedDomain:
             "mesh_singular_nodes": self.singular_nodes(),
             "fallback": self.layout.method.endswith("+fallback"),
             "blocks": len(self.layout.blocks),
+            "layout_measures": layout_measures(self.layout, self.intervals).to_dict(),
             "points": int(self.mesh.n_points),
             "quads": int(self.mesh.n_quads),
             "patches": list(self.mesh.patch_names),

@@ -39,14 +39,52 @@ GOOD_SCALED_JACOBIAN = 0.95
 POOR_SCALED_JACOBIAN = 0.85
 
 
-def _edges(points, quads) -> np.ndarray:
-    """Edge vectors ``e[:, k] = p[k + 1] - p[k]``: ``(m, 4, 2)`` float."""
-    p = np.asarray(points, dtype=float)[np.asarray(quads, dtype=np.int64)]
-    return np.roll(p, -1, axis=1) - p
-
-
 def _cross(a, b) -> np.ndarray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+#: Column orders of an ``(m, 4)`` corner array: corner ``k - 1`` and ``k + 1`` at ``k``
+#: (``np.roll`` does the same, at several times the cost on small meshes).
+PREVIOUS_CORNER = np.array([3, 0, 1, 2])
+NEXT_CORNER = np.array([1, 2, 3, 0])
+
+
+def edge_vectors(points, quads) -> tuple[np.ndarray, np.ndarray]:
+    """The edges ``e[:, k] = p[k + 1] - p[k]`` of each quad, as x and y components.
+
+    Parameters
+    ----------
+    points : (n, 2) float
+    quads : (m, 4) int
+
+    Returns
+    -------
+    ex, ey : (m, 4) float
+        Edge ``k`` runs from corner ``k`` to corner ``k + 1`` (mod 4).
+    """
+    quads = np.asarray(quads, dtype=np.int64).reshape(-1, 4)
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    out = []
+    for axis in (0, 1):
+        # One coordinate gathered at a time, straight from the strided column (no copy of
+        # all the points: a caller may pass a few quads of a large mesh).
+        p = points[:, axis][quads]
+        e = np.empty_like(p)
+        np.subtract(p[:, 1:], p[:, :3], out=e[:, :3])
+        np.subtract(p[:, 0], p[:, 3], out=e[:, 3])
+        out.append(e)
+    return out[0], out[1]
+
+
+def corner_cross(ex: np.ndarray, ey: np.ndarray) -> np.ndarray:
+    """The Jacobian ``e[k - 1] x e[k]`` at each corner from :func:`edge_vectors`: ``(m, 4)``.
+
+    The one place the corner Jacobian is written: :func:`corner_jacobians`,
+    :func:`scaled_jacobian` and the Winslow functional of
+    :mod:`~quadblock.meshing.untangle` all take it from here.
+    """
+    px, py = ex[:, PREVIOUS_CORNER], ey[:, PREVIOUS_CORNER]
+    return px * ey - py * ex
 
 
 def corner_jacobians(points, quads) -> np.ndarray:
@@ -55,8 +93,7 @@ def corner_jacobians(points, quads) -> np.ndarray:
     Corner ``k`` sits between the edge arriving from corner ``k - 1`` and the one leaving to
     corner ``k + 1``; a counter-clockwise convex quad has all four positive.
     """
-    e = _edges(points, quads)
-    return _cross(np.roll(e, 1, axis=1), e)
+    return corner_cross(*edge_vectors(points, quads))
 
 
 def scaled_jacobian(points, quads) -> np.ndarray:
@@ -78,31 +115,44 @@ def scaled_jacobian(points, quads) -> np.ndarray:
     >>> scaled_jacobian(pts, [[0, 1, 2, 3]]).tolist(), scaled_jacobian(pts, [[0, 3, 2, 1]]).tolist()
     ([1.0], [-1.0])
     """
-    e = _edges(points, quads)
-    length = np.linalg.norm(e, axis=2)
-    jac = _cross(np.roll(e, 1, axis=1), e)
-    denom = np.roll(length, 1, axis=1) * length
+    ex, ey = edge_vectors(points, quads)
+    jac = corner_cross(ex, ey)
+    length = np.hypot(ex, ey)
     degenerate = (length <= np.finfo(float).tiny).any(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        value = (jac / np.where(denom > 0, denom, 1.0)).min(axis=1)
-    return np.where(degenerate, 0.0, value)
+    denom = length[:, PREVIOUS_CORNER]
+    denom *= length
+    denom[denom <= 0] = 1.0
+    jac /= denom
+    value = jac.min(axis=1)
+    value[degenerate] = 0.0
+    return value
+
+
+def _corner_cosines(points, quads) -> np.ndarray:
+    """``cos`` of the angle at each corner, ``(m, 4)``; 1 (an angle of 0) where an edge is 0."""
+    ex, ey = edge_vectors(points, quads)
+    length = np.hypot(ex, ey)
+    denom = length[:, PREVIOUS_CORNER]
+    denom *= length
+    dot = ex[:, PREVIOUS_CORNER] * ex
+    dot += ey[:, PREVIOUS_CORNER] * ey
+    degenerate = denom <= 0
+    denom[degenerate] = 1.0
+    cosine = np.negative(dot, out=dot)
+    cosine /= denom
+    cosine[degenerate] = 1.0
+    return np.clip(cosine, -1.0, 1.0, out=cosine)
 
 
 def corner_angles(points, quads) -> np.ndarray:
     """The angle (degrees, in ``[0, 180]``) at each corner: ``(m, 4)`` float."""
-    e = _edges(points, quads)
-    length = np.linalg.norm(e, axis=2)
-    prev = np.roll(e, 1, axis=1)
-    denom = np.roll(length, 1, axis=1) * length
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cosine = -(prev * e).sum(axis=2) / np.where(denom > 0, denom, 1.0)
-    angle = np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0)))
-    return np.where(denom > 0, angle, 0.0)
+    return np.degrees(np.arccos(_corner_cosines(points, quads)))
 
 
 def min_angle(points, quads) -> np.ndarray:
     """The smallest corner angle of each quad, degrees: ``(m,)`` float (90 for a rectangle)."""
-    return corner_angles(points, quads).min(axis=1)
+    # arccos decreases: the smallest angle is that of the largest cosine, one arccos per quad.
+    return np.degrees(np.arccos(_corner_cosines(points, quads).max(axis=1)))
 
 
 def aspect_ratio(points, quads) -> np.ndarray:
@@ -123,9 +173,10 @@ def aspect_ratio(points, quads) -> np.ndarray:
     >>> aspect_ratio(np.array([[0, 0], [4, 0], [4, 1], [0, 1.0]]), [[0, 1, 2, 3]]).tolist()
     [2.5]
     """
-    e = _edges(points, quads)
-    length = np.linalg.norm(e, axis=2)
-    denom = np.abs(_cross(e[:, 0], e[:, 1])) + np.abs(_cross(e[:, 2], e[:, 3]))
+    ex, ey = edge_vectors(points, quads)
+    length = np.hypot(ex, ey)
+    denom = np.abs(ex[:, 0] * ey[:, 1] - ey[:, 0] * ex[:, 1])
+    denom += np.abs(ex[:, 2] * ey[:, 3] - ey[:, 2] * ex[:, 3])
     numer = 0.5 * length.max(axis=1) * length.sum(axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(denom > np.finfo(float).tiny, numer / np.where(denom > 0, denom, 1), np.inf)
