@@ -26,6 +26,10 @@ OFFSET_GRID_RELATIVE = 1e-9
 OFFSET_CONTACT_RELATIVE = 1e-8
 #: Valid offset pieces whose mean width (2 area / perimeter) is below this are slivers.
 OFFSET_SLIVER_RELATIVE = 1e-6
+#: An airfoil's trailing-edge ends closer than this fraction of its chord are one sharp edge: a
+#: file of 5 or 6 decimals rounds a closed edge to a gap of about 1e-5, while a blunt one is
+#: wider than 1e-3 of the chord (the NACA 4-digit formula's: 0.021 of the thickness, 0.0025).
+AIRFOIL_TE_GAP_RELATIVE = 1e-4
 
 
 @dataclass(frozen=True)

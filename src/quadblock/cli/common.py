@@ -77,6 +77,13 @@ def add_input_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="K",
         help="use only region K (1-based) of a file that holds several (default: all)",
     )
+    parser.add_argument(
+        "--farfield",
+        default=None,
+        metavar="SPEC",
+        help="far field round a .dat airfoil, in chords: box:LxH[:UPSTREAM] or circle:R"
+        " (default: box:4x2)",
+    )
 
 
 def read_domains(
@@ -84,9 +91,11 @@ def read_domains(
 ) -> list[Domain]:
     """The domains of ``args.file``, or only region ``args.region``."""
     from quadblock.readers import read
+    from quadblock.readers.airfoil import FarField
 
+    farfield = None if args.farfield is None else FarField.parse(args.farfield)
     with stage(progress, "reading", args.file.name):
-        domains = read(args.file)
+        domains = read(args.file, farfield=farfield)
     if args.region is None:
         return domains
     if args.region > len(domains):

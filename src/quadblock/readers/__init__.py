@@ -12,6 +12,7 @@ extension                 reader                                      library
 ``.geojson``, ``.wkt``    Polygon / MultiPolygon                      shapely
 ``.step``, ``.stp``,      faces or closed wires of a CAD model        gmsh (``[cad]`` extra)
 ``.iges``, ``.igs``
+``.dat``                  an airfoil (Selig or Lednicer) in a box     scipy
 ========================  ==========================================  =====================
 """
 
@@ -21,7 +22,7 @@ import importlib
 import os
 from pathlib import Path
 
-from quadblock.errors import InputError, ReadError
+from quadblock.errors import InputError, OptionError, ReadError
 from quadblock.geometry.domain import Domain
 
 #: extension -> (module, function) of the reader; modules are imported when first used.
@@ -35,15 +36,18 @@ READERS: dict[str, tuple[str, str]] = {
     ".stp": ("quadblock.readers.cad", "read_cad"),
     ".iges": ("quadblock.readers.cad", "read_cad"),
     ".igs": ("quadblock.readers.cad", "read_cad"),
+    ".dat": ("quadblock.readers.airfoil", "read_dat"),
 }
 
 
-def read(path: str | os.PathLike) -> list[Domain]:
+def read(path: str | os.PathLike, *, farfield=None) -> list[Domain]:
     """Read every domain in a geometry file, choosing the reader by its extension.
 
     Parameters
     ----------
     path : str or PathLike
+    farfield : quadblock.readers.airfoil.FarField, optional
+        The far field round the airfoil of a ``.dat`` file (default: a box of 4 x 2 chords).
 
     Returns
     -------
@@ -54,6 +58,8 @@ def read(path: str | os.PathLike) -> list[Domain]:
     ------
     ReadError
         Missing, empty, truncated or unreadable file, or an unknown extension.
+    OptionError
+        A far field for a file that is not an airfoil.
     InvalidGeometryError, UnsupportedEntityError
         The file is readable but does not describe valid regions.
     """
@@ -67,8 +73,13 @@ def read(path: str | os.PathLike) -> list[Domain]:
     if path.stat().st_size == 0:
         raise ReadError(f"{path}: the file is empty")
     module, function = READERS[suffix]
+    options = {}
+    if farfield is not None:
+        if suffix != ".dat":
+            raise OptionError(f"{path}: a far field is for airfoil (.dat) files only")
+        options["farfield"] = farfield
     try:
-        return getattr(importlib.import_module(module), function)(path)
+        return getattr(importlib.import_module(module), function)(path, **options)
     except InputError as exc:
         # Every message names the file first, whichever reader raised it.
         message = str(exc)

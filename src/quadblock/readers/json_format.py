@@ -9,6 +9,7 @@ from quadblock.errors import InvalidGeometryError, ReadError, UnsupportedEntityE
 from quadblock.geometry.build import build_domain, polygon_loop
 from quadblock.geometry.curves import CURVE_KINDS, curve_from_dict
 from quadblock.geometry.domain import Domain, Loop
+from quadblock.readers.airfoil import airfoils_entry_domain
 
 
 def _loop(data, label: str) -> Loop:
@@ -41,11 +42,11 @@ def _loop(data, label: str) -> Loop:
     return Loop(tuple(curves), tuple(names), label)
 
 
-def domains_from_dict(data) -> list[Domain]:
-    """Domains from an already parsed JSON document."""
+def domains_from_dict(data, base: Path = Path()) -> list[Domain]:
+    """Domains from an already parsed JSON document; airfoil files are found from ``base``."""
     if isinstance(data, dict) and "domains" in data:
         entries = data["domains"]
-    elif isinstance(data, dict) and "outer" in data:
+    elif isinstance(data, dict) and ("outer" in data or "airfoils" in data):
         entries = [data]
     else:
         raise InvalidGeometryError("expected an object with 'outer' or 'domains'")
@@ -54,11 +55,16 @@ def domains_from_dict(data) -> list[Domain]:
     domains = []
     for k, entry in enumerate(entries):
         prefix = "" if len(entries) == 1 else f"domain {k + 1}, "
-        if not isinstance(entry, dict) or "outer" not in entry:
+        if not isinstance(entry, dict) or not ("outer" in entry or "airfoils" in entry):
             raise InvalidGeometryError(f"{prefix or 'domain: '}missing 'outer'")
-        outer = _loop(entry["outer"], f"{prefix}outer loop")
+        outer = _loop(entry["outer"], f"{prefix}outer loop") if "outer" in entry else None
         holes = [_loop(h, f"{prefix}hole {i + 1}") for i, h in enumerate(entry.get("holes", []))]
-        domains.append(build_domain(outer, holes, name=entry.get("name", "")))
+        if "airfoils" in entry:
+            domains.append(
+                airfoils_entry_domain(entry, base=base, outer=outer, holes=holes, prefix=prefix)
+            )
+        else:
+            domains.append(build_domain(outer, holes, name=entry.get("name", "")))
     return domains
 
 
@@ -70,4 +76,4 @@ def read_json(path: Path) -> list[Domain]:
         raise ReadError(f"{path}: not a text file") from exc
     except json.JSONDecodeError as exc:
         raise ReadError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from exc
-    return domains_from_dict(data)
+    return domains_from_dict(data, base=Path(path).parent)
