@@ -25,7 +25,7 @@ demo: $(STAMP)
 	$(BIN)/quadblock mesh $(EXAMPLE) --method ma \
 		-o $(OUT)/plate_with_hole.vtu -o $(OUT)/plate_with_hole.vtm -o $(OUT)/plate_with_hole.msh \
 		-o $(OUT)/plate_with_hole.cgns -o $(OUT)/plate_with_hole.p3d -o $(OUT)/plate_with_hole.inp \
-		-o $(OUT)/plate_with_hole/system/blockMeshDict \
+		-o $(OUT)/plate_with_hole_case/case.foam -o $(OUT)/plate_with_hole.su2 \
 		--report $(OUT)/plate_with_hole.report.json --plot $(OUT)/plate_with_hole.mesh.png \
 		--plot-blocks $(OUT)/plate_with_hole.mesh-blocks.png --histograms $(OUT)/plate_with_hole.quality.png
 	$(BIN)/quadblock mesh $(EXAMPLE) --method ma -q -o $(OUT)/plate_with_hole.msh \

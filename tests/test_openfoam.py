@@ -1,23 +1,17 @@
 """blockMesh builds the blocks of a written blockMeshDict, and checkMesh passes the result.
 
-Runs Debian's OpenFOAM (``.ci/install-openfoam`` installs it); skipped, saying so, only when
-``blockMesh`` is not installed. Debian's binaries are on PATH and only need ``WM_PROJECT_DIR``
-(the folder whose ``etc/controlDict`` they read: ``/usr/share/openfoam``); sourcing its
-``etc/bashrc`` works too, but prints errors about scripts Debian does not ship.
+Runs Debian's OpenFOAM (:mod:`openfoam_tools`).
 """
 
 from __future__ import annotations
 
-import glob
-import os
 import re
-import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from openfoam_tools import foam_environment, foam_patches, run_foam
 from quadblock.quality import mesh_quality
 from quadblock.writers.openfoam import EMPTY_PATCH, write_blockmeshdict
 from writer_meshes import (
@@ -79,53 +73,9 @@ snGradSchemes { default corrected; }
 }
 
 
-def _project_dir() -> str | None:
-    """The OpenFOAM installation folder (the one holding ``etc/controlDict``)."""
-    candidates = []
-    if os.environ.get("WM_PROJECT_DIR"):
-        candidates.append(os.environ["WM_PROJECT_DIR"])
-    if shutil.which("dpkg"):
-        listing = subprocess.run(
-            ["dpkg", "-L", "openfoam"], capture_output=True, text=True, check=False
-        ).stdout
-        candidates += [
-            str(Path(line).parent.parent)
-            for line in listing.splitlines()
-            if line.endswith("/etc/bashrc")
-        ]
-    candidates += ["/usr/share/openfoam", *sorted(glob.glob("/usr/lib/openfoam/openfoam*"))]
-    for folder in candidates:
-        if (Path(folder) / "etc" / "controlDict").is_file():
-            return folder
-    return None
-
-
 @pytest.fixture(scope="module")
 def foam_env():
-    if shutil.which("blockMesh") is None or shutil.which("checkMesh") is None:
-        pytest.skip("OpenFOAM's blockMesh is not installed (run .ci/install-openfoam)")
-    env = {k: v for k, v in os.environ.items() if not k.startswith("FOAM_")}
-    project = _project_dir()
-    if project is None:
-        pytest.fail("blockMesh is installed but no OpenFOAM etc/controlDict was found")
-    env.setdefault("WM_PROJECT_DIR", project)
-    return env
-
-
-def _run(app: str, case: Path, env: dict) -> str:
-    run = subprocess.run(
-        [app, "-case", str(case)],
-        cwd=case,
-        env={**env, "PWD": str(case)},
-        capture_output=True,
-        text=True,
-        check=False,
-        timeout=300,
-    )
-    output = run.stdout + run.stderr
-    (case / f"log.{app}").write_text(output)
-    assert run.returncode == 0, f"{app} failed:\n{output}"
-    return output
+    return foam_environment()
 
 
 def _make_case(folder: Path, case) -> Path:
@@ -135,13 +85,6 @@ def _make_case(folder: Path, case) -> Path:
         (system / name).write_text(_FOAM_HEADER.format(name=name) + body)
     write_blockmeshdict(system / "blockMeshDict", case.layout, case.intervals, THICKNESS)
     return folder
-
-
-def _patches(boundary_file: Path) -> dict[str, tuple[str, int]]:
-    """``name -> (type, nFaces)`` from ``constant/polyMesh/boundary``."""
-    text = boundary_file.read_text()
-    found = re.findall(r"(\w+)\s*\{\s*type\s+(\w+);[^}]*?nFaces\s+(\d+);", text)
-    return {name: (kind, int(n)) for name, kind, n in found}
 
 
 def _points(points_file: Path) -> np.ndarray:
@@ -155,8 +98,8 @@ def test_blockmesh_builds_the_layout_and_checkmesh_passes(name, tmp_path, foam_e
     case = CASES[name]()
     mesh = case.mesh
     folder = _make_case(tmp_path / name, case)
-    _run("blockMesh", folder, foam_env)
-    report = _run("checkMesh", folder, foam_env)
+    run_foam("blockMesh", folder, foam_env)
+    report = run_foam("checkMesh", folder, foam_env)
 
     failed = [line for line in report.splitlines() if "***" in line or "Failed" in line]
     assert not failed, "\n".join(failed)
@@ -165,7 +108,7 @@ def test_blockmesh_builds_the_layout_and_checkmesh_passes(name, tmp_path, foam_e
     assert cells == mesh.n_quads
 
     polymesh = folder / "constant" / "polyMesh"
-    patches = _patches(polymesh / "boundary")
+    patches = foam_patches(polymesh / "boundary")
     assert set(patches) == {*mesh.patch_names, EMPTY_PATCH}  # no defaultFaces
     assert patches[EMPTY_PATCH] == ("empty", 2 * mesh.n_quads)
     for k, patch in enumerate(mesh.patch_names):

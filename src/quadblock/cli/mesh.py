@@ -3,7 +3,8 @@
 The mesh is validated before anything is written (all-quad, conforming, counter-clockwise, no
 inverted element, boundary on the geometry, corners with the n elements of eq. 3, interior
 valences summing to eq. 1). The output format follows each -o path's extension: .vtu, .vtm,
-.msh, .p3d/.xyz, .cgns, .inp, or a path ending in blockMeshDict.
+.msh, .p3d/.xyz, .cgns, .inp, .su2, a path ending in blockMeshDict, or DIR/NAME.foam for a
+whole OpenFOAM case in DIR.
 """
 
 from __future__ import annotations
@@ -75,7 +76,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from quadblock.options import check_options
     from quadblock.pipeline import mesh
-    from quadblock.writers.registry import format_of, write_mesh
+    from quadblock.writers.registry import check_outputs, format_of, write_mesh
 
     check_options(method=args.method, size=args.size, smooth=args.smooth)
     if not args.output:
@@ -83,6 +84,7 @@ def run(args: argparse.Namespace) -> int:
         args.output = [str(args.file.with_suffix(".vtu"))]
     for out in args.output:
         format_of(out)  # an unknown extension is bad input: say so before any work
+    check_outputs(args.output)
     if args.report:
         report_format(args.report)
     with StageBar(STAGES, quiet=args.quiet, verbose=args.verbose) as bar:

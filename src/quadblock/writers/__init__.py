@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Iterable
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -25,3 +26,21 @@ def atomic_path(path: str | os.PathLike):
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def distinct_names(names: Iterable[str]) -> list[str]:
+    """``names`` in order, each one met before suffixed ``_2``, ``_3``, ... to make it new.
+
+    Examples
+    --------
+    >>> distinct_names(["wall", "wall", "inlet", "wall"])
+    ['wall', 'wall_2', 'inlet', 'wall_3']
+    """
+    out: list[str] = []
+    for name in names:
+        candidate, k = name, 1
+        while candidate in out:
+            k += 1
+            candidate = f"{name}_{k}"
+        out.append(candidate)
+    return out

@@ -10,6 +10,8 @@ format          path                                module, optional dependency
 ``cgns``        ``*.cgns``                          :mod:`.cgns`, pyCGNS
 ``abaqus``      ``*.inp``                           :mod:`.abaqus`
 ``blockmesh``   a name ending in ``blockMeshDict``  :mod:`.openfoam` (needs the layout)
+``openfoam``    ``DIR/*.foam``                      :mod:`.openfoam_case`: the case in ``DIR``
+``su2``         ``*.su2``                           :mod:`.su2`
 =============== =================================== ============================================
 """
 
@@ -31,6 +33,8 @@ FORMATS: dict[str, tuple[str, ...]] = {
     "cgns": (".cgns",),
     "abaqus": (".inp",),
     "blockmesh": ("blockMeshDict",),
+    "openfoam": (".foam",),
+    "su2": (".su2",),
 }
 
 
@@ -60,6 +64,39 @@ def format_of(path: str | os.PathLike) -> str:
             return fmt
     known = ", ".join(e for endings in FORMATS.values() for e in endings)
     raise OptionError(f"{path}: no mesh writer for this file name (known: {known})")
+
+
+def check_outputs(paths) -> None:
+    """Refuse a set of output paths of which one would destroy another, before any work.
+
+    A ``.vtm`` file's pieces go in the folder of its name without the suffix, and that folder
+    is replaced whole when the ``.vtm`` is written: no other output, an OpenFOAM case above
+    all, may be inside it.
+
+    Raises
+    ------
+    OptionError
+        Naming the output and the ``.vtm`` whose folder holds it.
+
+    Examples
+    --------
+    >>> check_outputs(["out/plate.vtm", "out/plate_case/case.foam"])
+    >>> check_outputs(["out/plate.vtm", "out/plate/system/blockMeshDict"])
+    Traceback (most recent call last):
+    ...
+    quadblock.errors.OptionError: out/plate/system/blockMeshDict would be inside out/plate, \
+the folder of the pieces of out/plate.vtm, which is replaced whole: write it elsewhere
+    """
+    resolved = [Path(p).resolve() for p in paths]
+    for vtm, folder in ((p, r.with_suffix("")) for p, r in zip(paths, resolved, strict=True)):
+        if format_of(vtm) != "vtm":
+            continue
+        for other, where in zip(paths, resolved, strict=True):
+            if where == folder or folder in where.parents:
+                raise OptionError(
+                    f"{other} would be inside {Path(vtm).with_suffix('')}, the folder of the"
+                    f" pieces of {vtm}, which is replaced whole: write it elsewhere"
+                )
 
 
 def check_mesh(mesh) -> None:
@@ -115,7 +152,8 @@ def write_mesh(
     mesh : QuadMesh
     layout : BlockLayout, optional
         Needed for ``blockMeshDict`` (blockMesh meshes the layout's blocks itself; the cell
-        counts along each layout edge are read off ``mesh``).
+        counts along each layout edge are read off ``mesh``); an OpenFOAM case (``.foam``)
+        gets a ``blockMeshDict`` when it is given.
     quality : QualityReport, optional
         Stored as cell data by the VTK formats; computed there when not given.
     file_format : str, optional
@@ -164,6 +202,14 @@ def write_mesh(
         from quadblock.writers.abaqus import write_abaqus
 
         write_abaqus(path, mesh)
+    elif fmt == "su2":
+        from quadblock.writers.su2 import write_su2
+
+        write_su2(path, mesh)
+    elif fmt == "openfoam":
+        from quadblock.writers.openfoam_case import write_case
+
+        write_case(path, mesh, layout)
     else:
         if layout is None:
             raise InputError(f"{path}: a blockMeshDict is written from the block layout; pass it")

@@ -1,0 +1,300 @@
+"""A runnable OpenFOAM case: ``system/``, the ``blockMeshDict``, and ``constant/polyMesh``.
+
+``write_case("DIR/case.foam", mesh, layout)`` writes, in the case folder ``DIR``:
+
+* ``case.foam``, empty: the file ParaView opens the case by;
+* ``system/controlDict``, ``system/fvSchemes``, ``system/fvSolution``: a steady incompressible
+  ``simpleFoam`` set-up (SIMPLE, second-order schemes), enough for ``blockMesh`` and
+  ``checkMesh`` to run as written. Files already there are kept: they are the user's settings;
+* ``system/blockMeshDict`` (when the layout is given, :mod:`.openfoam`): ``blockMesh`` rebuilds
+  the same cells from the blocks;
+* ``constant/polyMesh/{points,faces,owner,neighbour,boundary}``, the mesh itself, written
+  directly: no ``blockMesh`` run is needed, which matters for large meshes.
+
+The polyMesh is the 2D mesh extruded one cell thick: the nodes at ``z = 0`` (indices
+``0..n-1``) and at ``z = thickness`` (``n..2n-1``), one hexahedron per quad (cell ``q`` is quad
+``q``). Faces follow OpenFOAM's rules: internal faces first, in upper-triangular order (sorted
+by owner, then neighbour), each pointing from its owner (the lower cell index) to its
+neighbour; then the boundary faces patch by patch, pointing out of the domain; last the front
+and back faces of every cell, one ``empty`` patch ``frontAndBack``. The patch names are those
+of the ``blockMeshDict`` (:func:`.openfoam.foam_names`), so both routes give the same case.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from quadblock.errors import InputError
+from quadblock.writers import atomic_path
+from quadblock.writers.openfoam import (
+    EMPTY_PATCH,
+    foam_names,
+    intervals_from_mesh,
+    write_blockmeshdict,
+)
+
+_BANNER = "// Written by quadblock: a block-structured 2D mesh, one cell thick in z.\n"
+
+
+def foam_header(cls: str, obj: str, location: str, note: str = "") -> str:
+    """The ``FoamFile`` dictionary that opens every OpenFOAM file."""
+    extra = f'    note        "{note}";\n' if note else ""
+    return (
+        f"{_BANNER}FoamFile\n{{\n    version     2.0;\n    format      ascii;\n"
+        f"    class       {cls};\n{extra}"
+        f'    location    "{location}";\n    object      {obj};\n}}\n\n'
+    )
+
+
+CONTROL_DICT = """\
+application     simpleFoam;
+startFrom       latestTime;
+startTime       0;
+stopAt          endTime;
+endTime         2000;
+deltaT          1;
+writeControl    timeStep;
+writeInterval   200;
+purgeWrite      0;
+writeFormat     ascii;
+writePrecision  10;
+writeCompression off;
+timeFormat      general;
+timePrecision   6;
+runTimeModifiable true;
+"""
+
+FV_SCHEMES = """\
+ddtSchemes      { default steadyState; }
+gradSchemes     { default Gauss linear; }
+divSchemes
+{
+    default         none;
+    div(phi,U)      bounded Gauss linearUpwind grad(U);
+    div(phi,k)      bounded Gauss upwind;
+    div(phi,omega)  bounded Gauss upwind;
+    div(phi,nuTilda) bounded Gauss upwind;
+    div((nuEff*dev2(T(grad(U))))) Gauss linear;
+}
+laplacianSchemes { default Gauss linear corrected; }
+interpolationSchemes { default linear; }
+snGradSchemes   { default corrected; }
+wallDist        { method meshWave; }
+"""
+
+FV_SOLUTION = """\
+solvers
+{
+    p
+    {
+        solver          GAMG;
+        smoother        GaussSeidel;
+        tolerance       1e-7;
+        relTol          0.05;
+    }
+    "(U|k|omega|nuTilda)"
+    {
+        solver          smoothSolver;
+        smoother        symGaussSeidel;
+        tolerance       1e-8;
+        relTol          0.1;
+    }
+}
+SIMPLE
+{
+    nNonOrthogonalCorrectors 0;
+    consistent      yes;
+    residualControl { p 1e-5; U 1e-6; "(k|omega|nuTilda)" 1e-6; }
+}
+relaxationFactors
+{
+    equations { U 0.9; ".*" 0.9; }
+}
+"""
+
+#: ``system/`` file name -> its body (after the header).
+SYSTEM_FILES = {"controlDict": CONTROL_DICT, "fvSchemes": FV_SCHEMES, "fvSolution": FV_SOLUTION}
+
+
+@dataclass(frozen=True, eq=False)
+class PolyMesh:
+    """OpenFOAM's face-based description of the extruded mesh (module docstring).
+
+    Attributes
+    ----------
+    points : (2n, 3) float
+    faces : (f, 4) int
+        Point indices of each face, counter-clockwise seen from where its normal points.
+    owner : (f,) int
+    neighbour : (i,) int
+        For the ``i`` internal faces, which come first.
+    patches : tuple of (name, type, start face, face count)
+    """
+
+    points: np.ndarray
+    faces: np.ndarray
+    owner: np.ndarray
+    neighbour: np.ndarray
+    patches: tuple[tuple[str, str, int, int], ...]
+
+    @property
+    def n_cells(self) -> int:
+        return int(self.owner.max()) + 1 if len(self.owner) else 0
+
+
+def default_thickness(mesh) -> float:
+    """The mean length of the quads' edges: cells about as deep as they are wide."""
+    points = np.asarray(mesh.points, dtype=float)
+    quads = np.asarray(mesh.quads)
+    lengths = np.linalg.norm(points[np.roll(quads, -1, axis=1)] - points[quads], axis=2)
+    mean = float(lengths.mean()) if lengths.size else 1.0
+    return mean if mean > 0 else 1.0
+
+
+def polymesh(mesh, thickness: float) -> PolyMesh:
+    """The one-cell-thick polyMesh of ``mesh`` (module docstring).
+
+    Raises
+    ------
+    InputError
+        When an edge in one quad only is not a boundary edge of the mesh.
+    """
+    n, m = mesh.n_points, mesh.n_quads
+    quads = np.asarray(mesh.quads, dtype=np.int64)
+    a, b = quads.ravel(), np.roll(quads, -1, axis=1).ravel()  # directed edges, cell on the left
+    cell = np.repeat(np.arange(m), 4)
+    key = np.minimum(a, b) * n + np.maximum(a, b)
+    order = np.argsort(key, kind="stable")
+    sorted_key = key[order]
+    pair = np.flatnonzero(sorted_key[1:] == sorted_key[:-1])
+    first, second = order[pair], order[pair + 1]
+    # The owner is the lower cell; the face runs along the owner's edge, so it points away.
+    swap = cell[first] > cell[second]
+    own = np.where(swap, second, first)
+    nbr = np.where(swap, first, second)
+    by_cells = np.lexsort((cell[nbr], cell[own]))
+    own, nbr = own[by_cells], nbr[by_cells]
+    internal = np.column_stack([a[own], b[own], b[own] + n, a[own] + n])
+    owner, neighbour = [cell[own]], cell[nbr]
+
+    single = np.ones(len(key), bool)
+    single[first] = single[second] = False
+    lone = np.flatnonzero(single)
+    boundary_key = {(int(p), int(q)): i for i, (p, q) in enumerate(mesh.boundary_edges)}
+    patch_of = np.empty(len(lone), np.int64)
+    for k, e in enumerate(lone):
+        found = boundary_key.get((int(a[e]), int(b[e])))
+        if found is None:
+            raise InputError(
+                f"mesh: the edge {int(a[e])}-{int(b[e])} of quad {int(cell[e])} is in no other"
+                " quad and is not a boundary edge"
+            )
+        patch_of[k] = mesh.boundary_patches[found]
+    faces, patches, start = [internal], [], len(internal)
+    names = foam_names(mesh.patch_names)
+    for k, name in enumerate(names):
+        edges = lone[patch_of == k]
+        if len(edges) == 0:
+            continue
+        faces.append(np.column_stack([a[edges], b[edges], b[edges] + n, a[edges] + n]))
+        owner.append(cell[edges])
+        patches.append((name, "patch", start, len(edges)))
+        start += len(edges)
+    front_back = np.empty((2 * m, 4), np.int64)
+    front_back[0::2] = quads[:, [0, 3, 2, 1]]  # z = 0, normal -z
+    front_back[1::2] = quads + n  # z = thickness, normal +z
+    faces.append(front_back)
+    owner.append(np.repeat(np.arange(m), 2))
+    patches.append((EMPTY_PATCH, "empty", start, 2 * m))
+    points = np.asarray(mesh.points, dtype=float)
+    points3 = np.vstack(
+        [np.column_stack([points, np.zeros(n)]), np.column_stack([points, np.full(n, thickness)])]
+    )
+    return PolyMesh(
+        points3, np.vstack(faces), np.concatenate(owner), np.asarray(neighbour), tuple(patches)
+    )
+
+
+def _table(array: np.ndarray, fmt: str) -> str:
+    buffer = io.StringIO()
+    np.savetxt(buffer, array, fmt=fmt)
+    return buffer.getvalue()
+
+
+def _list(header: str, array: np.ndarray, fmt: str) -> str:
+    return f"{header}{len(array)}\n(\n{_table(array, fmt)})\n"
+
+
+def polymesh_files(pm: PolyMesh) -> dict[str, str]:
+    """File name -> text of the five ``constant/polyMesh`` files."""
+    where = "constant/polyMesh"
+    note = (
+        f"nPoints:{len(pm.points)}  nCells:{pm.n_cells}  nFaces:{len(pm.faces)}"
+        f"  nInternalFaces:{len(pm.neighbour)}"
+    )
+    boundary = [foam_header("polyBoundaryMesh", "boundary", where), f"{len(pm.patches)}\n(\n"]
+    for name, kind, start, count in pm.patches:
+        group = "\n        inGroups        List<word> 1(empty);" if kind == "empty" else ""
+        boundary.append(
+            f"    {name}\n    {{\n        type            {kind};{group}\n"
+            f"        nFaces          {count};\n        startFace       {start};\n    }}\n"
+        )
+    boundary.append(")\n")
+    return {
+        "points": _list(
+            foam_header("vectorField", "points", where), pm.points, "(%.17g %.17g %.17g)"
+        ),
+        "faces": _list(foam_header("faceList", "faces", where), pm.faces, "4(%d %d %d %d)"),
+        "owner": _list(foam_header("labelList", "owner", where, note), pm.owner, "%d"),
+        "neighbour": _list(foam_header("labelList", "neighbour", where, note), pm.neighbour, "%d"),
+        "boundary": "".join(boundary),
+    }
+
+
+def case_folder(path: str | os.PathLike) -> Path:
+    """The case folder of a ``.foam`` path: the folder the file is in."""
+    return Path(path).parent
+
+
+def write_case(path: str | os.PathLike, mesh, layout=None, thickness: float | None = None) -> None:
+    """Write the OpenFOAM case whose ``.foam`` file is ``path`` (module docstring).
+
+    Parameters
+    ----------
+    path : path ending in ``.foam``
+        ``DIR/case.foam``; the case is the folder ``DIR``.
+    mesh : QuadMesh
+    layout : BlockLayout, optional
+        Without it no ``blockMeshDict`` is written (the polyMesh alone is the mesh).
+    thickness : float, optional
+        Extent in z (default :func:`default_thickness`), the same in both routes.
+
+    Raises
+    ------
+    InputError
+        A thickness that is not a positive length, or a mesh or layout that does not fit.
+    """
+    dz = default_thickness(mesh) if thickness is None else float(thickness)
+    if not (np.isfinite(dz) and dz > 0):
+        raise InputError(f"thickness must be a positive length, got {thickness!r}")
+    folder = case_folder(path)
+    files = {
+        f"constant/polyMesh/{name}": text
+        for name, text in polymesh_files(polymesh(mesh, dz)).items()
+    }
+    for name, body in SYSTEM_FILES.items():
+        if not (folder / "system" / name).is_file():
+            files[f"system/{name}"] = foam_header("dictionary", name, "system") + body
+    intervals = None if layout is None else intervals_from_mesh(layout, mesh)
+    for relative, text in files.items():
+        with atomic_path(folder / relative) as tmp:
+            tmp.write_text(text, encoding="utf-8")
+    if layout is not None:
+        write_blockmeshdict(folder / "system" / "blockMeshDict", layout, intervals, dz)
+    with atomic_path(path) as tmp:
+        tmp.write_text("", encoding="utf-8")
