@@ -19,7 +19,7 @@ from openfoam_tools import foam_environment, foam_patches, run_foam
 from quadblock.cli.main import main
 from quadblock.errors import OptionError
 from quadblock.writers.openfoam import EMPTY_PATCH
-from quadblock.writers.openfoam_case import SYSTEM_FILES, polymesh
+from quadblock.writers.openfoam_case import SYSTEM_FILES, polymesh, write_case
 from quadblock.writers.registry import check_outputs, write_mesh
 from writer_meshes import ALL_CASES, square_2x2_case
 
@@ -149,6 +149,20 @@ def test_checkmesh_passes_the_polymesh_and_blockmesh_rebuilds_the_same_case(
     assert _check_mesh_ok(rebuilt, foam_env) == counts
     boundary = "constant/polyMesh/boundary"
     assert foam_patches(rebuilt / boundary) == foam_patches(direct / boundary)
+
+
+@pytest.mark.slow
+def test_binary_polymesh_passes_checkmesh_with_the_cells_of_the_text_one(
+    airfoil_result, tmp_path, foam_env
+):
+    mesh = airfoil_result.mesh
+    counts = {}
+    for binary in (False, True):
+        folder = tmp_path / ("binary" if binary else "ascii")
+        write_case(folder / "case.foam", mesh, binary=binary)
+        counts[binary] = _check_mesh_ok(folder, foam_env)
+    assert b"format      binary;" in (folder / "constant" / "polyMesh" / "faces").read_bytes()
+    assert counts[True] == counts[False]
 
 
 @pytest.mark.slow

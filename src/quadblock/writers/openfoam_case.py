@@ -18,11 +18,13 @@ by owner, then neighbour), each pointing from its owner (the lower cell index) t
 neighbour; then the boundary faces patch by patch, pointing out of the domain; last the front
 and back faces of every cell, one ``empty`` patch ``frontAndBack``. The patch names are those
 of the ``blockMeshDict`` (:func:`.openfoam.foam_names`), so both routes give the same case.
+
+A polyMesh of more than :data:`BINARY_CELLS` cells is written in OpenFOAM's binary format
+(little-endian, 32-bit labels, 64-bit scalars): 10^6 cells take 244 MB and minutes as text.
 """
 
 from __future__ import annotations
 
-import io
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,11 +43,18 @@ from quadblock.writers.openfoam import (
 _BANNER = "// Written by quadblock: a block-structured 2D mesh, one cell thick in z.\n"
 
 
-def foam_header(cls: str, obj: str, location: str, note: str = "") -> str:
+#: Above this many cells the polyMesh is written in binary (module docstring).
+BINARY_CELLS = 100_000
+#: How binary files say how their numbers are stored (Debian's OpenFOAM has 32-bit labels).
+_ARCH = "LSB;label=32;scalar=64"
+
+
+def foam_header(cls: str, obj: str, location: str, note: str = "", binary: bool = False) -> str:
     """The ``FoamFile`` dictionary that opens every OpenFOAM file."""
     extra = f'    note        "{note}";\n' if note else ""
+    fmt = f'binary;\n    arch        "{_ARCH}";' if binary else "ascii;"
     return (
-        f"{_BANNER}FoamFile\n{{\n    version     2.0;\n    format      ascii;\n"
+        f"{_BANNER}FoamFile\n{{\n    version     2.0;\n    format      {fmt}\n"
         f"    class       {cls};\n{extra}"
         f'    location    "{location}";\n    object      {obj};\n}}\n\n'
     )
@@ -221,22 +230,37 @@ def polymesh(mesh, thickness: float) -> PolyMesh:
 
 
 def _table(array: np.ndarray, fmt: str) -> str:
-    buffer = io.StringIO()
-    np.savetxt(buffer, array, fmt=fmt)
-    return buffer.getvalue()
+    # Formatting Python numbers row by row is several times faster than np.savetxt's.
+    rows = array.tolist()
+    if array.ndim == 1:
+        return "".join(fmt % value + "\n" for value in rows)
+    return "".join(fmt % tuple(row) + "\n" for row in rows)
 
 
-def _list(header: str, array: np.ndarray, fmt: str) -> str:
-    return f"{header}{len(array)}\n(\n{_table(array, fmt)})\n"
+def _list(array: np.ndarray, fmt: str, binary: bool) -> bytes:
+    """An OpenFOAM list: its length, then its items in parentheses, as text or raw numbers."""
+    if binary:
+        dtype = "<f8" if array.dtype.kind == "f" else "<i4"
+        raw = np.ascontiguousarray(array, dtype=dtype).tobytes()
+        return f"{len(array)}\n(".encode() + raw + b")\n"
+    return f"{len(array)}\n(\n{_table(array, fmt)})\n".encode()
 
 
-def polymesh_files(pm: PolyMesh) -> dict[str, str]:
-    """File name -> text of the five ``constant/polyMesh`` files."""
+def polymesh_files(pm: PolyMesh, binary: bool = False) -> dict[str, bytes]:
+    """File name -> contents of the five ``constant/polyMesh`` files.
+
+    In binary the faces are a ``faceCompactList``: the offsets of the faces in one list of
+    their points, then that list.
+    """
     where = "constant/polyMesh"
     note = (
         f"nPoints:{len(pm.points)}  nCells:{pm.n_cells}  nFaces:{len(pm.faces)}"
         f"  nInternalFaces:{len(pm.neighbour)}"
     )
+
+    def header(cls: str, obj: str, note: str = "") -> bytes:
+        return foam_header(cls, obj, where, note, binary).encode()
+
     boundary = [foam_header("polyBoundaryMesh", "boundary", where), f"{len(pm.patches)}\n(\n"]
     for name, kind, start, count in pm.patches:
         group = "\n        inGroups        List<word> 1(empty);" if kind == "empty" else ""
@@ -245,14 +269,18 @@ def polymesh_files(pm: PolyMesh) -> dict[str, str]:
             f"        nFaces          {count};\n        startFace       {start};\n    }}\n"
         )
     boundary.append(")\n")
+    if binary:
+        offsets = np.arange(len(pm.faces) + 1) * pm.faces.shape[1]
+        faces = header("faceCompactList", "faces") + _list(offsets, "", True) + b"\n"
+        faces += _list(pm.faces.ravel(), "", True)
+    else:
+        faces = header("faceList", "faces") + _list(pm.faces, "4(%d %d %d %d)", False)
     return {
-        "points": _list(
-            foam_header("vectorField", "points", where), pm.points, "(%.17g %.17g %.17g)"
-        ),
-        "faces": _list(foam_header("faceList", "faces", where), pm.faces, "4(%d %d %d %d)"),
-        "owner": _list(foam_header("labelList", "owner", where, note), pm.owner, "%d"),
-        "neighbour": _list(foam_header("labelList", "neighbour", where, note), pm.neighbour, "%d"),
-        "boundary": "".join(boundary),
+        "points": header("vectorField", "points") + _list(pm.points, "(%.17g %.17g %.17g)", binary),
+        "faces": faces,
+        "owner": header("labelList", "owner", note) + _list(pm.owner, "%d", binary),
+        "neighbour": header("labelList", "neighbour", note) + _list(pm.neighbour, "%d", binary),
+        "boundary": "".join(boundary).encode(),
     }
 
 
@@ -261,7 +289,13 @@ def case_folder(path: str | os.PathLike) -> Path:
     return Path(path).parent
 
 
-def write_case(path: str | os.PathLike, mesh, layout=None, thickness: float | None = None) -> None:
+def write_case(
+    path: str | os.PathLike,
+    mesh,
+    layout=None,
+    thickness: float | None = None,
+    binary: bool | None = None,
+) -> None:
     """Write the OpenFOAM case whose ``.foam`` file is ``path`` (module docstring).
 
     Parameters
@@ -273,6 +307,8 @@ def write_case(path: str | os.PathLike, mesh, layout=None, thickness: float | No
         Without it no ``blockMeshDict`` is written (the polyMesh alone is the mesh).
     thickness : float, optional
         Extent in z (default :func:`default_thickness`), the same in both routes.
+    binary : bool, optional
+        Write the polyMesh in binary; by default above :data:`BINARY_CELLS` cells.
 
     Raises
     ------
@@ -283,17 +319,18 @@ def write_case(path: str | os.PathLike, mesh, layout=None, thickness: float | No
     if not (np.isfinite(dz) and dz > 0):
         raise InputError(f"thickness must be a positive length, got {thickness!r}")
     folder = case_folder(path)
+    binary = mesh.n_quads > BINARY_CELLS if binary is None else binary
     files = {
-        f"constant/polyMesh/{name}": text
-        for name, text in polymesh_files(polymesh(mesh, dz)).items()
+        f"constant/polyMesh/{name}": data
+        for name, data in polymesh_files(polymesh(mesh, dz), binary).items()
     }
     for name, body in SYSTEM_FILES.items():
         if not (folder / "system" / name).is_file():
-            files[f"system/{name}"] = foam_header("dictionary", name, "system") + body
+            files[f"system/{name}"] = (foam_header("dictionary", name, "system") + body).encode()
     intervals = None if layout is None else intervals_from_mesh(layout, mesh)
-    for relative, text in files.items():
+    for relative, data in files.items():
         with atomic_path(folder / relative) as tmp:
-            tmp.write_text(text, encoding="utf-8")
+            tmp.write_bytes(data)
     if layout is not None:
         write_blockmeshdict(folder / "system" / "blockMeshDict", layout, intervals, dz)
     with atomic_path(path) as tmp:
