@@ -218,6 +218,22 @@ def test_bad_files_are_refused_naming_the_line(text, message, tmp_path):
         quadblock.read(path)
 
 
+def test_file_with_a_latin1_title_is_read(tmp_path):
+    path = write_selig(tmp_path / "e387.dat", "0012", blunt=False)
+    path.write_bytes("Eppler E387 (Re 2·10^5)\n".encode("latin-1") + path.read_bytes()[10:])
+    assert read_section(path).name == "Eppler E387 (Re 2·10^5)"
+
+
+def test_json_inline_points_in_millimetres_are_not_taken_for_lednicer_counts(tmp_path):
+    upper, lower = naca4("0012", blunt=True, n=40)
+    points = np.concatenate([upper[::-1], lower[1:]]) * (2 / upper[-1, 1])  # chord 1587 mm
+    points[[0, -1]] = np.round(points[[0, -1]])  # (1587, 2): as a Lednicer count line would be
+    document = {"airfoils": [{"points": points.tolist(), "chord": 1}]}
+    (tmp_path / "mm.json").write_text(json.dumps(document))
+    (domain,) = quadblock.read(tmp_path / "mm.json")
+    assert sum(c.length for c in domain.holes[0].curves) == pytest.approx(2.04, abs=0.02)
+
+
 def test_far_field_specifications_parse_and_refuse_nonsense():
     assert FarField.parse("box:20x10:5") == FarField("box", 20, 10, 5)
     assert FarField.parse("circle:15") == FarField("circle", radius=15)

@@ -99,10 +99,11 @@ def _rows(text: str, where: str) -> tuple[str | None, list[tuple[int, list[float
         if values is None and title is None and not rows:
             title = line.strip()
             continue
+        shown = repr(line.strip()[:40] + ("..." if len(line.strip()) > 40 else ""))
         if values is None or len(values) != 2:
-            raise ReadError(f"{where}: line {number}: expected two numbers 'x y', got {line!r}")
+            raise ReadError(f"{where}: line {number}: expected two numbers 'x y', got {shown}")
         if not all(math.isfinite(v) for v in values):
-            raise ReadError(f"{where}: line {number}: coordinates must be finite, got {line!r}")
+            raise ReadError(f"{where}: line {number}: coordinates must be finite, got {shown}")
         rows.append((number, values))
     return title, rows
 
@@ -162,17 +163,42 @@ def parse_dat(text: str, where: str = "airfoil", default_name: str = "") -> Airf
                 f"{where}: line {rows[0][0]}: Lednicer counts {int(first[0])} + {int(first[1])}"
                 f" but the file holds {len(rows) - 1} points"
             )
-        points = _dedup(np.array([v for _, v in rows]))
+        points, leading_edge = np.array([v for _, v in rows]), None
+    return section_from_points(
+        points, name=title or default_name, where=where, leading_edge=leading_edge
+    )
+
+
+def section_from_points(
+    points, *, name: str, where: str, leading_edge: int | None = None
+) -> AirfoilSection:
+    """The section through ``points`` ((n, 2) float, Selig order).
+
+    Parameters
+    ----------
+    leading_edge : int, optional
+        Its index in ``points``; by default the point farthest from the trailing edge's
+        mid-point (XFOIL's definition).
+
+    Raises
+    ------
+    InvalidGeometryError
+        Fewer than :data:`MIN_POINTS_PER_SIDE` points on a side of the leading edge.
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    if leading_edge is None and len(points) > 1:
+        points = _dedup(points)
         leading_edge = _farthest_from_trailing_edge(points)
-    sides = (leading_edge, len(points) - 1 - leading_edge)
+    sides = (leading_edge or 0, len(points) - 1 - (leading_edge or 0))
     if min(sides) < MIN_POINTS_PER_SIDE - 1:
         raise InvalidGeometryError(
             f"{where}: {len(points)} points do not run from the trailing edge round the leading"
             f" edge and back (each side needs {MIN_POINTS_PER_SIDE} points; Selig or Lednicer"
             " order)"
         )
+    points = points.copy()
     points.setflags(write=False)
-    return AirfoilSection(title or default_name, points, int(leading_edge))
+    return AirfoilSection(name, points, int(leading_edge))
 
 
 def _farthest_from_trailing_edge(points: np.ndarray) -> int:
@@ -184,11 +210,15 @@ def read_section(path: str | os.PathLike) -> AirfoilSection:
     """The section of a ``.dat`` file (Selig or Lednicer), see :func:`parse_dat`."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8", errors="strict")
-    except UnicodeDecodeError as exc:
-        raise ReadError(f"{path}: not a text file") from exc
+        data = path.read_bytes()
     except OSError as exc:
         raise ReadError(f"{path}: cannot be read ({exc.strerror})") from exc
+    if b"\0" in data:
+        raise ReadError(f"{path}: not a text file")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        text = data.decode("latin-1")  # older files' titles: the numbers are ASCII either way
     return parse_dat(text, str(path), default_name=path.stem)
 
 
@@ -437,10 +467,12 @@ def _placed_from_dict(data, base: Path, where: str, default_name: str) -> Placed
         section = read_section(base / data["file"])
     else:
         try:
-            text = "\n".join(f"{float(x)!r} {float(y)!r}" for x, y in data["points"])
+            points = np.array([[float(x), float(y)] for x, y in data["points"]])
         except (TypeError, ValueError) as exc:
             raise InvalidGeometryError(f"{where}: 'points' must be a list of [x, y]") from exc
-        section = parse_dat(text, where, default_name=name)
+        if not np.isfinite(points).all():
+            raise InvalidGeometryError(f"{where}: 'points' must be finite numbers")
+        section = section_from_points(points, name=str(name), where=where)
     try:
         placement = Placement(
             chord=float(data.get("chord", 1.0)),
