@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -345,3 +346,12 @@ def test_cli_refuses_a_bad_far_field_with_exit_2(tmp_path, capsys):
     assert main(["info", str(path), "--farfield", "box:3"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: far field 'box:3'") and err.count("\n") == 1
+
+
+def test_bundled_examples_are_a_sharp_selig_and_a_blunt_lednicer_file():
+    examples = Path(__file__).resolve().parents[1] / "examples"
+    (sharp,) = quadblock.read(examples / "naca0012.dat")
+    (blunt,) = quadblock.read(examples / "naca4412.dat")
+    assert [type(c).__name__ for c in sharp.holes[0].curves] == ["BSplineCurve"]
+    assert len(blunt.holes[0].curves) == 2
+    assert read_section(examples / "naca4412.dat").leading_edge == 60
