@@ -128,8 +128,10 @@ def test_leading_edge_is_kept_smooth_and_nothing_overshoots_it(dat_file):
     # The leading edge is no corner: only the trailing edge's corners are on the airfoil.
     airfoil_corners = [c for c in domain.corners if c.loop == 1]
     assert all(c.point[0] > 0.99 for c in airfoil_corners)
+    (spline,) = [c for c in airfoil_curves(domain) if isinstance(c, BSplineCurve)]
+    at_knots = spline.point(spline.knots[4:-4])  # the knots run over [0, 1]
+    assert np.hypot(*at_knots.T).min() < 1e-12  # the leading edge is a knot of the fit
     if code == "0012":  # symmetric data, a symmetric fit: a vertical tangent at the nose
-        (spline,) = [c for c in airfoil_curves(domain) if isinstance(c, BSplineCurve)]
         t = np.linspace(0, 1, 200001)
         nose = t[np.argmin(np.hypot(*spline.point(t).T))]
         assert abs(spline.tangent(nose)[0]) < 0.02

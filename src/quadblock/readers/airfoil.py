@@ -258,16 +258,18 @@ class Placement:
         return (scaled - pivot) @ rotation.T + pivot + np.asarray(self.at)
 
 
-def fit_section(points: np.ndarray, leading_edge: int, *, chord: float) -> list:
+def fit_section(points: np.ndarray, *, chord: float) -> list:
     """The curves of an airfoil through ``points`` (module docstring): a B-spline, and a line
     across a blunt trailing edge.
+
+    The spline interpolates every point with not-a-knot end conditions, whose knots are the
+    points' parameters but the second and the last but one: with at least
+    :data:`MIN_POINTS_PER_SIDE` points a side, the leading edge is a data point and a knot.
 
     Parameters
     ----------
     points : (n, 2) float
         Selig order.
-    leading_edge : int
-        Index of the leading edge in ``points``; it is a data point of the interpolation.
     chord : float
         The length the trailing-edge gap is measured against.
 
@@ -300,7 +302,7 @@ def airfoil_loop(
     label: str | None = None,
 ) -> Loop:
     """The placed, fitted airfoil as a loop whose curves are all in patch ``name``."""
-    curves = fit_section(placement.transform(section), section.leading_edge, chord=placement.chord)
+    curves = fit_section(placement.transform(section), chord=placement.chord)
     return Loop(tuple(curves), (name,) * len(curves), label or f"airfoil '{name}'")
 
 
