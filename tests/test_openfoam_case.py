@@ -88,15 +88,25 @@ def test_polymesh_faces_follow_openfoams_ordering_and_orientation(mesh_and_layou
     assert pm.patches[-1] == (EMPTY_PATCH, "empty", front_and_back, 2 * mesh.n_quads)
 
 
-def test_users_solver_settings_are_kept_and_the_mesh_rewritten(tmp_path):
+def test_users_solver_settings_are_kept_and_the_old_mesh_replaced(tmp_path):
     case = square_2x2_case()
     path = tmp_path / "case.foam"
     write_mesh(path, case.mesh, layout=case.layout)
     (tmp_path / "system" / "controlDict").write_text("my settings\n")
-    (tmp_path / "constant" / "polyMesh" / "points").write_text("stale\n")
+    polymesh_folder = tmp_path / "constant" / "polyMesh"
+    (polymesh_folder / "points").write_text("stale\n")
+    (polymesh_folder / "cellZones").write_text("zones of an earlier mesh\n")
+    (polymesh_folder / "sets").mkdir()
     write_mesh(path, case.mesh, layout=case.layout)
     assert (tmp_path / "system" / "controlDict").read_text() == "my settings\n"
-    assert "vectorField" in (tmp_path / "constant" / "polyMesh" / "points").read_text()
+    assert "vectorField" in (polymesh_folder / "points").read_text()
+    assert sorted(p.name for p in polymesh_folder.iterdir()) == [
+        "boundary",
+        "faces",
+        "neighbour",
+        "owner",
+        "points",
+    ]
 
 
 def test_case_without_a_layout_has_the_polymesh_and_no_blockmeshdict(tmp_path):

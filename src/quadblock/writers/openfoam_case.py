@@ -26,6 +26,7 @@ A polyMesh of more than :data:`BINARY_CELLS` cells is written in OpenFOAM's bina
 from __future__ import annotations
 
 import os
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -289,6 +290,20 @@ def case_folder(path: str | os.PathLike) -> Path:
     return Path(path).parent
 
 
+#: Files of an earlier mesh that OpenFOAM would read with the new one (blockMesh removes them
+#: too, with the whole polyMesh folder).
+STALE_MESH_FILES = ("cellZones", "faceZones", "pointZones", "sets")
+
+
+def _remove_stale_zones(polymesh_folder: Path) -> None:
+    for name in STALE_MESH_FILES:
+        stale = polymesh_folder / name
+        if stale.is_dir():
+            shutil.rmtree(stale)
+        else:
+            stale.unlink(missing_ok=True)
+
+
 def write_case(
     path: str | os.PathLike,
     mesh,
@@ -331,6 +346,7 @@ def write_case(
     for relative, data in files.items():
         with atomic_path(folder / relative) as tmp:
             tmp.write_bytes(data)
+    _remove_stale_zones(folder / "constant" / "polyMesh")
     if layout is not None:
         write_blockmeshdict(folder / "system" / "blockMeshDict", layout, intervals, dz)
     with atomic_path(path) as tmp:
