@@ -116,7 +116,7 @@ def test_fit_follows_the_formula_between_the_points(dat_file):
     curve = LineString(dense(airfoil_curves(domain)))
     upper, lower = naca4(code, blunt=blunt, n=400)
     deviation = shapely.distance(curve, shapely.points(np.concatenate([upper, lower]))).max()
-    assert deviation < 2e-4  # of the chord, with 61 points a side
+    assert deviation < 2e-5  # of the chord, with 61 points a side (measured: 1e-6 to 5e-6)
 
 
 def test_leading_edge_is_kept_smooth_and_nothing_overshoots_it(dat_file):
@@ -142,7 +142,7 @@ def test_area_of_the_fitted_section_is_the_formula_area(dat_file):
     (domain,) = quadblock.read(path)
     fitted = Polygon(dense(airfoil_curves(domain)))
     assert fitted.is_valid
-    assert fitted.area == pytest.approx(true_outline(code, blunt=blunt).area, rel=2e-4)
+    assert fitted.area == pytest.approx(true_outline(code, blunt=blunt).area, rel=5e-6)
     box = shapely.box(-1.5, -1, 2.5, 1)
     assert domain.area == pytest.approx(box.area - fitted.area, rel=1e-6)
 
