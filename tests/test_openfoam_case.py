@@ -7,6 +7,7 @@ from its blockMeshDict into the same cells and points, and checkMesh passes that
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import shutil
 from pathlib import Path
@@ -17,7 +18,7 @@ import pytest
 import quadblock
 from openfoam_tools import foam_environment, foam_patches, run_foam
 from quadblock.cli.main import main
-from quadblock.errors import OptionError
+from quadblock.errors import InputError, OptionError
 from quadblock.writers.openfoam import EMPTY_PATCH
 from quadblock.writers.openfoam_case import SYSTEM_FILES, polymesh, write_case
 from quadblock.writers.registry import check_outputs, write_mesh
@@ -86,6 +87,16 @@ def test_polymesh_faces_follow_openfoams_ordering_and_orientation(mesh_and_layou
     assert pm.n_cells == mesh.n_quads and len(pm.points) == 2 * mesh.n_points
     front_and_back = len(pm.faces) - 2 * mesh.n_quads
     assert pm.patches[-1] == (EMPTY_PATCH, "empty", front_and_back, 2 * mesh.n_quads)
+
+
+def test_mesh_whose_boundary_edges_miss_one_is_refused_before_writing(tmp_path):
+    mesh = square_2x2_case().mesh
+    short = dataclasses.replace(
+        mesh, boundary_edges=mesh.boundary_edges[1:], boundary_patches=mesh.boundary_patches[1:]
+    )
+    with pytest.raises(InputError, match="is in no other quad and is not a boundary edge"):
+        write_mesh(tmp_path / "case.foam", short)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_users_solver_settings_are_kept_and_the_old_mesh_replaced(tmp_path):
