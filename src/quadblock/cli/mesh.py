@@ -3,8 +3,9 @@
 The mesh is validated before anything is written (all-quad, conforming, counter-clockwise, no
 inverted element, boundary on the geometry, corners with the n elements of eq. 3, interior
 valences summing to eq. 1). The output format follows each -o path's extension: .vtu, .vtm,
-.msh, .p3d/.xyz, .cgns, .inp, or a path ending in blockMeshDict. Every output (each -o,
---report and the pictures) is checked before any work and written all together or not at all.
+.msh, .p3d/.xyz, .cgns, .inp, .su2, a path ending in blockMeshDict, or DIR/NAME.foam for a
+whole OpenFOAM case in DIR. Every output (each -o, --report and the pictures) is checked before
+any work and written all together or not at all.
 """
 
 from __future__ import annotations
