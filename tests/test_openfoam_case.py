@@ -18,10 +18,10 @@ import pytest
 import quadblock
 from openfoam_tools import foam_environment, foam_patches, run_foam
 from quadblock.cli.main import main
-from quadblock.errors import InputError, OptionError
+from quadblock.errors import InputError
 from quadblock.writers.openfoam import EMPTY_PATCH
 from quadblock.writers.openfoam_case import SYSTEM_FILES, polymesh, write_case
-from quadblock.writers.registry import check_outputs, write_mesh
+from quadblock.writers.registry import write_mesh
 from writer_meshes import ALL_CASES, square_2x2_case
 
 EXAMPLE = Path(__file__).parent.parent / "examples" / "naca0012.dat"
@@ -126,16 +126,10 @@ def test_case_without_a_layout_has_the_polymesh_and_no_blockmeshdict(tmp_path):
     assert not (tmp_path / "system" / "blockMeshDict").exists()
 
 
-def test_vtm_pieces_folder_may_not_hold_the_case():
-    check_outputs(["out/wing.vtm", "out/wing_case/case.foam"])
-    with pytest.raises(OptionError, match="inside out/wing, the folder of the pieces"):
-        check_outputs(["out/wing.vtm", "out/wing/case.foam"])
-
-
 def test_cli_refuses_a_case_in_the_vtm_folder_and_writes_nothing(tmp_path, capsys):
     vtm, foam = tmp_path / "wing.vtm", tmp_path / "wing" / "case.foam"
     assert main(["mesh", str(EXAMPLE), "-o", str(vtm), "-o", str(foam)]) == 2
-    assert "the folder of the pieces" in capsys.readouterr().err
+    assert "which an output replaces whole" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
 
 

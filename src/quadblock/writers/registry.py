@@ -136,39 +136,6 @@ def format_of(path: str | os.PathLike) -> str:
     raise OptionError(f"{path}: no mesh writer for this file name (known: {known})")
 
 
-def check_outputs(paths) -> None:
-    """Refuse a set of output paths of which one would destroy another, before any work.
-
-    A ``.vtm`` file's pieces go in the folder of its name without the suffix, and that folder
-    is replaced whole when the ``.vtm`` is written: no other output, an OpenFOAM case above
-    all, may be inside it.
-
-    Raises
-    ------
-    OptionError
-        Naming the output and the ``.vtm`` whose folder holds it.
-
-    Examples
-    --------
-    >>> check_outputs(["out/plate.vtm", "out/plate_case/case.foam"])
-    >>> check_outputs(["out/plate.vtm", "out/plate/system/blockMeshDict"])
-    Traceback (most recent call last):
-    ...
-    quadblock.errors.OptionError: out/plate/system/blockMeshDict would be inside out/plate, \
-the folder of the pieces of out/plate.vtm, which is replaced whole: write it elsewhere
-    """
-    resolved = [Path(p).resolve() for p in paths]
-    for vtm, folder in ((p, r.with_suffix("")) for p, r in zip(paths, resolved, strict=True)):
-        if format_of(vtm) != "vtm":
-            continue
-        for other, where in zip(paths, resolved, strict=True):
-            if where == folder or folder in where.parents:
-                raise OptionError(
-                    f"{other} would be inside {Path(vtm).with_suffix('')}, the folder of the"
-                    f" pieces of {vtm}, which is replaced whole: write it elsewhere"
-                )
-
-
 def check_mesh(mesh) -> None:
     """Refuse a mesh whose arrays do not fit together, before any file is opened.
 

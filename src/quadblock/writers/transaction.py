@@ -108,6 +108,8 @@ def _check_png(path: Path) -> None:
 
 
 #: Checks of a finished temporary file, by the target's suffix.
+#: Outputs that are empty by design: an OpenFOAM case's ``.foam`` file only names the case.
+EMPTY_OUTPUTS = frozenset({".foam"})
 SUFFIX_CHECKS: dict[str, Callable[[Path], None]] = {".png": _check_png}
 
 
@@ -183,7 +185,8 @@ class Transaction:
         checks = [SUFFIX_CHECKS.get(entry.target.suffix.lower()), check]
         try:
             _fsync_path(entry.temporary)
-            if not entry.directory and entry.temporary.stat().st_size == 0:
+            empty_ok = entry.target.suffix.lower() in EMPTY_OUTPUTS
+            if not entry.directory and not empty_ok and entry.temporary.stat().st_size == 0:
                 raise OSError(errno.EIO, "the writer wrote nothing")
             for run_check in filter(None, checks):
                 run_check(entry.temporary)
