@@ -337,8 +337,43 @@ def _midpoints(build: _Builder):
     return mid
 
 
-def _lattice(polygon, spacing: float) -> np.ndarray:
-    """Hexagonal lattice points inside ``polygon``, at least 0.6 spacing from its boundary."""
+def _near_ring(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray) -> np.ndarray:
+    """One point inside ``polygon`` off each ring node, along the ring's inward normal.
+
+    At a distance of about the node's ring spacing, so that the triangles at a ring node are
+    not slivers with an angle near 180 deg there (the quad at that corner would be flat).
+    Points too near the ring or each other are left out.
+    """
+    import shapely
+    from scipy.spatial import cKDTree
+
+    cand, reach = [], []
+    for ids in ring_ids:
+        p = ring_pts[ids]
+        before, after = np.roll(p, 1, axis=0), np.roll(p, -1, axis=0)
+        t = after - before
+        t /= np.maximum(np.hypot(t[:, 0], t[:, 1]), 1e-300)[:, None]
+        s = 0.4 * (np.hypot(*(p - before).T) + np.hypot(*(after - p).T))
+        cand.append(p + s[:, None] * np.column_stack([-t[:, 1], t[:, 0]]))
+        reach.append(s)
+    cand, reach = np.concatenate(cand), np.concatenate(reach)
+    ok = shapely.contains_xy(polygon, cand[:, 0], cand[:, 1])
+    cand, reach = cand[ok], reach[ok]
+    if not len(cand):
+        return cand
+    clear = shapely.distance(polygon.boundary, shapely.points(cand)) >= 0.6 * reach
+    cand, reach = cand[clear], reach[clear]
+    tree, kept = cKDTree(cand), np.ones(len(cand), bool)
+    for k in np.argsort(-reach):
+        if kept[k]:
+            near = tree.query_ball_point(cand[k], 0.7 * reach[k])
+            kept[[j for j in near if j != k]] = False
+    return cand[kept]
+
+
+def _lattice(polygon, spacing: float, placed: np.ndarray) -> np.ndarray:
+    """Hexagonal lattice points inside ``polygon``, at least 0.6 spacing from its boundary
+    and from the ``placed`` points."""
     import shapely
 
     x0, y0, x1, y1 = polygon.bounds
@@ -353,7 +388,12 @@ def _lattice(polygon, spacing: float) -> np.ndarray:
     if not len(cand):
         return cand
     far = shapely.distance(polygon.boundary, shapely.points(cand)) >= 0.6 * spacing
-    return cand[far]
+    cand = cand[far]
+    if len(placed) and len(cand):
+        from scipy.spatial import cKDTree
+
+        cand = cand[cKDTree(placed).query(cand)[0] >= 0.6 * spacing]
+    return cand
 
 
 def _signed_areas(pts: np.ndarray, tri: np.ndarray) -> np.ndarray:
@@ -370,12 +410,16 @@ def _ccw(pts: np.ndarray, tri: np.ndarray) -> np.ndarray:
     return tri
 
 
-def _delaunay(polygon, ring_pts: np.ndarray, ring_edges: set, spacing: float):
+def _delaunay(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray, spacing: float):
     """Delaunay of the ring and an interior lattice, or None when it does not conform."""
     import shapely
     from scipy.spatial import Delaunay, QhullError
 
-    pts = np.concatenate([ring_pts, _lattice(polygon, spacing)])
+    ring_edges = {
+        (min(a, b), max(a, b)) for ids in ring_ids for a, b in itertools.pairwise([*ids, ids[0]])
+    }
+    pts = np.concatenate([ring_pts, _near_ring(polygon, ring_ids, ring_pts)])
+    pts = np.concatenate([pts, _lattice(polygon, spacing, pts[len(ring_pts) :])])
     try:
         tri = Delaunay(pts).simplices
     except (QhullError, ValueError):
@@ -395,6 +439,43 @@ def _delaunay(polygon, ring_pts: np.ndarray, ring_edges: set, spacing: float):
     return pts, tri
 
 
+def _relaxed(pts: np.ndarray, tri: np.ndarray, *, fixed: int, sweeps: int = 8):
+    """``(pts, tri)`` with the free points (from ``fixed`` on) moved towards the mean of their
+    neighbours: the band between the points near the ring and the coarse lattice otherwise
+    holds slivers. A sweep is taken only while it raises the smallest sine of a triangle's
+    angle, which is the scaled Jacobian of the quad at that corner.
+    """
+    from scipy import sparse
+
+    n = len(pts)
+    rows = np.concatenate([tri[:, 0], tri[:, 1], tri[:, 2], tri[:, 1], tri[:, 2], tri[:, 0]])
+    cols = np.concatenate([tri[:, 1], tri[:, 2], tri[:, 0], tri[:, 0], tri[:, 1], tri[:, 2]])
+    adjacency = sparse.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
+    adjacency.data[:] = 1.0
+    degree = np.asarray(adjacency.sum(axis=1)).ravel()
+    free = np.arange(n) >= fixed
+    score = _worst_sine(pts, tri)
+    for _ in range(sweeps):
+        mean = adjacency @ pts / np.maximum(degree, 1)[:, None]
+        moved = pts.copy()
+        moved[free] = 0.5 * pts[free] + 0.5 * mean[free]
+        better = _worst_sine(moved, tri)
+        if _signed_areas(moved, tri).min() <= 0 or better <= score:
+            break
+        pts, score = moved, better
+    return pts, tri
+
+
+def _worst_sine(pts: np.ndarray, tri: np.ndarray) -> float:
+    """The smallest sine of any angle of any triangle (0 for a flat one)."""
+    a, b, c = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
+    area2 = 2 * np.abs(_signed_areas(pts, tri))
+    ab, bc, ca = (np.hypot(*(q - p).T) for p, q in ((a, b), (b, c), (c, a)))
+    # sin(angle at a) = 2 area / (|ab| |ca|), and likewise at b and c.
+    sines = area2[:, None] / np.column_stack([ab * ca, ab * bc, bc * ca])
+    return float(sines.min()) if len(sines) else 1.0
+
+
 def _triangles(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray, spacing: float):
     """Triangles of the inner polygon: ``(points (k, 2), triangles (t, 3) CCW)``.
 
@@ -404,12 +485,9 @@ def _triangles(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray, spacing
     """
     import shapely
 
-    ring_edges = {
-        (min(a, b), max(a, b)) for ids in ring_ids for a, b in itertools.pairwise([*ids, ids[0]])
-    }
-    found = _delaunay(polygon, ring_pts, ring_edges, spacing)
+    found = _delaunay(polygon, ring_ids, ring_pts, spacing)
     if found is not None:
-        return found
+        return _relaxed(*found, fixed=len(ring_pts))
     index = {tuple(p): k for k, p in enumerate(ring_pts.tolist())}
     tri = [
         [index[tuple(c)] for c in np.asarray(g.exterior.coords)[:3].tolist()]
