@@ -278,3 +278,31 @@ def test_python_dash_m_runs_the_command_line(tmp_path):
     )
     assert done.returncode == 2
     assert done.stderr.strip() == f"error: {tmp_path / 'missing.json'}: no such file"
+
+
+def test_method_auto_keeps_the_better_mesh_and_says_why():
+    result = mesh(PLATE_WITH_HOLE.domain(), size=0.2)  # method="auto" is the default
+    choice = result.report()["method_choice"]
+    assert choice["asked"] == "auto" and set(choice["candidates"]) == {"ma", "offset"}
+    assert result.layout.method == choice["chosen"]
+    for name, figures in choice["candidates"].items():
+        alone = mesh(PLATE_WITH_HOLE.domain(), method=name, size=0.2).quality.summary()
+        assert figures["scaled_jacobian_min"] == pytest.approx(alone["scaled_jacobian_min"])
+
+
+def test_method_auto_prefers_a_mesh_without_the_fallback(monkeypatch):
+    import quadblock.meshing.pipeline as meshing
+    from quadblock.errors import MeshCheckError
+
+    real = meshing.mesh_layout
+
+    def ma_folds(layout, size, smooth="laplace", **options):
+        if layout.method == "ma":
+            raise MeshCheckError("mesh check 'orientation' failed: quad 0 is inverted")
+        return real(layout, size, smooth=smooth, **options)
+
+    monkeypatch.setattr(meshing, "mesh_layout", ma_folds)
+    result = mesh(PLATE_WITH_HOLE.domain(), size=0.2)
+    choice = result.report()["method_choice"]
+    assert choice["candidates"]["ma"]["fallback"] is True
+    assert choice["chosen"] == "offset" and result.layout.method == "offset"

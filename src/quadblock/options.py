@@ -30,7 +30,7 @@ def check_options(
     Raises
     ------
     OptionError
-        ``method must be one of ma, offset, not 'x'``, ``size must be a positive number, not
+        ``method must be one of auto, ma, offset, not 'x'``, ``size must be a positive number, not
         0``, ...
 
     Examples
@@ -44,7 +44,7 @@ def check_options(
     from quadblock.singularities import METHODS
 
     for name, value, choices in (
-        ("method", method, METHODS),
+        ("method", method, ("auto", *METHODS)),
         ("smooth", smooth, SMOOTHING_METHODS),
     ):
         if value not in choices:

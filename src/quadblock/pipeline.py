@@ -118,6 +118,7 @@ class MeshedDomain:
     intervals: object
     quality: object
     seconds: dict
+    method_choice: dict | None = None
 
     @property
     def points(self):
@@ -184,12 +185,13 @@ class MeshedDomain:
             "quality": self.quality.summary(),
             "seconds": dict(self.seconds),
             "notes": list(self.layout.notes),
+            **({"method_choice": self.method_choice} if self.method_choice else {}),
         }
 
 
 def mesh(
     source,
-    method: str = "ma",
+    method: str = "auto",
     size: float | None = None,
     smooth: str = "laplace",
     region: int = 1,
@@ -202,8 +204,10 @@ def mesh(
     Parameters
     ----------
     source : Domain, or str / PathLike of a geometry file
-    method : {"ma", "offset"}
-        Where the singularities come from: the medial axis (§5) or inward offsets (§6).
+    method : {"auto", "ma", "offset"}
+        Where the singularities come from: the medial axis (§5) or inward offsets (§6);
+        ``"auto"`` (the default) meshes by both and keeps the better (:func:`better_method`),
+        and the report's ``method_choice`` says which won and why.
     size : float, optional
         Target element size h (default: the domain's diagonal / 40).
     smooth : {"none", "laplace"}
@@ -240,6 +244,9 @@ def mesh(
         domain = source
     else:
         domain = _read_region(source, region, progress)
+    if method == "auto":
+        options = {"size": size, "smooth": smooth, "max_elements": max_elements}
+        return _auto(domain, progress=progress, **options)
     h = resolve_size(domain, size)
     check_element_count(domain, h, max_elements)
     t0 = time.perf_counter()
@@ -338,3 +345,60 @@ def _mesh_attempt(layout: BlockLayout, size: float, *, smooth: str, intervals):
         raise InternalError(f"the fallback decomposition did not mesh: {exc}") from exc
     note = f"the smoothed mesh of the fallback failed ({first}); it is left unsmoothed"
     return replace(layout, notes=(*layout.notes, note)), result
+
+
+#: What ``method="auto"`` compares, best first: the mesh that did not need the fallback; then
+#: the higher minimum scaled Jacobian, counting every minimum of at least this as equal (both
+#: are good there, and the share of square elements says more); then the larger share of
+#: elements with scaled Jacobian above 0.95; then fewer blocks.
+AUTO_GOOD_MINIMUM = 0.5
+
+
+def better_method(results: dict) -> str:
+    """The key of the best :class:`MeshedDomain` of ``results`` (method -> result) by the
+    rule of :data:`AUTO_GOOD_MINIMUM`; ties go to the first key.
+    """
+
+    def key(name: str):
+        r = results[name]
+        q = r.quality.summary()
+        fallback = r.layout.method.endswith("+fallback")
+        floor = min(q["scaled_jacobian_min"], AUTO_GOOD_MINIMUM)
+        return (
+            not fallback,
+            round(floor, 3),
+            q["scaled_jacobian_pct_above_0.95"],
+            -len(r.layout.blocks),
+        )
+
+    return max(results, key=key)
+
+
+def _auto(domain: Domain, *, progress, **options) -> MeshedDomain:
+    """Mesh ``domain`` by both methods and keep the better, with the comparison attached."""
+    from dataclasses import replace
+
+    from quadblock.singularities import METHODS
+
+    results = {m: mesh(domain, method=m, progress=progress, **options) for m in METHODS}
+    chosen = better_method(results)
+    candidates = {
+        m: {
+            "fallback": r.layout.method.endswith("+fallback"),
+            "scaled_jacobian_min": r.quality.summary()["scaled_jacobian_min"],
+            "scaled_jacobian_pct_above_0.95": r.quality.summary()["scaled_jacobian_pct_above_0.95"],
+            "blocks": len(r.layout.blocks),
+            "seconds": sum(r.seconds.values()),
+        }
+        for m, r in results.items()
+    }
+    choice = {
+        "asked": "auto",
+        "chosen": chosen,
+        "criterion": "no fallback, then the higher min scaled Jacobian (all >= "
+        f"{AUTO_GOOD_MINIMUM} equal), then the larger share above 0.95, then fewer blocks",
+        "candidates": candidates,
+    }
+    winner = results[chosen]
+    seconds = {k: sum(r.seconds.get(k, 0.0) for r in results.values()) for k in winner.seconds}
+    return replace(winner, method_choice=choice, seconds=seconds)

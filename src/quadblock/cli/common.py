@@ -109,15 +109,17 @@ def emit_json(data) -> None:
     sys.stdout.write("\n")
 
 
-def add_method_arguments(parser: argparse.ArgumentParser) -> None:
+def add_method_arguments(parser: argparse.ArgumentParser, *, auto: bool = False) -> None:
+    """``--method`` (with ``auto``, the default, where both methods can run) and ``--size``."""
     from quadblock.singularities import METHODS
 
     parser.add_argument(
         "--method",
-        choices=METHODS,
-        default="ma",
-        help="where the singularities come from: medial axis (ma) or inward offset "
-        "(default: %(default)s)",
+        choices=("auto", *METHODS) if auto else METHODS,
+        default="auto" if auto else "ma",
+        help="where the singularities come from: medial axis (ma) or inward offset"
+        + (", or auto: both, keeping the better mesh" if auto else "")
+        + " (default: %(default)s)",
     )
     parser.add_argument(
         "--size",

@@ -29,7 +29,7 @@ from quadblock.progress import STAGES, stage
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input_arguments(parser)
-    add_method_arguments(parser)
+    add_method_arguments(parser, auto=True)
     parser.add_argument(
         "-o",
         "--output",
