@@ -306,3 +306,14 @@ def test_method_auto_prefers_a_mesh_without_the_fallback(monkeypatch):
     choice = result.report()["method_choice"]
     assert choice["candidates"]["ma"]["fallback"] is True
     assert choice["chosen"] == "offset" and result.layout.method == "offset"
+
+
+def test_cancelled_pairs_are_kept_when_that_meshes_better():
+    """Fig. 8's located +/- pair: cancelled by the distance rule, kept by the result."""
+    from paper_shapes import FIG8_CONVEX_ARC
+
+    result = mesh(FIG8_CONVEX_ARC.domain(), method="ma")
+    notes = " | ".join(result.layout.notes)
+    assert "the located +/- pairs are kept, they mesh better" in notes
+    kinds = [v.kind for v in result.layout.vertices]
+    assert kinds.count("singularity") == len(result.singularities.singularities)

@@ -251,7 +251,7 @@ def mesh(
     check_element_count(domain, h, max_elements)
     t0 = time.perf_counter()
     found, layouts = _attempts(domain, h, method, progress)
-    t1 = time.perf_counter()
+    located = time.perf_counter() - t0
     # A layout whose mesh fails (a block folds beyond untangling) gives way to the next
     # valid layout, and at last to the fallback decomposition, which cannot fail.
     first_error = None
@@ -259,10 +259,9 @@ def mesh(
     while True:
         t1 = time.perf_counter()
         with stage(progress, "partition"):
-            layout, intervals = next(layouts)
+            layout, intervals, attempt = next(layouts)
         layout = _noted(layout)
-        t2 = time.perf_counter()
-        partition_seconds += t2 - t1
+        partition_seconds += time.perf_counter() - t1
         try:
             with stage(progress, "meshing", f"{len(layout.blocks)} blocks"):
                 layout, result = _mesh_attempt(layout, h, smooth=smooth, intervals=intervals)
@@ -275,12 +274,21 @@ def mesh(
             note = f"the mesh of an earlier layout failed: {first_error}"
             layout = replace(layout, notes=(*layout.notes, note))
         break
+    if (
+        attempt is not None
+        and attempt.cancel_within > 0
+        and any("close together cancelled" in note for note in layout.notes)
+    ):
+        with stage(progress, "meshing", "the located +/- pairs kept"):
+            layout, result = _pairs_kept_if_better(
+                found, layout, result, attempt, size=h, smooth=smooth
+            )
     t3 = time.perf_counter()
     with stage(progress, "quality", f"{result.mesh.n_quads} quads"):
         quality = mesh_quality(result.mesh)
     t4 = time.perf_counter()
     seconds = {
-        "singularities": t1 - t0,
+        "singularities": located,
         "partition": partition_seconds,
         "intervals": result.timings.intervals,
         "transfinite": result.timings.transfinite,
@@ -317,8 +325,9 @@ def _attempts(domain: Domain, size: float, method: str, progress):
     except AttemptError as exc:
         reason = f"the singularities could not be located: {exc}"
         empty = SingularitySet(domain, method, size, ())
-        return empty, iter([fallback_attempt(domain, size, method=method, reason=reason)])
-    return found, block_layouts(domain, found.singularities, size, method=method)
+        fallback = fallback_attempt(domain, size, method=method, reason=reason)
+        return empty, iter([(*fallback, None)])
+    return found, block_layouts(domain, found.singularities, size, method=method, with_attempt=True)
 
 
 def _mesh_attempt(layout: BlockLayout, size: float, *, smooth: str, intervals):
@@ -354,22 +363,20 @@ def _mesh_attempt(layout: BlockLayout, size: float, *, smooth: str, intervals):
 AUTO_GOOD_MINIMUM = 0.5
 
 
+def _mesh_rank(layout: BlockLayout, summary: dict) -> tuple:
+    """The rule of :data:`AUTO_GOOD_MINIMUM` as a key: the larger, the better mesh."""
+    floor = min(summary["scaled_jacobian_min"], AUTO_GOOD_MINIMUM)
+    share = summary["scaled_jacobian_pct_above_0.95"]
+    return (not layout.method.endswith("+fallback"), round(floor, 3), share, -len(layout.blocks))
+
+
 def better_method(results: dict) -> str:
     """The key of the best :class:`MeshedDomain` of ``results`` (method -> result) by the
     rule of :data:`AUTO_GOOD_MINIMUM`; ties go to the first key.
     """
 
     def key(name: str):
-        r = results[name]
-        q = r.quality.summary()
-        fallback = r.layout.method.endswith("+fallback")
-        floor = min(q["scaled_jacobian_min"], AUTO_GOOD_MINIMUM)
-        return (
-            not fallback,
-            round(floor, 3),
-            q["scaled_jacobian_pct_above_0.95"],
-            -len(r.layout.blocks),
-        )
+        return _mesh_rank(results[name].layout, results[name].quality.summary())
 
     return max(results, key=key)
 
@@ -402,3 +409,42 @@ def _auto(domain: Domain, *, progress, **options) -> MeshedDomain:
     winner = results[chosen]
     seconds = {k: sum(r.seconds.get(k, 0.0) for r in results.values()) for k in winner.seconds}
     return replace(winner, method_choice=choice, seconds=seconds)
+
+
+def _pairs_kept_if_better(found, layout, result, attempt, *, size: float, smooth: str):
+    """``(layout, result)``: the layout as it came, or the one with the located +/- pairs
+    kept (the same tracing choices without cancelling), whichever meshes better by
+    :func:`better_method`'s rule. Cancelling a close pair gives a simpler layout, but not
+    always a better mesh: on a plate with a diamond hole, keeping the pairs gave min scaled
+    Jacobian 0.86 and 92 % above 0.95 against 0.65 and 84 %. The note says which was kept.
+    """
+    from dataclasses import replace
+
+    from quadblock.layout import layout_attempt
+    from quadblock.meshing.pipeline import mesh_layout
+
+    kept = replace(attempt, cancel_within=0.0)
+    try:
+        other, intervals = layout_attempt(
+            found.domain, found.singularities, size, layout.method, kept
+        )
+        other = _noted(other)
+        other_result = mesh_layout(other, size, smooth=smooth, intervals=intervals)
+    except AttemptError as exc:
+        note = f"keeping the located +/- pairs gave no mesh ({exc}); they stay cancelled"
+        return replace(layout, notes=(*layout.notes, note)), result
+    from quadblock.quality import mesh_quality
+
+    mine = mesh_quality(result.mesh).summary()
+    theirs = mesh_quality(other_result.mesh).summary()
+    figures = (
+        f"min scaled Jacobian {theirs['scaled_jacobian_min']:.3f} and "
+        f"{theirs['scaled_jacobian_pct_above_0.95']:.1f} % above 0.95 kept, against "
+        f"{mine['scaled_jacobian_min']:.3f} and {mine['scaled_jacobian_pct_above_0.95']:.1f} % "
+        "cancelled"
+    )
+    if _mesh_rank(other, theirs) > _mesh_rank(layout, mine):
+        note = f"the located +/- pairs are kept, they mesh better: {figures}"
+        return replace(other, notes=(*other.notes, note)), other_result
+    note = f"the +/- pairs stay cancelled, keeping them meshes no better: {figures}"
+    return replace(layout, notes=(*layout.notes, note)), result

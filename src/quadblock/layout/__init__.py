@@ -1,5 +1,9 @@
 """The block layout: a planar subdivision of the domain into four-sided blocks (paper §5.2)."""
 
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
 from quadblock.layout.model import (
     Block,
     BlockLayout,
@@ -10,15 +14,18 @@ from quadblock.layout.model import (
 )
 
 __all__ = [
+    "LAYOUT_ATTEMPTS",
     "Block",
     "BlockLayout",
     "BoundaryPiece",
+    "LayoutAttempt",
     "LayoutEdge",
     "LayoutVertex",
     "SideRef",
     "block_layout",
     "block_layouts",
     "fallback_attempt",
+    "layout_attempt",
 ]
 
 
@@ -45,7 +52,15 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
     raise AssertionError("block_layouts ends with an error, never empty")  # pragma: no cover
 
 
-def block_layouts(domain, singularities, size: float, method: str = "ma", *, fallback: bool = True):
+def block_layouts(
+    domain,
+    singularities,
+    size: float,
+    method: str = "ma",
+    *,
+    fallback: bool = True,
+    with_attempt: bool = False,
+):
     """Every valid layout of :data:`LAYOUT_ATTEMPTS`, in turn (a generator).
 
     Yields ``(layout, intervals)``: the interval counts are the assignment that proved the
@@ -54,7 +69,9 @@ def block_layouts(domain, singularities, size: float, method: str = "ma", *, fal
     notes say which attempt it is and why the first one failed.
 
     After the last attempt comes the fallback decomposition
-    (:mod:`quadblock.layout.fallback`), unless ``fallback`` is False.
+    (:mod:`quadblock.layout.fallback`), unless ``fallback`` is False. With ``with_attempt``
+    each item is ``(layout, intervals, attempt)``: the :class:`LayoutAttempt` that made it
+    (None for the fallback).
 
     Raises
     ------
@@ -64,48 +81,62 @@ def block_layouts(domain, singularities, size: float, method: str = "ma", *, fal
         When the fallback decomposition fails (a bug).
     """
     from quadblock.errors import AttemptError
+    from quadblock.partition.crossfield import BoundaryIndex
+
+    boundary = BoundaryIndex.of(domain)
+    first_error = None
+    for number, attempt in enumerate(LAYOUT_ATTEMPTS, 1):
+        try:
+            layout, intervals = layout_attempt(
+                domain, singularities, size, method, attempt, boundary=boundary
+            )
+        except AttemptError as exc:
+            first_error = first_error or str(exc)
+            continue
+        if number > 1:
+            note = f"layout attempt {number}: {attempt} (the first attempt failed: {first_error})"
+            layout = replace(layout, notes=(*layout.notes, note))
+        first_error = first_error or "its layout did not mesh"
+        yield (layout, intervals, attempt) if with_attempt else (layout, intervals)
+    if not fallback:
+        raise AttemptError(first_error)
+    found = fallback_attempt(domain, size, method=method, reason=first_error)
+    yield (*found, None) if with_attempt else found
+
+
+def layout_attempt(
+    domain, singularities, size: float, method: str, attempt: LayoutAttempt, *, boundary=None
+):
+    """``(layout, intervals)`` of one set of tracing choices, validated and feasible.
+
+    Raises
+    ------
+    AttemptError
+        When these choices give no valid layout (a face without four corners, a chord that
+        does not close, ...).
+    """
     from quadblock.layout.build import build_layout
     from quadblock.layout.validate import validate_layout
     from quadblock.meshing.intervals import assign_intervals
     from quadblock.partition import partition_lines
     from quadblock.partition.crossfield import BoundaryIndex
 
-    boundary = BoundaryIndex.of(domain)
-    first_error = None
-    for attempt, (field, trace_size, cancel_within, snap, corner_snap) in enumerate(
-        LAYOUT_ATTEMPTS
-    ):
-        try:
-            lines, used, notes = partition_lines(
-                domain,
-                singularities,
-                size * trace_size,
-                boundary,
-                cancel_within,
-                snap,
-                field,
-                corner_snap,
-            )
-            if attempt:
-                notes.append(
-                    f"layout attempt {attempt + 1}: {field} cross field, tracing step "
-                    f"x{trace_size}, +/- pairs cancelled within {cancel_within} radius, "
-                    f"snapping within {snap} radius and {corner_snap} h of concave corners "
-                    f"(the first attempt failed: {first_error})"
-                )
-            layout = build_layout(domain, lines, [s.index for s in used], method, boundary, notes)
-            validate_layout(layout, used)
-            # A layout whose sides admit no interval assignment (a chord that closes with a
-            # twist) is no block decomposition either: try the next choices.
-            intervals = assign_intervals(layout, size)
-        except AttemptError as exc:
-            first_error = first_error or str(exc)
-            continue
-        first_error = first_error or "its layout did not mesh"
-        yield layout, intervals
-    if not fallback:
-        raise AttemptError(first_error)
-    yield fallback_attempt(domain, size, method=method, reason=first_error)
+    boundary = boundary or BoundaryIndex.of(domain)
+    lines, used, notes = partition_lines(
+        domain,
+        singularities,
+        size * attempt.trace_size,
+        boundary,
+        attempt.cancel_within,
+        attempt.snap,
+        attempt.field,
+        attempt.corner_snap,
+    )
+    layout = build_layout(domain, lines, [s.index for s in used], method, boundary, notes)
+    validate_layout(layout, used)
+    # A layout whose sides admit no interval assignment (a chord that closes with a twist) is
+    # no block decomposition either: the caller tries the next choices.
+    return layout, assign_intervals(layout, size)
 
 
 def fallback_attempt(domain, size: float, *, method: str, reason: str):
@@ -129,21 +160,54 @@ def fallback_attempt(domain, size: float, *, method: str, reason: str):
         raise InternalError(f"the fallback decomposition failed: {exc}") from exc
 
 
-#: (cross field, tracing size factor, +/- cancellation radius, snapping radius, snapping to
-#: concave corners in h) tried in turn until a layout is valid: a failed layout depends most
-#: on how the streamlines run, on which close +/- pairs cancel, and on whether a line passing
-#: near a singularity or a corner ends there. The smooth field
-#: (:mod:`quadblock.partition.harmonic`) comes first; the nearest-boundary cross is the last
-#: resort (it gave the first layouts, on fewer domains).
+@dataclass(frozen=True)
+class LayoutAttempt:
+    """One set of tracing choices of the partition (:func:`quadblock.partition.partition_lines`).
+
+    A failed layout depends most on how the streamlines run, on which close +/- pairs cancel,
+    and on whether a line passing near a singularity or a corner ends there.
+
+    Attributes
+    ----------
+    field : {"harmonic", "nearest"}
+        The smooth field (:mod:`quadblock.partition.harmonic`) or the paper's nearest-boundary
+        cross (:mod:`quadblock.partition.crossfield`).
+    trace_size : float
+        Tracing step, in element sizes.
+    cancel_within : float
+        A +1 and a -1 closer than this fraction of their distance to the boundary cancel.
+    snap : float
+        A line passing within this fraction of a singularity's radius ends there.
+    corner_snap : float
+        A line passing within this many h of a concave corner, along its arm, ends there.
+    """
+
+    field: str = "harmonic"
+    trace_size: float = 1.0
+    cancel_within: float = 0.75
+    snap: float = 0.0
+    corner_snap: float = 0.0
+
+    def __str__(self) -> str:
+        return (
+            f"{self.field} cross field, tracing step x{self.trace_size}, +/- pairs cancelled "
+            f"within {self.cancel_within} radius, snapping within {self.snap} radius and "
+            f"{self.corner_snap} h of concave corners"
+        )
+
+
+#: The tracing choices tried in turn until a layout is valid. The smooth field comes first;
+#: the nearest-boundary cross is the last resort before the fallback decomposition (it gave the
+#: first layouts, on fewer domains).
 LAYOUT_ATTEMPTS = (
-    ("harmonic", 1.0, 0.75, 0.0, 0.0),
-    ("harmonic", 1.0, 0.75, 0.4, 0.0),
-    ("harmonic", 1.0, 0.75, 0.0, 1.5),
-    ("harmonic", 0.5, 0.75, 0.0, 0.0),
-    ("harmonic", 1.0, 1.5, 0.0, 0.0),
-    ("harmonic", 1.0, 0.0, 0.0, 0.0),
-    ("harmonic", 0.5, 0.75, 0.4, 0.0),
-    ("nearest", 1.0, 0.75, 0.0, 0.0),
-    ("nearest", 1.0, 0.75, 0.4, 0.0),
-    ("nearest", 0.5, 0.75, 0.0, 0.0),
+    LayoutAttempt(),
+    LayoutAttempt(snap=0.4),
+    LayoutAttempt(corner_snap=1.5),
+    LayoutAttempt(trace_size=0.5),
+    LayoutAttempt(cancel_within=1.5),
+    LayoutAttempt(cancel_within=0.0),
+    LayoutAttempt(trace_size=0.5, snap=0.4),
+    LayoutAttempt(field="nearest"),
+    LayoutAttempt(field="nearest", snap=0.4),
+    LayoutAttempt(field="nearest", trace_size=0.5),
 )
