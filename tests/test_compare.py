@@ -148,24 +148,6 @@ def test_without_gmsh_the_peer_rows_say_what_to_install(no_gmsh, tmp_path):
     assert (tmp_path / "meshes.png").read_bytes().startswith(PNG)
 
 
-def test_offset_row_is_unavailable_while_the_method_raises(no_gmsh, monkeypatch, tmp_path):
-    import quadblock.singularities as singularities
-
-    real = singularities.locate_singularities
-
-    def ma_only(domain, method="ma", size=None):
-        if method == "offset":
-            raise singularities.MethodNotAvailableError("the offset method is not available")
-        return real(domain, method=method, size=size)
-
-    monkeypatch.setattr(singularities, "locate_singularities", ma_only)
-    path = EXAMPLES / "fig27_plate_with_hole.json"
-    status, stdout = run_cli(["compare", str(path), "--size", "0.25", "-o", str(tmp_path)])
-    assert status == 0 and "offset: unavailable: the offset method is not available" in stdout
-    offset = json.loads((tmp_path / "compare.json").read_text())["rows"][1]
-    assert offset["status"] == "unavailable: the offset method is not available"
-
-
 def test_a_failing_method_is_a_row_and_exit_status_1(no_gmsh, monkeypatch, tmp_path):
     import quadblock.layout as layout
 

@@ -9,9 +9,7 @@ the MA mesh. :func:`compare` makes the same table with what is at hand:
 row                       mesher
 ========================  =================================================================
 ``ma``                    :func:`quadblock.pipeline.mesh`, ``method="ma"`` (§5): the reference
-``offset``                :func:`quadblock.pipeline.mesh`, ``method="offset"`` (§6); "unavailable"
-                          while that method raises
-                          :class:`~quadblock.singularities.MethodNotAvailableError`
+``offset``                :func:`quadblock.pipeline.mesh`, ``method="offset"`` (§6)
 ``gmsh-paving``           Gmsh's Frontal-Delaunay for quads (``Mesh.Algorithm = 8``) with
                           Blossom recombination (``Mesh.RecombinationAlgorithm = 1``,
                           ``Mesh.RecombineAll = 1``): the unstructured, paving-like peer
@@ -458,13 +456,10 @@ def _warm_up(smooth: str) -> None:
 def _ours(domain: Domain, method: str, h: float, smooth: str) -> MethodResult:
     """Our pipeline's row: the mesh, or why there is none."""
     from quadblock.pipeline import mesh
-    from quadblock.singularities import MethodNotAvailableError
 
     start = time.perf_counter()
     try:
         result = mesh(domain, method=method, size=h, smooth=smooth)
-    except MethodNotAvailableError as exc:
-        return MethodResult(method, f"unavailable: {exc}")
     except InputError:
         raise
     except Exception as exc:  # a failure of one row is a result, not the end of the table

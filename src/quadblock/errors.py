@@ -49,10 +49,6 @@ def format_point(point) -> str:
     return f"({x:.4g}, {y:.4g})"
 
 
-class UnsupportedGeometryError(InputError):
-    """Valid geometry that the method cannot decompose yet (the message says what to change)."""
-
-
 class AttemptError(QuadblockError):
     """One attempt of a method did not work: a face with five corners, a chord that does not
     close, a block that folded. It is caught and the next attempt (and at last the fallback

@@ -19,15 +19,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from quadblock.errors import AttemptError, InputError, OptionError
+from quadblock.errors import AttemptError, OptionError
 from quadblock.geometry.domain import Domain
 
 #: The methods :func:`locate_singularities` knows (checked like an enum).
 METHODS = ("ma", "offset")
-
-
-class MethodNotAvailableError(InputError, NotImplementedError):
-    """A method that is part of the interface but not written yet (the CLI exits with 2)."""
 
 
 @dataclass(frozen=True)
