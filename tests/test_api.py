@@ -18,7 +18,7 @@ from quadblock.progress import STAGES
     [
         ({"size": 0}, "size must be a positive number, not 0"),
         ({"size": "big"}, "size must be a positive number, not 'big'"),
-        ({"method": "medial"}, "method must be one of ma, offset, not 'medial'"),
+        ({"method": "medial"}, "method must be one of auto, ma, offset, not 'medial'"),
         ({"smooth": "lapalce"}, "smooth must be one of none, laplace, not 'lapalce'"),
         ({"max_elements": -1}, "max_elements must be a positive number, not -1"),
     ],
@@ -64,12 +64,21 @@ def test_max_elements_none_is_no_limit():
 
 def test_progress_is_told_each_stage_in_order():
     events = []
-    quadblock.mesh(PLATE_WITH_HOLE.domain(), progress=events.append)
+    quadblock.mesh(PLATE_WITH_HOLE.domain(), method="ma", progress=events.append)
     starts = [e.stage for e in events if not e.finished]
     ends = [e for e in events if e.finished]
-    assert starts == ["singularities", "partition", "meshing", "quality"]
-    assert [e.stage for e in ends] == starts and all(e.seconds >= 0 for e in ends)
+    assert starts == ["singularities", "partition", "meshing", "smoothing", "quality"]
+    # smoothing is a stage inside meshing: it ends first
+    order = ["singularities", "partition", "smoothing", "meshing", "quality"]
+    assert [e.stage for e in ends] == order and all(e.seconds >= 0 for e in ends)
     assert set(starts) <= set(STAGES)
+
+
+def test_method_auto_tells_the_stages_of_both_methods():
+    events = []
+    quadblock.mesh(PLATE_WITH_HOLE.domain(), progress=events.append)
+    starts = [e.stage for e in events if not e.finished]
+    assert starts.count("singularities") == 2 and starts.count("smoothing") == 2
 
 
 def test_progress_of_a_file_starts_with_reading(tmp_path):

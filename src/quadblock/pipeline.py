@@ -264,7 +264,9 @@ def mesh(
         partition_seconds += time.perf_counter() - t1
         try:
             with stage(progress, "meshing", f"{len(layout.blocks)} blocks"):
-                layout, result = _mesh_attempt(layout, h, smooth=smooth, intervals=intervals)
+                layout, result = _mesh_attempt(
+                    layout, h, smooth=smooth, intervals=intervals, progress=progress
+                )
         except AttemptError as exc:
             first_error = first_error or exc
             continue
@@ -330,7 +332,7 @@ def _attempts(domain: Domain, size: float, method: str, progress):
     return found, block_layouts(domain, found.singularities, size, method=method, with_attempt=True)
 
 
-def _mesh_attempt(layout: BlockLayout, size: float, *, smooth: str, intervals):
+def _mesh_attempt(layout: BlockLayout, size: float, *, smooth: str, intervals, progress=None):
     """``(layout, result)`` of :func:`~quadblock.meshing.pipeline.mesh_layout`.
 
     On the fallback layout, a mesh that fails after smoothing is made again without it (the
@@ -340,16 +342,17 @@ def _mesh_attempt(layout: BlockLayout, size: float, *, smooth: str, intervals):
 
     from quadblock.meshing.pipeline import mesh_layout
 
+    options = {"intervals": intervals, "progress": progress}
     if not layout.method.endswith("+fallback"):
-        return layout, mesh_layout(layout, size, smooth=smooth, intervals=intervals)
+        return layout, mesh_layout(layout, size, smooth=smooth, **options)
     try:
-        return layout, mesh_layout(layout, size, smooth=smooth, intervals=intervals)
+        return layout, mesh_layout(layout, size, smooth=smooth, **options)
     except AttemptError as exc:
         if smooth == "none":
             raise InternalError(f"the fallback decomposition did not mesh: {exc}") from exc
         first = exc
     try:
-        result = mesh_layout(layout, size, smooth="none", intervals=intervals)
+        result = mesh_layout(layout, size, smooth="none", **options)
     except AttemptError as exc:
         raise InternalError(f"the fallback decomposition did not mesh: {exc}") from exc
     note = f"the smoothed mesh of the fallback failed ({first}); it is left unsmoothed"

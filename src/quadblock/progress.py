@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 #: The stages in the order a run of ``quadblock mesh`` meets them. "meshing" is the interval
 #: assignment, the transfinite blocks, the smoothing and the validation of one layout
-#: (:func:`quadblock.meshing.pipeline.mesh_layout` runs them as one call); a layout whose mesh
-#: fails gives "partition" and "meshing" again for the next layout.
-STAGES = ("reading", "singularities", "partition", "meshing", "quality", "writing")
+#: (:func:`quadblock.meshing.pipeline.mesh_layout`), "smoothing" its smoothing inside it; a
+#: layout whose mesh fails gives "partition" and "meshing" again for the next layout.
+STAGES = ("reading", "singularities", "partition", "meshing", "smoothing", "quality", "writing")
 
 
 @dataclass(frozen=True)

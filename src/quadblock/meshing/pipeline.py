@@ -19,6 +19,7 @@ from quadblock.meshing.smooth import DEFAULT_ITERATIONS, check_method, smoothed
 from quadblock.meshing.transfinite import transfinite_mesh, vertex_nodes
 from quadblock.meshing.untangle import untangled
 from quadblock.meshing.validate import validate_mesh
+from quadblock.progress import ProgressCallback, stage
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,7 @@ def mesh_layout(
     iterations: int = DEFAULT_ITERATIONS,
     validate: bool = True,
     intervals=None,
+    progress: ProgressCallback | None = None,
 ) -> MeshResult:
     """Mesh ``layout`` with elements of size about ``size`` (paper §7).
 
@@ -93,6 +95,8 @@ def mesh_layout(
     intervals : (n_edges,) int, optional
         The interval counts when they are known already (:func:`quadblock.layout.block_layouts`
         assigns them to prove a layout feasible); otherwise they are assigned here.
+    progress : callable, optional
+        Told when the "smoothing" stage starts and ends (:mod:`quadblock.progress`).
 
     Returns
     -------
@@ -115,7 +119,8 @@ def mesh_layout(
     # transfinite stage (the block meshes); folded blocks are rare, the check is one pass.
     mesh = untangled(transfinite_mesh(layout, counts))
     t2 = time.perf_counter()
-    mesh = smoothed(mesh, layout.domain, iterations=iterations, method=smooth)
+    with stage(progress, "smoothing", f"{mesh.n_quads} quads"):
+        mesh = smoothed(mesh, layout.domain, iterations=iterations, method=smooth)
     t3 = time.perf_counter()
     if validate:
         validate_mesh(mesh, layout.domain, layout_singularities(layout, mesh))
