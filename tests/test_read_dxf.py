@@ -609,7 +609,9 @@ def test_open_chain_names_the_entity(tmp_path):
         read(path)
     message = _one_line(info)
     assert message.startswith(f"{path}: ")
-    match = re.search(r"(LINE #([0-9A-F]+) on layer 'outline') ends at \(([^)]*)\)", message)
+    match = re.search(
+        r"(LINE #([0-9A-F]+) on layer 'outline') (?:ends|starts) at \(([^)]*)\)", message
+    )
     assert match, message
     assert match.group(2) in {line.dxf.handle for line in lines}
     assert "nothing continues it" in message

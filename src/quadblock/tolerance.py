@@ -16,6 +16,10 @@ MERGE_RELATIVE = 1e-7
 SAMPLE_RELATIVE = 2e-4
 #: End points of loose entities (DXF, SVG subpaths) this far apart still chain into one loop.
 CHAIN_RELATIVE = 1e-6
+#: Default snap of a DXF drawing: curve ends this far apart are joined (the gap bridged).
+#: CAD exports leave gaps of 1e-5..1e-4 of the part's size where an arc's computed end misses
+#: the next line's end; a real gap of the design is far larger than this.
+SNAP_RELATIVE = 1e-4
 #: Two curves meeting with tangents closer than this (radians) join smoothly: not a corner.
 SMOOTH_ANGLE = math.radians(1.0)
 #: Medial edges shorter than this fraction of the diagonal are contracted into one vertex.
@@ -53,6 +57,11 @@ class Tolerance:
     def chain(self) -> float:
         """Distance under which two curve ends are joined into one chain."""
         return CHAIN_RELATIVE * self.diagonal
+
+    @property
+    def snap(self) -> float:
+        """Default distance under which a drawing's curve ends are snapped together."""
+        return SNAP_RELATIVE * self.diagonal
 
     @property
     def sample(self) -> float:

@@ -18,29 +18,104 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
-from quadblock.errors import InvalidGeometryError, format_point
-from quadblock.geometry.curves import Curve, LineSegment
-from quadblock.geometry.domain import Domain, Loop, signed_area
+from quadblock.errors import InputError, InvalidGeometryError, format_point
+from quadblock.geometry.curves import BezierCurve, CircularArc, Curve, LineSegment
+from quadblock.geometry.domain import Domain, Loop
 from quadblock.tolerance import Tolerance
+
+#: Largest Bézier degree whose Bernstein coefficients stay finite in float64 (C(1029, 514)
+#: overflows); a real drawing uses degree 2 or 3.
+MAX_BEZIER_DEGREE = 1000
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Most work one read may ask for; past a limit the input is refused with an InputError.
+
+    The defaults are far beyond any real drawing (a detailed floor plan has a few thousand
+    loops and a few hundred thousand curves); they bound the time and memory a hostile or
+    broken file can take. Each has a keyword of the same name in :func:`quadblock.read`.
+
+    Parameters
+    ----------
+    max_loops : int
+        Closed loops in one file, checked before the pairwise (spatially indexed) checks.
+    max_segments : int
+        Curves in one file, checked before any of them is sampled.
+    max_expansion : int
+        Entities produced by block references (DXF INSERT, MINSERT) and SVG ``<use>``.
+    max_depth : int
+        Nesting of blocks, ``<use>`` references and groups.
+    """
+
+    max_loops: int = 100_000
+    max_segments: int = 2_000_000
+    max_expansion: int = 2_000_000
+    max_depth: int = 64
+
+    def check(self, what: str, count: int, limit_name: str) -> None:
+        """Refuse ``count`` ``what`` when it exceeds the limit called ``limit_name``."""
+        limit = getattr(self, limit_name)
+        if count > limit:
+            raise InputError(
+                f"{what}: {count:,} is more than the limit of {limit:,}"
+                f" (raise it with {limit_name}=)"
+            )
 
 
 def tolerance_of(loops: Sequence[Loop]) -> Tolerance:
     """The tolerance for a set of loops, from the bounding box of their control geometry."""
-    pts = []
+    ends, samples = [], []
     for loop in loops:
         for curve in loop.curves:
-            pts.append(curve.point(np.linspace(0.0, 1.0, 9)))
-    return Tolerance.for_points(np.concatenate(pts))
+            if isinstance(curve, LineSegment):
+                ends.extend((curve.p0, curve.p1))
+            else:
+                samples.append(curve.point(_T9))
+    return Tolerance.for_points(np.concatenate([np.reshape(ends, (-1, 2)), *samples]))
+
+
+_T5 = np.linspace(0.0, 1.0, 5)
+_T9 = np.linspace(0.0, 1.0, 9)
+
+
+def _check_curve(curve: Curve, where: str) -> None:
+    """Refuse a curve whose numbers are not a curve: NaN, inf, a radius <= 0, bad knots."""
+    if isinstance(curve, CircularArc) and not curve.radius > 0:
+        qualifier = "negative" if curve.radius < 0 else "zero"
+        raise InvalidGeometryError(f"{where}: {qualifier} radius {curve.radius:g}")
+    if isinstance(curve, BezierCurve) and curve.degree > MAX_BEZIER_DEGREE:
+        raise InvalidGeometryError(
+            f"{where}: a Bézier curve of degree {curve.degree} (at most {MAX_BEZIER_DEGREE})"
+        )
+    try:
+        with np.errstate(all="ignore"):
+            values = (curve.p0, curve.p1) if isinstance(curve, LineSegment) else curve.point(_T5)
+    except (ValueError, ArithmeticError) as exc:
+        raise InvalidGeometryError(f"{where}: {_sentence(exc)}") from exc
+    values = np.abs(values)
+    if not np.all(np.isfinite(values)):
+        raise InvalidGeometryError(f"{where}: non-finite coordinates")
+    # Coordinates near the float limit overflow in every area and length computed later.
+    if values.max() > _HUGE:
+        raise InvalidGeometryError(f"{where}: coordinates of magnitude {values.max():.3g}")
+
+
+#: Coordinates beyond this overflow when squared in a length or an area (sqrt of float max).
+_HUGE = 1e150
+
+
+def _sentence(exc: Exception) -> str:
+    return " ".join(str(exc).split()).rstrip(".") or type(exc).__name__
 
 
 def _check_finite(loop: Loop) -> None:
     for i, curve in enumerate(loop.curves):
-        values = curve.point(np.linspace(0.0, 1.0, 5))
-        if not np.all(np.isfinite(values)):
-            raise InvalidGeometryError(f"{loop.label}, curve {i + 1}: non-finite coordinates")
+        _check_curve(curve, f"{loop.label}, curve {i + 1}")
 
 
 def _cleaned(loop: Loop, tol: Tolerance) -> Loop:
@@ -72,7 +147,8 @@ def _where(reason: str, fallback) -> str:
 
 
 def _ring(loop: Loop, tol: Tolerance) -> np.ndarray:
-    return loop.sample(tol.sample)
+    with np.errstate(all="ignore"):
+        return loop.sample(tol.sample)
 
 
 def _check_simple(loop: Loop, ring: np.ndarray, tol: Tolerance) -> None:
@@ -83,7 +159,7 @@ def _check_simple(loop: Loop, ring: np.ndarray, tol: Tolerance) -> None:
         raise InvalidGeometryError(f"{loop.label} has zero area near {format_point(ring[0])}")
     simple = LinearRing(ring).is_simple
     # A bow tie has zero signed area but is not degenerate: measure the area it really covers.
-    area = abs(signed_area(ring)) if simple else shapely.make_valid(Polygon(ring)).area
+    area = abs(_ring_area(ring)) if simple else shapely.make_valid(Polygon(ring)).area
     if area <= tol.merge * tol.diagonal:
         raise InvalidGeometryError(f"{loop.label} has zero area near {format_point(ring[0])}")
     if not simple:
@@ -91,22 +167,61 @@ def _check_simple(loop: Loop, ring: np.ndarray, tol: Tolerance) -> None:
         raise InvalidGeometryError(f"{loop.label} crosses itself near {_where(reason, ring[0])}")
 
 
-def _crossing_point(ring_a, ring_b):
-    from shapely.geometry import LinearRing
+def _first_crossing(rings: Sequence[np.ndarray]):
+    """``(i, j, point)`` of the first two rings (i < j) that touch or cross, else None.
 
-    hit = LinearRing(ring_a).intersection(LinearRing(ring_b))
-    if hit.is_empty:
+    Candidate pairs come from an STRtree of the rings' boxes, so that a drawing of 10,000
+    holes is checked in about a second rather than in 5e7 pair tests.
+    """
+    import shapely
+
+    lines = _geometries(shapely.LinearRing, rings)
+    pairs = _touching_pairs(lines)
+    if not len(pairs):
         return None
-    return np.asarray(hit.representative_point().coords[0])
+    i, j = (int(v) for v in pairs[0])
+    hit = lines[i].intersection(lines[j])
+    return i, j, np.asarray(hit.representative_point().coords[0])
+
+
+def _geometries(kind, rings: Sequence[np.ndarray]) -> np.ndarray:
+    """An object array of ``kind`` (Polygon or LinearRing) made from each ring."""
+    out = np.empty(len(rings), dtype=object)
+    out[:] = [kind(ring) for ring in rings]
+    return out
+
+
+def _touching_pairs(geometries) -> np.ndarray:
+    """``(k, 2)`` int: the pairs ``i < j`` of geometries that intersect, sorted."""
+    import shapely
+
+    if len(geometries) < 2:
+        return np.empty((0, 2), dtype=int)
+    tree = shapely.STRtree(geometries)
+    a, b = tree.query(geometries, predicate="intersects")
+    keep = a < b
+    pairs = np.column_stack([a[keep], b[keep]])
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+def _ring_area(ring: np.ndarray) -> float:
+    """The shoelace signed area of ``ring`` ((m, 2) float) without the copies ``np.roll`` makes."""
+    x, y = ring[:, 0], ring[:, 1]
+    return 0.5 * float(x[:-1] @ y[1:] - x[1:] @ y[:-1] + x[-1] * y[0] - x[0] * y[-1])
 
 
 def _oriented(loop: Loop, ring: np.ndarray, ccw: bool) -> Loop:
-    return loop if (signed_area(ring) > 0) == ccw else loop.reversed()
+    return loop if (_ring_area(ring) > 0) == ccw else loop.reversed()
 
 
-def _prepare(loops: Sequence[Loop]) -> tuple[list[Loop], list[np.ndarray], Tolerance]:
+def _prepare(
+    loops: Sequence[Loop], limits: Limits | None
+) -> tuple[list[Loop], list[np.ndarray], Tolerance]:
     if not loops:
         raise InvalidGeometryError("no closed loop found")
+    limits = limits or Limits()
+    limits.check("closed loops", len(loops), "max_loops")
+    limits.check("curves", sum(len(loop.curves) for loop in loops), "max_segments")
     for loop in loops:
         _check_finite(loop)
     tol = tolerance_of(loops)
@@ -116,41 +231,52 @@ def _prepare(loops: Sequence[Loop]) -> tuple[list[Loop], list[np.ndarray], Toler
     rings = [_ring(loop, tol) for loop in cleaned]
     for loop, ring in zip(cleaned, rings, strict=True):
         _check_simple(loop, ring, tol)
-    for i in range(len(cleaned)):
-        for j in range(i + 1, len(cleaned)):
-            hit = _crossing_point(rings[i], rings[j])
-            if hit is not None:
-                raise InvalidGeometryError(
-                    f"{cleaned[i].label} crosses {cleaned[j].label} near {format_point(hit)}"
-                )
+    hit = _first_crossing(rings)
+    if hit is not None:
+        i, j, point = hit
+        raise InvalidGeometryError(
+            f"{cleaned[i].label} crosses {cleaned[j].label} near {format_point(point)}"
+        )
     return cleaned, rings, tol
 
 
-def build_domain(outer: Loop, holes: Sequence[Loop] = (), name: str = "") -> Domain:
+def build_domain(
+    outer: Loop, holes: Sequence[Loop] = (), name: str = "", *, limits: Limits | None = None
+) -> Domain:
     """Validate one outer loop and its holes and return the :class:`Domain`.
+
+    Parameters
+    ----------
+    outer : Loop
+    holes : sequence of Loop
+    name : str
+    limits : Limits, optional
+        Most loops and curves accepted (default :class:`Limits`).
 
     Raises
     ------
     InvalidGeometryError
         With a one-line message naming the loop and the place.
     """
-    loops, rings, tol = _prepare([outer, *holes])
-    from shapely.geometry import Polygon
+    import shapely
 
-    outer_poly = Polygon(rings[0])
-    hole_polys = [Polygon(r) for r in rings[1:]]
-    for hole, ring, poly in zip(loops[1:], rings[1:], hole_polys, strict=True):
-        if not outer_poly.contains(poly):
-            raise InvalidGeometryError(
-                f"{hole.label} lies outside the outer loop near {format_point(ring[0])}"
-            )
-    for i, a in enumerate(hole_polys):
-        for j in range(i + 1, len(hole_polys)):
-            if a.intersects(hole_polys[j]):
-                raise InvalidGeometryError(
-                    f"{loops[1 + i].label} overlaps {loops[1 + j].label} near "
-                    f"{format_point(a.intersection(hole_polys[j]).representative_point().coords[0])}"
-                )
+    loops, rings, tol = _prepare([outer, *holes], limits)
+    outer_poly = shapely.Polygon(rings[0])
+    shapely.prepare(outer_poly)
+    hole_polys = _geometries(shapely.Polygon, rings[1:])
+    inside = shapely.contains(outer_poly, hole_polys) if holes else np.array([], dtype=bool)
+    for k in np.flatnonzero(~inside)[:1]:
+        raise InvalidGeometryError(
+            f"{loops[1 + k].label} lies outside the outer loop near {format_point(rings[1 + k][0])}"
+        )
+    # The rings do not cross (checked above), so two holes overlap only when one holds the other.
+    pairs = _touching_pairs(hole_polys)
+    if len(pairs):
+        i, j = (int(v) for v in pairs[0])
+        where = hole_polys[i].intersection(hole_polys[j]).representative_point().coords[0]
+        raise InvalidGeometryError(
+            f"{loops[1 + i].label} overlaps {loops[1 + j].label} near {format_point(where)}"
+        )
     return Domain(
         _oriented(loops[0], rings[0], ccw=True),
         tuple(_oriented(h, r, ccw=False) for h, r in zip(loops[1:], rings[1:], strict=True)),
@@ -159,40 +285,66 @@ def build_domain(outer: Loop, holes: Sequence[Loop] = (), name: str = "") -> Dom
     )
 
 
-def domains_from_loops(loops: Sequence[Loop], name: str = "") -> list[Domain]:
+def _parents(polys) -> list[int | None]:
+    """For each polygon, the smallest other polygon that contains it (None at the top).
+
+    The rings do not cross, so containment is a nesting tree; an STRtree gives the candidate
+    containers instead of testing all pairs.
+    """
+    import shapely
+
+    tree = shapely.STRtree(polys)
+    inner, outer = tree.query(polys, predicate="within")
+    areas = shapely.area(polys)
+    parents: list[int | None] = [None] * len(polys)
+    for i, j in zip(inner.tolist(), outer.tolist(), strict=True):
+        if i != j and (parents[i] is None or areas[j] < areas[parents[i]]):
+            parents[i] = j
+    return parents
+
+
+def domains_from_loops(
+    loops: Sequence[Loop], name: str = "", *, limits: Limits | None = None
+) -> list[Domain]:
     """Group loops into domains by nesting (even-odd rule) and validate each one.
+
+    Parameters
+    ----------
+    loops : sequence of Loop
+    name : str
+        The domain's name (with `` 1``, `` 2``... when there are several regions).
+    limits : Limits, optional
+        Most loops and curves accepted (default :class:`Limits`).
 
     Returns
     -------
     list of Domain
         One per region, largest first; no region is dropped.
     """
-    from shapely.geometry import Polygon
+    import shapely
 
-    loops, rings, tol = _prepare(loops)
-    polys = [Polygon(r) for r in rings]
-    parents: list[int | None] = []
-    for i, poly in enumerate(polys):
-        containers = [j for j, other in enumerate(polys) if j != i and other.contains(poly)]
-        # The direct parent is the smallest loop that contains this one.
-        parents.append(min(containers, key=lambda j: polys[j].area) if containers else None)
-    depth = []
+    loops, rings, tol = _prepare(loops, limits)
+    polys = _geometries(shapely.Polygon, rings)
+    parents = _parents(polys)
+    depth: list[int] = []
     for i in range(len(loops)):
         d, p = 0, parents[i]
         while p is not None:
             d, p = d + 1, parents[p]
         depth.append(d)
-    outers = sorted(
-        (i for i in range(len(loops)) if depth[i] % 2 == 0), key=lambda i: -polys[i].area
-    )
+    areas = shapely.area(polys)
+    outers = sorted((i for i in range(len(loops)) if depth[i] % 2 == 0), key=lambda i: -areas[i])
+    children: dict[int, list[int]] = {}
+    for j, p in enumerate(parents):
+        if p is not None:
+            children.setdefault(p, []).append(j)
     domains = []
     for k, i in enumerate(outers):
-        holes = [j for j in range(len(loops)) if parents[j] == i]
         label = name if len(outers) == 1 else f"{name or 'region'} {k + 1}"
         domains.append(
             Domain(
                 _oriented(loops[i], rings[i], ccw=True),
-                tuple(_oriented(loops[j], rings[j], ccw=False) for j in holes),
+                tuple(_oriented(loops[j], rings[j], ccw=False) for j in children.get(i, [])),
                 name=label,
                 _tolerance=tol,
             )
@@ -206,10 +358,167 @@ def polygon_loop(points, label: str = "loop", names: Sequence[str | None] | None
     Repeated consecutive points are removed here (not an error).
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    if len(pts) > 1 and np.allclose(pts[0], pts[-1]):
+    if len(pts) > 1 and np.all(np.abs(pts[0] - pts[-1]) <= 1e-8 + 1e-5 * np.abs(pts[-1])):
         pts = pts[:-1]
     curves = [LineSegment(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
     return Loop(tuple(curves), tuple(names) if names else (), label)
+
+
+@dataclass(frozen=True)
+class Chaining:
+    """Loose curves joined end to end: the loops they close and the curves left over.
+
+    Attributes
+    ----------
+    loops : list of Loop
+        Closed chains, each labelled ``"loop k"``; small gaps are bridged.
+    left_out : tuple of int
+        Indices of the curves that belong to no closed loop (a dangling construction line,
+        an open chain), in input order.
+    message : str
+        For ``left_out``: the first free end, the nearest other end and the gap between them.
+    """
+
+    loops: list[Loop]
+    left_out: tuple[int, ...]
+    message: str = ""
+
+
+def chain_loops(
+    curves: Sequence[Curve],
+    names: Sequence[str | None],
+    sources: Sequence[str],
+    *,
+    radius: float,
+) -> Chaining:
+    """Join curves whose ends are within ``radius`` into closed loops, keeping what is left.
+
+    Ends within ``radius`` of each other are one node. Curves with a free end (a node no other
+    curve reaches) are pruned repeatedly, so that a construction line touching an outline
+    cannot pull the chain off it; what remains is walked into loops. Gaps larger than the
+    merge distance are bridged (:func:`_bridged`).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    n = len(curves)
+    ends = np.array([[c.start, c.end] for c in curves], dtype=float).reshape(-1, 2)
+    tree = cKDTree(ends)
+    pairs = tree.query_pairs(radius, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(2 * n, 2 * n))
+    _, node = connected_components(graph, directed=False)
+    start_node, end_node = node[0::2], node[1::2]
+    alone = [i for i in range(n) if start_node[i] == end_node[i]]
+    graph_curves = [i for i in range(n) if start_node[i] != end_node[i]]
+    at_node: dict[int, set[int]] = {}
+    for i in graph_curves:
+        at_node.setdefault(int(start_node[i]), set()).add(i)
+        at_node.setdefault(int(end_node[i]), set()).add(i)
+    free_ends = [(i, k) for i in graph_curves for k in (0, 1) if len(at_node[node[2 * i + k]]) == 1]
+    pruned = _prune(graph_curves, at_node, start_node, end_node)
+    loops = [[(i, False)] for i in alone]
+    stuck: list[int] = []
+    used = set(pruned)
+    for i in graph_curves:
+        if i in used:
+            continue
+        chain = _walk(i, at_node, start_node, end_node, used)
+        if chain is None:
+            stuck.append(i)
+        else:
+            loops.append(chain)
+    result = []
+    for chain in sorted(loops, key=lambda ch: ch[0][0]):
+        oriented = [curves[i].reversed() if flip else curves[i] for i, flip in chain]
+        loop_curves, loop_names = _bridged(oriented, [names[i] for i, _ in chain], radius)
+        result.append(Loop(loop_curves, loop_names, f"loop {len(result) + 1}"))
+    left_out = tuple(sorted({*pruned, *stuck}))
+    message = _open_message(sources, free_ends, ends, node, radius) if left_out else ""
+    return Chaining(result, left_out, message)
+
+
+def _prune(graph_curves, at_node, start_node, end_node) -> set[int]:
+    """Remove, repeatedly, every curve with an end no other curve reaches."""
+    pruned: set[int] = set()
+    queue = [
+        i for i in graph_curves if min(len(at_node[start_node[i]]), len(at_node[end_node[i]])) == 1
+    ]
+    while queue:
+        i = queue.pop()
+        if i in pruned:
+            continue
+        pruned.add(i)
+        for nd in (int(start_node[i]), int(end_node[i])):
+            at_node[nd].discard(i)
+            if len(at_node[nd]) == 1:
+                queue.extend(at_node[nd])
+    return pruned
+
+
+def _walk(first, at_node, start_node, end_node, used) -> list[tuple[int, bool]] | None:
+    """Follow unused curves from ``first`` until the chain is back at its start node."""
+    used.add(first)
+    chain = [(first, False)]
+    origin, tip = int(start_node[first]), int(end_node[first])
+    while tip != origin:
+        following = next((j for j in sorted(at_node[tip]) if j not in used), None)
+        if following is None:
+            return None
+        used.add(following)
+        flip = int(end_node[following]) == tip
+        chain.append((following, flip))
+        tip = int(start_node[following] if flip else end_node[following])
+    return chain
+
+
+def _bridged(curves: list[Curve], names: list, radius: float):
+    """The chain with the gaps between consecutive curves closed.
+
+    A line's end is moved onto its neighbour's (no new corner); between two curves a short
+    line is inserted, as a renderer would draw it.
+    """
+    out_c: list[Curve] = []
+    out_n: list = []
+    count = len(curves)
+    curves = list(curves)
+    for k in range(count):
+        nxt = (k + 1) % count
+        gap = float(np.hypot(*(curves[nxt].start - curves[k].end)))
+        out_c.append(curves[k])
+        out_n.append(names[k])
+        if gap == 0 or count == 1:
+            continue
+        if isinstance(curves[k], LineSegment) and k + 1 < count:
+            out_c[-1] = LineSegment(curves[k].p0, curves[nxt].start)
+        elif isinstance(curves[nxt], LineSegment) and nxt != 0:
+            curves[nxt] = LineSegment(curves[k].end, curves[nxt].p1)
+        elif isinstance(curves[nxt], LineSegment) and isinstance(out_c[0], LineSegment):
+            out_c[0] = LineSegment(curves[k].end, out_c[0].p1)
+        elif gap > 1e-9 * radius:
+            out_c.append(LineSegment(curves[k].end, curves[nxt].start))
+            out_n.append(names[k])
+    return tuple(out_c), tuple(out_n)
+
+
+def _open_message(sources, free_ends, ends, node, radius) -> str:
+    """Name the first free end, the nearest other free end and the gap between them."""
+    if not free_ends:
+        return "curves that cross or branch close no loop"
+    # A chain is followed forward, so its loose end is where the message starts.
+    i, k = next(((j, m) for j, m in free_ends if m == 1), free_ends[0])
+    point = ends[2 * i + k]
+    where = "ends" if k == 1 else "starts"
+    text = f"open chain: {sources[i]} {where} at {format_point(point)} and nothing continues it"
+    others = [2 * j + m for j, m in free_ends if node[2 * j + m] != node[2 * i + k]]
+    if others:
+        gaps = np.hypot(*(ends[others] - point).T)
+        best = others[int(np.argmin(gaps))]
+        text += (
+            f"; the nearest free end is {format_point(ends[best])} of {sources[best // 2]},"
+            f" {float(gaps.min()):.3g} away (curve ends closer than {radius:.3g} are joined)"
+        )
+    return text
 
 
 def chain_curves(
@@ -217,6 +526,8 @@ def chain_curves(
     names: Sequence[str | None],
     sources: Sequence[str],
     tolerance: Tolerance | None = None,
+    *,
+    radius: float | None = None,
 ) -> list[Loop]:
     """Join loose curves end to end into closed loops (DXF entities, SVG subpaths).
 
@@ -229,60 +540,28 @@ def chain_curves(
         The patch name of each curve.
     sources : sequence of str
         How messages name each curve (``"LINE #2A on layer 'wall'"``).
+    tolerance : Tolerance, optional
+        The drawing's tolerance (default: from the curves' extent).
+    radius : float, optional
+        Ends closer than this are joined (default: the tolerance's chain distance).
 
     Raises
     ------
     InvalidGeometryError
-        When a chain does not close, naming the loose end and the curve it belongs to.
+        When a chain does not close, naming the loose end, the nearest other end and the gap.
     """
     if not curves:
         return []
     tol = tolerance or Tolerance.for_points(
         np.concatenate([c.point(np.linspace(0, 1, 5)) for c in curves])
     )
-    radius = max(tol.chain, tol.merge)
-    remaining = {i for i, c in enumerate(curves) if c.length > tol.merge}
-    from scipy.spatial import cKDTree
-
-    ends = np.array([[c.start, c.end] for c in curves]).reshape(-1, 2)  # 2i: start, 2i+1: end
-    tree = cKDTree(ends)
-    loops: list[Loop] = []
-
-    def pop_next(point, exclude):
-        for k in sorted(tree.query_ball_point(point, radius)):
-            idx = k // 2
-            if idx in remaining and idx != exclude:
-                return idx, k % 2 == 1
-        return None
-
-    for i in range(len(curves)):
-        if i not in remaining:
-            continue
-        remaining.discard(i)
-        chain = [(curves[i], names[i])]
-        first = curves[i].start
-        tip = curves[i].end
-        loose_source = sources[i]
-        if float(np.hypot(*(tip - first))) > radius:
-            while True:
-                found = pop_next(tip, None)
-                if found is None:
-                    raise InvalidGeometryError(
-                        f"open chain: {loose_source} ends at {format_point(tip)} and nothing"
-                        " continues it"
-                    )
-                idx, at_end = found
-                remaining.discard(idx)
-                curve = curves[idx].reversed() if at_end else curves[idx]
-                chain.append((curve, names[idx]))
-                tip, loose_source = curve.end, sources[idx]
-                if float(np.hypot(*(tip - first))) <= radius:
-                    break
-        loops.append(
-            Loop(
-                tuple(c for c, _ in chain),
-                tuple(n for _, n in chain),
-                f"loop {len(loops) + 1}",
-            )
-        )
-    return loops
+    keep = [i for i, c in enumerate(curves) if c.length > tol.merge]
+    result = chain_loops(
+        [curves[i] for i in keep],
+        [names[i] for i in keep],
+        [sources[i] for i in keep],
+        radius=radius if radius is not None else max(tol.chain, tol.merge),
+    )
+    if result.left_out:
+        raise InvalidGeometryError(result.message)
+    return result.loops
