@@ -23,6 +23,7 @@ from canonical import (
     assert_same_domain,
 )
 from quadblock.errors import (
+    InputError,
     InvalidGeometryError,
     MissingDependencyError,
     ReadError,
@@ -278,7 +279,50 @@ def test_solid_is_unsupported(tmp_path):
         read(path)
     assert str(info.value) == (
         f"{path}: volume 1 is a solid; only planar faces or closed wires bound regions"
+        " (choose one of its 6 faces with face=K)"
     )
+
+
+@cad
+def test_face_of_a_solid_is_read(tmp_path):
+    (path,), _ = _write(
+        tmp_path, "box", lambda g: g.model.occ.addBox(0, 0, 0, 1, 2, 3), formats=("step",)
+    )
+    areas = sorted(read(path, face=k)[0].area for k in range(1, 7))
+    assert areas == pytest.approx([2, 2, 3, 3, 6, 6])
+
+
+@cad
+def test_face_out_of_range_names_the_face_count(tmp_path):
+    (path,), _ = _write(
+        tmp_path, "box", lambda g: g.model.occ.addBox(0, 0, 0, 1, 1, 1), formats=("step",)
+    )
+    with pytest.raises(InputError, match=r"face=7, but the model has 6 face\(s\)"):
+        read(path, face=7)
+
+
+@cad
+def test_brep_is_read_like_step(tmp_path):
+    import gmsh
+
+    path = tmp_path / "plate.brep"
+    gmsh.initialize()
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.occ.addRectangle(0, 0, 0, 2, 1)
+        gmsh.model.occ.synchronize()
+        gmsh.write(str(path))
+    finally:
+        gmsh.finalize()
+    (domain,) = read(path)
+    assert domain.area == pytest.approx(2.0)
+
+
+def test_brep_without_its_header_is_refused(tmp_path):
+    path = tmp_path / "fake.brep"
+    path.write_text("not a shape\n")
+    with pytest.raises(ReadError, match="not an OpenCASCADE BREP file"):
+        read(path)
 
 
 # -- several faces, wires, names --------------------------------------------------------------
@@ -399,7 +443,7 @@ def test_truncated_step(tmp_path):
     (path,), _ = _write(tmp_path, "whole", _disc, formats=("step",))
     cut = tmp_path / "cut.step"
     cut.write_text(path.read_text()[:600])
-    with pytest.raises(ReadError, match=r"not a readable STEP/IGES file \(Could not read"):
+    with pytest.raises(ReadError, match=r"not a readable STEP/IGES/BREP file \(Could not read"):
         read(cut)
 
 

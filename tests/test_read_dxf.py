@@ -13,7 +13,12 @@ import numpy as np
 import pytest
 
 from canonical import CANONICAL, assert_same_domain
-from quadblock.errors import InvalidGeometryError, ReadError, UnsupportedEntityError
+from quadblock.errors import (
+    InvalidGeometryError,
+    QuadblockWarning,
+    ReadError,
+    UnsupportedEntityError,
+)
 from quadblock.readers import read
 from quadblock.readers.json_format import domains_from_dict
 
@@ -630,42 +635,68 @@ def test_self_crossing(tmp_path):
     assert "LWPOLYLINE #" in message
 
 
-def test_3dface_is_unsupported(tmp_path):
+def test_3dface_beside_a_region_is_left_out_with_a_warning(tmp_path):
     doc = _square_doc()
     face = doc.modelspace().add_3dface(
         [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)], dxfattribs={"layer": "faces"}
     )
     path = _save(doc, tmp_path)
+    with pytest.warns(QuadblockWarning) as caught:
+        (domain,) = read(path)
+    assert domain.area == pytest.approx(1.0)
+    (message,) = [str(w.message) for w in caught]
+    assert message.startswith(f"{path}: left out 1 entity that cannot bound a region")
+    assert f"3DFACE #{face.dxf.handle} on layer 'faces' cannot be used (" in message
+
+
+def test_3dface_alone_is_unsupported(tmp_path):
+    doc, msp = _new()
+    face = msp.add_3dface([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)], dxfattribs={"layer": "f"})
+    path = _save(doc, tmp_path)
     with pytest.raises(UnsupportedEntityError) as info:
         read(path)
     message = _one_line(info)
     assert message.startswith(
-        f"{path}: entity 3DFACE #{face.dxf.handle} on layer 'faces' cannot be used ("
+        f"{path}: entity 3DFACE #{face.dxf.handle} on layer 'f' cannot be used ("
     )
 
 
-def test_non_planar_line_is_unsupported(tmp_path):
+def test_non_planar_line_is_left_out(tmp_path):
     doc = _square_doc()
     doc.modelspace().add_line((0, 0, 0), (1, 1, 2))
+    with pytest.warns(QuadblockWarning, match=r"LINE #\w+ on layer '0' cannot be used"):
+        read(_save(doc, tmp_path))
+
+
+def test_non_planar_line_alone_is_unsupported(tmp_path):
+    doc, msp = _new()
+    msp.add_line((0, 0, 0), (1, 1, 2))
     with pytest.raises(UnsupportedEntityError, match=r"LINE #\w+ on layer '0' cannot be used"):
         read(_save(doc, tmp_path))
 
 
-def test_tilted_arc_is_unsupported(tmp_path):
+def test_tilted_arc_is_left_out(tmp_path):
     doc = _square_doc()
     doc.modelspace().add_arc((0, 0), 1, 0, 90, dxfattribs={"extrusion": (1, 0, 0)})
+    with pytest.warns(QuadblockWarning, match="not parallel to XY"):
+        read(_save(doc, tmp_path))
+
+
+def test_tilted_circle_alone_is_unsupported(tmp_path):
+    doc, msp = _new()
+    msp.add_circle((0, 0), 1, dxfattribs={"extrusion": (1, 0, 0)})
     with pytest.raises(UnsupportedEntityError, match="not parallel to XY"):
         read(_save(doc, tmp_path))
 
 
-def test_solid_in_a_block_is_unsupported(tmp_path):
+def test_solid_in_a_block_is_left_out(tmp_path):
     doc = _square_doc()
     block = doc.blocks.new("FILL")
     block.add_solid([(0, 0), (1, 0), (0, 1)])
     ref = doc.modelspace().add_blockref("FILL", (5, 5), dxfattribs={"layer": "fills"})
-    with pytest.raises(UnsupportedEntityError) as info:
+    with pytest.warns(QuadblockWarning) as caught:
         read(_save(doc, tmp_path))
-    message = _one_line(info)
+    message = str(caught[0].message)
     assert f"SOLID on layer 'fills' in block 'FILL' of INSERT #{ref.dxf.handle}" in message
 
 

@@ -68,3 +68,11 @@ class OutputError(InputError, OSError):
     The message names the user's path, never a temporary file. It is an :class:`OSError` too,
     so that code catching the operating system's error still catches it.
     """
+
+
+class QuadblockWarning(UserWarning):
+    """Something in the input was left out or taken on trust; the result is still valid.
+
+    Issued with :func:`warnings.warn`; the command line prints each as one ``warning:`` line
+    and lists them in the JSON report.
+    """

@@ -7,9 +7,10 @@ import json
 import math
 import re
 import sys
+import warnings
 from pathlib import Path
 
-from quadblock.errors import OptionError
+from quadblock.errors import OptionError, QuadblockWarning
 from quadblock.geometry.domain import Domain
 from quadblock.progress import ProgressCallback, stage
 
@@ -84,6 +85,44 @@ def add_input_arguments(parser: argparse.ArgumentParser) -> None:
         help="far field round a .dat airfoil, in chords: box:LxH[:UPSTREAM] or circle:R"
         " (default: box:4x2)",
     )
+    add_reader_arguments(parser)
+
+
+def add_reader_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of the readers (``quadblock.read``'s keywords) and their limits on work."""
+    from quadblock.geometry.build import Limits
+
+    group = parser.add_argument_group("reading")
+    group.add_argument(
+        "--layer",
+        action="append",
+        dest="layers",
+        metavar="NAME",
+        help="DXF: read only this layer (repeat for several)",
+    )
+    group.add_argument(
+        "--snap",
+        type=float,
+        metavar="TOL",
+        help="DXF: join curve ends closer than TOL times the diagonal (default 1e-4)",
+    )
+    group.add_argument(
+        "--face", type=int, metavar="K", help="STEP/IGES/BREP: read only planar face K (1-based)"
+    )
+    for name, what in (
+        ("max_loops", "closed loops"),
+        ("max_segments", "curves"),
+        ("max_expansion", "entities made by DXF block references and SVG <use>"),
+        ("max_depth", "nesting of blocks, <use>, groups and JSON"),
+    ):
+        default = getattr(Limits, name)
+        group.add_argument(
+            "--" + name.replace("_", "-"),
+            type=int,
+            default=default,
+            metavar="N",
+            help=f"refuse a file with more than N {what} (default {default:,})",
+        )
 
 
 def read_domains(
@@ -94,8 +133,16 @@ def read_domains(
     from quadblock.readers.airfoil import FarField
 
     farfield = None if args.farfield is None else FarField.parse(args.farfield)
-    with stage(progress, "reading", args.file.name):
-        domains = read(args.file, farfield=farfield)
+    options = ("layers", "snap", "face", "max_loops", "max_segments", "max_expansion", "max_depth")
+    with stage(progress, "reading", args.file.name), warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        domains = read(args.file, farfield=farfield, **{k: getattr(args, k) for k in options})
+    # Only quadblock's own warnings are news to the user; numpy's would be noise.
+    args.read_warnings = [
+        str(w.message) for w in caught if issubclass(w.category, QuadblockWarning)
+    ]
+    for message in args.read_warnings:
+        print(f"warning: {message}", file=sys.stderr)
     if args.region is None:
         return domains
     if args.region > len(domains):

@@ -115,7 +115,8 @@ def run(args: argparse.Namespace) -> int:
                 )
             if args.report:
                 names = name_mapping(plan, result.mesh, result.layout)
-                write_report(args.report, result, title=args.file.name, extra={"outputs": names})
+                extra = {"outputs": names, "warnings": args.read_warnings}
+                write_report(args.report, result, title=args.file.name, extra=extra)
             for kind in PICTURES:
                 if getattr(args, kind):
                     draw_picture(

@@ -46,12 +46,13 @@ from pathlib import Path
 import numpy as np
 
 from quadblock.errors import (
+    InputError,
     InvalidGeometryError,
     MissingDependencyError,
     ReadError,
     UnsupportedEntityError,
 )
-from quadblock.geometry.build import chain_curves, domains_from_loops
+from quadblock.geometry.build import Limits, chain_curves, domains_from_loops
 from quadblock.geometry.curves import (
     BezierCurve,
     BSplineCurve,
@@ -73,17 +74,28 @@ _MAX_APPROXIMATION_POINTS = 4097
 Projector = Callable[[np.ndarray], np.ndarray]
 
 
-def read_cad(path: str | os.PathLike, unit: str = "") -> list[Domain]:
-    """Read the planar faces (or, without faces, the closed wires) of a STEP or IGES file.
+def read_cad(
+    path: str | os.PathLike,
+    unit: str = "",
+    *,
+    face: int | None = None,
+    limits: Limits | None = None,
+) -> list[Domain]:
+    """Read the planar faces (or, without faces, the closed wires) of a STEP, IGES or BREP file.
 
     Parameters
     ----------
     path : str or PathLike
-        A ``.step``, ``.stp``, ``.iges`` or ``.igs`` file.
+        A ``.step``, ``.stp``, ``.iges``, ``.igs`` or ``.brep`` (OpenCASCADE) file.
     unit : str, optional
         Length unit the coordinates are converted to, as OpenCASCADE names it (``"M"``,
         ``"MM"``, ``"INCH"``...; gmsh's ``Geometry.OCCTargetUnit``). The default, ``""``,
         leaves OpenCASCADE's behaviour: millimetres, whatever unit the file declares.
+    face : int, optional
+        Read only this face (1-based, in gmsh's order of the model's faces): the way to take
+        one planar face of a solid or a shell.
+    limits : Limits, optional
+        Most loops and curves accepted (default :class:`Limits`).
 
     Returns
     -------
@@ -120,8 +132,10 @@ def read_cad(path: str | os.PathLike, unit: str = "") -> list[Domain]:
                 gmsh.model.occ.importShapes(str(path))
             gmsh.model.occ.synchronize()
         except Exception as exc:  # gmsh raises a bare Exception carrying its last error
-            raise ReadError(f"{path}: not a readable STEP/IGES file ({_one_line(exc)})") from exc
-        return _domains(gmsh, path)
+            raise ReadError(
+                f"{path}: not a readable STEP/IGES/BREP file ({_one_line(exc)})"
+            ) from exc
+        return _domains(gmsh, path, face, limits or Limits())
 
 
 def _check_signature(path: Path) -> None:
@@ -141,8 +155,13 @@ def _check_signature(path: Path) -> None:
         if not head.lstrip(b"\xef\xbb\xbf \t\r\n").upper().startswith(b"ISO-10303-21"):
             raise ReadError(f"{path}: not a STEP file (it does not start with 'ISO-10303-21')")
         return
+    if path.suffix.lower() == ".brep":
+        # OpenCASCADE's text BREP starts with its header, the binary one with its magic.
+        if b"CASCADE Topology" not in head[:200] and not head.startswith(b"Open CASCADE"):
+            raise ReadError(f"{path}: not an OpenCASCADE BREP file (no 'CASCADE Topology' header)")
+        return
     if path.suffix.lower() not in (".iges", ".igs"):
-        return  # another format OpenCASCADE knows (BREP): its reader decides
+        return
     # IGES is in 80-column records; column 73 of the first one is the section letter of the
     # Start section: 'S', or 'C' for the compressed form.
     first = head.split(b"\n", 1)[0].rstrip(b"\r")
@@ -241,15 +260,20 @@ def _one_line(exc: BaseException) -> str:
 # -- entities to domains ----------------------------------------------------------------------
 
 
-def _domains(gmsh, path: Path) -> list[Domain]:
+def _domains(gmsh, path: Path, face: int | None, limits: Limits) -> list[Domain]:
     model = gmsh.model
     volumes = model.getEntities(3)
-    if volumes:
+    faces = [tag for _, tag in model.getEntities(2)]
+    if face is not None:
+        if not 1 <= face <= len(faces):
+            raise InputError(f"{path}: face={face}, but the model has {len(faces)} face(s)")
+        faces = [faces[face - 1]]
+    elif volumes:
         raise UnsupportedEntityError(
             f"{path}: volume {volumes[0][1]} is a solid; only planar faces or closed wires"
-            " bound regions"
+            f" bound regions (choose one of its {len(faces)} faces with face=K)"
         )
-    faces = [tag for _, tag in model.getEntities(2)]
+    limits.check(f"{path}: faces", len(faces), "max_loops")
     curves = [tag for _, tag in model.getEntities(1)]
     if not faces and not curves:
         if not model.getEntities(0):
@@ -260,14 +284,15 @@ def _domains(gmsh, path: Path) -> list[Domain]:
             domains = []
             for face in faces:
                 name = _entity_name(gmsh, 2, face) or ("" if len(faces) == 1 else f"face {face}")
-                domains.extend(_face_domains(gmsh, path, face, name))
+                domains.extend(_face_domains(gmsh, path, face, name, limits))
             return domains
-        return _wire_domains(gmsh, path, curves)
+        limits.check(f"{path}: curves", len(curves), "max_segments")
+        return _wire_domains(gmsh, path, curves, limits)
     except InvalidGeometryError as exc:
         raise InvalidGeometryError(f"{path}: {exc}") from exc
 
 
-def _face_domains(gmsh, path: Path, face: int, name: str) -> list[Domain]:
+def _face_domains(gmsh, path: Path, face: int, name: str, limits: Limits) -> list[Domain]:
     model = gmsh.model
     boundary = [abs(tag) for _, tag in model.getBoundary([(2, face)], combined=False)]
     boundary = list(dict.fromkeys(boundary))  # a seam edge is listed twice
@@ -292,10 +317,10 @@ def _face_domains(gmsh, path: Path, face: int, name: str) -> list[Domain]:
         sources.append(f"face {face}, curve {tag} ({model.getType(1, tag)})")
     loops = chain_curves(curves, names, sources)
     loops = [loop.relabelled(f"face {face}, loop {k + 1}") for k, loop in enumerate(loops)]
-    return domains_from_loops(loops, name)
+    return domains_from_loops(loops, name, limits=limits)
 
 
-def _wire_domains(gmsh, path: Path, tags: list[int]) -> list[Domain]:
+def _wire_domains(gmsh, path: Path, tags: list[int], limits: Limits) -> list[Domain]:
     samples = {tag: _curve_samples(gmsh, tag) for tag in tags}
     points = np.concatenate([s[1] for s in samples.values()])
     project = _plane_frame(points, _size(points).chain)
@@ -310,7 +335,7 @@ def _wire_domains(gmsh, path: Path, tags: list[int]) -> list[Domain]:
         names.append(_entity_name(gmsh, 1, tag))
         sources.append(f"curve {tag} ({gmsh.model.getType(1, tag)})")
     loops = chain_curves(curves, names, sources)
-    return domains_from_loops(loops)
+    return domains_from_loops(loops, limits=limits)
 
 
 _DEFAULT_NAMES = re.compile(

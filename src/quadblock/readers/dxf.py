@@ -34,8 +34,11 @@ a region (faces, meshes, solids, non-planar curves) raises
 
 from __future__ import annotations
 
+import logging
 import math
+import warnings
 from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -45,11 +48,16 @@ from ezdxf import recover
 from ezdxf.lldxf.const import DXFError, DXFStructureError
 from ezdxf.math import arc_angle_span_deg, bulge_to_arc, ellipse_param_span
 
-from quadblock.errors import InvalidGeometryError, ReadError, UnsupportedEntityError
-from quadblock.geometry.build import chain_curves, domains_from_loops
+from quadblock.errors import (
+    InvalidGeometryError,
+    QuadblockWarning,
+    ReadError,
+    UnsupportedEntityError,
+)
+from quadblock.geometry.build import Chaining, Limits, chain_loops, domains_from_loops
 from quadblock.geometry.curves import BSplineCurve, CircularArc, Curve, LineSegment, elliptical_arc
 from quadblock.geometry.domain import Domain, Loop
-from quadblock.tolerance import MERGE_RELATIVE, Tolerance
+from quadblock.tolerance import MERGE_RELATIVE, SNAP_RELATIVE, Tolerance
 
 #: Entities that are not geometry of the part (annotation, fills, construction aids).
 IGNORED = frozenset(
@@ -61,13 +69,11 @@ IGNORED = frozenset(
         "DGNUNDERLAY",
         "DIMENSION",
         "DWFUNDERLAY",
-        "HATCH",
         "IMAGE",
         "LARGE_RADIAL_DIMENSION",
         "LEADER",
         "LIGHT",
         "MLEADER",
-        "MPOLYGON",
         "MTEXT",
         "MULTILEADER",
         "OLE2FRAME",
@@ -119,6 +125,11 @@ class _Drawing:
 
     loose: list[tuple[Curve, str, str]] = field(default_factory=list)
     loops: list[Loop] = field(default_factory=list)
+    #: (curves of one boundary path, layer, source)
+    hatches: list[tuple[list[Curve], str, str]] = field(default_factory=list)
+    #: (the error that refuses the entity, its layer)
+    unusable: list[tuple[UnsupportedEntityError, str]] = field(default_factory=list)
+    layers_seen: set[str] = field(default_factory=set)
 
 
 def _fmt(values) -> str:
@@ -321,6 +332,83 @@ def _spline(entity) -> tuple[list[Curve], bool]:
     return [curve], bool(entity.closed)
 
 
+def _hatch_paths(entity) -> list[list[Curve]]:
+    """The boundary paths of a HATCH or MPOLYGON as curves in WCS x, y (one list per path).
+
+    Polyline paths keep their bulges as arcs; edge paths give lines, arcs, elliptical arcs
+    and B-splines. ezdxf turns clockwise arc and ellipse edges counter-clockwise on loading,
+    so every edge sweeps positively in the entity's OCS; chaining orders them.
+    """
+    matrix = _ocs_matrix(entity)
+    paths = []
+    for boundary in entity.paths:
+        if hasattr(boundary, "vertices"):
+            vertices = [(float(x), float(y), float(b)) for x, y, b in boundary.vertices]
+            if not np.all(np.isfinite(np.asarray(vertices, dtype=float))):
+                raise _Unusable("non-finite boundary vertices")
+            curves = _bulge_curves(matrix, vertices, closed=True)
+        else:
+            curves = [c for edge in boundary.edges for c in _hatch_edge(edge, matrix)]
+        if curves:
+            paths.append(curves)
+    return paths
+
+
+def _hatch_edge(edge, matrix: np.ndarray) -> list[Curve]:
+    kind = type(edge).__name__
+    if kind == "LineEdge":
+        p0 = matrix @ np.array(edge.start[:2], dtype=float)
+        p1 = matrix @ np.array(edge.end[:2], dtype=float)
+        return [] if np.array_equal(p0, p1) else [LineSegment(p0, p1)]
+    if kind == "ArcEdge":
+        radius = float(edge.radius)
+        if not (math.isfinite(radius) and radius > 0):
+            raise _Unusable(f"a boundary arc of radius {radius:g}")
+        span = arc_angle_span_deg(float(edge.start_angle), float(edge.end_angle))
+        if span == 0:
+            span = 360.0 if float(edge.start_angle) != float(edge.end_angle) else 0.0
+        if span == 0:
+            return []
+        start = math.radians(float(edge.start_angle))
+        return [_arc(matrix, tuple(edge.center)[:2], radius, start, math.radians(span))]
+    if kind == "EllipseEdge":
+        tool = edge.construction_tool()
+        center = matrix @ np.array(tuple(tool.center)[:2], dtype=float)
+        major = matrix @ np.array(tuple(tool.major_axis)[:2], dtype=float)
+        start = float(tool.start_param)
+        span = ellipse_param_span(start, float(tool.end_param))
+        # A mirroring OCS negates the parameter (see _ellipse).
+        sign = 1.0 if np.linalg.det(matrix) > 0 else -1.0
+        return [elliptical_arc(center, major, float(tool.ratio), sign * start, sign * span)]
+    if kind == "SplineEdge":
+        return [_spline_edge(edge, matrix)]
+    raise _Unusable(f"a boundary edge of kind {kind}")
+
+
+def _spline_edge(edge, matrix: np.ndarray) -> BSplineCurve:
+    from ezdxf.math import BSpline, Vec3, fit_points_to_cad_cv
+
+    try:
+        if len(edge.control_points):
+            weights = list(edge.weights) if edge.weights else None
+            tool = BSpline(
+                [Vec3(p) for p in edge.control_points],
+                order=int(edge.degree) + 1,
+                knots=list(edge.knot_values) or None,
+                weights=weights,
+            )
+        else:
+            tool = fit_points_to_cad_cv([Vec3(p) for p in edge.fit_points])
+    except (ValueError, ArithmeticError, IndexError) as exc:
+        raise _Unusable(f"a boundary spline: {_reason(exc)}") from exc
+    points = np.array([tuple(p)[:2] for p in tool.control_points], dtype=float) @ matrix.T
+    weights = np.asarray(tool.weights(), dtype=float) if tool.is_rational else None
+    try:
+        return BSplineCurve(tool.degree, np.asarray(tool.knots(), dtype=float), points, weights)
+    except ValueError as exc:
+        raise _Unusable(f"a boundary spline: {_reason(exc)}") from exc
+
+
 _HANDLERS = {
     "LINE": _line,
     "ARC": _arc_entity,
@@ -340,11 +428,21 @@ def _describe(entity, layer: str, context: str) -> str:
 
 
 class _Walker:
-    """Turns entities into curves and loops, descending into block references."""
+    """Turns entities into curves and loops, descending into block references.
 
-    def __init__(self, path: Path):
+    Entities that are geometry but cannot bound a region are collected in
+    ``drawing.unusable``: :func:`read_dxf` leaves them out when other entities close a
+    region, and refuses the file otherwise.
+    """
+
+    def __init__(self, path: Path, doc, layers: list[str] | None, limits: Limits):
         self.path = path
+        self.doc = doc
+        self.layers = None if layers is None else {name.casefold() for name in layers}
+        self.limits = limits
         self.drawing = _Drawing()
+        self.expanded = 0
+        self._block_sizes: dict[str, int] = {}
 
     def unusable(self, source: str, reason: str) -> UnsupportedEntityError:
         return UnsupportedEntityError(f"{self.path}: entity {source} cannot be used ({reason})")
@@ -364,18 +462,55 @@ class _Walker:
             if kind == "INSERT":
                 self.insert(entity, layer, source, context, blocks)
                 continue
+            if self.layers is not None and layer.casefold() not in self.layers:
+                continue
+            self.drawing.layers_seen.add(layer)
+            if kind in ("HATCH", "MPOLYGON"):
+                self.hatch(entity, layer, source)
+                continue
             handler = _HANDLERS.get(kind)
             if handler is None:
                 reason = _REFUSED.get(kind, f"quadblock does not read {kind} entities")
-                raise self.unusable(source, reason)
+                self.drawing.unusable.append((self.unusable(source, reason), layer))
+                continue
             try:
                 curves, closed = handler(entity)
             except _Unusable as exc:
-                raise self.unusable(source, str(exc)) from None
+                self.drawing.unusable.append((self.unusable(source, str(exc)), layer))
+                continue
             if closed:
                 self.drawing.loops.append(Loop(tuple(curves), (layer,) * len(curves), source))
             else:
                 self.drawing.loose.extend((c, layer, source) for c in curves)
+
+    def hatch(self, entity, layer: str, source: str) -> None:
+        """Each boundary path of a HATCH (or MPOLYGON) as curves to chain into a loop."""
+        try:
+            paths = _hatch_paths(entity)
+        except _Unusable as exc:
+            self.drawing.unusable.append((self.unusable(source, str(exc)), layer))
+            return
+        for k, curves in enumerate(paths):
+            where = source if len(paths) == 1 else f"{source}, boundary path {k + 1}"
+            self.drawing.hatches.append((curves, layer, where))
+
+    def block_size(self, name: str, visiting: frozenset = frozenset()) -> int:
+        """Entities a reference to block ``name`` expands to, nested references included."""
+        if name in self._block_sizes:
+            return self._block_sizes[name]
+        block = self.doc.blocks.get(name)
+        if block is None or name in visiting or len(visiting) > self.limits.max_depth:
+            return 1  # an undefined or recursive block: the walk reports it
+        size = 0
+        for sub in block:
+            if sub.dxftype() == "INSERT":
+                size += max(1, _mcount(sub)) * self.block_size(sub.dxf.name, visiting | {name})
+            else:
+                size += 1
+            if size > self.limits.max_expansion:
+                break  # already too many: the exact count does not matter
+        self._block_sizes[name] = size
+        return size
 
     def insert(self, entity, layer: str, source: str, context: str, blocks) -> None:
         name = entity.dxf.name
@@ -383,6 +518,17 @@ class _Walker:
             raise ReadError(
                 f"{self.path}: not a readable DXF (block '{name}' contains a reference to itself)"
             )
+        self.limits.check(
+            f"{self.path}: {source}: nesting depth of block references",
+            len(blocks) + 1,
+            "max_depth",
+        )
+        self.expanded += max(1, _mcount(entity)) * self.block_size(name)
+        self.limits.check(
+            f"{self.path}: {source}: entities made by block references",
+            self.expanded,
+            "max_expansion",
+        )
         if context:
             inner = f" in block '{name}'{context}"
         else:
@@ -403,12 +549,21 @@ class _Walker:
             for sub, reason in skipped:
                 if sub.dxftype() not in IGNORED:
                     sub_layer = sub.dxf.get("layer", "0")
-                    raise self.unusable(
-                        _describe(sub, layer if sub_layer == "0" else sub_layer, inner),
+                    sub_layer = layer if sub_layer == "0" else sub_layer
+                    error = self.unusable(
+                        _describe(sub, sub_layer, inner),
                         f"its block reference cannot be transformed: {reason}",
                     )
+                    self.drawing.unusable.append((error, sub_layer))
             skipped.clear()
             self.walk(parts, inner, layer, (*blocks, name))
+
+
+def _mcount(entity) -> int:
+    """Copies a (M)INSERT places: rows times columns, read without building them."""
+    rows = int(entity.dxf.get("row_count", 1) or 1)
+    columns = int(entity.dxf.get("column_count", 1) or 1)
+    return max(1, rows) * max(1, columns)
 
 
 def _reason(exc: Exception) -> str:
@@ -457,17 +612,108 @@ def _open(path: Path):
     return doc
 
 
+@contextmanager
+def _quiet_ezdxf() -> Iterator[None]:
+    """Keep ezdxf's log lines ("Found non-unique entity handle ...") off stderr.
+
+    With no handler configured, Python's last-resort handler would print them before the
+    reader's one-line answer; what matters of them reaches the user as an error or warning.
+    """
+    logger = logging.getLogger("ezdxf")
+    disabled = logger.disabled
+    logger.disabled = True
+    try:
+        yield
+    finally:
+        logger.disabled = disabled
+
+
 def _sample_points(curves: Iterable[Curve]) -> Iterator[np.ndarray]:
     for curve in curves:
         yield curve.point(np.linspace(0.0, 1.0, 9))
 
 
-def read_dxf(path: Path) -> list[Domain]:
+def _layer_list(layers: Iterable[str]) -> str:
+    names = sorted(set(layers))
+    shown = ", ".join(f"'{name}'" for name in names[:5])
+    return shown + (f" and {len(names) - 5} more" if len(names) > 5 else "")
+
+
+def _chained(drawing: _Drawing, radius: float, merge: float) -> tuple[list[Loop], Chaining]:
+    """Loose curves chained into loops; the chaining says what it left out."""
+    loose = [(c, n, s) for c, n, s in drawing.loose if c.length > merge]
+    if not loose:
+        return [], Chaining([], ())
+    curves, names, sources = zip(*loose, strict=True)
+    chaining = chain_loops(curves, names, sources, radius=radius)
+    origin = {id(c): s for c, s in zip(curves, sources, strict=True)}
+    loops = []
+    for loop in chaining.loops:
+        # The first curve of a chain is never reversed: it names the loop.
+        first = origin.get(id(loop.curves[0]), loop.label)
+        loops.append(loop.relabelled(f"the loop through {first}"))
+    left = [loose[i] for i in chaining.left_out]
+    drawing.loose = left
+    return loops, chaining
+
+
+def _hatch_loops(drawing: _Drawing, radius: float) -> list[Loop]:
+    """Loops of the hatch boundaries, for a drawing whose other entities close no loop.
+
+    A hatch usually fills a region whose outline is drawn as well, or only part of it (a
+    section, a material); its boundary then adds nothing. Only a drawing that is all
+    hatches (exported fills, a HATCH-only plan) is read from them.
+    """
+    found = []
+    for curves, layer, source in drawing.hatches:
+        chaining = chain_loops(curves, [layer] * len(curves), [source] * len(curves), radius=radius)
+        if chaining.left_out or not chaining.loops:
+            error = UnsupportedEntityError(f"entity {source}: its boundary path does not close")
+            drawing.unusable.append((error, layer))
+        found.extend(lp.relabelled(source) for lp in chaining.loops)
+    return found
+
+
+def _left_out_warnings(path: Path, drawing: _Drawing) -> None:
+    if drawing.loose:
+        sources = {s for _, _, s in drawing.loose}
+        warnings.warn(
+            f"{path}: left out {len(sources)} entit{'y' if len(sources) == 1 else 'ies'}"
+            " that belong to no closed loop, on layer(s)"
+            f" {_layer_list(n for _, n, _ in drawing.loose)}",
+            QuadblockWarning,
+            stacklevel=3,
+        )
+    if drawing.unusable:
+        first = str(drawing.unusable[0][0]).removeprefix(f"{path}: ")
+        count = len(drawing.unusable)
+        warnings.warn(
+            f"{path}: left out {count} entit{'y' if count == 1 else 'ies'} that cannot bound a"
+            f" region, on layer(s) {_layer_list(n for _, n in drawing.unusable)} ({first})",
+            QuadblockWarning,
+            stacklevel=3,
+        )
+
+
+def read_dxf(
+    path: Path,
+    *,
+    layers: list[str] | None = None,
+    snap: float | None = None,
+    limits: Limits | None = None,
+) -> list[Domain]:
     """Read the domains a DXF drawing's modelspace bounds.
 
     Parameters
     ----------
     path : pathlib.Path
+    layers : list of str, optional
+        Read only entities on these layers (case-insensitive, as DXF layer names are).
+    snap : float, optional
+        Curve ends closer than ``snap`` times the drawing's diagonal are joined, the gap
+        bridged (default :data:`quadblock.tolerance.SNAP_RELATIVE`).
+    limits : Limits, optional
+        Most loops, curves, block expansion and nesting accepted (default :class:`Limits`).
 
     Returns
     -------
@@ -479,29 +725,51 @@ def read_dxf(path: Path) -> list[Domain]:
     ReadError
         The file is not a DXF file, is truncated or damaged beyond recovery.
     UnsupportedEntityError
-        An entity is geometry that cannot bound a region (a 3DFACE, a non-planar curve, ...).
+        No closed loop, and an entity is geometry that cannot bound a region.
     InvalidGeometryError
-        No boundary curves, a chain of curves that does not close, crossings, ...
+        No boundary curves, no chain of curves that closes, crossings, ...
+
+    Warns
+    -----
+    QuadblockWarning
+        When some loops close and entities that close none are left out (one warning for
+        curves in no closed loop, one for entities that cannot bound a region).
     """
     path = Path(path)
-    doc = _open(path)
-    walker = _Walker(path)
-    walker.walk(doc.modelspace())
+    limits = limits or Limits()
+    with _quiet_ezdxf():
+        doc = _open(path)
+        walker = _Walker(path, doc, layers, limits)
+        walker.walk(doc.modelspace())
     drawing = walker.drawing
+    if layers is not None and not drawing.layers_seen:
+        every = {layer.dxf.name for layer in doc.layers}
+        raise InvalidGeometryError(
+            f"{path}: no entity on layer(s) {_layer_list(layers)} (the drawing's layers:"
+            f" {_layer_list(every)})"
+        )
     every_curve = [c for c, _, _ in drawing.loose] + [c for lp in drawing.loops for c in lp.curves]
+    every_curve += [c for curves, _, _ in drawing.hatches for c in curves]
     if not every_curve:
+        if drawing.unusable:
+            raise drawing.unusable[0][0]
         raise InvalidGeometryError(f"{path}: no boundary curves found")
+    limits.check(f"{path}: curves", len(every_curve), "max_segments")
     # One tolerance for the whole drawing, so that chaining is relative to its size.
     tolerance = Tolerance.for_points(np.concatenate(list(_sample_points(every_curve))))
+    radius = max(tolerance.diagonal * (SNAP_RELATIVE if snap is None else snap), tolerance.merge)
     try:
-        chained = []
-        if drawing.loose:
-            curves, names, sources = zip(*drawing.loose, strict=True)
-            origin = {id(c): s for c, s in zip(curves, sources, strict=True)}
-            for loop in chain_curves(curves, names, sources, tolerance):
-                # The first curve of a chain is never reversed: it names the loop.
-                first = origin.get(id(loop.curves[0]), loop.label)
-                chained.append(loop.relabelled(f"the loop through {first}"))
-        return domains_from_loops([*drawing.loops, *chained], name=path.stem)
+        chained, chaining = _chained(drawing, radius, tolerance.merge)
+        loops = [*drawing.loops, *chained] or _hatch_loops(drawing, radius)
+        if not loops:
+            if chaining.left_out:
+                raise InvalidGeometryError(chaining.message)
+            if drawing.unusable:
+                raise drawing.unusable[0][0]
+            raise InvalidGeometryError("no closed loop found")
+        _left_out_warnings(path, drawing)
+        return domains_from_loops(loops, name=path.stem, limits=limits)
     except InvalidGeometryError as exc:
+        if str(exc).startswith(str(path)):
+            raise
         raise InvalidGeometryError(f"{path}: {exc}") from exc

@@ -21,14 +21,21 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
-from quadblock.errors import InvalidGeometryError, ReadError, UnsupportedEntityError
-from quadblock.geometry.build import build_domain, polygon_loop
+from quadblock.errors import (
+    InvalidGeometryError,
+    QuadblockWarning,
+    ReadError,
+    UnsupportedEntityError,
+)
+from quadblock.geometry.build import Limits, build_domain, polygon_loop
 from quadblock.geometry.domain import Domain, Loop
+from quadblock.readers.json_format import document_depth
 
 _GEOMETRY_TYPES = (
     "Point",
@@ -41,7 +48,7 @@ _GEOMETRY_TYPES = (
 )
 
 
-def read_geojson(path: str | os.PathLike) -> list[Domain]:
+def read_geojson(path: str | os.PathLike, *, limits: Limits | None = None) -> list[Domain]:
     """Read the polygons of a GeoJSON file (FeatureCollection, Feature or bare Geometry).
 
     Parameters
@@ -68,12 +75,62 @@ def read_geojson(path: str | os.PathLike) -> list[Domain]:
         data = json.loads(_text(path))
     except json.JSONDecodeError as exc:
         raise ReadError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from exc
+    except RecursionError as exc:
+        raise ReadError(f"{path}: not readable JSON (nested too deeply)") from exc
+    except ValueError as exc:
+        # Python refuses to convert integers of more than 4,300 digits (CVE-2020-10735).
+        raise ReadError(f"{path}: not readable JSON ({' '.join(str(exc).split()[:8])})") from exc
+    return domains_from_geojson(path, data, limits=limits)
+
+
+def domains_from_geojson(path: Path, data, *, limits: Limits | None = None) -> list[Domain]:
+    """The domains of an already parsed GeoJSON object read from ``path``.
+
+    Warns
+    -----
+    QuadblockWarning
+        When the coordinates look like longitude and latitude (see :func:`_geographic`).
+    """
     if not isinstance(data, dict) or not isinstance(data.get("type"), str):
         raise ReadError(f"{path}: not GeoJSON (expected an object with a 'type')")
-    return _domains(path, _geojson_items(path, data))
+    limits = limits or Limits()
+    depth = document_depth(data, limits.max_depth)
+    limits.check(f"{path}: nesting depth of the GeoJSON document", depth, "max_depth")
+    domains = _domains(path, _geojson_items(path, data), limits)
+    if _geographic(data, domains):
+        warnings.warn(
+            f"{path}: the coordinates look like longitude and latitude (all within"
+            " +-180, +-90 with fractional degrees); they are meshed as plane x, y"
+            " without projection: project the file (to UTM, say) for true lengths",
+            QuadblockWarning,
+            stacklevel=2,
+        )
+    return domains
 
 
-def read_wkt(path: str | os.PathLike) -> list[Domain]:
+def _geographic(data: dict, domains: list[Domain]) -> bool:
+    """True when the domains look like WGS 84 longitude/latitude, the RFC 7946 default.
+
+    Drawn shapes (a unit square, a plate of 0..100) have few decimals; surveyed outlines
+    carry fractions of a degree to 5 or more decimals. A ``crs`` member naming another
+    system (the 2008 GeoJSON form) says the file is projected.
+    """
+    crs = json.dumps(data.get("crs", "")).upper()
+    if crs and crs != '""' and "4326" not in crs and "CRS84" not in crs:
+        return False
+    x0, y0, x1, y1 = (
+        min(d.bounds[0] for d in domains),
+        min(d.bounds[1] for d in domains),
+        max(d.bounds[2] for d in domains),
+        max(d.bounds[3] for d in domains),
+    )
+    if not (-180 <= x0 and x1 <= 180 and -90 <= y0 and y1 <= 90):
+        return False
+    ends = np.array([c.start for d in domains for lp in d.loops for c in lp.curves])
+    return bool(np.any(np.abs(ends * 1e4 - np.round(ends * 1e4)) > 1e-6))
+
+
+def read_wkt(path: str | os.PathLike, *, limits: Limits | None = None) -> list[Domain]:
     """Read the polygons of a WKT file: one geometry, or one geometry per line.
 
     Parameters
@@ -114,7 +171,7 @@ def read_wkt(path: str | os.PathLike) -> list[Domain]:
             at = f" at {where}" if where else ""
             raise ReadError(f"{path}: not valid WKT{at} ({_one_line(exc)})") from exc
         items.append((where, None, geometry))
-    return _domains(path, iter(items))
+    return _domains(path, iter(items), limits)
 
 
 # -- shared -----------------------------------------------------------------------------------
@@ -222,10 +279,16 @@ def _ring(ring) -> np.ndarray:
     return np.asarray(ring.coords, dtype=float)[:, :2]
 
 
-def _domains(path: Path, items: Iterator[tuple[str, str | None, object]]) -> list[Domain]:
+def _domains(
+    path: Path, items: Iterator[tuple[str, str | None, object]], limits: Limits | None
+) -> list[Domain]:
     domains = []
+    limits = limits or Limits()
+    loops = 0
     for where, name, geometry in items:
         polygons = list(_polygons(path, geometry, where))
+        loops += sum(1 + len(polygon.interiors) for _, polygon in polygons)
+        limits.check(f"{path}: rings", loops, "max_loops")
         for k, (label, polygon) in enumerate(polygons, 1):
             outer_loop = _named(
                 polygon_loop(_ring(polygon.exterior), _join(label, "outer ring")), name
@@ -236,7 +299,9 @@ def _domains(path: Path, items: Iterator[tuple[str, str | None, object]]) -> lis
             ]
             domain_name = (name or "") if len(polygons) == 1 or not name else f"{name} {k}"
             try:
-                domains.append(build_domain(outer_loop, hole_loops, name=domain_name))
+                domains.append(
+                    build_domain(outer_loop, hole_loops, name=domain_name, limits=limits)
+                )
             except InvalidGeometryError as exc:
                 raise InvalidGeometryError(f"{path}: {exc}") from exc
     if not domains:

@@ -52,7 +52,7 @@ from svgelements import (
 )
 
 from quadblock.errors import InvalidGeometryError, ReadError, format_point
-from quadblock.geometry.build import chain_curves, domains_from_loops
+from quadblock.geometry.build import Limits, chain_curves, domains_from_loops
 from quadblock.geometry.curves import BezierCurve, Curve, LineSegment, elliptical_arc
 from quadblock.geometry.domain import Domain, Loop
 from quadblock.tolerance import Tolerance
@@ -358,7 +358,7 @@ def _loops(pieces: list[_Piece], tol: Tolerance, path: Path) -> list[Loop]:
     return loops
 
 
-def read_svg(path: Path) -> list[Domain]:
+def read_svg(path: Path, *, limits: Limits | None = None) -> list[Domain]:
     """Read every region drawn in an SVG file.
 
     Parameters
