@@ -557,10 +557,15 @@ def test_root_transform_is_undone_too(tmp_path):
     assert domain.bounds == pytest.approx((1.0, 0.0, 3.0, 2.0))
 
 
-@pytest.mark.parametrize("attributes", ['viewBox="0 0 0 2"', 'transform="scale(0)"'])
-def test_zero_size_root_draws_nothing(tmp_path, attributes):
+def test_zero_size_root_draws_nothing(tmp_path):
     with pytest.raises(InvalidGeometryError, match="no closed shape found"):
-        read(write_svg(tmp_path, '<rect width="1" height="1"/>', attributes))
+        read(write_svg(tmp_path, '<rect width="1" height="1"/>', 'viewBox="0 0 0 2"'))
+
+
+def test_singular_root_transform_names_the_attribute(tmp_path):
+    path = write_svg(tmp_path, '<rect width="1" height="1"/>', 'transform="scale(0)"')
+    with pytest.raises(InvalidGeometryError, match=r"<svg> 1, attribute transform: scale\(0\) is"):
+        read(path)
 
 
 # -- nesting and names ------------------------------------------------------------------------
@@ -642,8 +647,8 @@ def test_binary_garbage_is_a_read_error(tmp_path):
         read(path)
 
 
-def test_malformed_path_data_is_a_read_error(tmp_path):
-    with pytest.raises(ReadError, match="malformed element data"):
+def test_malformed_path_data_names_the_command(tmp_path):
+    with pytest.raises(InvalidGeometryError, match=r"<path> 1, attribute d: 'L' needs 2 numbers"):
         read(write_svg(tmp_path, '<path d="M 0 0 L 1 0 L 1"/>'))
 
 
@@ -687,7 +692,7 @@ def test_shapes_crossing_each_other_are_named(tmp_path):
 
 
 def test_infinite_coordinates_are_an_error(tmp_path):
-    with pytest.raises(InvalidGeometryError, match=r"<polygon> 1 has non-finite coordinates"):
+    with pytest.raises(InvalidGeometryError, match=r"<polygon> 1, attribute points: 1e400 is"):
         read(write_svg(tmp_path, '<polygon points="0,0 1e400,0 1,1"/>'))
 
 

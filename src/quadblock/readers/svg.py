@@ -31,6 +31,7 @@ it has no id.
 
 from __future__ import annotations
 
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,6 +56,7 @@ from quadblock.errors import InvalidGeometryError, ReadError, format_point
 from quadblock.geometry.build import Limits, chain_curves, domains_from_loops
 from quadblock.geometry.curves import BezierCurve, Curve, LineSegment, elliptical_arc
 from quadblock.geometry.domain import Domain, Loop
+from quadblock.readers.svg_input import prepared_svg
 from quadblock.tolerance import Tolerance
 
 _TAU = 2.0 * math.pi
@@ -93,12 +95,12 @@ class _Piece:
         return self.curves[-1].end
 
 
-def _parse(path: Path) -> SVG:
+def _parse(path: Path, limits: Limits) -> SVG:
+    source = prepared_svg(path, limits)
     try:
-        with path.open("rb") as stream:
-            # on_error="raise": a renderer draws a path up to a bad token, but a silently
-            # truncated outline would be meshed as if it were the intended one.
-            document = SVG.parse(stream, reify=True, on_error="raise")
+        # on_error="raise": a renderer draws a path up to a bad token, but a silently
+        # truncated outline would be meshed as if it were the intended one.
+        document = SVG.parse(io.BytesIO(source), reify=True, on_error="raise")
     except OSError as exc:
         raise ReadError(f"{path}: cannot be opened ({exc.strerror or exc})") from exc
     except ParseError as exc:
@@ -379,7 +381,7 @@ def read_svg(path: Path, *, limits: Limits | None = None) -> list[Domain]:
         cross themselves or each other; the message names the element and the place.
     """
     path = Path(path)
-    document = _parse(path)
+    document = _parse(path, limits or Limits())
     pieces = _pieces(document, _to_math(document, path), path)
     if not pieces:
         raise InvalidGeometryError(f"{path}: no closed shape found")
