@@ -378,8 +378,13 @@ def test_polyline_ending_at_its_start_is_a_loop(tmp_path):
     assert len(domain.outer.curves) == 4 and len(domain.corners) == 4
 
 
-def test_open_polyline_is_an_error_naming_it(tmp_path):
-    path = write_svg(tmp_path, '<polyline id="edge" points="0,0 2,0 2,1 0,1"/>')
+def test_open_filled_polyline_is_closed_as_a_renderer_fills_it(tmp_path):
+    (domain,) = read(write_svg(tmp_path, '<polyline id="edge" points="0,0 2,0 2,1 0,1"/>'))
+    assert domain.area == pytest.approx(2.0)
+
+
+def test_open_unfilled_polyline_is_an_error_naming_it(tmp_path):
+    path = write_svg(tmp_path, '<polyline id="edge" fill="none" points="0,0 2,0 2,1 0,1"/>')
     with pytest.raises(InvalidGeometryError, match=r"polyline 'edge' is not closed") as info:
         read(path)
     assert "(0, -1)" in str(info.value)
@@ -664,14 +669,14 @@ def test_svg_with_only_text_and_strokes_has_no_closed_shape(tmp_path):
         read(write_svg(tmp_path, body))
 
 
-def test_bow_tie_crosses_itself_with_a_location(tmp_path):
-    path = write_svg(tmp_path, '<polygon id="bow" points="0,0 2,2 2,0 0,2"/>')
+def test_unfilled_bow_tie_crosses_itself_with_a_location(tmp_path):
+    path = write_svg(tmp_path, '<polygon id="bow" fill="none" points="0,0 2,2 2,0 0,2"/>')
     with pytest.raises(InvalidGeometryError, match=r"polygon 'bow' crosses itself near \(1, -1\)"):
         read(path)
 
 
-def test_unclosed_path_names_it_and_its_loose_end(tmp_path):
-    path = write_svg(tmp_path, '<path id="edge" d="M 0 0 L 2 0 L 2 1"/>')
+def test_unclosed_unfilled_path_names_it_and_its_loose_end(tmp_path):
+    path = write_svg(tmp_path, '<path id="edge" fill="none" d="M 0 0 L 2 0 L 2 1"/>')
     with pytest.raises(InvalidGeometryError, match=r"path 'edge' is not closed") as info:
         read(path)
     message = str(info.value)
@@ -679,10 +684,10 @@ def test_unclosed_path_names_it_and_its_loose_end(tmp_path):
     assert "\n" not in message
 
 
-def test_unclosed_subpath_is_named(tmp_path):
+def test_unclosed_unfilled_subpath_is_named(tmp_path):
     d = "M 0 0 H 4 V 4 H 0 Z M 1 1 H 2 V 2"
     with pytest.raises(InvalidGeometryError, match=r"path 'p' subpath 2 is not closed"):
-        read(write_svg(tmp_path, f'<path id="p" d="{d}"/>'))
+        read(write_svg(tmp_path, f'<path id="p" fill="none" d="{d}"/>'))
 
 
 def test_shapes_crossing_each_other_are_named(tmp_path):

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import io
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from xml.etree.ElementTree import ParseError
@@ -52,10 +53,11 @@ from svgelements import (
     Shape,
 )
 
-from quadblock.errors import InvalidGeometryError, ReadError, format_point
+from quadblock.errors import InvalidGeometryError, QuadblockWarning, ReadError, format_point
 from quadblock.geometry.build import Limits, chain_curves, domains_from_loops
 from quadblock.geometry.curves import BezierCurve, Curve, LineSegment, elliptical_arc
 from quadblock.geometry.domain import Domain, Loop
+from quadblock.readers.svg_fill import FILL_RULES, closed_as_rendered, painted_loops
 from quadblock.readers.svg_input import prepared_svg
 from quadblock.tolerance import Tolerance
 
@@ -85,6 +87,10 @@ class _Piece:
     label: str
     tag: str
     closed: bool
+    #: The element's paint: None when it has no fill, else its fill rule.
+    fill_rule: str | None = None
+    #: Index of the element in the document: the subpaths a fill rule combines.
+    element: int = 0
 
     @property
     def start(self) -> np.ndarray:
@@ -266,6 +272,8 @@ def _full_ellipse(element: Circle | Ellipse, to_math: _Affine) -> list[tuple[lis
 def _pieces(document: SVG, to_math: _Affine, path: Path) -> list[_Piece]:
     pieces: list[_Piece] = []
     counts: dict[str, int] = {}
+    counts_seen: list[str] = []
+    stroked: list[str] = []
     for element in document.elements():
         if not isinstance(element, Shape):
             continue  # groups, <text>, <image>, <title>: not boundary geometry
@@ -284,13 +292,39 @@ def _pieces(document: SVG, to_math: _Affine, path: Path) -> list[_Piece]:
             raise InvalidGeometryError(f"{path}: {label} {exc}") from exc
         except (np.linalg.LinAlgError, ValueError, ZeroDivisionError, OverflowError) as exc:
             raise InvalidGeometryError(f"{path}: {label} has non-finite coordinates") from exc
+        rule = _fill_rule(element)
         for k, (curves, closed) in enumerate(subpaths):
             where = label if len(subpaths) == 1 else f"{label} subpath {k + 1}"
             for curve in curves:
                 if not np.all(np.isfinite(curve.point(np.linspace(0.0, 1.0, 5)))):
                     raise InvalidGeometryError(f"{path}: {where} has non-finite coordinates")
-            pieces.append(_Piece(curves, name, where, tag, closed))
+            pieces.append(_Piece(curves, name, where, tag, closed, rule, len(counts_seen)))
+        counts_seen.append(label)
+        if _has_stroke(element):
+            stroked.append(label)
+    if stroked:
+        warnings.warn(
+            f"{path}: {len(stroked)} element(s) have a stroke (first {stroked[0]}); a stroke's"
+            " width is not part of the region, only the fill and the outlines are read",
+            QuadblockWarning,
+            stacklevel=3,
+        )
     return pieces
+
+
+def _fill_rule(element: Shape) -> str | None:
+    """``"nonzero"`` or ``"evenodd"`` as inherited through groups and CSS; None: no fill."""
+    fill = element.fill
+    if fill is None or fill.value is None:
+        return None
+    rule = str(element.values.get("fill-rule") or "nonzero").strip().lower()
+    return rule if rule in FILL_RULES else "nonzero"
+
+
+def _has_stroke(element: Shape) -> bool:
+    stroke = element.stroke
+    width = element.stroke_width
+    return stroke is not None and stroke.value is not None and bool(width) and float(width) > 0
 
 
 def _free_pieces(loose: list[_Piece], radius: float) -> list[bool]:
@@ -317,13 +351,42 @@ def _chained_label(sources: list[str]) -> str:
     return f"loop of {', '.join(unique[:2])} and {len(unique) - 2} more"
 
 
+def _filled_loops(pieces: list[_Piece], tol: Tolerance) -> list[Loop]:
+    """The loops bounding what filled elements paint, one element at a time (svg_fill)."""
+    by_element: dict[int, list[_Piece]] = {}
+    for piece in pieces:
+        by_element.setdefault(piece.element, []).append(piece)
+    loops: list[Loop] = []
+    for group in by_element.values():
+        closed = [
+            Loop(
+                tuple(closed_as_rendered(piece.curves, tol.snap)),
+                label=piece.label,
+            )
+            for piece in group
+        ]
+        closed = [
+            Loop(loop.curves, (group[0].name,) * len(loop.curves), loop.label) for loop in closed
+        ]
+        element = group[0].label.removesuffix(" subpath 1")
+        painted = painted_loops(closed, group[0].fill_rule, tol, element)
+        if not painted and len(by_element) == 1:
+            # The one filled element paints nothing: say so rather than "no closed shape".
+            raise InvalidGeometryError(f"{element} has zero area (its fill paints nothing)")
+        loops.extend(painted)
+    return loops
+
+
 def _loops(pieces: list[_Piece], tol: Tolerance, path: Path) -> list[Loop]:
     radius = max(tol.chain, tol.merge)
     loops: list[Loop] = []
     loose: list[_Piece] = []
+    pieces = [p for p in pieces if sum(c.length for c in p.curves) > tol.merge]  # dots: no paint
+    filled = [p for p in pieces if p.fill_rule is not None and p.tag != "line"]
+    loops.extend(_filled_loops(filled, tol))
     for piece in pieces:
-        if sum(c.length for c in piece.curves) <= tol.merge:
-            continue  # a dot: nothing is drawn
+        if piece.fill_rule is not None and piece.tag != "line":
+            continue
         if piece.closed or float(np.hypot(*(piece.end - piece.start))) <= radius:
             loops.append(Loop(tuple(piece.curves), (piece.name,) * len(piece.curves), piece.label))
         else:
