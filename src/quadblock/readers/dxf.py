@@ -130,6 +130,7 @@ class _Drawing:
     #: (the error that refuses the entity, its layer)
     unusable: list[tuple[UnsupportedEntityError, str]] = field(default_factory=list)
     layers_seen: set[str] = field(default_factory=set)
+    layers_all: set[str] = field(default_factory=set)
 
 
 def _fmt(values) -> str:
@@ -357,8 +358,8 @@ def _hatch_paths(entity) -> list[list[Curve]]:
 def _hatch_edge(edge, matrix: np.ndarray) -> list[Curve]:
     kind = type(edge).__name__
     if kind == "LineEdge":
-        p0 = matrix @ np.array(edge.start[:2], dtype=float)
-        p1 = matrix @ np.array(edge.end[:2], dtype=float)
+        p0 = matrix @ np.array([edge.start.x, edge.start.y], dtype=float)
+        p1 = matrix @ np.array([edge.end.x, edge.end.y], dtype=float)
         return [] if np.array_equal(p0, p1) else [LineSegment(p0, p1)]
     if kind == "ArcEdge":
         radius = float(edge.radius)
@@ -370,11 +371,12 @@ def _hatch_edge(edge, matrix: np.ndarray) -> list[Curve]:
         if span == 0:
             return []
         start = math.radians(float(edge.start_angle))
-        return [_arc(matrix, tuple(edge.center)[:2], radius, start, math.radians(span))]
+        center = (edge.center.x, edge.center.y)
+        return [_arc(matrix, center, radius, start, math.radians(span))]
     if kind == "EllipseEdge":
         tool = edge.construction_tool()
-        center = matrix @ np.array(tuple(tool.center)[:2], dtype=float)
-        major = matrix @ np.array(tuple(tool.major_axis)[:2], dtype=float)
+        center = matrix @ np.array([tool.center.x, tool.center.y], dtype=float)
+        major = matrix @ np.array([tool.major_axis.x, tool.major_axis.y], dtype=float)
         start = float(tool.start_param)
         span = ellipse_param_span(start, float(tool.end_param))
         # A mirroring OCS negates the parameter (see _ellipse).
@@ -459,6 +461,7 @@ class _Walker:
                 # DXF convention: block content on layer 0 belongs to the reference's layer.
                 layer = inherited
             source = _describe(entity, layer, context)
+            self.drawing.layers_all.add(layer)
             if kind == "INSERT":
                 self.insert(entity, layer, source, context, blocks)
                 continue
@@ -676,10 +679,10 @@ def _hatch_loops(drawing: _Drawing, radius: float) -> list[Loop]:
 
 def _left_out_warnings(path: Path, drawing: _Drawing) -> None:
     if drawing.loose:
-        sources = {s for _, _, s in drawing.loose}
+        count = len({s for _, _, s in drawing.loose})
+        what = "entity that belongs" if count == 1 else "entities that belong"
         warnings.warn(
-            f"{path}: left out {len(sources)} entit{'y' if len(sources) == 1 else 'ies'}"
-            " that belong to no closed loop, on layer(s)"
+            f"{path}: left out {count} {what} to no closed loop, on layer(s)"
             f" {_layer_list(n for _, n, _ in drawing.loose)}",
             QuadblockWarning,
             stacklevel=3,
@@ -743,10 +746,9 @@ def read_dxf(
         walker.walk(doc.modelspace())
     drawing = walker.drawing
     if layers is not None and not drawing.layers_seen:
-        every = {layer.dxf.name for layer in doc.layers}
         raise InvalidGeometryError(
-            f"{path}: no entity on layer(s) {_layer_list(layers)} (the drawing's layers:"
-            f" {_layer_list(every)})"
+            f"{path}: no entity on layer(s) {_layer_list(layers)} (the drawing's entities are"
+            f" on {_layer_list(drawing.layers_all) or 'no layer'})"
         )
     every_curve = [c for c, _, _ in drawing.loose] + [c for lp in drawing.loops for c in lp.curves]
     every_curve += [c for curves, _, _ in drawing.hatches for c in curves]
