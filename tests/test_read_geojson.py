@@ -7,11 +7,17 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from canonical import CANONICAL, DISC, L_SHAPE, SQUARE, assert_same_domain
-from quadblock.errors import InvalidGeometryError, ReadError, UnsupportedEntityError
+from quadblock.errors import (
+    InvalidGeometryError,
+    QuadblockWarning,
+    ReadError,
+    UnsupportedEntityError,
+)
 from quadblock.geometry.curves import LineSegment
 from quadblock.geometry.domain import Domain, signed_area
 from quadblock.readers import read
@@ -444,3 +450,68 @@ def test_formats_agree_on_star_polygons(tmp_path_factory, points):
     (wkt,) = read(_write(tmp_path, "s.wkt", _wkt_polygon(expected)))
     assert_same_domain(geo, expected)
     assert_same_domain(wkt, expected)
+
+
+# -- the files GIS tools write (issue 13.3) ------------------------------------------------------
+
+_PARIS = [
+    [2.224122, 48.815621],
+    [2.469760, 48.815621],
+    [2.469760, 48.902156],
+    [2.224122, 48.902156],
+    [2.224122, 48.815621],
+]
+
+
+def _feature_collection(ring, name="paris"):
+    feature = {
+        "type": "Feature",
+        "properties": {"name": name},
+        "geometry": {"type": "Polygon", "coordinates": [ring]},
+    }
+    return {"type": "FeatureCollection", "features": [feature]}
+
+
+@pytest.mark.parametrize("name", ["city.geo.json", "city.json", "city.geojson"])
+def test_geo_json_and_geojson_in_json_are_read_as_geojson(tmp_path, name):
+    path = tmp_path / name
+    path.write_text(json.dumps(_feature_collection([[0, 0], [3, 0], [3, 2], [0, 2], [0, 0]])))
+    (domain,) = read(path)
+    assert domain.name == "paris" and domain.area == pytest.approx(6.0)
+
+
+def test_bare_feature_is_read(tmp_path):
+    feature = _feature_collection([[0, 0], [3, 0], [3, 2], [0, 0]])["features"][0]
+    path = tmp_path / "one.geo.json"
+    path.write_text(json.dumps(feature))
+    (domain,) = read(path)
+    assert domain.area == pytest.approx(3.0)
+
+
+def test_longitude_latitude_coordinates_give_one_warning(tmp_path):
+    path = tmp_path / "paris.geo.json"
+    path.write_text(json.dumps(_feature_collection(_PARIS)))
+    with pytest.warns(QuadblockWarning, match="look like longitude and latitude") as caught:
+        (domain,) = read(path)
+    assert len(caught) == 1
+    assert domain.area == pytest.approx(shapely.Polygon(_PARIS).area)
+
+
+def test_projected_coordinates_give_no_warning(tmp_path, recwarn):
+    ring = [
+        [652_000.5, 6_862_000.25],
+        [653_000, 6_862_000],
+        [653_000, 6_863_000],
+        [652_000.5, 6_862_000.25],
+    ]
+    path = tmp_path / "lambert.geojson"
+    path.write_text(json.dumps(_feature_collection(ring)))
+    read(path)
+    assert not [w for w in recwarn if issubclass(w.category, QuadblockWarning)]
+
+
+def test_drawn_shapes_with_whole_coordinates_give_no_warning(tmp_path, recwarn):
+    path = tmp_path / "plate.geojson"
+    path.write_text(json.dumps(_feature_collection([[0, 0], [30, 0], [30, 20], [0, 20], [0, 0]])))
+    read(path)
+    assert not [w for w in recwarn if issubclass(w.category, QuadblockWarning)]

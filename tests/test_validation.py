@@ -1,11 +1,19 @@
 """Bad input: one line naming the problem and where, exit status 2, nothing written."""
 
 import json
+import math
+import time
 
 import pytest
 
 from quadblock.cli.main import main
-from quadblock.errors import InvalidGeometryError, ReadError, UnsupportedEntityError
+from quadblock.errors import (
+    InputError,
+    InvalidGeometryError,
+    OptionError,
+    ReadError,
+    UnsupportedEntityError,
+)
 from quadblock.readers import read
 
 SQUARE = [[0, 0], [4, 0], [4, 4], [0, 4]]
@@ -158,3 +166,169 @@ def test_bad_option_exits_2(capsys):
         main(["info"])
     assert info.value.code == 2
     assert capsys.readouterr().err.startswith("error: ")
+
+
+# -- exit 2, one line, for every malformed file (issue 19.6, 19.7) -------------------------------
+
+
+def _bspline(knots):
+    points = [[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]]
+    return {
+        "outer": {"curves": [{"type": "bspline", "degree": 2, "knots": knots, "points": points}]}
+    }
+
+
+MALFORMED_FILES = {
+    "integer_of_4400_digits": (
+        '{"outer": [[0, 0], [1' + "0" * 4400 + ", 0], [1, 1]]}",
+        "not readable JSON (Exceeds the limit (4300 digits)",
+    ),
+    "nesting_2000_deep": ("[" * 2000 + "]" * 2000, "nested too deeply"),
+    "holes_a_number": (
+        '{"outer": [[0, 0], [1, 0], [1, 1]], "holes": 5}',
+        "'holes' must be a list of loops, not the number 5",
+    ),
+    "name_a_number": (
+        '{"outer": [[0, 0], [1, 0], [1, 1]], "name": 5}',
+        "'name' must be a string, not the number 5",
+    ),
+    "name_a_list": (
+        '{"outer": [[0, 0], [1, 0], [1, 1]], "name": [1, 2]}',
+        "'name' must be a string",
+    ),
+    "decreasing_knots": (
+        json.dumps(_bspline([0, 0, 0, 1, 0.5, 1, 1, 1])),
+        "outer loop, curve 1: Knots must be in a non-decreasing order",
+    ),
+    "bezier_of_2000_points": (
+        json.dumps(
+            {
+                "outer": {
+                    "curves": [
+                        {"type": "bezier", "points": [[i, i % 2] for i in range(2000)] + [[0, 0]]}
+                    ]
+                }
+            }
+        ),
+        "a Bézier curve of degree 2000 (at most 1000)",
+    ),
+    "negative_radius": (
+        json.dumps({"outer": {"curves": [{"type": "circle", "center": [0, 0], "radius": -1}]}}),
+        "outer loop, curve 1: negative radius -1",
+    ),
+    "coordinates_of_1e308": (
+        '{"outer": [[0, 0], [1e308, 0], [1e308, 1e308], [0, 1]]}',
+        "coordinates of magnitude 1e+308",
+    ),
+    "nan": ('{"outer": [[0, 0], [NaN, 0], [1, 1], [0, 1]]}', "non-finite coordinates"),
+    "infinity": ('{"outer": [[0, 0], [Infinity, 0], [1, 1], [0, 1]]}', "non-finite coordinates"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(MALFORMED_FILES))
+def test_malformed_json_is_exit_2_with_one_line_and_no_warning_lines(case, tmp_path, capsys):
+    text, message = MALFORMED_FILES[case]
+    path = tmp_path / "bad.json"
+    path.write_text(text, encoding="utf-8")
+    assert main(["info", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    assert err.startswith(f"error: {path}: ") and message in err
+
+
+def test_geojson_nested_2000_deep_is_exit_2(tmp_path, capsys):
+    path = tmp_path / "deep.geojson"
+    path.write_text('{"type": "Polygon", "coordinates": ' + "[" * 2000 + "]" * 2000 + "}")
+    assert main(["info", str(path)]) == 2
+    assert "nested too deeply" in capsys.readouterr().err
+
+
+def test_directory_given_as_input_says_it_is_a_directory(tmp_path, capsys):
+    folder = tmp_path / "shapes.json"
+    folder.mkdir()
+    assert main(["info", str(folder)]) == 2
+    assert capsys.readouterr().err == f"error: {folder}: is a directory, not a geometry file\n"
+
+
+@pytest.mark.parametrize("suffix", [".json", ".geojson", ".svg", ".wkt"])
+def test_utf8_byte_order_mark_is_accepted_in_every_text_format(tmp_path, suffix):
+    texts = {
+        ".json": '{"outer": [[0, 0], [2, 0], [2, 1], [0, 1]]}',
+        ".geojson": json.dumps(
+            {"type": "Polygon", "coordinates": [[[0, 0], [2, 0], [2, 1], [0, 1], [0, 0]]]}
+        ),
+        ".svg": '<svg xmlns="http://www.w3.org/2000/svg"><rect width="2" height="1"/></svg>',
+        ".wkt": "POLYGON ((0 0, 2 0, 2 1, 0 1, 0 0))",
+    }
+    path = tmp_path / f"bom{suffix}"
+    path.write_bytes(b"\xef\xbb\xbf" + texts[suffix].encode())
+    (domain,) = read(path)
+    assert domain.area == pytest.approx(2.0)
+
+
+# -- limits on work (issue 19.5) -------------------------------------------------------------------
+
+
+def _grid_of_holes(n: int) -> dict:
+    m = int(n**0.5 + 0.999)
+    holes = []
+    for k in range(n):
+        i, j = divmod(k, m)
+        holes.append(
+            [[i + 0.3, j + 0.3], [i + 0.3, j + 0.7], [i + 0.7, j + 0.7], [i + 0.7, j + 0.3]]
+        )
+    return {"outer": [[0, 0], [m, 0], [m, m], [0, m]], "holes": holes}
+
+
+def test_loops_past_the_limit_are_refused_naming_the_keyword(tmp_path):
+    path = tmp_path / "holes.json"
+    path.write_text(json.dumps(_grid_of_holes(50)))
+    with pytest.raises(
+        InputError,
+        match=r"closed loops: 51 is more than the limit of 20 \(raise it with max_loops=\)",
+    ):
+        read(path, max_loops=20)
+    assert len(read(path)[0].holes) == 50
+
+
+def test_curves_past_the_limit_are_refused_before_sampling(tmp_path):
+    path = tmp_path / "fine.json"
+    ring = [[math.cos(t), math.sin(t)] for t in [2 * math.pi * k / 5000 for k in range(5000)]]
+    path.write_text(json.dumps({"outer": ring}))
+    with pytest.raises(InputError, match="max_segments="):
+        read(path, max_segments=1000)
+
+
+def test_limit_flags_raise_the_limits_on_the_command_line(tmp_path, capsys):
+    path = tmp_path / "holes.json"
+    path.write_text(json.dumps(_grid_of_holes(30)))
+    assert main(["info", str(path), "--max-loops", "10"]) == 2
+    assert "max_loops=" in capsys.readouterr().err
+    assert main(["info", str(path), "--max-loops", "100"]) == 0
+
+
+def test_ten_thousand_holes_validate_in_a_few_seconds():
+    from quadblock.readers.json_format import domains_from_dict
+
+    start = time.perf_counter()
+    (domain,) = domains_from_dict(_grid_of_holes(10_000))
+    elapsed = time.perf_counter() - start
+    assert len(domain.holes) == 10_000
+    # About 1.3 s here (docs/benchmarks.md); all pairs would take minutes.
+    assert elapsed < 8.0
+
+
+def test_overlapping_holes_among_many_are_still_found():
+    from quadblock.readers.json_format import domains_from_dict
+
+    data = _grid_of_holes(400)
+    data["holes"].append([[5.4, 5.4], [5.4, 5.6], [5.6, 5.6], [5.6, 5.4]])  # inside hole 106
+    with pytest.raises(InvalidGeometryError, match=r"hole 106 overlaps hole 401 near"):
+        domains_from_dict(data)
+
+
+def test_read_options_for_another_format_are_refused(tmp_path):
+    path = tmp_path / "square.json"
+    path.write_text(json.dumps({"outer": SQUARE}))
+    with pytest.raises(OptionError, match=r"layers= applies to \.dxf files only"):
+        read(path, layers=["wall"])
