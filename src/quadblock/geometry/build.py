@@ -69,14 +69,32 @@ class Limits:
 
 def tolerance_of(loops: Sequence[Loop]) -> Tolerance:
     """The tolerance for a set of loops, from the bounding box of their control geometry."""
+    return tolerance_of_curves([curve for loop in loops for curve in loop.curves])
+
+
+def tolerance_of_curves(curves: Sequence[Curve]) -> Tolerance:
+    """The tolerance of a drawing's curves: a line's ends, 9 samples of any other curve."""
     ends, samples = [], []
-    for loop in loops:
-        for curve in loop.curves:
-            if isinstance(curve, LineSegment):
-                ends.extend((curve.p0, curve.p1))
-            else:
-                samples.append(curve.point(_T9))
+    for curve in curves:
+        if isinstance(curve, LineSegment):
+            ends.extend((curve.p0, curve.p1))
+        else:
+            samples.append(curve.point(_T9))
     return Tolerance.for_points(np.concatenate([np.reshape(ends, (-1, 2)), *samples]))
+
+
+def endpoints(curve: Curve) -> tuple[np.ndarray, np.ndarray]:
+    """``(start, end)`` of a curve; a line's without evaluating it (the hot path of a DXF)."""
+    if isinstance(curve, LineSegment):
+        return curve.p0, curve.p1
+    return curve.start, curve.end
+
+
+def length_of(curve: Curve) -> float:
+    """The curve's length; a line's in plain floats (numpy's overhead dominates for one)."""
+    if isinstance(curve, LineSegment):
+        return math.hypot(curve.p1[0] - curve.p0[0], curve.p1[1] - curve.p0[1])
+    return curve.length
 
 
 _T5 = np.linspace(0.0, 1.0, 5)
@@ -92,6 +110,11 @@ def _check_curve(curve: Curve, where: str) -> None:
         raise InvalidGeometryError(
             f"{where}: a Bézier curve of degree {curve.degree} (at most {MAX_BEZIER_DEGREE})"
         )
+    if isinstance(curve, LineSegment):
+        (x0, y0), (x1, y1) = curve.p0, curve.p1
+        largest = max(abs(x0), abs(y0), abs(x1), abs(y1))
+        if math.isfinite(x0 + y0 + x1 + y1) and largest <= _HUGE:
+            return  # the common case, without numpy's per-call overhead
     try:
         with np.errstate(all="ignore"):
             values = (curve.p0, curve.p1) if isinstance(curve, LineSegment) else curve.point(_T5)
@@ -120,13 +143,17 @@ def _check_finite(loop: Loop) -> None:
 
 def _cleaned(loop: Loop, tol: Tolerance) -> Loop:
     """Drop zero-length curves and check that the chain closes."""
-    kept = [(c, n) for c, n in zip(loop.curves, loop.names, strict=True) if c.length > tol.merge]
+    kept = [
+        (c, n) for c, n in zip(loop.curves, loop.names, strict=True) if length_of(c) > tol.merge
+    ]
     if not kept:
         raise InvalidGeometryError(f"{loop.label} has zero length")
     curves, names = zip(*kept, strict=True)
+    ends = [endpoints(c) for c in curves]
     for i, curve in enumerate(curves):
         following = curves[(i + 1) % len(curves)]
-        gap = float(np.hypot(*(following.start - curve.end)))
+        (_, end), (start, _) = ends[i], ends[(i + 1) % len(curves)]
+        gap = math.hypot(start[0] - end[0], start[1] - end[1])
         if gap > tol.chain:
             where = "the first curve" if i + 1 == len(curves) else f"curve {i + 2}"
             raise InvalidGeometryError(
@@ -147,48 +174,77 @@ def _where(reason: str, fallback) -> str:
 
 
 def _ring(loop: Loop, tol: Tolerance) -> np.ndarray:
+    if all(isinstance(c, LineSegment) for c in loop.curves):
+        return np.array([c.p0 for c in loop.curves])  # a polygon is its own sampling
     with np.errstate(all="ignore"):
         return loop.sample(tol.sample)
 
 
-def _check_simple(loop: Loop, ring: np.ndarray, tol: Tolerance) -> None:
+@dataclass(frozen=True)
+class _Rings:
+    """The loops' sampled rings with their shapely rings and polygons, made once.
+
+    Attributes
+    ----------
+    points : list of (m, 2) float
+    lines : (k,) object array of LinearRing
+    polygons : (k,) object array of Polygon
+    areas : (k,) float
+        Signed areas of the rings, positive counter-clockwise.
+    """
+
+    points: list[np.ndarray]
+    lines: np.ndarray
+    polygons: np.ndarray
+    areas: np.ndarray
+
+    @classmethod
+    def of(cls, loops: Sequence[Loop], rings: list[np.ndarray]) -> _Rings:
+        import shapely
+
+        for loop, ring in zip(loops, rings, strict=True):
+            if len(ring) < 3:
+                raise InvalidGeometryError(
+                    f"{loop.label} has zero area near {format_point(ring[0])}"
+                )
+        flat = np.concatenate(rings)
+        index = np.repeat(np.arange(len(rings)), [len(r) for r in rings])
+        lines = shapely.linearrings(flat, indices=index)
+        polygons = shapely.polygons(lines)
+        sign = np.where(shapely.is_ccw(lines), 1.0, -1.0)
+        return cls(rings, lines, polygons, sign * shapely.area(polygons))
+
+
+def _check_simple(loops: Sequence[Loop], rings: _Rings, tol: Tolerance) -> None:
+    """Refuse the first loop that crosses itself or has zero area."""
     import shapely
-    from shapely.geometry import LinearRing, Polygon
 
-    if len(ring) < 3:
-        raise InvalidGeometryError(f"{loop.label} has zero area near {format_point(ring[0])}")
-    simple = LinearRing(ring).is_simple
-    # A bow tie has zero signed area but is not degenerate: measure the area it really covers.
-    area = abs(_ring_area(ring)) if simple else shapely.make_valid(Polygon(ring)).area
-    if area <= tol.merge * tol.diagonal:
-        raise InvalidGeometryError(f"{loop.label} has zero area near {format_point(ring[0])}")
-    if not simple:
-        reason = shapely.is_valid_reason(Polygon(ring))
-        raise InvalidGeometryError(f"{loop.label} crosses itself near {_where(reason, ring[0])}")
+    simple = shapely.is_simple(rings.lines)
+    for k in np.flatnonzero(~simple | (np.abs(rings.areas) <= tol.merge * tol.diagonal)):
+        loop, ring = loops[k], rings.points[k]
+        # A bow tie has zero signed area but is not degenerate: measure the area it covers.
+        area = abs(rings.areas[k]) if simple[k] else shapely.make_valid(rings.polygons[k]).area
+        if area <= tol.merge * tol.diagonal:
+            raise InvalidGeometryError(f"{loop.label} has zero area near {format_point(ring[0])}")
+        if not simple[k]:
+            reason = shapely.is_valid_reason(rings.polygons[k])
+            raise InvalidGeometryError(
+                f"{loop.label} crosses itself near {_where(reason, ring[0])}"
+            )
 
 
-def _first_crossing(rings: Sequence[np.ndarray]):
+def _first_crossing(lines: np.ndarray):
     """``(i, j, point)`` of the first two rings (i < j) that touch or cross, else None.
 
     Candidate pairs come from an STRtree of the rings' boxes, so that a drawing of 10,000
     holes is checked in about a second rather than in 5e7 pair tests.
     """
-    import shapely
-
-    lines = _geometries(shapely.LinearRing, rings)
     pairs = _touching_pairs(lines)
     if not len(pairs):
         return None
     i, j = (int(v) for v in pairs[0])
     hit = lines[i].intersection(lines[j])
     return i, j, np.asarray(hit.representative_point().coords[0])
-
-
-def _geometries(kind, rings: Sequence[np.ndarray]) -> np.ndarray:
-    """An object array of ``kind`` (Polygon or LinearRing) made from each ring."""
-    out = np.empty(len(rings), dtype=object)
-    out[:] = [kind(ring) for ring in rings]
-    return out
 
 
 def _touching_pairs(geometries) -> np.ndarray:
@@ -204,19 +260,12 @@ def _touching_pairs(geometries) -> np.ndarray:
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
 
 
-def _ring_area(ring: np.ndarray) -> float:
-    """The shoelace signed area of ``ring`` ((m, 2) float) without the copies ``np.roll`` makes."""
-    x, y = ring[:, 0], ring[:, 1]
-    return 0.5 * float(x[:-1] @ y[1:] - x[1:] @ y[:-1] + x[-1] * y[0] - x[0] * y[-1])
+
+def _oriented(loop: Loop, area: float, ccw: bool) -> Loop:
+    return loop if (area > 0) == ccw else loop.reversed()
 
 
-def _oriented(loop: Loop, ring: np.ndarray, ccw: bool) -> Loop:
-    return loop if (_ring_area(ring) > 0) == ccw else loop.reversed()
-
-
-def _prepare(
-    loops: Sequence[Loop], limits: Limits | None
-) -> tuple[list[Loop], list[np.ndarray], Tolerance]:
+def _prepare(loops: Sequence[Loop], limits: Limits | None) -> tuple[list[Loop], _Rings, Tolerance]:
     if not loops:
         raise InvalidGeometryError("no closed loop found")
     limits = limits or Limits()
@@ -228,10 +277,9 @@ def _prepare(
     if not math.isfinite(tol.diagonal) or tol.diagonal <= 0:
         raise InvalidGeometryError("the geometry has zero size")
     cleaned = [_cleaned(loop, tol) for loop in loops]
-    rings = [_ring(loop, tol) for loop in cleaned]
-    for loop, ring in zip(cleaned, rings, strict=True):
-        _check_simple(loop, ring, tol)
-    hit = _first_crossing(rings)
+    rings = _Rings.of(cleaned, [_ring(loop, tol) for loop in cleaned])
+    _check_simple(cleaned, rings, tol)
+    hit = _first_crossing(rings.lines)
     if hit is not None:
         i, j, point = hit
         raise InvalidGeometryError(
@@ -261,14 +309,13 @@ def build_domain(
     import shapely
 
     loops, rings, tol = _prepare([outer, *holes], limits)
-    outer_poly = shapely.Polygon(rings[0])
+    outer_poly = rings.polygons[0]
     shapely.prepare(outer_poly)
-    hole_polys = _geometries(shapely.Polygon, rings[1:])
+    hole_polys = rings.polygons[1:]
     inside = shapely.contains(outer_poly, hole_polys) if holes else np.array([], dtype=bool)
     for k in np.flatnonzero(~inside)[:1]:
-        raise InvalidGeometryError(
-            f"{loops[1 + k].label} lies outside the outer loop near {format_point(rings[1 + k][0])}"
-        )
+        where = format_point(rings.points[1 + k][0])
+        raise InvalidGeometryError(f"{loops[1 + k].label} lies outside the outer loop near {where}")
     # The rings do not cross (checked above), so two holes overlap only when one holds the other.
     pairs = _touching_pairs(hole_polys)
     if len(pairs):
@@ -278,8 +325,8 @@ def build_domain(
             f"{loops[1 + i].label} overlaps {loops[1 + j].label} near {format_point(where)}"
         )
     return Domain(
-        _oriented(loops[0], rings[0], ccw=True),
-        tuple(_oriented(h, r, ccw=False) for h, r in zip(loops[1:], rings[1:], strict=True)),
+        _oriented(loops[0], rings.areas[0], ccw=True),
+        tuple(_oriented(h, a, ccw=False) for h, a in zip(loops[1:], rings.areas[1:], strict=True)),
         name=name,
         _tolerance=tol,
     )
@@ -324,7 +371,7 @@ def domains_from_loops(
     import shapely
 
     loops, rings, tol = _prepare(loops, limits)
-    polys = _geometries(shapely.Polygon, rings)
+    polys = rings.polygons
     parents = _parents(polys)
     depth: list[int] = []
     for i in range(len(loops)):
@@ -343,8 +390,8 @@ def domains_from_loops(
         label = name if len(outers) == 1 else f"{name or 'region'} {k + 1}"
         domains.append(
             Domain(
-                _oriented(loops[i], rings[i], ccw=True),
-                tuple(_oriented(loops[j], rings[j], ccw=False) for j in children.get(i, [])),
+                _oriented(loops[i], rings.areas[i], ccw=True),
+                tuple(_oriented(loops[j], rings.areas[j], ccw=False) for j in children.get(i, [])),
                 name=label,
                 _tolerance=tol,
             )
@@ -403,7 +450,7 @@ def chain_loops(
     from scipy.spatial import cKDTree
 
     n = len(curves)
-    ends = np.array([[c.start, c.end] for c in curves], dtype=float).reshape(-1, 2)
+    ends = np.array([endpoints(c) for c in curves], dtype=float).reshape(-1, 2)
     tree = cKDTree(ends)
     pairs = tree.query_pairs(radius, output_type="ndarray")
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(2 * n, 2 * n))
@@ -484,19 +531,19 @@ def _bridged(curves: list[Curve], names: list, radius: float):
     curves = list(curves)
     for k in range(count):
         nxt = (k + 1) % count
-        gap = float(np.hypot(*(curves[nxt].start - curves[k].end)))
+        end, start = endpoints(curves[k])[1], endpoints(curves[nxt])[0]
         out_c.append(curves[k])
         out_n.append(names[k])
-        if gap == 0 or count == 1:
+        if count == 1 or (end[0] == start[0] and end[1] == start[1]):
             continue
         if isinstance(curves[k], LineSegment) and k + 1 < count:
-            out_c[-1] = LineSegment(curves[k].p0, curves[nxt].start)
+            out_c[-1] = LineSegment(curves[k].p0, start)
         elif isinstance(curves[nxt], LineSegment) and nxt != 0:
-            curves[nxt] = LineSegment(curves[k].end, curves[nxt].p1)
+            curves[nxt] = LineSegment(end, curves[nxt].p1)
         elif isinstance(curves[nxt], LineSegment) and isinstance(out_c[0], LineSegment):
-            out_c[0] = LineSegment(curves[k].end, out_c[0].p1)
-        elif gap > 1e-9 * radius:
-            out_c.append(LineSegment(curves[k].end, curves[nxt].start))
+            out_c[0] = LineSegment(end, out_c[0].p1)
+        elif math.hypot(start[0] - end[0], start[1] - end[1]) > 1e-9 * radius:
+            out_c.append(LineSegment(end, start))
             out_n.append(names[k])
     return tuple(out_c), tuple(out_n)
 
@@ -555,7 +602,7 @@ def chain_curves(
     tol = tolerance or Tolerance.for_points(
         np.concatenate([c.point(np.linspace(0, 1, 5)) for c in curves])
     )
-    keep = [i for i, c in enumerate(curves) if c.length > tol.merge]
+    keep = [i for i, c in enumerate(curves) if length_of(c) > tol.merge]
     result = chain_loops(
         [curves[i] for i in keep],
         [names[i] for i in keep],

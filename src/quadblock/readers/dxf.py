@@ -54,10 +54,17 @@ from quadblock.errors import (
     ReadError,
     UnsupportedEntityError,
 )
-from quadblock.geometry.build import Chaining, Limits, chain_loops, domains_from_loops
+from quadblock.geometry.build import (
+    Chaining,
+    Limits,
+    chain_loops,
+    domains_from_loops,
+    length_of,
+    tolerance_of_curves,
+)
 from quadblock.geometry.curves import BSplineCurve, CircularArc, Curve, LineSegment, elliptical_arc
 from quadblock.geometry.domain import Domain, Loop
-from quadblock.tolerance import MERGE_RELATIVE, SNAP_RELATIVE, Tolerance
+from quadblock.tolerance import MERGE_RELATIVE, SNAP_RELATIVE
 
 #: Entities that are not geometry of the part (annotation, fills, construction aids).
 IGNORED = frozenset(
@@ -195,7 +202,11 @@ def _arc(matrix: np.ndarray, center, radius: float, start: float, sweep: float) 
 
 
 def _line(entity) -> tuple[list[Curve], bool]:
-    pts = _require_flat([entity.dxf.start, entity.dxf.end], "end points")
+    start, end = entity.dxf.start, entity.dxf.end
+    if start.z == end.z and math.isfinite(start.x + start.y + end.x + end.y + end.z):
+        # The common case (a line in a plane z = const), without numpy's per-call overhead.
+        return [LineSegment((start.x, start.y), (end.x, end.y))], False
+    pts = _require_flat([start, end], "end points")
     return [LineSegment(pts[0], pts[1])], False
 
 
@@ -631,11 +642,6 @@ def _quiet_ezdxf() -> Iterator[None]:
         logger.disabled = disabled
 
 
-def _sample_points(curves: Iterable[Curve]) -> Iterator[np.ndarray]:
-    for curve in curves:
-        yield curve.point(np.linspace(0.0, 1.0, 9))
-
-
 def _layer_list(layers: Iterable[str]) -> str:
     names = sorted(set(layers))
     shown = ", ".join(f"'{name}'" for name in names[:5])
@@ -644,7 +650,7 @@ def _layer_list(layers: Iterable[str]) -> str:
 
 def _chained(drawing: _Drawing, radius: float, merge: float) -> tuple[list[Loop], Chaining]:
     """Loose curves chained into loops; the chaining says what it left out."""
-    loose = [(c, n, s) for c, n, s in drawing.loose if c.length > merge]
+    loose = [(c, n, s) for c, n, s in drawing.loose if length_of(c) > merge]
     if not loose:
         return [], Chaining([], ())
     curves, names, sources = zip(*loose, strict=True)
@@ -758,7 +764,7 @@ def read_dxf(
         raise InvalidGeometryError(f"{path}: no boundary curves found")
     limits.check(f"{path}: curves", len(every_curve), "max_segments")
     # One tolerance for the whole drawing, so that chaining is relative to its size.
-    tolerance = Tolerance.for_points(np.concatenate(list(_sample_points(every_curve))))
+    tolerance = tolerance_of_curves(every_curve)
     radius = max(tolerance.diagonal * (SNAP_RELATIVE if snap is None else snap), tolerance.merge)
     try:
         chained, chaining = _chained(drawing, radius, tolerance.merge)
