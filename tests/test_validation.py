@@ -332,3 +332,45 @@ def test_read_options_for_another_format_are_refused(tmp_path):
     path.write_text(json.dumps({"outer": SQUARE}))
     with pytest.raises(OptionError, match=r"layers= applies to \.dxf files only"):
         read(path, layers=["wall"])
+
+
+# -- crashes found by bench/fuzz_readers.py ----------------------------------------------------
+
+
+def test_empty_outer_polygon_is_an_input_error(tmp_path):
+    path = tmp_path / "empty.json"
+    path.write_text('{"outer": [], "holes": [], "name": null}')
+    with pytest.raises(InvalidGeometryError, match="outer loop has no curves"):
+        read(path)
+
+
+@pytest.mark.parametrize("entity", ["line", "circle"])
+def test_dxf_coordinates_past_the_float_range_name_the_entity(tmp_path, entity):
+    import ezdxf
+
+    doc = ezdxf.new("R2010")
+    msp = doc.modelspace()
+    if entity == "line":
+        msp.add_line((0, 0), (1e300, 0))
+        msp.add_line((1e300, 0), (0, 1))
+        msp.add_line((0, 1), (0, 0))
+    else:
+        msp.add_circle((0, 0), 1e300)
+    path = tmp_path / "huge.dxf"
+    doc.saveas(path)
+    with pytest.raises(
+        InvalidGeometryError, match=r"entity (LINE|CIRCLE) #\w+ on layer '0': coord"
+    ):
+        read(path)
+
+
+def test_dxf_hatch_vertex_past_the_float_range_names_the_hatch(tmp_path):
+    import ezdxf
+
+    doc = ezdxf.new("R2010")
+    hatch = doc.modelspace().add_hatch()
+    hatch.paths.add_polyline_path([(0, 0), (1e300, 0), (0, 1)], is_closed=True)
+    path = tmp_path / "huge_hatch.dxf"
+    doc.saveas(path)
+    with pytest.raises(InvalidGeometryError, match=r"entity HATCH #\w+ on layer '0': coord"):
+        read(path)

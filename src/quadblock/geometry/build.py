@@ -101,8 +101,14 @@ _T5 = np.linspace(0.0, 1.0, 5)
 _T9 = np.linspace(0.0, 1.0, 9)
 
 
-def _check_curve(curve: Curve, where: str) -> None:
-    """Refuse a curve whose numbers are not a curve: NaN, inf, a radius <= 0, bad knots."""
+def check_curve(curve: Curve, where: str) -> None:
+    """Refuse a curve whose numbers are not a curve: NaN, inf, a radius <= 0, bad knots.
+
+    Raises
+    ------
+    InvalidGeometryError
+        Naming ``where`` (the curve, as a reader names it) and what is wrong.
+    """
     if isinstance(curve, CircularArc) and not curve.radius > 0:
         qualifier = "negative" if curve.radius < 0 else "zero"
         raise InvalidGeometryError(f"{where}: {qualifier} radius {curve.radius:g}")
@@ -137,8 +143,10 @@ def _sentence(exc: Exception) -> str:
 
 
 def _check_finite(loop: Loop) -> None:
+    if not loop.curves:
+        raise InvalidGeometryError(f"{loop.label} has no curves")
     for i, curve in enumerate(loop.curves):
-        _check_curve(curve, f"{loop.label}, curve {i + 1}")
+        check_curve(curve, f"{loop.label}, curve {i + 1}")
 
 
 def _cleaned(loop: Loop, tol: Tolerance) -> Loop:
@@ -258,7 +266,6 @@ def _touching_pairs(geometries) -> np.ndarray:
     keep = a < b
     pairs = np.column_stack([a[keep], b[keep]])
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
-
 
 
 def _oriented(loop: Loop, area: float, ccw: bool) -> Loop:

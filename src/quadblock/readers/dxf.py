@@ -58,6 +58,7 @@ from quadblock.geometry.build import (
     Chaining,
     Limits,
     chain_loops,
+    check_curve,
     domains_from_loops,
     length_of,
     tolerance_of_curves,
@@ -492,6 +493,9 @@ class _Walker:
             except _Unusable as exc:
                 self.drawing.unusable.append((self.unusable(source, str(exc)), layer))
                 continue
+            for curve in curves:
+                # Numbers past the float range are wrong input, not a drawing to leave out of.
+                check_curve(curve, f"{self.path}: entity {source}")
             if closed:
                 self.drawing.loops.append(Loop(tuple(curves), (layer,) * len(curves), source))
             else:
@@ -506,6 +510,8 @@ class _Walker:
             return
         for k, curves in enumerate(paths):
             where = source if len(paths) == 1 else f"{source}, boundary path {k + 1}"
+            for curve in curves:
+                check_curve(curve, f"{self.path}: entity {where}")
             self.drawing.hatches.append((curves, layer, where))
 
     def block_size(self, name: str, visiting: frozenset = frozenset()) -> int:
