@@ -242,3 +242,21 @@ def test_blocks_nested_past_the_depth_limit_are_refused(tmp_path):
         read(path, max_depth=5)
     (domain,) = read(path)
     assert domain.area == pytest.approx(3.141592653589793, rel=1e-9)
+
+
+def test_cli_prints_each_warning_on_one_line_and_the_report_lists_them(tmp_path, capsys):
+    import json
+
+    from quadblock.cli.main import main
+
+    doc, msp = _new()
+    _rectangle(msp, 0, 0, 2, 1)
+    msp.add_line((5, 5), (6, 6), dxfattribs={"layer": "axes"})
+    path = _save(doc, tmp_path)
+    assert main(["info", str(path)]) == 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"warning: {path}: left out 1 entity")
+    report = tmp_path / "report.json"
+    assert main(["mesh", str(path), "--size", "0.25", "--report", str(report)]) == 0
+    (warning,) = json.loads(report.read_text())["warnings"]
+    assert warning.startswith(f"{path}: left out 1 entity that belongs to no closed loop")
