@@ -21,15 +21,22 @@ INSERT, MINSERT         the block's entities, placed where the reference puts th
                         recursively; entities on layer ``0`` take the layer of the reference
 ======================  =====================================================================
 
-Every curve is named after its entity's layer (the patch name). Closed entities (CIRCLE,
-closed polylines and splines, full ellipses) are loops by themselves; all other curves are
-chained end to end into loops (:func:`~quadblock.geometry.build.chain_curves`) within a
-tolerance relative to the size of the drawing. Loops are then grouped into domains by nesting.
+Every curve is named after its entity's layer (the patch name); ``layers=`` reads only some
+layers. Closed entities (CIRCLE, closed polylines and splines, full ellipses) are loops by
+themselves; all other curves are chained end to end into loops
+(:func:`~quadblock.geometry.build.chain_loops`), ends closer than ``snap`` times the drawing's
+diagonal (:data:`~quadblock.tolerance.SNAP_RELATIVE` by default) joined and the gap bridged.
+Loops are then grouped into domains by nesting.
 
-Annotation (text, dimensions, leaders, hatches, points, images, viewports) and infinite
-construction lines (XLINE, RAY) are ignored. Anything else that is geometry but cannot bound
-a region (faces, meshes, solids, non-planar curves) raises
-:class:`~quadblock.errors.UnsupportedEntityError` naming the entity, its handle and layer.
+What bounds no region is left out when something else does, with one warning line for the
+curves in no closed loop (construction lines, open chains) and one for the entities that
+cannot bound a region (faces, meshes, solids, curves out of the XY plane), naming how many and
+their layers; a drawing with no closed loop keeps the error, naming the nearest free end and
+the gap. HATCH (and MPOLYGON) boundary paths become loops when no other entity closes one (a
+hatch usually fills an outline drawn as well). Annotation (text, dimensions, leaders, points,
+images, viewports) and infinite construction lines (XLINE, RAY) are ignored. Block references
+are expanded up to ``max_expansion`` entities and ``max_depth`` levels; ezdxf's log lines are
+kept off stderr.
 """
 
 from __future__ import annotations

@@ -1,14 +1,21 @@
 """SVG drawings: paths, basic shapes and groups with transforms, parsed by svgelements.
 
-Every closed outline in the drawing becomes a loop;
-:func:`~quadblock.geometry.build.domains_from_loops` then groups the loops into domains by
-nesting with the even-odd rule (a loop inside a region is a hole of it, a loop inside a hole is
-a new region), whatever the ``fill-rule`` says.
+The document is first checked and normalised on its raw XML (:mod:`.svg_input`: strict
+numbers, CSS lengths in user units, bounded ``<use>`` expansion and nesting). Each filled
+element then gives the loops of what its fill paints (:mod:`.svg_fill`): every subpath closed
+as a renderer closes it, the ``fill-rule`` (``nonzero`` or ``evenodd``, inherited through groups
+and CSS) applied, crossing subpaths resolved into simple loops with the exact curves kept.
+Across elements, :func:`~quadblock.geometry.build.domains_from_loops` groups the loops into
+domains by nesting with the even-odd rule (a loop inside a region is a hole of it, a loop
+inside a hole is a new region), as drawings made for CAD put a hole on top of a plate.
+Elements with ``fill="none"`` are outlines: their subpaths must close (by ``Z`` or by ending
+where they start) or join other open pieces. Stroke widths are not part of the region (one
+warning names the stroked elements).
 
 What is read, and how:
 
 * ``<path>`` with every command (``M L H V C S Q T A Z``, absolute and relative); each subpath
-  is one outline. A subpath must be closed, by ``Z`` or by ending where it starts.
+  is one outline, closed by a straight line when filled.
 * ``<rect>`` (rounded corners become arcs), ``<circle>`` and ``<ellipse>`` (one closed curve
   each), ``<polygon>``, and ``<polyline>`` when it ends where it starts.
 * ``<line>`` elements and other open pieces are joined end to end when they close a loop
