@@ -303,7 +303,7 @@ def test_limit_flags_raise_the_limits_on_the_command_line(tmp_path, capsys):
     path = tmp_path / "holes.json"
     path.write_text(json.dumps(_grid_of_holes(30)))
     assert main(["info", str(path), "--max-loops", "10"]) == 2
-    assert "max_loops=" in capsys.readouterr().err
+    assert "(raise it with --max-loops=)" in capsys.readouterr().err
     assert main(["info", str(path), "--max-loops", "100"]) == 0
 
 

@@ -22,6 +22,13 @@ FLAGS = {
     "smooth": "--smooth",
     "region": "--region",
     "max_elements": "--max-elements",
+    "layers": "--layer",
+    "snap": "--snap",
+    "face": "--face",
+    "max_loops": "--max-loops",
+    "max_segments": "--max-segments",
+    "max_expansion": "--max-expansion",
+    "max_depth": "--max-depth",
 }
 
 
@@ -98,7 +105,7 @@ def add_reader_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         dest="layers",
         metavar="NAME",
-        help="DXF: read only this layer (repeat for several)",
+        help="DXF: read only this layer (repeat for several; default: every layer)",
     )
     group.add_argument(
         "--snap",
@@ -107,7 +114,10 @@ def add_reader_arguments(parser: argparse.ArgumentParser) -> None:
         help="DXF: join curve ends closer than TOL times the diagonal (default 1e-4)",
     )
     group.add_argument(
-        "--face", type=int, metavar="K", help="STEP/IGES/BREP: read only planar face K (1-based)"
+        "--face",
+        type=int,
+        metavar="K",
+        help="STEP/IGES/BREP: read only planar face K (1-based; default: every face)",
     )
     for name, what in (
         ("max_loops", "closed loops"),
