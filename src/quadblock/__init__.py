@@ -32,6 +32,7 @@ from quadblock.options import MAX_ELEMENTS
 from quadblock.pipeline import MeshedDomain, decompose, mesh
 from quadblock.progress import StageEvent
 from quadblock.readers import read
+from quadblock.regions import MeshedRegions
 from quadblock.writers.json_format import write_json
 
 __version__ = "0.1.0"
@@ -47,6 +48,7 @@ __all__ = [
     "LineSegment",
     "Loop",
     "MeshedDomain",
+    "MeshedRegions",
     "StageEvent",
     "__version__",
     "build_domain",

@@ -12,6 +12,7 @@ from quadblock.errors import InputError
 from quadblock.geometry.domain import Domain
 from quadblock.meshing.model import QuadMesh
 from quadblock.pipeline import MeshedDomain
+from quadblock.regions import MeshedRegions
 
 
 def write(path: str | os.PathLike, result, *, file_format: str | None = None) -> None:
@@ -23,8 +24,10 @@ def write(path: str | os.PathLike, result, *, file_format: str | None = None) ->
         A mesh format (``.vtu``, ``.vtm``, ``.msh``, ``.p3d``/``.xyz``, ``.cgns``, ``.inp``,
         ``...blockMeshDict``), ``.html`` for the report page of a meshed domain, or ``.json``
         for domains.
-    result : MeshedDomain, QuadMesh, Domain or sequence of Domain
-        What :func:`quadblock.mesh` returned, a mesh, or domains.
+    result : MeshedDomain, MeshedRegions, QuadMesh, Domain or sequence of Domain
+        What :func:`quadblock.mesh` returned, a mesh, or domains. A ``MeshedRegions`` is
+        written as its one mesh of every region (not as a ``blockMeshDict``, whose blocks are
+        one region's layout).
     file_format : str, optional
         A mesh format name (:data:`quadblock.writers.registry.FORMATS`) to override the
         extension.
@@ -57,7 +60,7 @@ def write(path: str | os.PathLike, result, *, file_format: str | None = None) ->
 
         write_json(path, result)
         return
-    if isinstance(result, MeshedDomain) and suffix in (".html", ".htm"):
+    if isinstance(result, MeshedDomain | MeshedRegions) and suffix in (".html", ".htm"):
         from quadblock.report_html import write_html_report
 
         write_html_report(path, result)
@@ -73,10 +76,24 @@ def write(path: str | os.PathLike, result, *, file_format: str | None = None) ->
             file_format=file_format,
             intervals=result.intervals,  # the run's own counts, not read back off the mesh
         )
+    elif isinstance(result, MeshedRegions):
+        _write_regions(path, result, file_format)
     elif isinstance(result, QuadMesh):
         write_mesh(path, result, file_format=file_format)
     else:
         raise InputError(
-            f"{path}: cannot write a {type(result).__name__} (a MeshedDomain, a QuadMesh or "
-            "domains)"
+            f"{path}: cannot write a {type(result).__name__} (a MeshedDomain, a "
+            "MeshedRegions, a QuadMesh or domains)"
         )
+
+
+def _write_regions(path, result: MeshedRegions, file_format: str | None) -> None:
+    """Write the mesh of every region of ``result``; a ``blockMeshDict`` holds one only."""
+    from quadblock.writers.registry import format_of, write_mesh
+
+    if (file_format or format_of(path)) == "blockmesh":
+        raise InputError(
+            f"{path}: a blockMeshDict holds one region's blocks, and the result has "
+            f"{len(result.regions)} regions: write one of result.regions"
+        )
+    write_mesh(path, result.mesh, quality=result.quality, file_format=file_format)

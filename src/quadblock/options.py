@@ -23,7 +23,7 @@ def check_options(
     size: float | None = None,
     smooth: str = "laplace",
     max_elements: int | None = MAX_ELEMENTS,
-    region: int = 1,
+    region: int | None = None,
 ) -> None:
     """Refuse a bad option before any work, naming the parameter.
 
@@ -59,7 +59,7 @@ def check_options(
         if isinstance(value, bool) or not math.isfinite(number) or number <= 0:
             raise OptionError(f"{name} must be a positive number, not {value!r}")
     try:
-        if operator.index(region) >= 1:
+        if region is None or operator.index(region) >= 1:
             return
     except TypeError:
         pass

@@ -13,6 +13,7 @@ from quadblock.geometry.domain import Domain
 from quadblock.layout.model import BlockLayout
 from quadblock.options import MAX_ELEMENTS, check_element_count, check_options, check_region
 from quadblock.progress import ProgressCallback, stage
+from quadblock.regions import MeshedRegions, region_progress
 
 
 def resolve_size(domain: Domain, size: float | None) -> float:
@@ -194,16 +195,21 @@ def mesh(
     method: str = "auto",
     size: float | None = None,
     smooth: str = "laplace",
-    region: int = 1,
+    region: int | None = None,
     *,
     max_elements: int | None = MAX_ELEMENTS,
     progress: ProgressCallback | None = None,
-) -> MeshedDomain:
+) -> MeshedDomain | MeshedRegions:
     """Mesh a domain or a geometry file end to end and return the validated result.
+
+    Every region of a file of several is meshed, with the same options, into one
+    :class:`~quadblock.regions.MeshedRegions` (its ``mesh`` holds them all, block ids and patch
+    names per region); ``region=K`` meshes only region K. One region gives a
+    :class:`MeshedDomain`.
 
     Parameters
     ----------
-    source : Domain, or str / PathLike of a geometry file
+    source : Domain, sequence of Domain, or str / PathLike of a geometry file
     method : {"auto", "ma", "offset"}
         Where the singularities come from: the medial axis (§5) or inward offsets (§6);
         ``"auto"`` (the default) meshes by both and keeps the better (:func:`better_method`),
@@ -212,8 +218,9 @@ def mesh(
         Target element size h (default: the domain's diagonal / 40).
     smooth : {"none", "laplace"}
         The adapted Laplacian smoothing of §7, or none.
-    region : int
-        Which region (1-based) of a file that holds several.
+    region : int, optional
+        Mesh only this region (1-based) of a file (or sequence) that holds several; default:
+        every region.
     max_elements : int or None
         Refuse, before any work, a size that would give more quads than this (estimated by
         :func:`estimated_elements`); None: no limit.
@@ -240,10 +247,18 @@ def mesh(
     from quadblock.quality import mesh_quality
 
     check_options(method=method, size=size, smooth=smooth, max_elements=max_elements, region=region)
-    if isinstance(source, Domain):
-        domain = source
-    else:
-        domain = _read_region(source, region, progress)
+    domains = _regions(source, region, progress)
+    if len(domains) > 1:
+        for each in domains:  # every region's size is checked before any region is meshed
+            check_element_count(each, resolve_size(each, size), max_elements)
+        options = dict(method=method, size=size, smooth=smooth, max_elements=max_elements)
+        return MeshedRegions.of(
+            [
+                mesh(each, **options, progress=region_progress(progress, k, len(domains)))
+                for k, each in enumerate(domains, 1)
+            ]
+        )
+    (domain,) = domains
     if method == "auto":
         options = {"size": size, "smooth": smooth, "max_elements": max_elements}
         return _auto(domain, progress=progress, **options)
@@ -301,14 +316,23 @@ def mesh(
     return MeshedDomain(domain, found, layout, result.mesh, result.intervals, quality, seconds)
 
 
-def _read_region(source, region: int, progress: ProgressCallback | None) -> Domain:
-    """Region ``region`` (1-based) of the geometry file ``source``."""
+def _regions(source, region: int | None, progress: ProgressCallback | None) -> list[Domain]:
+    """The domains to mesh: ``source`` itself, or its regions (all, or region ``region``)."""
     from quadblock.readers import read
 
-    with stage(progress, "reading", str(source)):
-        domains = read(source)
+    if isinstance(source, Domain):
+        return [source]
+    if isinstance(source, (list, tuple)):
+        domains = list(source)
+        if not domains:
+            raise OptionError("source holds no domain")
+    else:
+        with stage(progress, "reading", str(source)):
+            domains = read(source)
+    if region is None:
+        return domains
     check_region(region, len(domains))
-    return domains[region - 1]
+    return [domains[region - 1]]
 
 
 def _attempts(domain: Domain, size: float, method: str, progress):

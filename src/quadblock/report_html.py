@@ -16,6 +16,8 @@ import os
 
 import numpy as np
 
+from quadblock.regions import bounds_of, method_of, regions_of
+
 #: Past this many cells the page leaves out the cell-by-cell mesh (a browser slows down on
 #: hundreds of thousands of SVG elements); the blocks and the figures are still drawn.
 MAX_CELLS = 200_000
@@ -73,10 +75,11 @@ SINGULAR_COLOURS = {1: "#1f6fd1", -1: "#d1321f"}
 
 
 def html_report(result, title: str = "") -> str:
-    """The page of a :class:`~quadblock.pipeline.MeshedDomain`, as one string of HTML."""
+    """The page of a ``MeshedDomain`` or ``MeshedRegions``, as one string of HTML."""
     mesh, quality = result.mesh, result.quality
     report = result.report()
-    name = html.escape(title or result.domain.name or "quadblock mesh")
+    domains = ", ".join(r.domain.name for r in regions_of(result) if r.domain.name)
+    name = html.escape(title or domains or "quadblock mesh")
     if mesh.n_quads <= MAX_CELLS:
         mesh_view = _svg("mesh", result, _cells(mesh, quality))
     else:
@@ -89,8 +92,8 @@ def html_report(result, title: str = "") -> str:
         '<html lang="en"><head><meta charset="utf-8">',
         f"<title>{name}: quadblock report</title><style>{STYLE}</style></head><body>",
         f"<h1>{name}</h1>",
-        f"<p>{mesh.n_quads} quads, {mesh.n_points} nodes, {len(result.layout.blocks)} blocks "
-        f"(method {html.escape(result.layout.method)}). Wheel: zoom, drag: pan, double click: "
+        f"<p>{mesh.n_quads} quads, {mesh.n_points} nodes, {mesh.n_blocks} blocks "
+        f"(method {html.escape(method_of(result))}). Wheel: zoom, drag: pan, double click: "
         "all of it; the pointer over a cell shows its quality.</p>",
         '<div id="info"></div>',
         "<h2>Mesh, by scaled Jacobian</h2>",
@@ -130,7 +133,7 @@ def _coordinates(points: np.ndarray, digits: int) -> list[str]:
 
 def _svg(ident: str, result, body: str) -> str:
     """An ``svg.zoom`` of the domain's bounds (y up), around ``body`` and the singular nodes."""
-    x0, y0, x1, y1 = result.domain.bounds
+    x0, y0, x1, y1 = bounds_of(result)
     pad = 0.03 * max(x1 - x0, y1 - y0)
     box = f"{x0 - pad:g} {-y1 - pad:g} {x1 - x0 + 2 * pad:g} {y1 - y0 + 2 * pad:g}"
     return (
@@ -188,7 +191,7 @@ def _blocks(mesh) -> str:
 def _singular_nodes(result) -> str:
     """A circle at every interior node of valence other than 4, its valence in a tooltip."""
     quality, points = result.quality, result.mesh.points
-    x0, y0, x1, y1 = result.domain.bounds
+    x0, y0, x1, y1 = bounds_of(result)
     radius = 0.008 * math.hypot(x1 - x0, y1 - y0)
     marks = []
     for node in np.flatnonzero(quality.interior & (quality.valence != 4)):

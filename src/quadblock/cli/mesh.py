@@ -4,8 +4,10 @@ The mesh is validated before anything is written (all-quad, conforming, counter-
 inverted element, boundary on the geometry, corners with the n elements of eq. 3, interior
 valences summing to eq. 1). The output format follows each -o path's extension: .vtu, .vtm,
 .msh, .p3d/.xyz, .cgns, .inp, .su2, a path ending in blockMeshDict, or DIR/NAME.foam for a
-whole OpenFOAM case in DIR. Every output (each -o, --report and the pictures) is checked before
-any work and written all together or not at all.
+whole OpenFOAM case in DIR. A file of several regions gives one mesh of them all (block ids
+and patches per region, patch names region2_hole1; a blockMeshDict holds one region only);
+--region K meshes region K alone. Every output (each -o, --report and the pictures) is checked
+before any work and written all together or not at all.
 """
 
 from __future__ import annotations
@@ -75,9 +77,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from quadblock.cli.outputs import name_mapping, plan_outputs, writing
+    from quadblock.cli.outputs import check_several_regions, name_mapping, plan_outputs, writing
     from quadblock.options import check_options
     from quadblock.pipeline import mesh
+    from quadblock.regions import regions_of
     from quadblock.writers.registry import write_mesh
 
     check_options(method=args.method, size=args.size, smooth=args.smooth)
@@ -88,33 +91,32 @@ def run(args: argparse.Namespace) -> int:
         report_format(args.report)
     plan = plan_outputs(args)  # every output is checked before any work
     with StageBar(STAGES, quiet=args.quiet, verbose=args.verbose) as bar:
-        (domain, *others) = read_domains(args, bar)
-        if others:
-            from quadblock.errors import OptionError
-
-            raise OptionError(
-                f"{args.file.name} holds {len(others) + 1} regions: choose one with --region K"
-            )
+        domains = read_domains(args, bar)
+        if len(domains) > 1:
+            check_several_regions(plan, f"{args.file.name} holds {len(domains)} regions")
         result = mesh(
-            domain,
+            domains,
             method=args.method,
             size=args.size,
             smooth=args.smooth,
             max_elements=args.max_elements,
             progress=bar,
         )
+        regions = regions_of(result)
+        # A blockMeshDict (alone or in a case) is one region's layout: several have none.
+        layout, intervals = (result.layout, result.intervals) if len(regions) == 1 else (None, None)
         with stage(bar, "writing", f"{len(args.output)} file(s)"), writing() as warned:
             for out, fmt in plan.meshes:
                 write_mesh(
                     out,
                     result.mesh,
-                    layout=result.layout,
+                    layout=layout,
                     quality=result.quality,
                     file_format=fmt,
-                    intervals=result.intervals,
+                    intervals=intervals,
                 )
             if args.report:
-                names = name_mapping(plan, result.mesh, result.layout)
+                names = name_mapping(plan, result.mesh, layout)
                 write_report(args.report, result, title=args.file.name, extra={"outputs": names})
             for kind in PICTURES:
                 if getattr(args, kind):
@@ -134,17 +136,23 @@ def run(args: argparse.Namespace) -> int:
     if args.quiet:
         return 0
     s = result.quality.summary()
+    several = f", {len(regions)} regions" if len(regions) > 1 else ""
     print(
         f"{args.file.name}: {result.mesh.n_quads} quads, {result.mesh.n_points} nodes, "
-        f"{len(result.layout.blocks)} blocks, N_R = {domain.n_r}, valences {s['valence']}"
+        f"{result.mesh.n_blocks} blocks{several}, N_R = {sum(r.domain.n_r for r in regions)}, "
+        f"valences {s['valence']}"
     )
     print(
         f"  scaled Jacobian min {s['scaled_jacobian_min']:.3f} avg {s['scaled_jacobian_avg']:.3f}"
         f" ({s['scaled_jacobian_pct_above_0.95']:.1f}% > 0.95), min angle "
         f"{s['min_angle_min']:.1f} deg, aspect ratio max {s['aspect_ratio_max']:.2f}"
     )
-    for note in result.layout.notes:
-        print(f"  note: {note}")
+    for k, part in enumerate(regions, 1):
+        if len(regions) > 1:
+            blocks = f"{part.mesh.n_blocks} block" + ("s" if part.mesh.n_blocks != 1 else "")
+            print(f"  region {k}: {part.mesh.n_quads} quads, {blocks}")
+        for note in part.layout.notes:
+            print(f"  note: {note}")
     for out in [*args.output, *([args.report] if args.report else [])]:
         print(f"  wrote {out}")
     return 0

@@ -86,6 +86,25 @@ def plan_outputs(args: argparse.Namespace) -> OutputPlan:
     return OutputPlan(tuple(meshes), tuple(files), tuple(folders))
 
 
+def check_several_regions(plan: OutputPlan, holds: str) -> None:
+    """Refuse, before any meshing, an output that holds one region only (``holds`` says why).
+
+    A ``blockMeshDict`` is the block layout of one region; the other formats (an OpenFOAM case
+    too, then without its ``blockMeshDict``) take the mesh of every region.
+
+    Raises
+    ------
+    OptionError
+        Naming the output and ``--region K``.
+    """
+    for path, fmt in plan.meshes:
+        if fmt == "blockmesh":
+            raise OptionError(
+                f"-o {path}: a blockMeshDict holds one region's blocks, and {holds}: "
+                "choose one with --region K"
+            )
+
+
 def name_mapping(plan: OutputPlan, mesh, layout) -> dict[str, dict]:
     """For the report: each mesh output's format and the name each patch got in it."""
     from quadblock.writers.registry import written_names

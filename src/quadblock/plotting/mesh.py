@@ -11,6 +11,7 @@ import numpy as np
 
 from quadblock.plotting import figure, frame, legend_outside, picture_bounds, save_figure, set_title
 from quadblock.plotting.layout import SINGULARITY_STYLE
+from quadblock.regions import bounds_of, method_of
 
 #: The colour map of the scaled Jacobian, and the range it spans (a quad under 0.5 is poor).
 QUALITY_COLOURS = ("RdYlGn", 0.5, 1.0)
@@ -83,14 +84,14 @@ def _mark_singular_nodes(ax, mesh, quality) -> None:
 def _summary(result) -> str:
     s = result.quality.summary()
     return (
-        f"{result.mesh.n_quads} quads, {len(result.layout.blocks)} blocks ({result.layout.method});"
+        f"{result.mesh.n_quads} quads, {result.mesh.n_blocks} blocks ({method_of(result)});"
         f" scaled Jacobian min {s['scaled_jacobian_min']:.3f} avg {s['scaled_jacobian_avg']:.3f}"
     )
 
 
 def plot_mesh(result, path, title: str = "", window=None) -> None:
-    """Write a picture of a :class:`~quadblock.pipeline.MeshedDomain`, by scaled Jacobian."""
-    fig, ax = figure(9.0, bounds=picture_bounds(result.domain.bounds, window))
+    """Write a picture of a ``MeshedDomain`` or ``MeshedRegions``, by scaled Jacobian."""
+    fig, ax = figure(9.0, bounds=picture_bounds(bounds_of(result), window))
     cells = draw_mesh(ax, result.mesh, result.quality, colour="quality")
     fig.colorbar(
         cells, ax=ax, label="scaled Jacobian", location="bottom", shrink=0.6, fraction=0.04, pad=0.1
@@ -102,8 +103,8 @@ def plot_mesh(result, path, title: str = "", window=None) -> None:
 
 
 def plot_mesh_blocks(result, path, title: str = "", window=None) -> None:
-    """Write a picture of a :class:`~quadblock.pipeline.MeshedDomain`, coloured by block."""
-    fig, ax = figure(9.0, bounds=picture_bounds(result.domain.bounds, window))
+    """Write a picture of a ``MeshedDomain`` or ``MeshedRegions``, coloured by block."""
+    fig, ax = figure(9.0, bounds=picture_bounds(bounds_of(result), window))
     draw_mesh(ax, result.mesh, result.quality, colour="block")
     set_title(ax, title, _summary(result))
     legend_outside(ax)

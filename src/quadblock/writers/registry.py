@@ -102,10 +102,11 @@ def written_names(fmt: str, mesh, layout=None) -> list[str]:
         from quadblock.writers.abaqus import patch_set_names
 
         return patch_set_names(mesh)
-    if fmt == "blockmesh":
+    if fmt in ("blockmesh", "openfoam"):
         from quadblock.writers.openfoam import foam_names, foam_patch_names
 
-        if layout is None:
+        # A case's polyMesh is named by foam_names, as a blockMeshDict without the layout.
+        if layout is None or fmt == "openfoam":
             return foam_names(names)
         written = foam_patch_names(layout)
         return [written.get(name, name) for name in names]
