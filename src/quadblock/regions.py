@@ -14,8 +14,8 @@ together. In the combined mesh
 * ``node_curve`` numbers the loops over all regions in turn (region 2's outer loop follows
   region 1's last hole).
 
-The regions do not touch (a reader makes one region of curves that meet), so no node is
-shared between them.
+No node is shared between regions: regions that touch (two domains of a JSON file with a
+side in common) are not joined there, each keeps its own nodes and its own patch along it.
 """
 
 from __future__ import annotations
