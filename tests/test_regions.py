@@ -237,10 +237,15 @@ def test_a_blockmeshdict_of_several_regions_is_refused_before_any_work(
     assert list(tmp_path.iterdir()) == []
 
 
-def test_the_summary_names_every_region(tmp_path, capsys):
+def _two_squares(tmp_path) -> Path:
     far = [[x + 3, y] for x, y in SQUARE.data["outer"]]
     source = tmp_path / "two.json"
     source.write_text(json.dumps({"domains": [SQUARE.data, {"outer": far}]}), encoding="utf-8")
+    return source
+
+
+def test_the_summary_names_every_region(tmp_path, capsys):
+    source = _two_squares(tmp_path)
     argv = ["mesh", str(source), "--size", "0.25", "-v", "-o", str(tmp_path / "two.vtu")]
     assert main(argv) == 0
     out = capsys.readouterr().out
@@ -255,3 +260,15 @@ def test_the_html_report_draws_every_region(whole):
     assert text.count('class="block"') == whole.mesh.n_blocks
     assert text.count("<polygon points=") == whole.mesh.n_quads
     assert f"{whole.mesh.n_blocks} blocks (method ma)" in text
+
+
+def test_an_earlier_blockmeshdict_in_the_case_is_kept_with_a_warning(tmp_path, capsys):
+    earlier = tmp_path / "case" / "system" / "blockMeshDict"
+    earlier.parent.mkdir(parents=True)
+    earlier.write_text("an earlier run's", encoding="utf-8")
+    argv = ["mesh", str(_two_squares(tmp_path)), "--size", "0.5", "-q"]
+    assert main([*argv, "-o", str(tmp_path / "case" / "case.foam")]) == 0
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith(f"warning: {earlier} is kept") and "blockMesh" in line
+    assert earlier.read_text(encoding="utf-8") == "an earlier run's"
+    assert (tmp_path / "case" / "constant" / "polyMesh" / "boundary").is_file()

@@ -92,8 +92,9 @@ def run(args: argparse.Namespace) -> int:
     plan = plan_outputs(args)  # every output is checked before any work
     with StageBar(STAGES, quiet=args.quiet, verbose=args.verbose) as bar:
         domains = read_domains(args, bar)
+        kept = []
         if len(domains) > 1:
-            check_several_regions(plan, f"{args.file.name} holds {len(domains)} regions")
+            kept = check_several_regions(plan, f"{args.file.name} holds {len(domains)} regions")
         result = mesh(
             domains,
             method=args.method,
@@ -127,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
                         title=args.file.name,
                         window=args.plot_window,
                     )
-    for line in warned:
+    for line in [*kept, *warned]:
         print(f"warning: {line}", file=sys.stderr)
     if args.verbose:
         parts = ("intervals", "transfinite", "smoothing", "validation")

@@ -86,23 +86,39 @@ def plan_outputs(args: argparse.Namespace) -> OutputPlan:
     return OutputPlan(tuple(meshes), tuple(files), tuple(folders))
 
 
-def check_several_regions(plan: OutputPlan, holds: str) -> None:
+def check_several_regions(plan: OutputPlan, holds: str) -> list[str]:
     """Refuse, before any meshing, an output that holds one region only (``holds`` says why).
 
     A ``blockMeshDict`` is the block layout of one region; the other formats (an OpenFOAM case
     too, then without its ``blockMeshDict``) take the mesh of every region.
+
+    Returns
+    -------
+    list of str
+        A warning for each case folder whose ``system/blockMeshDict`` (an earlier run's, or
+        the user's) is kept, though it is not this mesh: ``blockMesh`` would replace it.
 
     Raises
     ------
     OptionError
         Naming the output and ``--region K``.
     """
+    from quadblock.writers.openfoam_case import case_folder
+
+    warnings = []
     for path, fmt in plan.meshes:
         if fmt == "blockmesh":
             raise OptionError(
                 f"-o {path}: a blockMeshDict holds one region's blocks, and {holds}: "
                 "choose one with --region K"
             )
+        stale = case_folder(path) / "system" / "blockMeshDict"
+        if fmt == "openfoam" and stale.exists():
+            warnings.append(
+                f"{stale} is kept from before and is not this mesh of several regions: "
+                "running blockMesh would overwrite constant/polyMesh"
+            )
+    return warnings
 
 
 def name_mapping(plan: OutputPlan, mesh, layout) -> dict[str, dict]:
