@@ -272,3 +272,15 @@ def test_an_earlier_blockmeshdict_in_the_case_is_kept_with_a_warning(tmp_path, c
     assert line.startswith(f"warning: {earlier} is kept") and "blockMesh" in line
     assert earlier.read_text(encoding="utf-8") == "an earlier run's"
     assert (tmp_path / "case" / "constant" / "polyMesh" / "boundary").is_file()
+
+
+@pytest.mark.parametrize("name", ["mesh.p3d", "mesh.vtm", "mesh.cgns", "mesh.su2", "mesh.inp"])
+def test_every_block_format_takes_the_mesh_of_every_region(whole, tmp_path, name):
+    path = tmp_path / name
+    quadblock.write(path, whole)
+    assert path.stat().st_size > 0
+    if name == "mesh.p3d":
+        assert path.read_text().split("\n", 1)[0].strip() == str(whole.mesh.n_blocks)
+    if name == "mesh.vtm":
+        pieces = len(list((tmp_path / "mesh").iterdir()))
+        assert pieces == whole.mesh.n_blocks + len(whole.mesh.patch_names)
