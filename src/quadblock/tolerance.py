@@ -35,6 +35,15 @@ OFFSET_SLIVER_RELATIVE = 1e-6
 #: wider than 1e-3 of the chord (the NACA 4-digit formula's: 0.021 of the thickness, 0.0025).
 AIRFOIL_TE_GAP_RELATIVE = 1e-4
 
+#: Two loops closer than this fraction of the diagonal touch (tangent holes, a hole tangent
+#: to the outer loop): the gap is measured on loops sampled within the merge distance, and a
+#: region between touching loops has no quad mesh, so it is refused as input.
+TOUCH_RELATIVE = 1e-6
+#: A corner whose interior angle is within this (radians) of 0 or 360 deg is a cusp (two
+#: curves tangent back to back): no element fits a zero angle, so it is refused as input.
+#: Sharp tips of a fraction of a degree are meshed (the corner of one element).
+CUSP_ANGLE = math.radians(0.01)
+
 
 @dataclass(frozen=True)
 class Tolerance:

@@ -25,7 +25,7 @@ import numpy as np
 from quadblock.errors import InputError, InvalidGeometryError, format_point
 from quadblock.geometry.curves import BezierCurve, CircularArc, Curve, LineSegment
 from quadblock.geometry.domain import Domain, Loop
-from quadblock.tolerance import Tolerance
+from quadblock.tolerance import CUSP_ANGLE, TOUCH_RELATIVE, Tolerance
 
 #: Largest Bézier degree whose Bernstein coefficients stay finite in float64 (C(1029, 514)
 #: overflows); a real drawing uses degree 2 or 3.
@@ -331,12 +331,14 @@ def build_domain(
         raise InvalidGeometryError(
             f"{loops[1 + i].label} overlaps {loops[1 + j].label} near {format_point(where)}"
         )
-    return Domain(
+    domain = Domain(
         _oriented(loops[0], rings.areas[0], ccw=True),
         tuple(_oriented(h, a, ccw=False) for h, a in zip(loops[1:], rings.areas[1:], strict=True)),
         name=name,
         _tolerance=tol,
     )
+    check_meshable(domain)
+    return domain
 
 
 def _parents(polys) -> list[int | None]:
@@ -403,6 +405,8 @@ def domains_from_loops(
                 _tolerance=tol,
             )
         )
+    for domain in domains:
+        check_meshable(domain)
     return domains
 
 
@@ -619,3 +623,41 @@ def chain_curves(
     if result.left_out:
         raise InvalidGeometryError(result.message)
     return result.loops
+
+
+def check_meshable(domain: Domain) -> None:
+    """Refuse what the methods cannot mesh although it bounds a region: loops that touch
+    (tangent holes, a hole tangent to the outer loop) and 0° cusps.
+
+    Raises
+    ------
+    InvalidGeometryError
+        Naming the loops or the corner and the place.
+    """
+    import shapely
+    import shapely.ops
+
+    tol = domain.tolerance
+    for corner in domain.corners:
+        if min(corner.angle, 2 * math.pi - corner.angle) < CUSP_ANGLE:
+            label = domain.loops[corner.loop].label
+            raise InvalidGeometryError(
+                f"{label} has a {corner.angle_deg:.0f}° cusp near {format_point(corner.point)}: "
+                "no quad mesh fits a zero angle (round the tip or cut it off)"
+            )
+    loops = domain.loops
+    coarse = [shapely.LinearRing(loop.sample(tol.sample)) for loop in loops]
+    tree = shapely.STRtree(coarse)
+    near = 2.5 * tol.sample + tol.merge
+    pairs = tree.query(coarse, predicate="dwithin", distance=near)
+    for i, j in zip(*pairs, strict=True):
+        if i >= j:
+            continue
+        fine_a, fine_b = (shapely.LinearRing(loops[k].sample(tol.merge)) for k in (i, j))
+        gap = shapely.distance(fine_a, fine_b)
+        if gap < TOUCH_RELATIVE * tol.diagonal:
+            a, _ = shapely.ops.nearest_points(fine_a, fine_b)
+            raise InvalidGeometryError(
+                f"{loops[i].label} touches {loops[j].label} near {format_point(a.coords[0])}: "
+                "a region between touching loops has no quad mesh (move them apart)"
+            )
