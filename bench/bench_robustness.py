@@ -55,6 +55,56 @@ def _alarm(signum, frame):
     raise _Alarm
 
 
+#: The quality target of issue 11: every mesh at least this min scaled Jacobian, unless a
+#: domain corner sharper than ``SHARP_DEG`` forces less.
+SJ_TARGET = 0.3
+SHARP_DEG = 30.0
+
+
+def _category(exc: Exception) -> str:
+    """What a failure means: an escaped attempt error and an internal error are bugs, an input
+    error is a problem of the generator (it made an invalid domain)."""
+    from quadblock.errors import AttemptError, InputError, InternalError
+
+    for cls, name in (
+        (AttemptError, "attempt"),
+        (InternalError, "internal"),
+        (InputError, "input"),
+    ):
+        if isinstance(exc, cls):
+            return name
+    return "other"
+
+
+def _corners(domain) -> dict:
+    """The domain's sharpest corner and its corners under ``SHARP_DEG`` (1-based, as notes
+    number them)."""
+    angles = [c.angle_deg for c in domain.corners]
+    sharp = [[k, round(a, 2)] for k, a in enumerate(angles, 1) if a < SHARP_DEG]
+    return {"min_corner_deg": min(angles, default=None), "sharp_corners": sharp}
+
+
+def _outcome(domain, result) -> dict:
+    """What one mesh gives: its size, whether it used the fallback, its min SJ, its notes."""
+    from generated import check_mesh
+
+    notes = list(result.layout.notes)
+    out = {
+        "ok": True,
+        "method_used": result.layout.method,
+        "fallback": result.layout.method.endswith("+fallback"),
+        "quads": int(result.mesh.n_quads),
+        "blocks": len(result.layout.blocks),
+        "min_sj": float(result.quality.scaled_jacobian.min()),
+        "notes": notes,
+    }
+    try:
+        check_mesh(domain, result)
+    except AssertionError as exc:  # the tests' checks, on top of quadblock's own validation
+        out.update(ok=False, category="check", exception="check_mesh", error=str(exc) or "failed")
+    return out
+
+
 def run_one(data: dict, method: str, fraction: float, timeout: float) -> dict:
     """Mesh one shape (in a worker process); never raises."""
     from quadblock.errors import QuadblockError
@@ -64,18 +114,19 @@ def run_one(data: dict, method: str, fraction: float, timeout: float) -> dict:
     signal.signal(signal.SIGALRM, _alarm)
     signal.alarm(max(1, round(timeout)))
     start = time.perf_counter()
-    out = {"ok": False, "exception": None, "error": None}
+    out = {"ok": False, "exception": None, "error": None, "category": None, "fallback": False}
     try:
         (domain,) = domains_from_dict(data)
+        out.update(_corners(domain))
         result = mesh(domain, method=method, size=domain.tolerance.diagonal / fraction)
-        out.update(ok=True, quads=int(result.mesh.n_quads), blocks=len(result.layout.blocks))
+        out.update(_outcome(domain, result))
     except _Alarm:
-        out.update(exception="timeout", error=f"timed out after {timeout:g} s")
+        out.update(category="timeout", exception="timeout", error=f"timed out after {timeout:g} s")
     except QuadblockError as exc:
-        out.update(exception=type(exc).__name__, error=str(exc))
+        out.update(category=_category(exc), exception=type(exc).__name__, error=str(exc))
     except Exception as exc:
         where = traceback.extract_tb(exc.__traceback__)[-1]
-        out.update(exception=type(exc).__name__, error=str(exc), crash=True)
+        out.update(category="crash", exception=type(exc).__name__, error=str(exc), crash=True)
         out["where"] = f"{Path(where.filename).name}:{where.lineno} in {where.name}"
     finally:
         signal.alarm(0)
@@ -106,6 +157,7 @@ def run_all(tasks: list[dict], fraction: float, timeout: float, workers: int = 2
                 for future in [f for f, (_, s) in running.items() if now - s > timeout + 15]:
                     t, _ = running.pop(future)
                     t.update(ok=False, exception="timeout", error="hard limit", seconds=timeout)
+                    t.update(category="timeout")
                     killed = True
                 if killed:
                     for process in list(pool._processes.values()):
@@ -115,7 +167,7 @@ def run_all(tasks: list[dict], fraction: float, timeout: float, workers: int = 2
             for t, _ in running.values():
                 if not killed and id(t) in suspects and len(running) == 1:
                     t.update(ok=False, exception="worker died", error="the worker process died")
-                    t.update(crash=True, seconds=float("nan"))
+                    t.update(crash=True, category="crash", seconds=float("nan"))
                 else:
                     suspects.update(() if killed else [id(t)])
                     todo.insert(0, t)
@@ -151,24 +203,119 @@ def header(argv: list[str]) -> str:
     )
 
 
+def _percentile(values: list[float], q: float) -> float:
+    import numpy as np
+
+    return float(np.percentile(values, q)) if values else float("nan")
+
+
+#: The failure categories, in the order the table lists them.
+CATEGORIES = ("attempt", "internal", "input", "other", "check", "crash", "timeout")
+
+
+def row(rows: list[dict]) -> dict:
+    """The figures of one (family, method) cell, or of a method over every family."""
+    ok = [t for t in rows if t["ok"]]
+    sj = [t["min_sj"] for t in ok]
+    low = [t for t in ok if t["min_sj"] < SJ_TARGET]
+    secs = [t["seconds"] for t in rows if t["seconds"] == t["seconds"]]  # NaN: worker died
+    return {
+        "n": len(rows),
+        "valid": len(ok),
+        "fallback": sum(t["fallback"] for t in ok),
+        "failures": Counter(t["category"] for t in rows if not t["ok"]),
+        "sj_min": min(sj, default=float("nan")),
+        "sj_p5": _percentile(sj, 5),
+        "sj_median": _percentile(sj, 50),
+        "below": len(low),
+        "below_sharp": sum(bool(t.get("sharp_corners")) for t in low),
+        "s_median": statistics.median(secs) if secs else float("nan"),
+        "s_max": max(secs, default=float("nan")),
+    }
+
+
+TABLE_HEAD = [
+    "| family | method | valid/N | valid % | fallback | failures | min SJ: min | p5 | median "
+    f"| SJ < {SJ_TARGET:g} | of which corner < {SHARP_DEG:g}° | s median | s max |",
+    "|---|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|",
+]
+
+
+def table_line(family: str, method: str, r: dict) -> str:
+    failures = ", ".join(f"{r['failures'][c]} {c}" for c in CATEGORIES if r["failures"][c])
+    return (
+        f"| {family} | {method} | {r['valid']}/{r['n']} | {100 * r['valid'] / r['n']:.1f} % "
+        f"| {r['fallback']} | {failures or '-'} | {r['sj_min']:.3f} | {r['sj_p5']:.3f} "
+        f"| {r['sj_median']:.3f} | {r['below']} | {r['below_sharp']} "
+        f"| {r['s_median']:.2f} | {r['s_max']:.1f} |"
+    )
+
+
 def table(tasks: list[dict], families: list[str], methods: list[str]) -> str:
-    lines = [
-        "| family | method | ok/N | ok % | median s | median s (ok) | top failures |",
-        "|---|---|---:|---:|---:|---:|---|",
-    ]
+    """Per family and method, then per method over every family (``all``)."""
+    lines = list(TABLE_HEAD)
     for family in families:
         for method in methods:
             rows = [t for t in tasks if t["family"] == family and t["method"] == method]
-            ok = [t for t in rows if t["ok"]]
-            med = statistics.median(t["seconds"] for t in rows)
-            med_ok = f"{statistics.median(t['seconds'] for t in ok):.2f}" if ok else ""
-            kinds = Counter(kind(t["error"]) for t in rows if not t["ok"]).most_common(3)
-            top = "; ".join(f"{c}× {k}" for k, c in kinds)
-            lines.append(
-                f"| {family} | {method} | {len(ok)}/{len(rows)} | {100 * len(ok) / len(rows):.0f} %"
-                f" | {med:.2f} | {med_ok} | {top} |"
-            )
+            if rows:
+                lines.append(table_line(family, method, row(rows)))
+    for method in methods:
+        rows = [t for t in tasks if t["method"] == method]
+        if rows:
+            lines.append(table_line("**all**", method, row(rows)))
     return "\n".join(lines)
+
+
+def _first_line(text: str | None) -> str:
+    return (text or "").strip().splitlines()[0] if (text or "").strip() else ""
+
+
+def _fallback_reason(t: dict) -> str:
+    """Why the fallback was used: its note's reason (after "failed: "), or the whole note."""
+    note = next((n for n in t.get("notes") or () if n.startswith("fallback decomposition")), "")
+    return _first_line(note.split("layouts failed: ", 1)[-1])
+
+
+def listings(tasks: list[dict]) -> str:
+    """The seeds that needed the fallback, the failures and the meshes under the SJ target."""
+    out = []
+    used = [t for t in tasks if t["ok"] and t["fallback"]]
+    failed = [t for t in tasks if not t["ok"]]
+    low = [t for t in tasks if t["ok"] and t["min_sj"] < SJ_TARGET]
+    out.append(f"\n## fallback used ({len(used)})\n")
+    out += [f"- {t['family']} seed {t['seed']} {t['method']}: {_fallback_reason(t)}" for t in used]
+    out.append(f"\n## failures ({len(failed)})\n")
+    out += [
+        f"- {t['family']} seed {t['seed']} {t['method']}: {t['category']} "
+        f"{t['exception']}: {_first_line(t['error'])}"
+        + (f" ({t['where']})" if "where" in t else "")
+        for t in failed
+    ]
+    out.append(f"\n## min SJ under {SJ_TARGET:g} ({len(low)})\n")
+    for t in low:
+        sharp = ", ".join(f"corner {k} {a:g}°" for k, a in t.get("sharp_corners") or ())
+        named = [k for k, _ in t.get("sharp_corners") or () if _names(t, k)]
+        out.append(
+            f"- {t['family']} seed {t['seed']} {t['method']}: min SJ {t['min_sj']:.3f}, "
+            f"sharpest corner {t['min_corner_deg']:.1f}°"
+            + (f"; {sharp}, named by a note: {len(named)}" if sharp else "; no corner under 30°")
+        )
+    return "\n".join(out)
+
+
+def _names(t: dict, k: int) -> bool:
+    return any(n.startswith(f"corner {k} at ") for n in t.get("notes") or ())
+
+
+KEEP = (
+    "family seed method ok category exception error seconds quads blocks method_used fallback "
+    "min_sj min_corner_deg sharp_corners notes where"
+).split()
+
+
+def write_json(path: Path, tasks: list[dict]) -> None:
+    rows = [{k: t.get(k) for k in KEEP} | {"kind": kind(t.get("error") or "")} for t in tasks]
+    path.write_text(json.dumps(rows, indent=1, ensure_ascii=False) + "\n")
 
 
 def main(argv=None) -> int:
@@ -179,39 +326,46 @@ def main(argv=None) -> int:
     parser.add_argument("--timeout", type=float, default=60.0, help="seconds per shape and method")
     parser.add_argument("--families", default=",".join(FAMILIES), help="comma-separated")
     parser.add_argument("--methods", default=",".join(METHODS), help="comma-separated")
-    parser.add_argument("--json", type=Path, help="write every result here")
+    parser.add_argument("--json", type=Path, help="write every result here (after each family)")
     args = parser.parse_args(argv)
     families, methods = args.families.split(","), args.methods.split(",")
     bad = [f for f in families if f not in FAMILIES] + [m for m in methods if m not in METHODS]
     if bad:
         parser.error(f"unknown family or method: {', '.join(bad)}")
     print(header(argv), flush=True)
-    start = time.monotonic()
-    tasks = [
-        {"family": family, "seed": seed, "method": method, "data": data}
-        for family in families
-        for seed, data in shapes(family, args.count)
-        for method in methods
-    ]
-    run_all(tasks, args.size_fraction, args.timeout)
+    start, done = time.monotonic(), []
+    # One family at a time, its rows printed when it is done: a run cut short still tells.
+    for family in families:
+        tasks = [
+            {"family": family, "seed": seed, "method": method, "data": data}
+            for seed, data in shapes(family, args.count)
+            for method in methods
+        ]
+        run_all(tasks, args.size_fraction, args.timeout)
+        done += tasks
+        print(f"\n{family} done at {time.monotonic() - start:.0f} s:", flush=True)
+        print(
+            "\n".join(
+                [
+                    *TABLE_HEAD,
+                    *(
+                        table_line(family, m, row([t for t in tasks if t["method"] == m]))
+                        for m in methods
+                    ),
+                ]
+            ),
+            flush=True,
+        )
+        if args.json:
+            write_json(args.json, done)
     wall = time.monotonic() - start
     print(
-        f"- h = diagonal / {args.size_fraction:g}, time limit {args.timeout:g} s per run, "
-        f"wall time {wall:.0f} s for {len(tasks)} runs\n"
+        f"\n- h = diagonal / {args.size_fraction:g}, time limit {args.timeout:g} s per run, "
+        f"wall time {wall:.0f} s for {len(done)} runs\n"
     )
-    print(table(tasks, families, methods))
-    crashes = [t for t in tasks if t.get("crash")]
-    if crashes:
-        print("\n## crashes (not a QuadblockError: bugs)\n")
-        for t in crashes:
-            print(
-                f"- {t['family']} seed {t['seed']} {t['method']}: {t['exception']}: "
-                f"{t['error']} ({t.get('where', '')})"
-            )
+    print(table(done, families, methods))
+    print(listings(done))
     if args.json:
-        keep = "family seed method ok exception error seconds quads blocks".split()
-        rows = [{k: t.get(k) for k in keep} | {"kind": kind(t["error"] or "")} for t in tasks]
-        args.json.write_text(json.dumps(rows, indent=1, ensure_ascii=False) + "\n")
         print(f"\nwrote {args.json}")
     return 0
 
