@@ -13,10 +13,24 @@ each seeded so that two runs mesh the same shapes:
 * ``rectilinear``: the union of 2-5 grid rectangles, when it is one polygon without holes;
 * ``rect+holes``: such an outline with 1-2 rectangular holes (0.5 grid, 0.8 inside, 1.6 apart).
 
-Every run has its own time limit in a pool of two worker processes: a hang, a crash of the
-process or an exception other than :class:`~quadblock.errors.QuadblockError` is a failure (the
-last is a bug, listed under the table). ``--json`` writes every result, for diffing two runs.
-To measure another tree, put its ``src`` first: ``PYTHONPATH=/tmp/x/src`` (the header says which).
+The families are ``tests/generated.py``'s ``FAMILIES``: one added there (circular-arc edges,
+say) is measured here too, and ``--families`` picks some.
+
+Every run has its own time limit in a pool of two worker processes. Per family and method the
+table gives the valid meshes (``quadblock.mesh`` returned one and it passes
+``generated.check_mesh``), how many of them needed the fallback decomposition, the failures by
+class (``attempt``: an :class:`~quadblock.errors.AttemptError` escaped, a bug; ``internal``: an
+:class:`~quadblock.errors.InternalError`, a bug; ``input``: an
+:class:`~quadblock.errors.InputError`, the generator made an invalid domain; ``check``: the
+mesh failed the tests' checks; ``crash``: an exception other than a ``QuadblockError`` or a dead
+worker; ``timeout``), the minimum scaled Jacobian over the valid meshes (min, 5th percentile,
+median, how many under 0.3 and of those how many have a domain corner under 30 deg) and the
+seconds per mesh (median, max). Under the table: the seeds that needed the fallback (with the
+reason its note gives), the failures and the meshes under SJ 0.3, each with its first line.
+Each family's rows are printed when it is done, so a run cut short still tells.
+
+``--json`` writes every result (after each family), for diffing two runs. To measure another
+tree, put its ``src`` first: ``PYTHONPATH=/tmp/x/src`` (the header says which).
 """
 
 from __future__ import annotations
@@ -222,7 +236,7 @@ def row(rows: list[dict]) -> dict:
     return {
         "n": len(rows),
         "valid": len(ok),
-        "fallback": sum(t["fallback"] for t in ok),
+        "fallback": sum(bool(t["fallback"]) for t in rows),
         "failures": Counter(t["category"] for t in rows if not t["ok"]),
         "sj_min": min(sj, default=float("nan")),
         "sj_p5": _percentile(sj, 5),
@@ -251,15 +265,15 @@ def table_line(family: str, method: str, r: dict) -> str:
     )
 
 
-def table(tasks: list[dict], families: list[str], methods: list[str]) -> str:
-    """Per family and method, then per method over every family (``all``)."""
+def table(tasks: list[dict], families: list[str], methods: list[str], *, totals=True) -> str:
+    """Per family and method, then (``totals``) per method over every family (``all``)."""
     lines = list(TABLE_HEAD)
     for family in families:
         for method in methods:
             rows = [t for t in tasks if t["family"] == family and t["method"] == method]
             if rows:
                 lines.append(table_line(family, method, row(rows)))
-    for method in methods:
+    for method in methods if totals else ():
         rows = [t for t in tasks if t["method"] == method]
         if rows:
             lines.append(table_line("**all**", method, row(rows)))
@@ -279,7 +293,7 @@ def _fallback_reason(t: dict) -> str:
 def listings(tasks: list[dict]) -> str:
     """The seeds that needed the fallback, the failures and the meshes under the SJ target."""
     out = []
-    used = [t for t in tasks if t["ok"] and t["fallback"]]
+    used = [t for t in tasks if t["fallback"]]
     failed = [t for t in tasks if not t["ok"]]
     low = [t for t in tasks if t["ok"] and t["min_sj"] < SJ_TARGET]
     out.append(f"\n## fallback used ({len(used)})\n")
@@ -327,11 +341,18 @@ def main(argv=None) -> int:
     parser.add_argument("--families", default=",".join(FAMILIES), help="comma-separated")
     parser.add_argument("--methods", default=",".join(METHODS), help="comma-separated")
     parser.add_argument("--json", type=Path, help="write every result here (after each family)")
+    parser.add_argument("--from-json", type=Path, help="only print the tables of a --json file")
     args = parser.parse_args(argv)
     families, methods = args.families.split(","), args.methods.split(",")
     bad = [f for f in families if f not in FAMILIES] + [m for m in methods if m not in METHODS]
     if bad:
         parser.error(f"unknown family or method: {', '.join(bad)}")
+    if args.from_json:
+        done = json.loads(args.from_json.read_text())
+        families = [f for f in families if any(t["family"] == f for t in done)]
+        print(table(done, families, methods))
+        print(listings(done))
+        return 0
     print(header(argv), flush=True)
     start, done = time.monotonic(), []
     # One family at a time, its rows printed when it is done: a run cut short still tells.
@@ -344,18 +365,7 @@ def main(argv=None) -> int:
         run_all(tasks, args.size_fraction, args.timeout)
         done += tasks
         print(f"\n{family} done at {time.monotonic() - start:.0f} s:", flush=True)
-        print(
-            "\n".join(
-                [
-                    *TABLE_HEAD,
-                    *(
-                        table_line(family, m, row([t for t in tasks if t["method"] == m]))
-                        for m in methods
-                    ),
-                ]
-            ),
-            flush=True,
-        )
+        print(table(tasks, [family], methods, totals=False), flush=True)
         if args.json:
             write_json(args.json, done)
     wall = time.monotonic() - start
