@@ -13,8 +13,8 @@ each seeded so that two runs mesh the same shapes:
 * ``rectilinear``: the union of 2-5 grid rectangles, when it is one polygon without holes;
 * ``rect+holes``: such an outline with 1-2 rectangular holes (0.5 grid, 0.8 inside, 1.6 apart).
 
-The families are ``tests/generated.py``'s ``FAMILIES``: one added there (circular-arc edges,
-say) is measured here too, and ``--families`` picks some.
+The default families are ``tests/generated.py``'s ``FAMILIES``; ``--families`` picks some, and
+may also name its ``ARC_FAMILIES`` (star polygons with circular-arc edges) where it has them.
 
 Every run has its own time limit in a pool of two worker processes. Per family and method the
 table gives the valid meshes (``quadblock.mesh`` returned one and it passes
@@ -56,7 +56,12 @@ sys.path[:0] = [str(ROOT / "tests"), str(ROOT / "tests" / "corpus")]
 
 from bench_stages import machine  # noqa: E402
 
+import generated  # noqa: E402
 from generated import FAMILIES, shapes  # noqa: E402
+
+#: Every family ``--families`` may name: the default ones and, where tests/generated.py has
+#: them, the families of polygons with circular-arc edges.
+KNOWN_FAMILIES = (*FAMILIES, *getattr(generated, "ARC_FAMILIES", ()))
 
 METHODS = ("ma", "offset")
 
@@ -344,7 +349,9 @@ def main(argv=None) -> int:
     parser.add_argument("--from-json", type=Path, help="only print the tables of a --json file")
     args = parser.parse_args(argv)
     families, methods = args.families.split(","), args.methods.split(",")
-    bad = [f for f in families if f not in FAMILIES] + [m for m in methods if m not in METHODS]
+    bad = [f for f in families if f not in KNOWN_FAMILIES] + [
+        m for m in methods if m not in METHODS
+    ]
     if bad:
         parser.error(f"unknown family or method: {', '.join(bad)}")
     if args.from_json:
