@@ -264,7 +264,7 @@ def table_line(family: str, method: str, r: dict) -> str:
     failures = ", ".join(f"{r['failures'][c]} {c}" for c in CATEGORIES if r["failures"][c])
     return (
         f"| {family} | {method} | {r['valid']}/{r['n']} | {100 * r['valid'] / r['n']:.1f} % "
-        f"| {r['fallback']} | {failures or '-'} | {r['sj_min']:.3f} | {r['sj_p5']:.3f} "
+        f"| {r['fallback']} | {failures or '-'} | {r['sj_min']:.3g} | {r['sj_p5']:.3f} "
         f"| {r['sj_median']:.3f} | {r['below']} | {r['below_sharp']} "
         f"| {r['s_median']:.2f} | {r['s_max']:.1f} |"
     )
@@ -295,6 +295,12 @@ def _fallback_reason(t: dict) -> str:
     return _first_line(note.split("layouts failed: ", 1)[-1])
 
 
+def _who(t: dict) -> str:
+    """``family seed N method``, with the mesh's min SJ where there is a mesh."""
+    sj = f" (min SJ {t['min_sj']:.3g})" if t.get("min_sj") is not None else ""
+    return f"{t['family']} seed {t['seed']} {t['method']}{sj}"
+
+
 def listings(tasks: list[dict]) -> str:
     """The seeds that needed the fallback, the failures and the meshes under the SJ target."""
     out = []
@@ -302,12 +308,11 @@ def listings(tasks: list[dict]) -> str:
     failed = [t for t in tasks if not t["ok"]]
     low = [t for t in tasks if t["ok"] and t["min_sj"] < SJ_TARGET]
     out.append(f"\n## fallback used ({len(used)})\n")
-    out += [f"- {t['family']} seed {t['seed']} {t['method']}: {_fallback_reason(t)}" for t in used]
+    out += [f"- {_who(t)}: {_fallback_reason(t)}" for t in used]
     out.append(f"\n## failures ({len(failed)})\n")
     out += [
-        f"- {t['family']} seed {t['seed']} {t['method']}: {t['category']} "
-        f"{t['exception']}: {_first_line(t['error'])}"
-        + (f" ({t['where']})" if "where" in t else "")
+        f"- {_who(t)}: {t['category']} {t['exception']}: {_first_line(t['error'])}"
+        + (f" ({t['where']})" if t.get("where") else "")
         for t in failed
     ]
     out.append(f"\n## min SJ under {SJ_TARGET:g} ({len(low)})\n")
@@ -315,7 +320,7 @@ def listings(tasks: list[dict]) -> str:
         sharp = ", ".join(f"corner {k} {a:g}°" for k, a in t.get("sharp_corners") or ())
         named = [k for k, _ in t.get("sharp_corners") or () if _names(t, k)]
         out.append(
-            f"- {t['family']} seed {t['seed']} {t['method']}: min SJ {t['min_sj']:.3f}, "
+            f"- {_who(t)}{' fallback' if t['fallback'] else ''}: "
             f"sharpest corner {t['min_corner_deg']:.1f}°"
             + (f"; {sharp}, named by a note: {len(named)}" if sharp else "; no corner under 30°")
         )
