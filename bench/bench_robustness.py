@@ -322,7 +322,11 @@ def listings(tasks: list[dict]) -> str:
         out.append(
             f"- {_who(t)}{' fallback' if t['fallback'] else ''}: "
             f"sharpest corner {t['min_corner_deg']:.1f}°"
-            + (f"; {sharp}, named by a note: {len(named)}" if sharp else "; no corner under 30°")
+            + (
+                f"; {sharp}, named by a note: {len(named)}"
+                if sharp
+                else f"; none under {SHARP_DEG:g}°"
+            )
         )
     return "\n".join(out)
 
@@ -348,12 +352,12 @@ def main(argv=None) -> int:
     parser.add_argument("--count", type=int, default=40, help="shapes per family")
     parser.add_argument("--size-fraction", type=float, default=30.0, help="h = diagonal / this")
     parser.add_argument("--timeout", type=float, default=60.0, help="seconds per shape and method")
-    parser.add_argument("--families", default=",".join(FAMILIES), help="comma-separated")
+    parser.add_argument("--families", help=f"comma-separated (default: {','.join(FAMILIES)})")
     parser.add_argument("--methods", default=",".join(METHODS), help="comma-separated")
     parser.add_argument("--json", type=Path, help="write every result here (after each family)")
     parser.add_argument("--from-json", type=Path, help="only print the tables of a --json file")
     args = parser.parse_args(argv)
-    families, methods = args.families.split(","), args.methods.split(",")
+    families, methods = (args.families or ",".join(FAMILIES)).split(","), args.methods.split(",")
     bad = [f for f in families if f not in KNOWN_FAMILIES] + [
         m for m in methods if m not in METHODS
     ]
@@ -361,7 +365,9 @@ def main(argv=None) -> int:
         parser.error(f"unknown family or method: {', '.join(bad)}")
     if args.from_json:
         done = json.loads(args.from_json.read_text())
-        families = [f for f in families if any(t["family"] == f for t in done)]
+        present = list(dict.fromkeys(t["family"] for t in done))  # in the order they ran
+        families = [f for f in present if not args.families or f in families]
+        done = [t for t in done if t["family"] in families]
         print(table(done, families, methods))
         print(listings(done))
         return 0
