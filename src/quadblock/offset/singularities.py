@@ -510,7 +510,14 @@ class _Inside:
             for comp in self.components or (tuple(range(len(self.after))),):
                 inner = [self.after[j].sample(dev) for j in comp]
                 parts.append(Polygon(inner[0], inner[1:]))
-            deep = shapely.union_all(parts).buffer(-0.5 * d)
+            try:
+                # Offset loops can cross themselves a little (a TopologyException of GEOS):
+                # made valid first; what still fails is an attempt that did not work.
+                deep = shapely.union_all(shapely.make_valid(parts)).buffer(-0.5 * d)
+            except shapely.errors.GEOSException as exc:
+                raise AttemptError(
+                    f"offset: the offset region could not be formed ({exc})"
+                ) from exc
             if not deep.is_empty:
                 self.deep = deep
                 ring = self.target.difference(deep)
