@@ -117,3 +117,24 @@ def test_tolerance_scales_with_the_domain():
     )
     assert large[0].tolerance.merge / small[0].tolerance.merge == pytest.approx(1e6)
     assert small[0].n_r == large[0].n_r == 0
+
+
+@pytest.mark.parametrize("shape", CANONICAL, ids=lambda s: s.name)
+def test_translated_scaled_and_centred_domains_keep_corners_and_area(shape):
+    domain = shape.domain()
+    for moved, factor in (
+        (domain.translated((1e6, -2e5)), 1.0),
+        (domain.scaled(1e-6, (3.0, 1.0)), 1e-6),
+        (domain.centred(), 1.0),
+    ):
+        assert [c.n for c in moved.corners] == [c.n for c in domain.corners]
+        assert [c.angle for c in moved.corners] == pytest.approx([c.angle for c in domain.corners])
+        assert moved.n_r == domain.n_r
+        assert moved.area == pytest.approx(factor**2 * domain.area, rel=1e-9)
+        assert moved.tolerance.diagonal == pytest.approx(factor * domain.tolerance.diagonal)
+    assert np.allclose(domain.centred().center, 0.0, atol=1e-12 * domain.tolerance.diagonal)
+
+
+def test_area_far_from_the_origin_keeps_its_digits():
+    (plate,) = domains_from_dict({"outer": [[0, 0], [4, 0], [4, 2], [0, 2]]})
+    assert plate.translated((1e9, 1e9)).area == pytest.approx(8.0, rel=1e-12)

@@ -7,6 +7,12 @@ problem is: ``loop 2 crosses itself near (3.1, 0.4)``.
 
 from __future__ import annotations
 
+from contextvars import ContextVar
+
+#: Where the points of messages are: the shift from the frame a computation runs in to the
+#: user's coordinates (:class:`quadblock.frame.Frame`), (0, 0) outside one.
+MESSAGE_SHIFT: ContextVar[tuple[float, float]] = ContextVar("message_shift", default=(0.0, 0.0))
+
 
 class QuadblockError(Exception):
     """Base class of every error quadblock raises on purpose."""
@@ -44,9 +50,13 @@ class InternalError(QuadblockError):
 
 
 def format_point(point) -> str:
-    """``(x, y)`` with four significant digits, the way every message names a place."""
+    """``(x, y)`` with four significant digits, the way every message names a place.
+
+    Inside a :class:`quadblock.frame.Frame` the point is named in the user's coordinates.
+    """
+    dx, dy = MESSAGE_SHIFT.get()
     x, y = (float(v) for v in point[:2])
-    return f"({x:.4g}, {y:.4g})"
+    return f"({x + dx:.4g}, {y + dy:.4g})"
 
 
 class AttemptError(QuadblockError):

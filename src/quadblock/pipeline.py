@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from quadblock.errors import AttemptError, InternalError, OptionError
+from quadblock.frame import Frame
 from quadblock.geometry.domain import Domain
 from quadblock.layout.model import BlockLayout
 from quadblock.options import MAX_ELEMENTS, check_element_count, check_options, check_region
@@ -87,6 +88,10 @@ def decompose(
 
     check_options(method=method, size=size)
     h = resolve_size(domain, size)
+    frame = Frame.of(domain)
+    if not frame.is_identity:  # far from the origin: decompose it centred, move it back
+        with frame.active():
+            return frame.layout(decompose(frame.local, method, h, progress=progress))
     with stage(progress, "singularities"):
         found = locate_singularities(domain, method=method, size=h)
     with stage(progress, "partition"):
@@ -264,6 +269,11 @@ def mesh(
         return _auto(domain, progress=progress, **options)
     h = resolve_size(domain, size)
     check_element_count(domain, h, max_elements)
+    frame = Frame.of(domain)
+    if not frame.is_identity:  # far from the origin: mesh it centred, move the result back
+        with frame.active():
+            local = mesh(frame.local, method, h, smooth, max_elements=None, progress=progress)
+        return frame.meshed(local)
     t0 = time.perf_counter()
     found, layouts = _attempts(domain, h, method, progress)
     located = time.perf_counter() - t0

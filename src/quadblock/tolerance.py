@@ -22,6 +22,16 @@ CHAIN_RELATIVE = 1e-6
 SNAP_RELATIVE = 1e-4
 #: Two curves meeting with tangents closer than this (radians) join smoothly: not a corner.
 SMOOTH_ANGLE = math.radians(1.0)
+#: A corner angle this close (radians) to a critical angle (2M + 1) 45° of eq. (3) is that
+#: critical angle, which rounds up. It is the angle the merge distance subtends across the
+#: whole diagonal (MERGE_RELATIVE): directions that differ by less cannot be told apart even
+#: on a curve as long as the domain, whose ends are known to within the merge distance only;
+#: shorter curves know their directions less well still. Float noise in the coordinates (a
+#: regular octagon's eight 135° corners came out 134.99999999999997 and 135.00000000000003:
+#: one got n = 1, its twins n = 2) is far below it. It matches the medial axis's snap of
+#: critical medial angles (:data:`quadblock.medial.tracks.CRITICAL_SNAP`), so that a corner
+#: and its axis end always agree on which side of 135° they are.
+CRITICAL_ANGLE = MERGE_RELATIVE
 #: Medial edges shorter than this fraction of the diagonal are contracted into one vertex.
 MEDIAL_CONTRACT_RELATIVE = 1e-6
 #: Snap-rounding grid of the offset arrangement (inward-offset method, §6).
@@ -34,6 +44,41 @@ OFFSET_SLIVER_RELATIVE = 1e-6
 #: file of 5 or 6 decimals rounds a closed edge to a gap of about 1e-5, while a blunt one is
 #: wider than 1e-3 of the chord (the NACA 4-digit formula's: 0.021 of the thickness, 0.0025).
 AIRFOIL_TE_GAP_RELATIVE = 1e-4
+#: A domain whose bounding-box centre is farther than this many diagonals from the origin is
+#: meshed centred on it (:mod:`quadblock.frame`). Coordinates as large as the domain cost the
+#: products the pipeline forms (areas, stiffnesses) a bit or two; every further factor 2 of
+#: offset costs one more (at (3e5, 3e5) a 4-unit plate lost 16 bits, and its harmonic field
+#: was singular). Nearer domains are meshed where they are, exactly as before.
+FRAME_OFFSET_RELATIVE = 1.0
+#: Interval assignment gives every boundary edge of a loop with a curved piece intervals of at
+#: most this many h of arc length (a lower bound on its count): its chords then follow its
+#: curves within :func:`arc_sagitta` of that length, and the smoothing, which evens the
+#: boundary spacing out between corners, cannot make a stretch coarser than its coarsest edge.
+BOUNDARY_SPACING = 1.5
+#: The mesh check lets a boundary edge's midpoint lie as far from its curve as the sagitta of
+#: an arc this many h long on the curve's tightest radius: (2 / 1.5)^2 = 1.8 times what the
+#: interval assignment guarantees, a margin for the smoothing's partial moves along the curve
+#: and for a spline's tightest radius, which is estimated from samples. An arc under one chord
+#: of a few h fails it (issue 19: a 5 h arc meshed as one edge lost 2.8 % of the area).
+BOUNDARY_CHECK_SPACING = 2.0
+
+
+def arc_sagitta(length: float, radius: float) -> float:
+    """How far a curve piece of arc length ``length`` can lie from its chord when its radius of
+    curvature is at least ``radius``: the sagitta ``r (1 - cos(length / 2 r))`` of the circular
+    arc of that length (Schur's comparison theorem), and ``length / 2`` (every point of the
+    piece is that close to an end) when the arc would pass a half circle.
+
+    Examples
+    --------
+    >>> round(arc_sagitta(math.pi, 1.0), 12), arc_sagitta(1.0, math.inf)
+    (1.0, 0.0)
+    """
+    if not math.isfinite(radius):
+        return 0.0
+    if length >= math.pi * radius:
+        return 0.5 * length
+    return radius * (1.0 - math.cos(0.5 * length / radius))
 
 #: Two loops closer than this fraction of the diagonal touch (tangent holes, a hole tangent
 #: to the outer loop): the gap is measured on loops sampled within the merge distance, and a
@@ -77,10 +122,28 @@ class Tolerance:
         """Largest distance between a curve and the polyline that samples it."""
         return SAMPLE_RELATIVE * self.diagonal
 
+    def boundary(self, size: float, radius: float, turn: float = 0.0) -> float:
+        """How far a boundary edge's midpoint may lie from its curve, in a mesh of size ``size``
+        on curves whose radius of curvature is at least ``radius`` and whose tangent jumps by
+        ``turn`` radians in all at the smooth joins in between (see
+        :data:`BOUNDARY_CHECK_SPACING`); at least the merge distance (a straight curve).
+
+        A join that turns by ``turn`` lies at most ``length turn / 4`` from the chord of a
+        piece ``length`` long through it (two sides ``a + b = length`` at an angle
+        ``pi - turn``: ``a b sin(turn) / length``).
+        """
+        length = BOUNDARY_CHECK_SPACING * size
+        return max(self.merge, arc_sagitta(length, radius) + 0.25 * length * turn)
+
     @property
     def smooth_angle(self) -> float:
         """Largest tangent jump (radians) at a smooth join."""
         return SMOOTH_ANGLE
+
+    @property
+    def critical_angle(self) -> float:
+        """How close (radians) a corner angle counts as critical in eq. (3)."""
+        return CRITICAL_ANGLE
 
     @classmethod
     def for_points(cls, points) -> Tolerance:

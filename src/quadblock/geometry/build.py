@@ -25,7 +25,7 @@ import numpy as np
 from quadblock.errors import InputError, InvalidGeometryError, format_point
 from quadblock.geometry.curves import BezierCurve, CircularArc, Curve, LineSegment
 from quadblock.geometry.domain import Domain, Loop
-from quadblock.tolerance import CUSP_ANGLE, TOUCH_RELATIVE, Tolerance
+from quadblock.tolerance import CUSP_ANGLE, MERGE_RELATIVE, TOUCH_RELATIVE, Tolerance
 
 #: Largest Bézier degree whose Bernstein coefficients stay finite in float64 (C(1029, 514)
 #: overflows); a real drawing uses degree 2 or 3.
@@ -416,7 +416,10 @@ def polygon_loop(points, label: str = "loop", names: Sequence[str | None] | None
     Repeated consecutive points are removed here (not an error).
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    if len(pts) > 1 and np.all(np.abs(pts[0] - pts[-1]) <= 1e-8 + 1e-5 * np.abs(pts[-1])):
+    # A repeated first point, to within the merge distance of the loop's own size: np.allclose's
+    # default relative tolerance took (3e5, 3e5 + 2) for (3e5, 3e5) and dropped a side.
+    size = float(np.hypot(*np.ptp(pts, axis=0))) if len(pts) else 0.0
+    if len(pts) > 1 and np.hypot(*(pts[0] - pts[-1])) <= MERGE_RELATIVE * size:
         pts = pts[:-1]
     curves = [LineSegment(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
     return Loop(tuple(curves), tuple(names) if names else (), label)

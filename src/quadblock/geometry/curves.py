@@ -22,6 +22,8 @@ import numpy as np
 # Gauss-Legendre rule used to integrate |C'(t)| on each interval of the length table.
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(8)
 _LENGTH_INTERVALS = 64
+#: Parameter steps over which a general curve's curvature is estimated (:attr:`Curve.min_radius`).
+_CURVATURE_SAMPLES = 512
 
 
 def _angular_params(sweep: float, radius: float, max_deviation: float, closed: bool):
@@ -68,6 +70,29 @@ class Curve:
     def to_dict(self) -> dict:
         """The curve in the project's JSON schema (``docs/json-format.md``)."""
         raise NotImplementedError
+
+    def _similar(self, scale: float, shift: np.ndarray) -> Curve:
+        """The image of the curve under ``p -> scale * p + shift``, the same parameterisation."""
+        raise NotImplementedError
+
+    # -- similarity transforms: the parameter t of every point stays the same ----------------
+    def translated(self, shift) -> Curve:
+        """The curve moved by ``shift`` ((2,) float).
+
+        Examples
+        --------
+        >>> LineSegment((0, 0), (1, 0)).translated((2, 3)).end.tolist()
+        [3.0, 3.0]
+        """
+        return self._similar(1.0, _as_point(shift))
+
+    def scaled(self, factor: float, center=(0.0, 0.0)) -> Curve:
+        """The curve scaled by ``factor > 0`` about ``center``."""
+        factor = float(factor)
+        if not factor > 0:
+            raise ValueError(f"a scale factor must be positive, not {factor}")
+        c = _as_point(center)
+        return self._similar(factor, c - factor * c)
 
     # -- shared -------------------------------------------------------------------------------
     @property
@@ -122,11 +147,20 @@ class Curve:
     @cached_property
     def area_integral(self) -> float:
         """Half the integral of (x dy - y dx) along the curve: its share of the loop area."""
+        return self.area_about((0.0, 0.0))
+
+    def area_about(self, origin) -> float:
+        """Half the integral of ``(x - ox) dy - (y - oy) dx`` along the curve.
+
+        Over a closed loop it is the enclosed area whatever ``origin`` is; taken about a point
+        near the curves it does not lose the digits that ``x dy`` loses far from the origin (a
+        part drawn at (1e9, 1e9)).
+        """
         edges = np.linspace(0.0, 1.0, _LENGTH_INTERVALS + 1)
         half = 0.5 * (edges[1:] - edges[:-1])
         mid = 0.5 * (edges[1:] + edges[:-1])
         ts = (mid[:, None] + half[:, None] * _GL_NODES[None, :]).ravel()
-        p, d = self.point(ts), self.derivative(ts)
+        p, d = self.point(ts) - np.asarray(origin, dtype=float), self.derivative(ts)
         integrand = (p[:, 0] * d[:, 1] - p[:, 1] * d[:, 0]).reshape(-1, _GL_NODES.size)
         return 0.5 * float(((integrand * _GL_WEIGHTS).sum(axis=1) * half).sum())
 
@@ -134,6 +168,24 @@ class Curve:
     def length(self) -> float:
         """Arc length of the curve."""
         return float(self._length_table[1][-1])
+
+    @cached_property
+    def min_radius(self) -> float:
+        """The smallest radius of curvature along the curve (``inf`` for a straight one).
+
+        Lines, arcs and ellipses know theirs; other curves estimate it from the turning of
+        the tangent between :data:`_CURVATURE_SAMPLES` parameters (a local estimate that
+        cannot see a feature narrower than the spacing; the boundary check has a margin).
+        """
+        t = np.linspace(0.0, 1.0, _CURVATURE_SAMPLES + 1)
+        d = np.asarray(self.derivative(t), dtype=float)
+        angle = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+        step = np.diff(self.length_at(t))
+        turn = np.abs(np.diff(angle))
+        ok = step > 1e-12 * max(self.length, 1e-300)
+        curvature = turn[ok] / step[ok]
+        peak = float(curvature.max()) if curvature.size else 0.0
+        return 1.0 / peak if peak > 0 else math.inf
 
     def length_at(self, t):
         """Arc length from the start to parameter(s) ``t``."""
@@ -204,6 +256,10 @@ class LineSegment(Curve):
     def length(self) -> float:
         return float(np.hypot(*(self.p1 - self.p0)))
 
+    @property
+    def min_radius(self) -> float:
+        return math.inf
+
     def length_at(self, t):
         return np.asarray(t, dtype=float) * self.length
 
@@ -213,6 +269,9 @@ class LineSegment(Curve):
 
     def reversed(self) -> LineSegment:
         return LineSegment(self.p1, self.p0)
+
+    def _similar(self, scale: float, shift: np.ndarray) -> LineSegment:
+        return LineSegment(scale * self.p0 + shift, scale * self.p1 + shift)
 
     def to_dict(self) -> dict:
         return {"type": "line", "points": [self.p0.tolist(), self.p1.tolist()]}
@@ -256,6 +315,10 @@ class CircularArc(Curve):
     def length(self) -> float:
         return abs(self.sweep) * self.radius
 
+    @property
+    def min_radius(self) -> float:
+        return self.radius
+
     def length_at(self, t):
         return np.asarray(t, dtype=float) * self.length
 
@@ -267,6 +330,11 @@ class CircularArc(Curve):
 
     def reversed(self) -> CircularArc:
         return CircularArc(self.center, self.radius, self.start_angle + self.sweep, -self.sweep)
+
+    def _similar(self, scale: float, shift: np.ndarray) -> CircularArc:
+        return CircularArc(
+            scale * self.center + shift, scale * self.radius, self.start_angle, self.sweep
+        )
 
     def to_dict(self) -> dict:
         if self.is_closed:
@@ -329,6 +397,13 @@ class EllipticalArc(Curve):
             -np.sin(u)[..., None] * self.major_axis + np.cos(u)[..., None] * self.minor_axis
         )
 
+    @property
+    def min_radius(self) -> float:
+        # At the ends of the major axis a: b^2 / a (and of the minor axis when ratio > 1).
+        a = float(np.hypot(*self.major_axis))
+        b = abs(self.ratio) * a
+        return min(b * b / a, a * a / b)
+
     def sample_params(self, max_deviation: float) -> np.ndarray:
         # With a step du the chord deviates by speed^2 du^2 / (8 rho): at the major-axis ends
         # speed b and rho = b^2 / a give a du^2 / 8, the worst case: the circle of radius a.
@@ -339,6 +414,15 @@ class EllipticalArc(Curve):
         # Reversing the sweep keeps the same axes: u runs backwards from the end parameter.
         return EllipticalArc(
             self.center, self.major_axis, self.ratio, self.start_param + self.sweep, -self.sweep
+        )
+
+    def _similar(self, scale: float, shift: np.ndarray) -> EllipticalArc:
+        return EllipticalArc(
+            scale * self.center + shift,
+            scale * self.major_axis,
+            self.ratio,
+            self.start_param,
+            self.sweep,
         )
 
     def to_dict(self) -> dict:
@@ -416,6 +500,9 @@ class BezierCurve(Curve):
 
     def reversed(self) -> BezierCurve:
         return BezierCurve(self.control_points[::-1])
+
+    def _similar(self, scale: float, shift: np.ndarray) -> BezierCurve:
+        return BezierCurve(scale * self.control_points + shift)
 
     def to_dict(self) -> dict:
         return {"type": "bezier", "points": self.control_points.tolist()}
@@ -495,6 +582,12 @@ class BSplineCurve(Curve):
         knots = (self.knots[0] + self.knots[-1]) - self.knots[::-1]
         w = None if self.weights is None else self.weights[::-1]
         return BSplineCurve(self.degree, knots, self.control_points[::-1], w)
+
+    def _similar(self, scale: float, shift: np.ndarray) -> BSplineCurve:
+        # A rational spline's weights do not change: it maps its control points.
+        return BSplineCurve(
+            self.degree, self.knots, scale * self.control_points + shift, self.weights
+        )
 
     def to_dict(self) -> dict:
         d = {

@@ -22,15 +22,17 @@ from functools import cached_property
 import numpy as np
 
 from quadblock.geometry.curves import Curve
-from quadblock.tolerance import Tolerance
+from quadblock.tolerance import CRITICAL_ANGLE, Tolerance
 
 
-def elements_at_angle(theta):
+def elements_at_angle(theta, *, snap: float = CRITICAL_ANGLE):
     """Eq. (3): the number of elements wanted at a corner of interior angle ``theta`` (radians).
 
     ``n = round(2 theta / pi)``: 0 on (0, 45°), 1 on (45°, 135°), 2 on (135°, 225°), 3 on
     (225°, 315°), 4 on (315°, 360°]. At the critical angles (2M + 1) 45° the classification is
-    undefined; half-way values round up here.
+    undefined; half-way values round up here, and so does every angle within ``snap`` radians
+    of one (:data:`~quadblock.tolerance.CRITICAL_ANGLE`): float noise must not split corners
+    that are copies of each other (135° - 3e-14 is 135°).
 
     This is the raw eq. (3), 0 under 45°, as the offset method counts the corners of its
     intermediate loops. The domain's own corners (:attr:`Domain.corners`) take
@@ -41,8 +43,12 @@ def elements_at_angle(theta):
     --------
     >>> elements_at_angle(math.pi / 2), elements_at_angle(3 * math.pi / 2)
     (1, 3)
+    >>> elements_at_angle(math.radians(135) - 1e-12), elements_at_angle(math.radians(134.9))
+    (2, 1)
     """
-    n = np.clip(np.floor(2.0 * np.asarray(theta, dtype=float) / math.pi + 0.5), 0, 4)
+    x = 2.0 * np.asarray(theta, dtype=float) / math.pi + 0.5
+    # Measured in the units of x (quarter turns), the snap is 2 snap / pi.
+    n = np.clip(np.floor(x + 2.0 * snap / math.pi), 0, 4)
     return int(n) if n.ndim == 0 else n.astype(int)
 
 
@@ -60,8 +66,18 @@ def net_singularities(element_counts: Sequence[int], chi: int) -> int:
 
 
 def signed_area(points) -> float:
-    """Shoelace area of a closed polyline ``points`` ((m, 2) float); positive when CCW."""
+    """Shoelace area of a closed polyline ``points`` ((m, 2) float); positive when CCW.
+
+    Taken about the first point: far from the origin ``x y`` products lose the digits of the
+    area (a 4 x 2 plate at (1e9, 1e9) came out with zero area).
+
+    Examples
+    --------
+    >>> signed_area([[1e9, 1e9], [1e9 + 4, 1e9], [1e9 + 4, 1e9 + 2], [1e9, 1e9 + 2]])
+    8.0
+    """
     p = np.asarray(points, dtype=float)
+    p = p - p[0] if len(p) else p
     x, y = p[:, 0], p[:, 1]
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
@@ -117,7 +133,17 @@ class Loop:
     @property
     def signed_area(self) -> float:
         """Area enclosed, positive when counter-clockwise, from the true curves."""
-        return float(sum(c.area_integral for c in self.curves))
+        origin = self.curves[0].start
+        return float(sum(c.area_about(origin) for c in self.curves))
+
+    def translated(self, shift) -> Loop:
+        """The loop moved by ``shift`` ((2,) float)."""
+        return Loop(tuple(c.translated(shift) for c in self.curves), self.names, self.label)
+
+    def scaled(self, factor: float, center=(0.0, 0.0)) -> Loop:
+        """The loop scaled by ``factor > 0`` about ``center``."""
+        curves = tuple(c.scaled(factor, center) for c in self.curves)
+        return Loop(curves, self.names, self.label)
 
 
 @dataclass(frozen=True)
@@ -217,7 +243,7 @@ class Domain:
                     continue
                 p = curve.start
                 # max(1, eq. 3): a sharp tip is the corner of one element (see Corner).
-                n = max(1, elements_at_angle(theta))
+                n = max(1, elements_at_angle(theta, snap=self.tolerance.critical_angle))
                 found.append(Corner(loop_index, i, (float(p[0]), float(p[1])), theta, n))
         return tuple(found)
 
@@ -244,6 +270,40 @@ class Domain:
     def area(self) -> float:
         """Exact area, by Green's theorem on the true curves (holes are clockwise)."""
         return float(sum(loop.signed_area for loop in self.loops))
+
+    @property
+    def center(self) -> np.ndarray:
+        """The centre of :attr:`bounds`: ``(2,)`` float."""
+        x0, y0, x1, y1 = self.bounds
+        return np.array([0.5 * (x0 + x1), 0.5 * (y0 + y1)])
+
+    def translated(self, shift) -> Domain:
+        """The same domain moved by ``shift`` ((2,) float): same curves' parameters, corners,
+        tolerance; every point moved."""
+        return Domain(
+            self.outer.translated(shift),
+            tuple(h.translated(shift) for h in self.holes),
+            self.name,
+            self.tolerance,
+        )
+
+    def scaled(self, factor: float, center=(0.0, 0.0)) -> Domain:
+        """The same domain scaled by ``factor > 0`` about ``center``; its tolerance scales."""
+        return Domain(
+            self.outer.scaled(factor, center),
+            tuple(h.scaled(factor, center) for h in self.holes),
+            self.name,
+            Tolerance(self.tolerance.diagonal * float(factor)),
+        )
+
+    def centred(self) -> Domain:
+        """The domain moved so that the centre of its bounding box is the origin.
+
+        The pipeline meshes a domain drawn far from the origin (site or map coordinates) in
+        this frame (:mod:`quadblock.frame`): there, coordinates are as large as the domain, not
+        as large as its distance from the origin, and no digit is lost to the offset.
+        """
+        return self.translated(-self.center)
 
     def curve_count(self) -> int:
         return sum(len(loop) for loop in self.loops)

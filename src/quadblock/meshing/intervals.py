@@ -8,14 +8,19 @@ interval assignment", 1997):
 
     minimise    sum_e w_e |x_e - L_e / h|          (w_e = L_e / h: weighted by length)
     subject to  sum_{side 0} x = sum_{side 2} x,  sum_{side 1} x = sum_{side 3} x  per block
-                x_e >= 1 integer
+                x_e >= m_e integer
 
 with the absolute values linearised by one slack variable per edge (``s_e >= +-(x_e - t_e)``).
-A side that T-junctions split into several edges counts the sum of its pieces. HiGHS
+A side that T-junctions split into several edges counts the sum of its pieces. The lower
+bound ``m_e`` is 1, and on the boundary of a loop with a curved piece the fewest intervals of
+at most :data:`~quadblock.tolerance.BOUNDARY_SPACING` h of arc length each
+(:func:`boundary_minimum`): without it the side equalities could leave a 5 h arc under one
+chord, which the mesh check's boundary test refuses (issue 19). HiGHS
 (:func:`scipy.optimize.milp`) solves layouts of thousands of edges in milliseconds.
 
 The equalities are homogeneous, so the integer program is feasible exactly when its linear
-relaxation is (a rational solution with ``x >= 1`` scales to an integer one). An infeasible
+relaxation with ``x >= 1`` is (a rational solution scales to an integer one above any
+``m``). An infeasible
 layout is therefore diagnosed with linear programs: a deletion filter over the blocks finds an
 irreducible set of blocks -- the chord that forces an edge to zero intervals -- and the error
 names them.
@@ -30,6 +35,7 @@ from scipy import sparse
 
 from quadblock.errors import AttemptError, InternalError, OptionError
 from quadblock.layout.model import BlockLayout
+from quadblock.tolerance import BOUNDARY_SPACING
 
 
 def _check_size(size: float) -> float:
@@ -131,6 +137,31 @@ def infeasible_blocks(layout: BlockLayout) -> list[int]:
     return sorted(int(k) for k in kept)
 
 
+def boundary_minimum(layout: BlockLayout, size: float) -> np.ndarray:
+    """The fewest intervals each edge of ``layout`` may have: ``(n_edges,)`` int, at least 1.
+
+    A boundary edge of a loop that has a curved piece needs ``ceil(L / (1.5 h))`` for its arc
+    length ``L`` (:data:`~quadblock.tolerance.BOUNDARY_SPACING`), so that its chords, evenly
+    spaced by arc length, follow the curve within the sagitta of a 1.5 h arc. The straight
+    edges of such a loop are held to it as well: the smoothing evens the spacing out along
+    the loop between corners, across smooth joins of lines and arcs. Other edges need 1.
+    """
+    h = _check_size(size)
+    loops = layout.domain.loops
+    curved = [any(c.kind != "line" for c in loop.curves) for loop in loops]
+    least = np.ones(len(layout.edges), dtype=np.int64)
+    for e, edge in enumerate(layout.edges):
+        if not edge.boundary or not curved[edge.boundary[0].loop]:
+            continue
+        length = 0.0
+        for piece in edge.boundary:
+            curve = loops[piece.loop].curves[piece.curve]
+            length += abs(float(curve.length_at(piece.t1)) - float(curve.length_at(piece.t0)))
+        # The small allowance keeps an exact multiple of 1.5 h from rounding up.
+        least[e] = max(1, math.ceil(length / (BOUNDARY_SPACING * h) - 1e-9))
+    return least
+
+
 def assign_intervals(layout: BlockLayout, size: float) -> np.ndarray:
     """Integer interval counts for the edges of ``layout`` (paper §7; Mitchell 1997).
 
@@ -147,7 +178,7 @@ def assign_intervals(layout: BlockLayout, size: float) -> np.ndarray:
     Returns
     -------
     intervals : (n_edges,) int
-        At least 1 per edge.
+        At least :func:`boundary_minimum` per edge.
 
     Raises
     ------
@@ -179,7 +210,8 @@ def assign_intervals(layout: BlockLayout, size: float) -> np.ndarray:
         )
     cost = np.concatenate([np.zeros(n), weight])
     integrality = np.concatenate([np.ones(n), np.zeros(n)])
-    bounds = Bounds(np.concatenate([np.ones(n), np.zeros(n)]), np.inf)
+    least = boundary_minimum(layout, h)
+    bounds = Bounds(np.concatenate([least, np.zeros(n)]), np.inf)
     res = milp(cost, constraints=constraints, integrality=integrality, bounds=bounds)
     if res.status == 2 or res.x is None:
         blocks = infeasible_blocks(layout)
@@ -192,6 +224,6 @@ def assign_intervals(layout: BlockLayout, size: float) -> np.ndarray:
         raise AttemptError(f"interval assignment failed: {res.message}")
     counts = np.rint(res.x[:n]).astype(np.int64)
     residual = a_eq @ counts if a_eq.shape[0] else np.zeros(0)
-    if np.any(counts < 1) or np.any(residual != 0):
+    if np.any(counts < least) or np.any(residual != 0):
         raise InternalError("interval assignment returned counts that break a side equality")
     return counts

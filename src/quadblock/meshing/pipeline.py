@@ -123,6 +123,6 @@ def mesh_layout(
         mesh = smoothed(mesh, layout.domain, iterations=iterations, method=smooth)
     t3 = time.perf_counter()
     if validate:
-        validate_mesh(mesh, layout.domain, layout_singularities(layout, mesh))
+        validate_mesh(mesh, layout.domain, layout_singularities(layout, mesh), size=size)
     t4 = time.perf_counter()
     return MeshResult(mesh, counts, MeshTimings(t1 - t0, t2 - t1, t3 - t2, t4 - t3))

@@ -13,6 +13,10 @@ naming the failing check and the place (element or node id and its coordinates) 
   loop, the outer one counter-clockwise, holes clockwise);
 * **geometry**: every boundary node is on its curve (``node_curve`` / ``node_param``) within
   the domain's merge tolerance;
+* **boundary**: every boundary edge's midpoint is on the curve piece between its nodes within
+  :meth:`Tolerance.boundary <quadblock.tolerance.Tolerance.boundary>`: the sagitta of an arc
+  ``2 h`` long on the curve's tightest radius, so that an arc under one chord fails (the area
+  check below counts the segments between chords and curves, so it cannot see that);
 * **eq. (3)**: each domain corner is a node with exactly the ``n`` quads its angle asks
   (``Corner.n``: eq. 3, raised to 1 under 45°);
 * **eq. (1)**: ``sum over interior nodes of (valence - 4)`` is the domain's ``N_R`` (valence 5
@@ -38,6 +42,9 @@ from quadblock.geometry.domain import Domain
 from quadblock.meshing.model import QuadMesh
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(8)
+#: Chords of a boundary edge's curve piece measured against its midpoint: their own sagitta is
+#: 1 / 32^2 of the piece's, far under the tolerance.
+_PIECE_SAMPLES = 32
 #: Relative tolerance on the mesh's area against the domain's.
 AREA_RELATIVE = 1e-3
 
@@ -374,6 +381,17 @@ def _piece_area(curve, t0: np.ndarray, t1: np.ndarray) -> np.ndarray:
     return 0.5 * (f * _GL_WEIGHTS).sum(axis=1) * half
 
 
+def _walk(curves, c: int, t0: float, c_end: int, t_end: float):
+    """The ``(curve, t0, t1)`` pieces of a loop from ``(c, t0)`` forwards to ``(c_end, t_end)``."""
+    t = t0
+    for _ in range(len(curves) + 1):
+        last = c == c_end and t_end >= t
+        yield c, t, (t_end if last else 1.0)
+        if last:
+            return
+        c, t = (c + 1) % len(curves), 0.0
+
+
 def boundary_segment_area(mesh: QuadMesh, domain: Domain) -> float:
     """Area between the boundary edges of ``mesh`` and the true curves (paper §7, §8 area).
 
@@ -395,15 +413,74 @@ def boundary_segment_area(mesh: QuadMesh, domain: Domain) -> float:
         total += float(_piece_area(domain.loops[loop].curves[c], ta[sel], tb[sel]).sum())
     for k in np.flatnonzero(~simple):
         curves = domain.loops[int(loop_a[k])].curves
-        c, t = int(curve_a[k]), float(ta[k])
-        for _ in range(len(curves) + 1):  # walk forwards along the loop from a to b
-            last = c == int(curve_b[k]) and (tb[k] >= t)
-            end = float(tb[k]) if last else 1.0
-            total += float(_piece_area(curves[c], np.array([t]), np.array([end]))[0])
-            if last:
-                break
-            c, t = (c + 1) % len(curves), 0.0
+        for c, t0, t1 in _walk(curves, int(curve_a[k]), float(ta[k]), int(curve_b[k]), tb[k]):
+            total += float(_piece_area(curves[c], np.array([t0]), np.array([t1]))[0])
     return total
+
+
+def _distance_to_polylines(q: np.ndarray, lines: np.ndarray) -> np.ndarray:
+    """Distance of each point ``q (k, 2)`` to its polyline ``lines (k, m, 2)``: ``(k,)``."""
+    a, ab = lines[:, :-1], np.diff(lines, axis=1)
+    rel = q[:, None, :] - a
+    length2 = np.einsum("kij,kij->ki", ab, ab)
+    t = np.clip(np.einsum("kij,kij->ki", rel, ab) / np.where(length2 > 0, length2, 1.0), 0, 1)
+    return np.linalg.norm(rel - t[..., None] * ab, axis=2).min(axis=1)
+
+
+def _join_turn(curves, c: int) -> float:
+    """The tangent jump (radians) where curve ``c - 1`` of a loop ends and ``c`` starts."""
+    a, b = curves[c - 1].end_tangent, curves[c].start_tangent
+    return abs(math.atan2(a[0] * b[1] - a[1] * b[0], float(np.dot(a, b))))
+
+
+def _midpoint_offsets(mesh: QuadMesh, domain: Domain):
+    """How far each boundary edge's midpoint is from the curve piece between its nodes, the
+    smallest radius of curvature of that piece's curves, and the tangent jumps at the smooth
+    joins it passes: three ``(k,)`` float arrays."""
+    edges = mesh.boundary_edges
+    loop_a, curve_a = mesh.node_curve[edges[:, 0]].T
+    curve_b = mesh.node_curve[edges[:, 1], 1]
+    ta, tb = mesh.node_param[edges[:, 0]], mesh.node_param[edges[:, 1]]
+    mid = 0.5 * (mesh.points[edges[:, 0]] + mesh.points[edges[:, 1]])
+    dist, radius, turn = np.empty(len(edges)), np.empty(len(edges)), np.zeros(len(edges))
+    s = np.linspace(0.0, 1.0, _PIECE_SAMPLES + 1)
+    simple = (curve_a == curve_b) & (tb >= ta)
+    for loop, c in {(int(x), int(y)) for x, y in zip(loop_a[simple], curve_a[simple], strict=True)}:
+        sel = np.flatnonzero(simple & (loop_a == loop) & (curve_a == c))
+        curve = domain.loops[loop].curves[c]
+        ts = ta[sel, None] + (tb - ta)[sel, None] * s[None, :]
+        dist[sel] = _distance_to_polylines(mid[sel], curve.point(ts.ravel()).reshape(*ts.shape, 2))
+        radius[sel] = curve.min_radius
+    for k in np.flatnonzero(~simple):
+        curves = domain.loops[int(loop_a[k])].curves
+        pieces = list(_walk(curves, int(curve_a[k]), float(ta[k]), int(curve_b[k]), tb[k]))
+        line = np.concatenate([curves[c].point(t0 + (t1 - t0) * s) for c, t0, t1 in pieces])
+        dist[k] = _distance_to_polylines(mid[k : k + 1], line[None])[0]
+        radius[k] = min(curves[c].min_radius for c, _, _ in pieces)
+        # The joins passed: an edge that ends at a join (a corner) does not pass it.
+        turn[k] = sum(_join_turn(curves, c) for c, t0, t1 in pieces[1:] if t1 > t0)
+    return dist, radius, turn
+
+
+def _check_boundary(mesh: QuadMesh, domain: Domain, size: float) -> None:
+    edges = mesh.boundary_edges
+    if not len(edges):
+        return
+    dist, radius, turn = _midpoint_offsets(mesh, domain)
+    values, inverse = np.unique(np.stack([radius, turn], axis=1), axis=0, return_inverse=True)
+    tol = np.array([domain.tolerance.boundary(size, r, a) for r, a in values])[inverse.ravel()]
+    bad = np.flatnonzero(dist > tol)
+    if bad.size:
+        k = int(bad[np.argmax(dist[bad] / tol[bad])])
+        u, v = (int(x) for x in edges[k])
+        loop, c = (int(x) for x in mesh.node_curve[u])
+        raise _fail(
+            "boundary",
+            f"the boundary edge from node {u} to {v} at "
+            f"{format_point(mesh.points[[u, v]].mean(axis=0))} is {dist[k]:.3g} from its curve "
+            f"(loop {loop}, curve {c}, radius {radius[k]:.3g}); at h = {size:.3g} the tolerance "
+            f"is {tol[k]:.3g}: the curve has too few intervals there",
+        )
 
 
 def _check_area(mesh: QuadMesh, domain: Domain, rel: float) -> None:
@@ -421,6 +498,7 @@ def validate_mesh(
     domain: Domain,
     singularities: Sequence | None = None,
     *,
+    size: float | None = None,
     area_rel: float = AREA_RELATIVE,
 ) -> None:
     """Raise :class:`InternalError` unless ``mesh`` is a valid mesh of ``domain``.
@@ -451,6 +529,8 @@ def validate_mesh(
     boundary = _check_conforming(mesh)
     nodes = _check_loops(mesh, domain, boundary)
     _check_geometry(mesh, domain, nodes)
+    h = math.sqrt(domain.area / max(mesh.n_quads, 1)) if size is None else float(size)
+    _check_boundary(mesh, domain, h)
     valence = np.bincount(mesh.quads.ravel(), minlength=mesh.n_points)
     _check_corners(mesh, domain, nodes, valence)
     is_boundary = np.zeros(mesh.n_points, dtype=bool)
