@@ -13,8 +13,9 @@ A run is **valid** when quadblock returns a mesh that the judge accepts, **wrong
 returns one that is off by more than 0.5 % of the area or of the diagonal (the data loss of
 issue 19: exit 0 and a wrong mesh), **failed** when quadblock raises a
 :class:`~quadblock.errors.QuadblockError` (among them its own mesh check refusing a mesh) or
-runs out of time. The target is 0 wrong. ``--json`` writes every run (JSON lines).
-To measure another tree, put its ``src`` first: ``PYTHONPATH=/tmp/x/src``.
+runs out of time. The target is 0 wrong. ``--json`` writes every run (JSON lines), and
+``--summary FILE`` tables such a file (of a run stopped early, too). To measure another tree,
+put its ``src`` first: ``PYTHONPATH=/tmp/x/src``.
 """
 
 from __future__ import annotations
@@ -113,6 +114,7 @@ def main(argv=None) -> int:
     parser.add_argument("--timeout", type=float, default=30.0, help="seconds per run")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", type=Path, help="write every run here (JSON lines)")
+    parser.add_argument("--summary", type=Path, help="only print the table of such a file")
     args = parser.parse_args(argv)
     import quadblock
 
@@ -122,11 +124,18 @@ def main(argv=None) -> int:
     command = shlex.join([".venv/bin/python", "bench/bench_wrong_meshes.py", *argv])
     print(f"- command: `{command}`\n- date: {datetime.now().astimezone():%Y-%m-%d %H:%M %Z}")
     print(f"- machine: {machine()}\n- quadblock from {where} (git {rev or '-'})", flush=True)
+    if args.summary:
+        runs = [json.loads(line) for line in args.summary.read_text().splitlines()]
+        print(f"- {len(runs)} runs read from {args.summary}\n")
+        print(table(runs))
+        return 0
+    per_family = [shapes(f, args.count) for f in ARC_FAMILIES]
+    # The families take turns, so that a run stopped early has measured both alike.
     tasks = [
         {"family": f, "seed": s, "method": m, "data": d}
         | {"fraction": args.size_fraction, "timeout": args.timeout}
-        for f in ARC_FAMILIES
-        for s, d in shapes(f, args.count)
+        for row in zip(*per_family, strict=True)
+        for f, (s, d) in zip(ARC_FAMILIES, row, strict=True)
         for m in METHODS
     ]
     start = time.monotonic()

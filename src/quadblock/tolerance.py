@@ -71,8 +71,8 @@ def arc_sagitta(length: float, radius: float) -> float:
 
     Examples
     --------
-    >>> round(arc_sagitta(math.pi, 1.0), 12), arc_sagitta(1.0, math.inf)
-    (1.0, 0.0)
+    >>> round(arc_sagitta(2.0, 1.0), 6), arc_sagitta(4.0, 1.0), arc_sagitta(1.0, math.inf)
+    (0.459698, 2.0, 0.0)
     """
     if not math.isfinite(radius):
         return 0.0
