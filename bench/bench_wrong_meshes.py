@@ -110,6 +110,7 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--count", type=int, default=500, help="shapes per family")
+    parser.add_argument("--start", type=int, default=0, help="skip this many shapes of each")
     parser.add_argument("--size-fraction", type=float, default=30.0, help="h = diagonal / this")
     parser.add_argument("--timeout", type=float, default=30.0, help="seconds per run")
     parser.add_argument("--workers", type=int, default=2)
@@ -125,11 +126,11 @@ def main(argv=None) -> int:
     print(f"- command: `{command}`\n- date: {datetime.now().astimezone():%Y-%m-%d %H:%M %Z}")
     print(f"- machine: {machine()}\n- quadblock from {where} (git {rev or '-'})", flush=True)
     if args.summary:
-        runs = [json.loads(line) for line in args.summary.read_text().splitlines()]
+        runs = [json.loads(line) for line in args.summary.read_text().splitlines() if line]
         print(f"- {len(runs)} runs read from {args.summary}\n")
         print(table(runs))
         return 0
-    per_family = [shapes(f, args.count) for f in ARC_FAMILIES]
+    per_family = [shapes(f, args.count)[args.start :] for f in ARC_FAMILIES]
     # The families take turns, so that a run stopped early has measured both alike.
     tasks = [
         {"family": f, "seed": s, "method": m, "data": d}

@@ -4,6 +4,11 @@ bench/bench_robustness.py (which describes the families).
 :func:`shape` gives the JSON domain dict of one ``(family, seed)``, always the same shape;
 :func:`shapes` the first ``n`` of a family. :func:`check_mesh` is what the tests assert of
 every mesh, on top of the validation :func:`quadblock.mesh` does itself.
+
+:data:`ARC_FAMILIES` are star polygons whose edges bulge in or out as circular arcs, with
+holes or not (tests/test_boundary_fidelity.py, bench/bench_wrong_meshes.py), and
+:func:`fidelity` judges a mesh of any of these dicts against its exact lines and arcs without
+using quadblock (issue 19: a mesh that lost an arc under one chord passed every check).
 """
 
 from __future__ import annotations
