@@ -17,7 +17,7 @@ import pytest
 
 import quadblock
 from generated import ARC_FAMILIES, arc_between, exact_area, fidelity, shape, shapes
-from quadblock.errors import InternalError
+from quadblock.errors import MeshCheckError
 from quadblock.meshing.intervals import assign_intervals, boundary_minimum
 from quadblock.meshing.transfinite import transfinite_mesh
 from quadblock.meshing.validate import validate_mesh
@@ -59,7 +59,7 @@ def test_bulged_plate_is_the_shape_it_says():
 
 def test_arc_under_one_chord_fails_the_boundary_check():
     layout, mesh = _one_quad()
-    with pytest.raises(InternalError, match=r"mesh check 'boundary' failed: .* 0\.5 from its"):
+    with pytest.raises(MeshCheckError, match=r"mesh check 'boundary' failed: .* 0\.5 from its"):
         validate_mesh(mesh, layout.domain, size=H)
 
 

@@ -32,11 +32,13 @@ from quadblock.readers.json_format import domains_from_dict
 #: of the diagonal (the input itself is rounded to 1e-16 of its coordinates: 3e-8 of the plate
 #: at 1e9).
 POINTS_RELATIVE = 1e-6
-#: A rotated mesh's points agree to this fraction of h: the harmonic field's triangulation is
-#: axis-aligned, so the partition lines move by about its resolution, and the interior nodes
-#: near them (by the MA method at most 0.15 h, the median node 0.002 h, even for a quarter
-#: turn); the counts, blocks and singularities are the same.
-ROTATED_H = 0.25
+#: A rotated mesh's points agree to this fraction of h, its singularities to a fiftieth of it:
+#: the harmonic field's triangulation is axis-aligned, so the partition lines move by about its
+#: resolution, and the smoothing keeps the better of two candidates (from the transfinite and
+#: from the evened boundary), a choice a rotation can flip near a tie. Measured: the nodes by
+#: the MA method at most 0.011 h away, by the offset method 0.35 h (0.7 rad); the singularities
+#: 0.001 h; the counts, blocks and singularities are the same.
+ROTATED_H = 0.5
 
 
 def _plate(transform) -> dict:
@@ -107,7 +109,7 @@ def test_transformed_plate_meshes_the_same(reference, name):
     assert cKDTree(expected).query(result.points)[0].max() <= tol
     moved = np.array([transform(s.point) for s in ref.singularities.singularities])
     found = np.array([s.point for s in result.singularities.singularities])
-    assert cKDTree(moved).query(found)[0].max() <= tol
+    assert cKDTree(moved).query(found)[0].max() <= (tol / 50 if angle else tol)
 
 
 @pytest.mark.parametrize("shift", [3e5, 1e9])

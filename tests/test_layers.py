@@ -33,6 +33,7 @@ LAYERS: dict[str, int] = {
     "writers": 9,
     "options": 10,
     "pipeline": 10,
+    "frame": 10,
     "regions": 10,
     "compare": 11,
     "io": 12,
