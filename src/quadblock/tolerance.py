@@ -80,6 +80,7 @@ def arc_sagitta(length: float, radius: float) -> float:
         return 0.5 * length
     return radius * (1.0 - math.cos(0.5 * length / radius))
 
+
 #: Two loops closer than this fraction of the diagonal touch (tangent holes, a hole tangent
 #: to the outer loop): the gap is measured on loops sampled within the merge distance, and a
 #: region between touching loops has no quad mesh, so it is refused as input.
