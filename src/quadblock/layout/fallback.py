@@ -49,6 +49,11 @@ PIECE_LENGTH_IN_H = 4.0
 #: A boundary piece deviates from its chord by at most this fraction of the ring thickness,
 #: so that the curved side of a ring block stays clear of its straight inner side.
 SAGITTA_IN_THICKNESS = 0.3
+#: A point of a loop counts in another point's clearance when the way round the loop between
+#: them is this many times their distance: across a slot deeper than 2.5 times its width, but
+#: not across the two arms of a corner sharper than 19 deg (the kite block of a one-element
+#: corner fills a sharp tip at any thickness).
+CLEARANCE_DETOUR = 6.0
 #: Halvings of the ring thickness tried before giving up (2^-16 of the first thickness).
 MAX_HALVINGS = 16
 #: Relative tolerance on the ring and inner polygon's total area against the domain's.
@@ -101,7 +106,71 @@ def _curve_params(curve, *, thickness: float, piece: float, near_start: float, n
     return np.asarray(curve.param_at_length(np.asarray(inner, float)), float).reshape(-1)
 
 
-def _boundary_nodes(domain: Domain, *, thickness: float, piece: float) -> list[list[_Node]]:
+@dataclass(frozen=True)
+class _Thickness:
+    """The ring's thickness along the boundary: ``scale`` times ``min(h, 0.3 clearance)``.
+
+    The clearance of a boundary point is its distance to the rest of the boundary: to other
+    loops, and to its own loop where that is not just the stretch it lies on (an arc-length
+    gap over :data:`CLEARANCE_DETOUR` times the distance). One narrow gap then thins the ring
+    there only, not along the whole boundary.
+    """
+
+    points: np.ndarray  # (k, 2) dense boundary samples
+    local: np.ndarray  # (k,) min(h, 0.3 clearance) at each
+    scale: float = 1.0
+
+    @classmethod
+    def of(cls, domain: Domain, size: float) -> _Thickness:
+        from scipy.spatial import cKDTree
+
+        pts, loop_of, s_of, length_of = [], [], [], []
+        for li, loop in enumerate(domain.loops):
+            ring = loop.sample(min(domain.tolerance.sample, 0.05 * size))
+            ring = np.concatenate([ring, ring[:1]]) if not np.allclose(ring[0], ring[-1]) else ring
+            step = np.linalg.norm(np.diff(ring, axis=0), axis=1)
+            # Extra samples so that no stretch between two is longer than h / 4.
+            dense = [ring[:1]]
+            for a, b, d in zip(ring[:-1], ring[1:], step, strict=True):
+                k = max(1, math.ceil(4 * d / size))
+                dense.append(a + np.outer(np.arange(1, k + 1) / k, b - a))
+            dense = np.concatenate(dense)[:-1]
+            s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
+            total = s[-1] + float(np.linalg.norm(dense[0] - dense[-1]))
+            pts.append(dense)
+            loop_of.append(np.full(len(dense), li))
+            s_of.append(s)
+            length_of.append(np.full(len(dense), total))
+        points, loops, arc, length = (np.concatenate(x) for x in (pts, loop_of, s_of, length_of))
+        tree = cKDTree(points)
+        local = np.full(len(points), float(size))
+        for k, near in enumerate(tree.query_ball_point(points, r=size / 0.3)):
+            near = np.asarray(near, int)
+            dist = np.linalg.norm(points[near] - points[k], axis=1)
+            gap = np.abs(arc[near] - arc[k])
+            gap = np.minimum(gap, length[k] - gap)
+            other = (loops[near] != loops[k]) | (gap > CLEARANCE_DETOUR * dist + 1e-12)
+            if other.any():
+                local[k] = min(local[k], 0.3 * float(dist[other].min()))
+        return cls(points, local)
+
+    def at(self, point) -> float:
+        """The thickness at the boundary point ``point``."""
+        k = int(np.argmin(np.sum((self.points - np.asarray(point)) ** 2, axis=1)))
+        return self.scale * float(self.local[k])
+
+    def along(self, curve) -> float:
+        """The thinnest the ring gets along ``curve``."""
+        return min(
+            self.at(p)
+            for p in curve.sample(np.inf if curve.kind == "line" else 1e-2 * curve.length)
+        )
+
+    def halved(self) -> _Thickness:
+        return _Thickness(self.points, self.local, 0.5 * self.scale)
+
+
+def _boundary_nodes(domain: Domain, *, thickness: _Thickness, piece: float) -> list[list[_Node]]:
     """The ring's boundary nodes of every loop, in loop order (curve starts always included)."""
     corner_n = {(c.loop, c.curve): c.n for c in domain.corners}
     loops = []
@@ -111,17 +180,19 @@ def _boundary_nodes(domain: Domain, *, thickness: float, piece: float) -> list[l
         for ci, curve in enumerate(loop.curves):
             n_start = corner_n.get((li, ci), 2)
             n_end = corner_n.get((li, (ci + 1) % count), 2)
-            if min(n_start, n_end) == 1 and curve.length < 3.5 * thickness:
+            at_start, at_end = thickness.at(curve.start), thickness.at(curve.end)
+            arms = (at_start if n_start == 1 else 0.0) + (at_end if n_end == 1 else 0.0)
+            if curve.length < 1.75 * arms:
                 raise _Thin(f"curve {ci} of {loop.label} is shorter than 3.5 ring thicknesses")
             tangents = (_unit(loop.curves[ci - 1].end_tangent), _unit(curve.start_tangent))
             corner = (li, ci) in corner_n
             nodes.append(_Node(li, ci, 0.0, curve.point(0.0), n_start, corner, *tangents))
             ts = _curve_params(
                 curve,
-                thickness=thickness,
+                thickness=thickness.along(curve),
                 piece=piece,
-                near_start=thickness if n_start == 1 else 0.0,
-                near_end=thickness if n_end == 1 else 0.0,
+                near_start=at_start if n_start == 1 else 0.0,
+                near_end=at_end if n_end == 1 else 0.0,
             )
             for t in ts.tolist():
                 tangent = _unit(curve.tangent(t))
@@ -194,7 +265,7 @@ class _Ring:
     inner: list[int]  # the inner polygon's vertex ids, in the loop's direction
 
 
-def _ring(build: _Builder, nodes: list[_Node], thickness: float) -> _Ring:
+def _ring(build: _Builder, nodes: list[_Node], field: _Thickness) -> _Ring:
     """Boundary vertices, ray and fan vertices of one loop (no edges yet)."""
     m = len(nodes)
     pts = [nd.point for nd in nodes]
@@ -228,6 +299,7 @@ def _ring(build: _Builder, nodes: list[_Node], thickness: float) -> _Ring:
         out = math.atan2(nodes[j].outgoing[1], nodes[j].outgoing[0])
         alpha = interior_angle(nodes[j].incoming, nodes[j].outgoing)
         n = nodes[j].n
+        thickness = field.at(pts[j])
         step = alpha / n
         for k in range(1, n):
             phi = out + k * step
@@ -617,7 +689,7 @@ def fallback_layout(domain: Domain, size: float, *, method: str, reason: str = "
     """
     from quadblock.layout.validate import validate_layout
 
-    thickness, piece = float(size), PIECE_LENGTH_IN_H * float(size)
+    thickness, piece = _Thickness.of(domain, float(size)), PIECE_LENGTH_IN_H * float(size)
     why = ""
     for _ in range(MAX_HALVINGS):
         build = _Builder(domain)
@@ -631,10 +703,11 @@ def fallback_layout(domain: Domain, size: float, *, method: str, reason: str = "
             triangles = _subdivide(build, inner, rings, piece, mid)
         except _Thin as exc:
             why = str(exc)
-            thickness *= 0.5
+            thickness = thickness.halved()
             continue
+        thinnest = thickness.scale * float(thickness.local.min())
         note = (
-            f"fallback decomposition used: a boundary ring {thickness:.3g} thick and the "
+            f"fallback decomposition used: a boundary ring at least {thinnest:.3g} thick and the "
             f"midpoint subdivision of {triangles} triangles ({len(build.blocks)} blocks)"
             + (f", because the {method} layouts failed: {reason}" if reason else "")
         )
