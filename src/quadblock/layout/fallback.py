@@ -54,6 +54,8 @@ SAGITTA_IN_THICKNESS = 0.3
 #: not across the two arms of a corner sharper than 19 deg (the kite block of a one-element
 #: corner fills a sharp tip at any thickness).
 CLEARANCE_DETOUR = 6.0
+#: Growth of the spacing from one layer of interior points to the next, off the ring.
+GRADING = 1.5
 #: Halvings of the ring thickness tried before giving up (2^-16 of the first thickness).
 MAX_HALVINGS = 16
 #: Relative tolerance on the ring and inner polygon's total area against the domain's.
@@ -409,37 +411,53 @@ def _midpoints(build: _Builder):
     return mid
 
 
-def _near_ring(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray) -> np.ndarray:
-    """One point inside ``polygon`` off each ring node, along the ring's inward normal.
+def _near_ring(
+    polygon, ring_ids: list[list[int]], ring_pts: np.ndarray, spacing: float
+) -> np.ndarray:
+    """Points inside ``polygon`` in layers along the ring's inward normals, graded.
 
-    At a distance of about the node's ring spacing, so that the triangles at a ring node are
-    not slivers with an angle near 180 deg there (the quad at that corner would be flat).
-    Points too near the ring or each other are left out.
+    Layer m of a ring node of spacing s lies about ``s (1 + g + ... + g^m)`` in, its points
+    ``s g^m`` apart (g = :data:`GRADING`), up to the lattice's ``spacing``: the triangles then
+    grow from the ring's size to the core's instead of jumping, which makes slivers whose
+    quads are flat. Points too near the boundary or each other are left out.
     """
     import shapely
     from scipy.spatial import cKDTree
 
-    cand, reach = [], []
+    layers = []
     for ids in ring_ids:
         p = ring_pts[ids]
         before, after = np.roll(p, 1, axis=0), np.roll(p, -1, axis=0)
         t = after - before
         t /= np.maximum(np.hypot(t[:, 0], t[:, 1]), 1e-300)[:, None]
-        s = 0.4 * (np.hypot(*(p - before).T) + np.hypot(*(after - p).T))
-        cand.append(p + s[:, None] * np.column_stack([-t[:, 1], t[:, 0]]))
-        reach.append(s)
-    cand, reach = np.concatenate(cand), np.concatenate(reach)
+        normal = np.column_stack([-t[:, 1], t[:, 0]])
+        size = 0.5 * (np.hypot(*(p - before).T) + np.hypot(*(after - p).T))
+        depth, step = 0.8 * size, size.copy()
+        while True:
+            live = step < spacing
+            if not live.any():
+                break
+            layers.append((p[live] + depth[live, None] * normal[live], step[live]))
+            depth, step = depth + GRADING * step, GRADING * step
+    if not layers:
+        return np.zeros((0, 2))
+    cand = np.concatenate([c for c, _ in layers])
+    reach = np.concatenate([r for _, r in layers])
     ok = shapely.contains_xy(polygon, cand[:, 0], cand[:, 1])
     cand, reach = cand[ok], reach[ok]
     if not len(cand):
         return cand
     clear = shapely.distance(polygon.boundary, shapely.points(cand)) >= 0.6 * reach
     cand, reach = cand[clear], reach[clear]
-    tree, kept = cKDTree(cand), np.ones(len(cand), bool)
-    for k in np.argsort(-reach):
-        if kept[k]:
-            near = tree.query_ball_point(cand[k], 0.7 * reach[k])
-            kept[[j for j in near if j != k]] = False
+    # Smallest first: near the ring the fine points stay, and a coarse one is kept only
+    # where no finer point is within its own spacing.
+    order = np.argsort(reach, kind="stable")
+    cand, reach = cand[order], reach[order]
+    tree, kept = cKDTree(cand), np.zeros(len(cand), bool)
+    for k in range(len(cand)):
+        near = tree.query_ball_point(cand[k], 0.7 * reach[k])
+        if not kept[near].any():
+            kept[k] = True
     return cand[kept]
 
 
@@ -490,7 +508,7 @@ def _delaunay(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray, spacing:
     ring_edges = {
         (min(a, b), max(a, b)) for ids in ring_ids for a, b in itertools.pairwise([*ids, ids[0]])
     }
-    pts = np.concatenate([ring_pts, _near_ring(polygon, ring_ids, ring_pts)])
+    pts = np.concatenate([ring_pts, _near_ring(polygon, ring_ids, ring_pts, spacing)])
     pts = np.concatenate([pts, _lattice(polygon, spacing, pts[len(ring_pts) :])])
     try:
         tri = Delaunay(pts).simplices
