@@ -56,6 +56,9 @@ SAGITTA_IN_THICKNESS = 0.3
 CLEARANCE_DETOUR = 6.0
 #: Growth of the spacing from one layer of interior points to the next, off the ring.
 GRADING = 1.5
+#: Rounds of splitting the ring edges a Delaunay triangulation misses before the constrained
+#: triangulation of the ring alone is used instead.
+CONFORM_ROUNDS = 6
 #: Halvings of the ring thickness tried before giving up (2^-16 of the first thickness).
 MAX_HALVINGS = 16
 #: Relative tolerance on the ring and inner polygon's total area against the domain's.
@@ -501,32 +504,55 @@ def _ccw(pts: np.ndarray, tri: np.ndarray) -> np.ndarray:
 
 
 def _delaunay(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray, spacing: float):
-    """Delaunay of the ring and an interior lattice, or None when it does not conform."""
+    """Delaunay of the ring and graded interior points, made to conform to the ring.
+
+    A ring edge the Delaunay triangulation misses is split at its midpoint (a new ring point,
+    on the ring) and the triangulation made again, a few rounds at most. Returns ``(pts, tri,
+    ring_ids)`` with the ring's new points after the given ones, or None when it still does
+    not conform.
+    """
     import shapely
     from scipy.spatial import Delaunay, QhullError
 
-    ring_edges = {
-        (min(a, b), max(a, b)) for ids in ring_ids for a, b in itertools.pairwise([*ids, ids[0]])
-    }
-    pts = np.concatenate([ring_pts, _near_ring(polygon, ring_ids, ring_pts, spacing)])
-    pts = np.concatenate([pts, _lattice(polygon, spacing, pts[len(ring_pts) :])])
-    try:
-        tri = Delaunay(pts).simplices
-    except (QhullError, ValueError):
-        return None
-    cen = pts[tri].mean(axis=1)
-    tri = _ccw(pts, tri[shapely.contains_xy(polygon, cen[:, 0], cen[:, 1])])
-    edges = {
-        (min(a, b), max(a, b)) for t in tri.tolist() for a, b in itertools.pairwise([*t, t[0]])
-    }
-    areas = _signed_areas(pts, tri)
-    if (
-        not ring_edges <= edges
-        or not math.isclose(areas.sum(), polygon.area, rel_tol=1e-9)
-        or areas.min(initial=1.0) <= 1e-9 * spacing * spacing
-    ):
-        return None
-    return pts, tri
+    ring_ids = [list(ids) for ids in ring_ids]
+    interior = _near_ring(polygon, ring_ids, ring_pts, spacing)
+    interior = np.concatenate([interior, _lattice(polygon, spacing, interior)])
+    ring_pts = np.asarray(ring_pts, float)
+    for _ in range(CONFORM_ROUNDS):
+        pts = np.concatenate([ring_pts, interior])
+        try:
+            tri = Delaunay(pts).simplices
+        except (QhullError, ValueError):
+            return None
+        cen = pts[tri].mean(axis=1)
+        tri = _ccw(pts, tri[shapely.contains_xy(polygon, cen[:, 0], cen[:, 1])])
+        edges = {
+            (min(a, b), max(a, b)) for t in tri.tolist() for a, b in itertools.pairwise([*t, t[0]])
+        }
+        added = []
+        for ids in ring_ids:
+            out = []
+            for a, b in itertools.pairwise([*ids, ids[0]]):
+                out.append(a)
+                if (min(a, b), max(a, b)) not in edges:
+                    added.append(0.5 * (ring_pts[a] + ring_pts[b]))
+                    out.append(len(ring_pts) + len(added) - 1)
+            ids[:] = out
+        if not added:
+            areas = _signed_areas(pts, tri)
+            ok = math.isclose(areas.sum(), polygon.area, rel_tol=1e-9)
+            if not ok or areas.min(initial=1.0) <= 1e-9 * spacing * spacing:
+                return None
+            # The interior points come after every ring point (old and new) in ``pts``.
+            return pts, tri, ring_ids, len(ring_pts)
+        ring_pts = np.concatenate([ring_pts, np.asarray(added)])
+        # Interior points right by a new ring point would make slivers: drop them.
+        if len(interior):
+            from scipy.spatial import cKDTree
+
+            gap = cKDTree(np.asarray(added)).query(interior)[0]
+            interior = interior[gap > 0.25 * spacing / 4]
+    return None
 
 
 def _relaxed(pts: np.ndarray, tri: np.ndarray, *, fixed: int, sweeps: int = 8):
@@ -567,27 +593,44 @@ def _worst_sine(pts: np.ndarray, tri: np.ndarray) -> float:
 
 
 def _triangles(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray, spacing: float):
-    """Triangles of the inner polygon: ``(points (k, 2), triangles (t, 3) CCW)``.
+    """Triangles of the inner polygon: ``(points (k, 2), triangles (t, 3) CCW, ring_ids, r)``.
 
-    The first ``len(ring_pts)`` points are the ring's (``ring_ids`` index them, ring by ring),
-    the others new interior points. Delaunay over the ring and a lattice when it conforms to
-    the ring, else the constrained Delaunay triangulation of the polygon alone.
+    The first ``r`` points are the ring's: the given ones, then any that split a ring edge;
+    ``ring_ids`` lists them ring by ring, in order. The others are new interior points.
+    Delaunay over the ring and graded interior points when it can be made to conform to the
+    ring, else the constrained Delaunay triangulation of the polygon alone.
     """
     import shapely
 
     found = _delaunay(polygon, ring_ids, ring_pts, spacing)
     if found is not None:
-        return _relaxed(*found, fixed=len(ring_pts))
+        pts, tri, ring_ids, fixed = found
+        return (*_relaxed(pts, tri, fixed=fixed), ring_ids, fixed)
     index = {tuple(p): k for k, p in enumerate(ring_pts.tolist())}
     tri = [
         [index[tuple(c)] for c in np.asarray(g.exterior.coords)[:3].tolist()]
         for g in shapely.constrained_delaunay_triangles(polygon).geoms
     ]
-    return ring_pts, _ccw(ring_pts, np.asarray(tri, int).reshape(-1, 3))
+    return ring_pts, _ccw(ring_pts, np.asarray(tri, int).reshape(-1, 3)), ring_ids, len(ring_pts)
 
 
-def _check_ring(build: _Builder, rings: list[_Ring]):
-    """The inner polygon, once the ring is valid; raises :class:`_Thin` where it is not."""
+def _inner_polygon(build: _Builder, rings: list[_Ring]):
+    """The ring's inner polygon, once it is valid; raises :class:`_Thin` where it is not."""
+    import shapely
+    from shapely.geometry import Polygon
+
+    coords = [[build.vertices[v].point for v in ring.inner] for ring in rings]
+    if any(len(c) < 3 for c in coords):
+        raise _Thin("an inner ring has fewer than three nodes")
+    inner = Polygon(coords[0], coords[1:])
+    if not inner.is_valid:
+        raise _Thin(f"the inner polygon is not valid: {shapely.is_valid_reason(inner)}")
+    return inner
+
+
+def _check_ring(build: _Builder, inner) -> None:
+    """Raise :class:`_Thin` unless every ring block is simple and convex at its corners and
+    the ring and ``inner`` add up to the domain."""
     import shapely
     from shapely.geometry import Polygon
 
@@ -601,16 +644,9 @@ def _check_ring(build: _Builder, rings: list[_Ring]):
     if not all(corners_ok):
         k = corners_ok.index(False)
         raise _Thin(f"ring block near {format_point(outlines[k].mean(axis=0))} is not convex")
-    coords = [[build.vertices[v].point for v in ring.inner] for ring in rings]
-    if any(len(c) < 3 for c in coords):
-        raise _Thin("an inner ring has fewer than three nodes")
-    inner = Polygon(coords[0], coords[1:])
-    if not inner.is_valid:
-        raise _Thin(f"the inner polygon is not valid: {shapely.is_valid_reason(inner)}")
     total = inner.area + sum(p.area for p in polys)
     if not math.isclose(total, build.domain.area, rel_tol=AREA_RELATIVE):
         raise _Thin(f"the ring and the inner polygon cover {total:.6g} of {build.domain.area:.6g}")
-    return inner
 
 
 def _convex_corners(build: _Builder, block: int) -> bool:
@@ -630,18 +666,55 @@ def _convex_corners(build: _Builder, block: int) -> bool:
     return True
 
 
-def _subdivide(build: _Builder, inner, rings: list[_Ring], spacing: float, mid) -> int:
-    """Triangulate the inner polygon and cut each triangle into three blocks; the triangles."""
+def _triangulated(build: _Builder, inner, rings: list[_Ring], spacing: float):
+    """Triangulate the inner polygon: ``(pts, tri, vertex ids of pts, ring splits)``.
+
+    ``splits`` maps each ring edge ``(u, v)`` (in the ring's direction) that the triangulation
+    split to its vertices ``[u, s1, ..., v]``; the new ring vertices are added to ``build``.
+    """
     ids = [v for ring in rings for v in ring.inner]
     ring_pts = np.array([build.vertices[v].point for v in ids], float)
     local, start = [], 0
     for ring in rings:
         local.append(list(range(start, start + len(ring.inner))))
         start += len(ring.inner)
-    pts, tri = _triangles(inner, local, ring_pts, spacing)
+    pts, tri, local, fixed = _triangles(inner, local, ring_pts, spacing)
     if len(tri) and _signed_areas(pts, tri).min() <= 1e-12 * spacing * spacing:
         raise _Thin("the inner polygon's triangulation has a flat triangle")
     vid = ids + [build.vertex(p) for p in pts[len(ring_pts) :]]
+    splits: dict[tuple[int, int], list[int]] = {}
+    for ids_now in local:
+        run: list[int] = []
+        for k in [*ids_now, ids_now[0]]:
+            if k < len(ring_pts):  # an original ring vertex: close the run
+                if run:
+                    splits[(vid[run[0]], vid[k])] = [vid[x] for x in [*run, k]]
+                run = [k]
+            else:
+                run.append(k)
+    splits = {key: chain for key, chain in splits.items() if len(chain) > 2}
+    del fixed
+    return pts, tri, vid, splits
+
+
+def _ring_chains(mid, splits):
+    """``chain(u, v)``: the side chain along ring edge ``uv`` through every midpoint, split
+    where the triangulation split that ring edge."""
+
+    def chain(u: int, v: int) -> list[Ref]:
+        if (u, v) in splits:
+            path = splits[(u, v)]
+        elif (v, u) in splits:
+            path = splits[(v, u)][::-1]
+        else:
+            path = [u, v]
+        return [ref for a, b in itertools.pairwise(path) for ref in mid(a, b)]
+
+    return chain
+
+
+def _subdivide(build: _Builder, pts: np.ndarray, tri: np.ndarray, vid: list[int], mid) -> int:
+    """Cut each triangle into three blocks through its centroid and edge midpoints."""
     for t in tri.tolist():
         a, b, c = (vid[x] for x in t)
         g = build.vertex(pts[t].mean(axis=0))
@@ -714,11 +787,14 @@ def fallback_layout(domain: Domain, size: float, *, method: str, reason: str = "
         try:
             loops = _boundary_nodes(domain, thickness=thickness, piece=piece)
             rings = [_ring(build, nodes, thickness) for nodes in loops]
+            inner = _inner_polygon(build, rings)
+            pts, tri, vid, splits = _triangulated(build, inner, rings, piece)
             mid = _midpoints(build)
+            chain = _ring_chains(mid, splits)
             for nodes, ring in zip(loops, rings, strict=True):
-                _ring_edges_and_blocks(build, nodes, ring, mid)
-            inner = _check_ring(build, rings)
-            triangles = _subdivide(build, inner, rings, piece, mid)
+                _ring_edges_and_blocks(build, nodes, ring, chain)
+            _check_ring(build, inner)
+            triangles = _subdivide(build, pts, tri, vid, mid)
         except _Thin as exc:
             why = str(exc)
             thickness = thickness.halved()

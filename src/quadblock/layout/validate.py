@@ -3,7 +3,7 @@
 * every block has four sides that chain corner to corner;
 * the blocks cover the domain without overlap (their areas add up to the domain's);
 * the Euler relation of the planar subdivision: V - E + F = chi;
-* every singularity is a vertex with 4 + index blocks around it;
+* every singularity is a vertex with 4 + index elements around it (its valence in the mesh);
 * every domain corner gets the n elements eq. (3) asks: a block that has the corner as one of
   its four corners gives it one element, a block whose side passes through it gives two.
 """
@@ -53,10 +53,9 @@ def validate_layout(layout: BlockLayout, singularities=()) -> None:
     v, e, f = len(layout.vertices), len(layout.edges), len(layout.blocks)
     if v - e + f != domain.chi:
         raise AttemptError(f"block layout: V - E + F = {v - e + f}, but chi = {domain.chi}")
-    degree = np.zeros(v, int)
-    for edge in layout.edges:
-        degree[edge.start] += 1
-        degree[edge.end] += 1
+    # Elements at a vertex: one per block it is a corner of, two per block whose side runs
+    # through it -- its valence in the mesh (a partition's singularity is a corner of all its
+    # blocks; a fallback ring vertex can lie on a ring block's side).
     elements = np.zeros(v, int)
     for b in range(len(layout.blocks)):
         corners = set(layout.block_corners(b))
@@ -64,10 +63,10 @@ def validate_layout(layout: BlockLayout, singularities=()) -> None:
             for vertex in layout.side_vertices(b, s)[:-1]:
                 elements[vertex] += 1 if vertex in corners else 2
     for k, vertex in enumerate(layout.vertices):
-        if vertex.kind == "singularity" and degree[k] != 4 + vertex.index:
+        if vertex.kind == "singularity" and elements[k] != 4 + vertex.index:
             raise AttemptError(
                 f"block layout: the singularity at {format_point(vertex.point)} of index "
-                f"{vertex.index:+d} has {degree[k]} blocks around it (needs {4 + vertex.index})"
+                f"{vertex.index:+d} has {elements[k]} blocks around it (needs {4 + vertex.index})"
             )
         if vertex.kind == "corner" and elements[k] != vertex.n:
             raise AttemptError(
