@@ -4,16 +4,16 @@ Two claims, each able to fail:
 
 * rectilinear polygons (unions of axis-aligned rectangles, with any rectangular holes the union
   leaves) always get a valid layout and a valid mesh;
-* on any generated polygon with holes the pipeline either returns a mesh that passed
-  validation, or stops with a one-line QuadblockError; never another exception, never a mesh
-  that breaks the invariants.
+* every generated polygon with holes that is valid input (the reader accepts it) gets a valid
+  mesh, by the methods' layouts or by the fallback decomposition: never an error, never
+  another exception, never a mesh that breaks the invariants.
 """
 
 import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from quadblock.errors import QuadblockError
+from quadblock.errors import InputError
 from quadblock.pipeline import mesh
 from quadblock.readers.json_format import domains_from_dict
 from strategies import polygon_with_holes
@@ -62,12 +62,10 @@ def test_rectilinear_polygons_always_mesh(data):
 
 
 @SETTINGS
-@given(polygon_with_holes(max_holes=2))
-def test_a_mesh_is_valid_or_the_run_stops_with_a_clear_error(data):
-    (domain,) = domains_from_dict(data)
+@given(polygon_with_holes(max_holes=2), st.sampled_from(["ma", "offset"]))
+def test_every_valid_polygon_with_holes_gets_a_valid_mesh(data, method):
     try:
-        result = mesh(domain)
-    except QuadblockError as exc:
-        assert "\n" not in str(exc)
-        return
-    assert_valid(result)
+        (domain,) = domains_from_dict(data)
+    except InputError:
+        assume(False)  # the generator made touching or crossing loops: not valid input
+    assert_valid(mesh(domain, method=method))
