@@ -118,8 +118,18 @@ def test_symmetric_plate_gives_a_symmetric_layout():
     for mirrored in (points * [-1, 1] + [4, 0], points * [1, -1] + [0, 2]):
         gaps = np.linalg.norm(points[:, None, :] - mirrored[None, :, :], axis=2).min(axis=1)
         assert gaps.max() < 5e-3
-    areas = sorted(round(_block_area(layout, b), 3) for b in range(len(layout.blocks)))
-    assert len(areas) == 12
+    assert len(layout.blocks) == 12
+    # Each block has a mirror image among the blocks, about both axes, of the same area.
+    from quadblock.layout.validate import block_polygon
+
+    centres = np.array([block_polygon(layout, b).mean(axis=0) for b in range(12)])
+    areas = np.array([_block_area(layout, b) for b in range(12)])
+    for mirror in (np.array([-1, 1]), np.array([1, -1])):
+        image = (centres - [2, 1]) * mirror + [2, 1]
+        gaps = np.linalg.norm(image[:, None, :] - centres[None, :, :], axis=2)
+        twin = gaps.argmin(axis=1)
+        assert gaps.min(axis=1).max() < 5e-2
+        assert np.allclose(areas[twin], areas, rtol=1e-2)
 
 
 def _block_area(layout, b):
