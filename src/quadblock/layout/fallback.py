@@ -332,11 +332,18 @@ def _ring(build: _Builder, nodes: list[_Node], field: _Thickness) -> _Ring:
     return _Ring(boundary, rays, fans, inner)
 
 
-def _piece(domain: Domain, a: _Node, b: _Node, sample: float):
-    """The boundary piece from node ``a`` to the next node ``b`` of its loop, and its points."""
+def _piece(domain: Domain, a: _Node, b: _Node, params: dict):
+    """The boundary piece from node ``a`` to the next node ``b`` of its loop, and its points.
+
+    ``params`` holds each curve's sampling parameters, made once per curve (sampling a long
+    B-spline adaptively for each of its pieces cost a minute on the NACA 0012 in a box).
+    """
     curve = domain.loops[a.loop].curves[a.curve]
     t1 = b.t if (b.curve == a.curve and b.t > a.t) else 1.0
-    ts = np.asarray(curve.sample_params(sample), float)
+    key = (a.loop, a.curve)
+    if key not in params:
+        params[key] = np.asarray(curve.sample_params(domain.tolerance.sample), float)
+    ts = params[key]
     ts = ts[(ts > a.t) & (ts < t1)]
     points = curve.point(np.concatenate([[a.t], ts, [t1]]))
     # Samples a hair from the ends would give a zero first or last direction.
@@ -352,9 +359,9 @@ def _ring_edges_and_blocks(build: _Builder, nodes: list[_Node], ring: _Ring, mid
     """Boundary pieces, rays and the ring's blocks of one loop (``mid`` splits ring edges)."""
     domain = build.domain
     m = len(nodes)
-    sample = domain.tolerance.sample
+    params: dict = {}
     for j in range(m):
-        piece, points = _piece(domain, nodes[j], nodes[(j + 1) % m], sample)
+        piece, points = _piece(domain, nodes[j], nodes[(j + 1) % m], params)
         name = domain.loops[piece.loop].names[piece.curve]
         build.edge(ring.boundary[j], ring.boundary[(j + 1) % m], points, (piece,), name)
         for r in ring.rays[j]:
