@@ -32,6 +32,7 @@ LAYERS: dict[str, int] = {
     "meshing": 8,
     "writers": 9,
     "options": 10,
+    "results": 9.5,
     "pipeline": 10,
     "frame": 10,
     "regions": 10,

@@ -22,16 +22,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from quadblock.meshing.model import QuadMesh
 from quadblock.progress import ProgressCallback, StageEvent
 from quadblock.quality import QualityReport, mesh_quality
-
-if TYPE_CHECKING:
-    from quadblock.pipeline import MeshedDomain
+from quadblock.results import MeshedDomain
 
 
 def region_patch_name(region: int, name: str) -> str:

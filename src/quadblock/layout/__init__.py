@@ -47,7 +47,7 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
     InternalError
         When not even the fallback decomposition is valid (a bug).
     """
-    for layout, _ in block_layouts(domain, singularities, size, method):
+    for layout, *_ in block_layouts(domain, singularities, size, method):
         return layout
     raise AssertionError("block_layouts ends with an error, never empty")  # pragma: no cover
 
@@ -59,19 +59,17 @@ def block_layouts(
     method: str = "ma",
     *,
     fallback: bool = True,
-    with_attempt: bool = False,
 ):
     """Every valid layout of :data:`LAYOUT_ATTEMPTS`, in turn (a generator).
 
-    Yields ``(layout, intervals)``: the interval counts are the assignment that proved the
-    layout feasible, for the mesh to use. :func:`quadblock.mesh` takes the next one when the
-    mesh of a layout fails (a block whose transfinite map folds beyond repair). Each layout's
-    notes say which attempt it is and why the first one failed.
+    Yields ``(layout, intervals, attempt)``: the interval counts are the assignment that
+    proved the layout feasible, for the mesh to use, and ``attempt`` the
+    :class:`LayoutAttempt` that made it (None for the fallback). :func:`quadblock.mesh` takes
+    the next one when the mesh of a layout fails (a block whose transfinite map folds beyond
+    repair). Each layout's notes say which attempt it is and why the first one failed.
 
     After the last attempt comes the fallback decomposition
-    (:mod:`quadblock.layout.fallback`), unless ``fallback`` is False. With ``with_attempt``
-    each item is ``(layout, intervals, attempt)``: the :class:`LayoutAttempt` that made it
-    (None for the fallback).
+    (:mod:`quadblock.layout.fallback`), unless ``fallback`` is False.
 
     Raises
     ------
@@ -97,11 +95,10 @@ def block_layouts(
             note = f"layout attempt {number}: {attempt} (the first attempt failed: {first_error})"
             layout = replace(layout, notes=(*layout.notes, note))
         first_error = first_error or "its layout did not mesh"
-        yield (layout, intervals, attempt) if with_attempt else (layout, intervals)
+        yield layout, intervals, attempt
     if not fallback:
         raise AttemptError(first_error)
-    found = fallback_attempt(domain, size, method=method, reason=first_error)
-    yield (*found, None) if with_attempt else found
+    yield (*fallback_attempt(domain, size, method=method, reason=first_error), None)
 
 
 def layout_attempt(

@@ -34,7 +34,8 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -159,9 +160,15 @@ class _Thickness:
                 local[k] = min(local[k], 0.3 * float(dist[other].min()))
         return cls(points, local)
 
+    @cached_property
+    def _tree(self):
+        from scipy.spatial import cKDTree
+
+        return cKDTree(self.points)
+
     def at(self, point) -> float:
         """The thickness at the boundary point ``point``."""
-        k = int(np.argmin(np.sum((self.points - np.asarray(point)) ** 2, axis=1)))
+        k = int(self._tree.query(np.asarray(point, float))[1])
         return self.scale * float(self.local[k])
 
     def along(self, curve) -> float:
@@ -172,7 +179,7 @@ class _Thickness:
         )
 
     def halved(self) -> _Thickness:
-        return _Thickness(self.points, self.local, 0.5 * self.scale)
+        return replace(self, scale=0.5 * self.scale)
 
 
 def _boundary_nodes(domain: Domain, *, thickness: _Thickness, piece: float) -> list[list[_Node]]:
@@ -685,7 +692,7 @@ def _triangulated(build: _Builder, inner, rings: list[_Ring], spacing: float):
     for ring in rings:
         local.append(list(range(start, start + len(ring.inner))))
         start += len(ring.inner)
-    pts, tri, local, fixed = _triangles(inner, local, ring_pts, spacing)
+    pts, tri, local, _ = _triangles(inner, local, ring_pts, spacing)
     if len(tri) and _signed_areas(pts, tri).min() <= 1e-12 * spacing * spacing:
         raise _Thin("the inner polygon's triangulation has a flat triangle")
     vid = ids + [build.vertex(p) for p in pts[len(ring_pts) :]]
@@ -700,7 +707,6 @@ def _triangulated(build: _Builder, inner, rings: list[_Ring], spacing: float):
             else:
                 run.append(k)
     splits = {key: chain for key, chain in splits.items() if len(chain) > 2}
-    del fixed
     return pts, tri, vid, splits
 
 

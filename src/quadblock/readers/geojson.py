@@ -35,7 +35,7 @@ from quadblock.errors import (
 )
 from quadblock.geometry.build import Limits, build_domain, polygon_loop
 from quadblock.geometry.domain import Domain, Loop
-from quadblock.readers.json_format import document_depth
+from quadblock.readers.documents import document_depth
 
 _GEOMETRY_TYPES = (
     "Point",

@@ -10,6 +10,7 @@ from quadblock.geometry.build import Limits, build_domain, polygon_loop
 from quadblock.geometry.curves import CURVE_KINDS, curve_from_dict
 from quadblock.geometry.domain import Domain, Loop
 from quadblock.readers.airfoil import airfoils_entry_domain
+from quadblock.readers.documents import document_depth
 
 
 def _loop(data, label: str) -> Loop:
@@ -59,21 +60,6 @@ def _kind(value) -> str:
     return {list: "a list", dict: "an object", bool: "a boolean"}.get(
         type(value), f"the number {value!r}" if isinstance(value, int | float) else repr(value)
     )
-
-
-def document_depth(data, limit: int) -> int:
-    """Nesting depth of a parsed document, counted without recursion, stopping past ``limit``."""
-    deepest, stack = 0, [(data, 1)]
-    while stack:
-        item, level = stack.pop()
-        if isinstance(item, list | dict):
-            deepest = max(deepest, level)
-            if deepest > limit:
-                break
-            stack.extend(
-                (v, level + 1) for v in (item.values() if isinstance(item, dict) else item)
-            )
-    return deepest
 
 
 def domains_from_dict(data, base: Path = Path(), *, limits: Limits | None = None) -> list[Domain]:

@@ -1,0 +1,107 @@
+"""What one run of the pipeline made: :class:`MeshedDomain`, below the pipeline and the
+multi-region result (:mod:`quadblock.regions`) so that both import it one way.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from quadblock.geometry.domain import Domain
+from quadblock.layout.model import BlockLayout
+
+
+@dataclass(frozen=True, eq=False)
+class MeshedDomain:
+    """Everything one run of the pipeline made, immutable.
+
+    Attributes
+    ----------
+    domain : Domain
+    singularities : SingularitySet
+    layout : BlockLayout
+    mesh : QuadMesh
+        ``points (n, 2)``, ``quads (m, 4)`` counter-clockwise, ``block_ids (m,)``, boundary
+        patches; validated before it is returned.
+    intervals : (n_edges,) int
+        Elements along each layout edge.
+    quality : QualityReport
+    seconds : dict of str -> float
+        Wall time of each stage.
+    """
+
+    domain: Domain
+    singularities: object
+    layout: BlockLayout
+    mesh: object
+    intervals: object
+    quality: object
+    seconds: dict
+    method_choice: dict | None = None
+
+    @property
+    def points(self):
+        return self.mesh.points
+
+    @property
+    def quads(self):
+        return self.mesh.quads
+
+    @property
+    def block_ids(self):
+        return self.mesh.block_ids
+
+    @property
+    def patches(self) -> dict:
+        """Boundary patch name -> ``(k, 2)`` int node pairs of its edges."""
+        return {
+            name: self.mesh.boundary_edges[self.mesh.boundary_patches == k]
+            for k, name in enumerate(self.mesh.patch_names)
+        }
+
+    def singular_nodes(self) -> list[dict]:
+        """The mesh's irregular interior nodes: ``x``, ``y`` and ``valence`` (not 4).
+
+        These are what the mesh has, beside the located set (``singularities``) that the
+        layout started from: cancelled pairs and the fallback's nodes differ between them.
+        """
+        import numpy as np
+
+        mesh = self.mesh
+        valence = np.bincount(mesh.quads.ravel(), minlength=mesh.n_points)
+        interior = np.ones(mesh.n_points, bool)
+        interior[np.unique(mesh.boundary_edges)] = False
+        nodes = np.flatnonzero(interior & (valence != 4))
+        return [
+            {
+                "x": float(mesh.points[v, 0]),
+                "y": float(mesh.points[v, 1]),
+                "valence": int(valence[v]),
+            }
+            for v in nodes
+        ]
+
+    def report(self) -> dict:
+        """The run's report: counts, quality summary, N_R, singularities, blocks, seconds."""
+        from quadblock.layout.measures import layout_measures
+
+        return {
+            "domain": self.domain.name,
+            "method": self.layout.method,
+            "chi": self.domain.chi,
+            "n_r": self.domain.n_r,
+            "singularities": [
+                {"x": s.point[0], "y": s.point[1], "index": s.index, "source": s.source}
+                for s in self.singularities.singularities
+            ],
+            "mesh_singular_nodes": self.singular_nodes(),
+            "fallback": self.layout.method.endswith("+fallback"),
+            "blocks": len(self.layout.blocks),
+            "layout_measures": layout_measures(self.layout, self.intervals).to_dict(),
+            "points": int(self.mesh.n_points),
+            "quads": int(self.mesh.n_quads),
+            "patches": list(self.mesh.patch_names),
+            "quality": self.quality.summary(),
+            "seconds": dict(self.seconds),
+            "notes": list(self.layout.notes),
+            **({"method_choice": self.method_choice} if self.method_choice else {}),
+        }
