@@ -22,6 +22,7 @@ LAYERS: dict[str, int] = {
     "geometry": 1,
     "meshing.model": 1,
     "layout.model": 1,
+    "patches": 1,
     "readers": 2,
     "medial": 3,
     "offset": 3,

@@ -86,7 +86,13 @@ def test_polymesh_faces_follow_openfoams_ordering_and_orientation(mesh_and_layou
     assert (leaving > 0).all()
     assert pm.n_cells == mesh.n_quads and len(pm.points) == 2 * mesh.n_points
     front_and_back = len(pm.faces) - 2 * mesh.n_quads
-    assert pm.patches[-1] == (EMPTY_PATCH, "empty", front_and_back, 2 * mesh.n_quads)
+    last = pm.patches[-1]
+    assert (last.name, last.type, last.start, last.count) == (
+        EMPTY_PATCH,
+        "empty",
+        front_and_back,
+        2 * mesh.n_quads,
+    )
 
 
 def test_mesh_whose_boundary_edges_miss_one_is_refused_before_writing(tmp_path):

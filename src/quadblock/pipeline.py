@@ -6,13 +6,16 @@ run exactly the same code.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from quadblock.errors import AttemptError, InternalError, OptionError
 from quadblock.frame import Frame
 from quadblock.geometry.domain import Domain
 from quadblock.layout.model import BlockLayout
 from quadblock.options import MAX_ELEMENTS, check_element_count, check_options, check_region
+from quadblock.patches import check_patch_names, check_patch_types, domain_patch_names
 from quadblock.progress import ProgressCallback, stage
-from quadblock.regions import MeshedRegions, region_progress
+from quadblock.regions import MeshedRegions, region_patch_name, region_progress
 from quadblock.results import MeshedDomain
 
 
@@ -105,6 +108,7 @@ def mesh(
     region: int | None = None,
     *,
     max_elements: int | None = MAX_ELEMENTS,
+    patch_types: Mapping[str, str] | None = None,
     progress: ProgressCallback | None = None,
 ) -> MeshedDomain | MeshedRegions:
     """Mesh a domain or a geometry file end to end and return the validated result.
@@ -131,6 +135,10 @@ def mesh(
     max_elements : int or None
         Refuse, before any work, a size that would give more quads than this (estimated by
         :func:`estimated_elements`); None: no limit.
+    patch_types : mapping of str to str, optional
+        The type of named patches, ``{"hole1": "wall", "left": "inlet"}``: one of wall,
+        patch, symmetryPlane, inlet, outlet. The others get theirs by convention
+        (:mod:`quadblock.patches`: holes are walls); the writers carry them.
     progress : callable, optional
         Told when each stage starts and ends (:class:`~quadblock.progress.StageEvent`):
         "reading", "singularities", "partition", "meshing", "quality".
@@ -154,7 +162,12 @@ def mesh(
     from quadblock.quality import mesh_quality
 
     check_options(method=method, size=size, smooth=smooth, max_elements=max_elements, region=region)
+    types = check_patch_types(patch_types)
     domains = _regions(source, region, progress)
+    if types:  # the names are checked before any work, then every patch gets its type
+        check_patch_names(types, _known_patches(domains), where="the domain")
+        options = dict(method=method, size=size, smooth=smooth, max_elements=max_elements)
+        return mesh(domains, **options, progress=progress).with_patch_types(types)
     if len(domains) > 1:
         for each in domains:  # every region's size is checked before any region is meshed
             check_element_count(each, resolve_size(each, size), max_elements)
@@ -226,6 +239,16 @@ def mesh(
         "quality": t4 - t3,
     }
     return MeshedDomain(domain, found, layout, result.mesh, result.intervals, quality, seconds)
+
+
+def _known_patches(domains: list[Domain]) -> list[str]:
+    """The patch names a user may type: each region's own, and ``region<k>_<name>`` where
+    there are several regions."""
+    known = [name for d in domains for name in domain_patch_names(d)]
+    if len(domains) > 1:
+        for k, d in enumerate(domains, 1):
+            known += [region_patch_name(k, name) for name in domain_patch_names(d)]
+    return list(dict.fromkeys(known))
 
 
 def _regions(source, region: int | None, progress: ProgressCallback | None) -> list[Domain]:

@@ -26,6 +26,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from quadblock.meshing.model import QuadMesh
+from quadblock.patches import patch_type_table, patch_types_of
 from quadblock.progress import ProgressCallback, StageEvent
 from quadblock.quality import QualityReport, mesh_quality
 from quadblock.results import MeshedDomain
@@ -93,6 +94,8 @@ def combined_mesh(meshes: Sequence[QuadMesh]) -> QuadMesh:
         patch_names=tuple(
             region_patch_name(k, name) for k, m in enumerate(meshes, 1) for name in m.patch_names
         ),
+        # Typed region by region: each region's own loop 0 is its outer boundary.
+        patch_types=tuple(str(kind) for m in meshes for kind in patch_types_of(m)),
         node_curve=None if curves is None else curves[0],
         node_param=None if curves is None else curves[1],
     )
@@ -140,6 +143,21 @@ class MeshedRegions:
         """The combined result of the per-region results ``regions`` (region 1 first)."""
         mesh = combined_mesh([r.mesh for r in regions])
         return cls(tuple(regions), mesh, mesh_quality(mesh))
+
+    def with_patch_types(self, patch_types) -> MeshedRegions:
+        """The same result with these patch types (:func:`quadblock.patches.with_patch_types`:
+        ``hole1`` sets every region's ``hole1``, ``region2_hole1`` region 2's only)."""
+        regions = []
+        for k, region in enumerate(self.regions, 1):
+            own = dict(patch_types)
+            prefix = region_patch_name(k, "")
+            own.update(
+                {n[len(prefix) :]: t for n, t in patch_types.items() if n.startswith(prefix)}
+            )
+            regions.append(region.with_patch_types(own))
+        kinds = tuple(str(kind) for r in regions for kind in patch_types_of(r.mesh))
+        mesh = replace(self.mesh, patch_types=kinds)
+        return replace(self, regions=tuple(regions), mesh=mesh)
 
     def __getattr__(self, name: str):
         # Only reached for attributes the class does not have.
@@ -238,6 +256,7 @@ class MeshedRegions:
             "points": int(self.mesh.n_points),
             "quads": int(self.mesh.n_quads),
             "patches": list(self.mesh.patch_names),
+            "patch_types": patch_type_table(self.mesh),
             "quality": self.quality.summary(),
             "seconds": self.seconds,
             "notes": self.notes,

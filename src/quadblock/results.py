@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 from quadblock.geometry.domain import Domain
 from quadblock.layout.model import BlockLayout
+from quadblock.patches import patch_type_table, with_patch_types
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,6 +81,12 @@ class MeshedDomain:
             for v in nodes
         ]
 
+    def with_patch_types(self, patch_types) -> MeshedDomain:
+        """The same result with these patch types (:func:`quadblock.patches.with_patch_types`)."""
+        from dataclasses import replace
+
+        return replace(self, mesh=with_patch_types(self.mesh, patch_types))
+
     def report(self) -> dict:
         """The run's report: counts, quality summary, N_R, singularities, blocks, seconds."""
         from quadblock.layout.measures import layout_measures
@@ -100,6 +107,7 @@ class MeshedDomain:
             "points": int(self.mesh.n_points),
             "quads": int(self.mesh.n_quads),
             "patches": list(self.mesh.patch_names),
+            "patch_types": patch_type_table(self.mesh),
             "quality": self.quality.summary(),
             "seconds": dict(self.seconds),
             "notes": list(self.layout.notes),

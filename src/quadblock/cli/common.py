@@ -63,6 +63,20 @@ def positive_number(text: str) -> float:
     return value
 
 
+def patch_type_item(text: str) -> tuple[str, str]:
+    """argparse type: ``NAME=TYPE`` of ``--patch-type`` (the type checked by its enum)."""
+    from quadblock.errors import OptionError
+    from quadblock.patches import parse_patch_type
+
+    name, sep, kind = text.rpartition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"must be NAME=TYPE, not {text!r}")
+    try:
+        return name, str(parse_patch_type(kind, name=f"{text}: the type"))
+    except OptionError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def region_number(text: str) -> int:
     """argparse type: a region number, 1 or more."""
     try:

@@ -16,6 +16,7 @@ from quadblock.cli.common import (
 )
 from quadblock.cli.progress import StageBar
 from quadblock.geometry.domain import Domain
+from quadblock.patches import domain_patch_types
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,7 +37,8 @@ def domain_summary(domain: Domain) -> dict:
     """The JSON description of one domain.
 
     Keys: ``name``, ``chi``, ``n_r``, ``holes``, ``area``, ``bounds``, ``corners`` (each with
-    ``x``, ``y``, ``angle_deg``, ``n``, ``loop``, ``curve``) and ``loops`` (their curves).
+    ``x``, ``y``, ``angle_deg``, ``n``, ``loop``, ``curve``), ``loops`` (their curves) and
+    ``patches`` (each patch's type by convention, :mod:`quadblock.patches`).
     """
     loops = []
     for index, loop in enumerate(domain.loops):
@@ -77,6 +79,7 @@ def domain_summary(domain: Domain) -> dict:
             for c in domain.corners
         ],
         "loops": loops,
+        "patches": {name: str(kind) for name, kind in domain_patch_types(domain).items()},
     }
 
 
@@ -92,6 +95,8 @@ def _table(domain: Domain, title: str) -> str:
                 f"    {k:4d}  {curve.kind:<15s} from ({x0:.6g}, {y0:.6g})  "
                 f"length {curve.length:.6g}{named}"
             )
+    kinds = domain_patch_types(domain)
+    lines.append("  patches: " + ", ".join(f"{name} ({kind})" for name, kind in kinds.items()))
     lines.append(f"  corners: {len(domain.corners)}")
     if domain.corners:
         lines.append(f"    {'loop':>4s} {'x':>12s} {'y':>12s} {'angle':>9s} {'n':>2s}")

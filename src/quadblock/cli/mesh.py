@@ -19,6 +19,7 @@ from quadblock.cli.common import (
     add_input_arguments,
     add_method_arguments,
     add_plot_window_argument,
+    patch_type_item,
     positive_number,
     read_domains,
 )
@@ -46,6 +47,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=SMOOTHING_METHODS,
         default="laplace",
         help="adapted Laplacian smoothing of §7, or none (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--patch-type",
+        action="append",
+        default=[],
+        type=patch_type_item,
+        metavar="NAME=TYPE",
+        help="the type of patch NAME: wall, patch, symmetryPlane, inlet or outlet (repeat for "
+        "several; `quadblock info` lists the patches; default: holes are walls, names starting "
+        "with inlet, outlet, wall or symmetry say their type, the rest are patches)",
     )
     parser.add_argument(
         "--max-elements",
@@ -101,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
             size=args.size,
             smooth=args.smooth,
             max_elements=args.max_elements,
+            patch_types=dict(args.patch_type),
             progress=bar,
         )
         regions = regions_of(result)

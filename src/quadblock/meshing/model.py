@@ -37,6 +37,9 @@ class QuadMesh:
         Index into ``patch_names`` of each boundary edge.
     patch_names : tuple of str
         Boundary patch names (a loop, or the curves the input names alike).
+    patch_types : tuple of str
+        The :class:`~quadblock.patches.PatchType` of each patch (``"wall"``, ``"inlet"``, ...);
+        empty: each by convention (:func:`quadblock.patches.patch_types_of` gives them).
     node_curve : (n, 2) int
         For each node, ``(loop, curve)`` of the domain curve it lies on, ``(-1, -1)`` for an
         interior node; a node at a join of two curves names the curve that starts there.
@@ -51,6 +54,7 @@ class QuadMesh:
     boundary_edges: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), int))
     boundary_patches: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
     patch_names: tuple[str, ...] = ()
+    patch_types: tuple[str, ...] = ()
     node_curve: np.ndarray | None = None
     node_param: np.ndarray | None = None
 
@@ -66,6 +70,11 @@ class QuadMesh:
         )
         object.__setattr__(self, "boundary_patches", _frozen(self.boundary_patches, np.int64))
         object.__setattr__(self, "patch_names", tuple(self.patch_names))
+        object.__setattr__(self, "patch_types", tuple(str(t) for t in self.patch_types))
+        if self.patch_types and len(self.patch_types) != len(self.patch_names):
+            raise ValueError(
+                f"{len(self.patch_types)} patch types for {len(self.patch_names)} patches"
+            )
         if self.node_curve is not None:
             object.__setattr__(
                 self, "node_curve", _frozen(self.node_curve, np.int64).reshape(-1, 2)

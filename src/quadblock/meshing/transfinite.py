@@ -27,6 +27,7 @@ from quadblock.errors import InternalError
 from quadblock.geometry.domain import Domain
 from quadblock.layout.model import BlockLayout, LayoutEdge
 from quadblock.meshing.model import QuadMesh
+from quadblock.patches import edge_patch_name
 
 #: Parameters this close to 1 are the end of the curve: the node names the next curve, t = 0.
 _END_PARAM = 1e-12
@@ -150,17 +151,6 @@ def _interior_edge_nodes(edge: LayoutEdge, count: int) -> np.ndarray:
     cumulative = np.concatenate([[0.0], np.cumsum(steps)])
     s = np.linspace(0.0, cumulative[-1], count + 1)
     return np.stack([np.interp(s, cumulative, pts[:, 0]), np.interp(s, cumulative, pts[:, 1])], 1)
-
-
-def _patch_name(domain: Domain, edge: LayoutEdge) -> str:
-    """``edge.patch``, else the name of the curve it starts on, else its loop's name."""
-    if edge.patch is not None:
-        return edge.patch
-    piece = edge.boundary[0]
-    name = domain.loops[piece.loop].names[piece.curve]
-    if name is not None:
-        return name
-    return "outer" if piece.loop == 0 else f"hole{piece.loop}"
 
 
 def vertex_nodes(layout: BlockLayout) -> np.ndarray:
@@ -305,7 +295,7 @@ def transfinite_mesh(layout: BlockLayout, intervals) -> QuadMesh:
                 edge = layout.edges[ref.edge]
                 if not edge.on_boundary:
                     continue
-                name = _patch_name(domain, edge)
+                name = edge_patch_name(domain, edge)
                 if name not in patch_names:
                     patch_names.append(name)
                 ids = edge_ids[ref.edge] if ref.forward else edge_ids[ref.edge][::-1]

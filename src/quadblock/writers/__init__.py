@@ -8,12 +8,14 @@ outputs (see :mod:`quadblock.writers.transaction`).
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from quadblock.patches import PatchType, patch_types_of
 from quadblock.writers.transaction import current, output_error, transaction
 
 
@@ -110,3 +112,38 @@ def distinct_names(
         seen.add(fold(candidate))
         out.append(candidate)
     return out
+
+
+@dataclass(frozen=True)
+class TypeGroup:
+    """The patches of one type, as one more named set in a file (msh physical group, Abaqus
+    set): ``name`` is the type's, made distinct from the patch names the file writes."""
+
+    name: str
+    type: PatchType
+    patches: tuple[int, ...]
+
+
+def type_groups(
+    mesh, written_names: Sequence[str], *, fold: Callable[[str], str] = str
+) -> tuple[TypeGroup, ...]:
+    """One group per patch type the mesh uses, plain patches aside (they are no kind of
+    boundary condition); none where one patch of that very name is the whole group already.
+
+    ``written_names`` are the patch names as the file writes them; ``fold`` makes names that
+    the format takes as equal clash (``str.upper`` for Abaqus).
+    """
+    kinds = patch_types_of(mesh)
+    groups = []
+    for kind in PatchType:
+        members = tuple(k for k, t in enumerate(kinds) if t is kind)
+        if kind is PatchType.PATCH or not members:
+            continue
+        if len(members) == 1 and fold(written_names[members[0]]) == fold(str(kind)):
+            continue
+        groups.append((kind, members))
+    taken = [*written_names]
+    names = distinct_names([str(kind) for kind, _ in groups], taken=taken, fold=fold)
+    return tuple(
+        TypeGroup(name, kind, members) for name, (kind, members) in zip(names, groups, strict=True)
+    )

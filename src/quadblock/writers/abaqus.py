@@ -10,6 +10,8 @@ What is written::
     *ELSET, ELSET=<patch>_S<f>        the quads with face f (1: nodes 1-2, ... 4: nodes 4-1)
     *SURFACE, TYPE=ELEMENT, NAME=<patch>   on the patch
     <patch>_S<f>, S<f>
+    the same three for each patch type but ``patch`` (WALL, INLET, ...: quadblock.patches),
+    over every patch of that type
 
 Abaqus names start with a letter, hold letters, digits and underscores, and are not
 case-sensitive; a patch name that does not fit, or that is one of the file's own sets
@@ -26,7 +28,7 @@ import re
 import numpy as np
 
 from quadblock.errors import InternalError
-from quadblock.writers import atomic_path, distinct_names, table
+from quadblock.writers import atomic_path, distinct_names, table, type_groups
 from quadblock.writers.transaction import write_text
 
 ELEMENT_TYPE = "CPS4"
@@ -111,22 +113,29 @@ def abaqus_text(mesh, heading: str = "quadblock mesh") -> str:
     edges = np.asarray(mesh.boundary_edges)
     patches = np.asarray(mesh.boundary_patches)
     for k, (name, set_name) in enumerate(zip(mesh.patch_names, names, strict=True)):
-        on = patches == k
         if name != set_name:
             shown = name.encode("ascii", "backslashreplace").decode("ascii")
             lines.append(f"** patch {shown!r} is set {set_name}")
-        lines.append(f"*NSET, NSET={set_name}")
-        lines += _rows(np.unique(edges[on]) + 1)
-        surface = []
-        for f in range(1, 5):
-            elements = np.unique(element[on & (face == f)]) + 1
-            if len(elements):
-                lines.append(f"*ELSET, ELSET={set_name}_S{f}")
-                lines += _rows(elements)
-                surface.append(f"{set_name}_S{f}, S{f}")
-        lines.append(f"*SURFACE, TYPE=ELEMENT, NAME={set_name}")
-        lines += surface
+        lines += _boundary_sets(set_name, patches == k, edges=edges, element=element, face=face)
+    block_sets = [f"BLOCK_{int(b) + 1}" for b in np.unique(block_ids)]
+    for group in type_groups(mesh, [*names, "NALL", "EALL", *block_sets], fold=str.upper):
+        lines.append(f"** the {group.type} patches")
+        on = np.isin(patches, group.patches)
+        lines += _boundary_sets(group.name, on, edges=edges, element=element, face=face)
     return "\n".join(lines) + "\n"
+
+
+def _boundary_sets(set_name: str, on: np.ndarray, *, edges, element, face) -> list[str]:
+    """The node set, the element sets per face and the surface of the boundary edges ``on``."""
+    lines = [f"*NSET, NSET={set_name}", *_rows(np.unique(edges[on]) + 1)]
+    surface = []
+    for f in range(1, 5):
+        elements = np.unique(element[on & (face == f)]) + 1
+        if len(elements):
+            lines.append(f"*ELSET, ELSET={set_name}_S{f}")
+            lines += _rows(elements)
+            surface.append(f"{set_name}_S{f}, S{f}")
+    return [*lines, f"*SURFACE, TYPE=ELEMENT, NAME={set_name}", *surface]
 
 
 def write_abaqus(path: str | os.PathLike, mesh) -> None:

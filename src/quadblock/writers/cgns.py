@@ -3,8 +3,9 @@
 The tree follows the SIDS:
 
 * ``CGNSBase_t`` ``Base`` with cell and physical dimension 2;
-* a ``Family_t`` per boundary patch (``FamilyBC`` ``UserDefined``), so that the patch name
-  survives any renaming of the BC nodes;
+* a ``Family_t`` per boundary patch, so that the patch name survives any renaming of the BC
+  nodes, with a ``FamilyBC`` of its type (:mod:`quadblock.patches`): ``BCWall``,
+  ``BCInflow``, ``BCOutflow``, ``BCSymmetryPlane``, and ``UserDefined`` for a plain patch;
 * a ``Zone_t`` ``block_<k>`` (``Structured``) per layout block, from
   :attr:`QuadMesh.block_nodes`: coordinates ``CoordinateX``/``CoordinateY`` of shape
   ``(ni, nj)`` (Fortran order, ``i`` fastest); ``ZoneGridConnectivity`` with a
@@ -35,10 +36,19 @@ import unicodedata
 import numpy as np
 
 from quadblock.errors import MissingDependencyError
+from quadblock.patches import PatchType, patch_types_of
 from quadblock.writers import atomic_path, distinct_names
 from quadblock.writers.structured import face_range, face_runs
 
 BASE_NAME = "Base"
+#: The CGNS keyword (``CGNS.PAT.cgnskeywords``) of each patch type's ``FamilyBC``.
+CGNS_BC_TYPES = {
+    PatchType.WALL: "BCWall_s",
+    PatchType.INLET: "BCInflow_s",
+    PatchType.OUTLET: "BCOutflow_s",
+    PatchType.SYMMETRY_PLANE: "BCSymmetryPlane_s",
+    PatchType.PATCH: "UserDefined_s",
+}
 
 # The index axis (0 = i, 1 = j) normal to each face, and which way is out of the zone.
 _NORMAL = {"imin": (0, -1), "imax": (0, 1), "jmin": (1, -1), "jmax": (1, 1)}
@@ -109,9 +119,9 @@ def cgns_tree(mesh):
     tree = cgnslib.newCGNSTree(version=3.4)
     base = cgnslib.newCGNSBase(tree, BASE_NAME, 2, 2)
     names = cgns_names(mesh.patch_names, n_blocks=len(mesh.block_nodes))
-    for name in names:
+    for name, kind in zip(names, patch_types_of(mesh), strict=True):
         family = cgnslib.newFamily(base, name)
-        cgnslib.newFamilyBC(family, ck.UserDefined_s)
+        cgnslib.newFamilyBC(family, getattr(ck, CGNS_BC_TYPES[kind]))
     runs = face_runs(mesh)
     for b, grid in enumerate(mesh.block_nodes):
         nj, ni = grid.shape[0] - 1, grid.shape[1] - 1

@@ -2,8 +2,10 @@
 
 The file holds one discrete surface (tag 1) with every node and the quads (element type 3),
 one discrete curve per boundary patch (tag ``k + 1``) with its line elements (type 1), a
-physical curve named after each patch (physical tag ``k + 1``) and a physical surface named
-``domain`` (the next tag). Node tags are the mesh's node indices plus one; quads are tagged
+physical curve named after each patch (physical tag ``k + 1``), a physical surface named
+``domain`` (the next tag), and a physical curve per patch type other than ``patch`` (``wall``,
+``inlet``, ...: :mod:`quadblock.patches`) that holds the curves of the patches of that type.
+Node tags are the mesh's node indices plus one; quads are tagged
 ``1..m`` in mesh order, lines after them. Gmsh and meshio both read it (tests/test_writers.py).
 
 Names: gmsh reads a physical name up to the next double quote, newline or carriage return and
@@ -19,7 +21,7 @@ import re
 
 import numpy as np
 
-from quadblock.writers import atomic_path, distinct_names, table
+from quadblock.writers import atomic_path, distinct_names, table, type_groups
 from quadblock.writers.transaction import write_text
 
 #: Name of the physical surface holding every quad.
@@ -54,16 +56,24 @@ def msh_text(mesh) -> str:
     """The ``.msh`` file's text (see the module docstring)."""
     n, m = mesh.n_points, mesh.n_quads
     names = msh_names(mesh.patch_names)
+    groups = type_groups(mesh, [*names, SURFACE_GROUP])
     edges = np.asarray(mesh.boundary_edges).reshape(-1, 2)
     patches = np.asarray(mesh.boundary_patches)
     points = np.asarray(mesh.points, dtype=float)
-    out = ["$MeshFormat\n4.1 0 8\n$EndMeshFormat\n", "$PhysicalNames\n", f"{len(names) + 1}\n"]
+    count = len(names) + 1 + len(groups)
+    out = ["$MeshFormat\n4.1 0 8\n$EndMeshFormat\n", "$PhysicalNames\n", f"{count}\n"]
     out += [f'1 {k + 1} "{name}"\n' for k, name in enumerate(names)]
-    out.append(f'2 {len(names) + 1} "{SURFACE_GROUP}"\n$EndPhysicalNames\n')
-    out += ["$Entities\n", f"0 {len(names)} 1 0\n"]
+    out.append(f'2 {len(names) + 1} "{SURFACE_GROUP}"\n')
+    # A physical curve per patch type as well (wall, inlet, ...): the patch's curve carries both.
+    type_tag = {}
+    for g, group in enumerate(groups, len(names) + 2):
+        out.append(f'1 {g} "{group.name}"\n')
+        type_tag.update({k: g for k in group.patches})
+    out += ["$EndPhysicalNames\n", "$Entities\n", f"0 {len(names)} 1 0\n"]
     for k in range(len(names)):
         used = np.unique(edges[patches == k])
-        out.append(f"{k + 1} {_bounds(points[used])} 1 {k + 1} 0\n")
+        tags = f"2 {k + 1} {type_tag[k]}" if k in type_tag else f"1 {k + 1}"
+        out.append(f"{k + 1} {_bounds(points[used])} {tags} 0\n")
     curves = " ".join(str(k + 1) for k in range(len(names)))
     out.append(f"1 {_bounds(points)} 1 {len(names) + 1} {len(names)} {curves}\n$EndEntities\n")
     out += ["$Nodes\n", f"1 {n} {min(n, 1)} {n}\n", f"2 1 0 {n}\n"]

@@ -44,11 +44,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadblock.errors import InputError, InternalError
+from quadblock.patches import edge_patch_name, foam_patch_type, layout_patch_types
 from quadblock.writers import atomic_path, distinct_names
 from quadblock.writers.transaction import write_text
 
 EMPTY_PATCH = "frontAndBack"
-DEFAULT_PATCH = "boundary"
 
 _HEADER = """\
 /*--------------------------------*- C++ -*----------------------------------*\\
@@ -75,7 +75,7 @@ def foam_names(names: Sequence[str], reserved: Sequence[str] = (EMPTY_PATCH,)) -
 
 def foam_patch_names(layout) -> dict[str, str]:
     """Each boundary patch name of ``layout`` -> its name in the ``blockMeshDict``."""
-    names = [e.patch or DEFAULT_PATCH for e in layout.edges if e.on_boundary]
+    names = [edge_patch_name(layout.domain, e) for e in layout.edges if e.on_boundary]
     unique = list(dict.fromkeys(names))
     return dict(zip(unique, foam_names(unique), strict=True))
 
@@ -381,7 +381,7 @@ def foam_blocks(layout, intervals) -> FoamBlocks:
                             edges[(a, c)] = shape
                     edge = layout.edges[e]
                     if edge.on_boundary:
-                        patches[foam[edge.patch or DEFAULT_PATCH]].append((a, c))
+                        patches[foam[edge_patch_name(layout.domain, edge)]].append((a, c))
     return FoamBlocks(np.array(coords).reshape(-1, 2), hexes, edges, patches)
 
 
@@ -447,7 +447,7 @@ def _num(x: float) -> str:
     return repr(x)
 
 
-def blockmeshdict_text(layout, intervals, thickness: float | None = None) -> str:
+def blockmeshdict_text(layout, intervals, thickness: float | None = None, patch_types=None) -> str:
     """The text of the ``blockMeshDict`` of ``layout`` (see the module docstring).
 
     Parameters
@@ -457,6 +457,8 @@ def blockmeshdict_text(layout, intervals, thickness: float | None = None) -> str
         Cells along each layout edge.
     thickness : float, optional
         Extent in z; the mean cell size when not given (keeps checkMesh's aspect ratio sane).
+    patch_types : mapping of patch name to type, optional
+        As :func:`quadblock.patches.patch_type_table` gives a mesh's; by convention otherwise.
     """
     counts = _check_intervals(layout, intervals)
     fb = foam_blocks(layout, counts)
@@ -482,10 +484,21 @@ def blockmeshdict_text(layout, intervals, thickness: float | None = None) -> str
                 pts = " ".join(_vec(x, y, z) for x, y in data)
                 out.append(f"    polyLine {a + shift} {c + shift} ({pts})")
     out += [");", "", "boundary", "("]
+    foam = foam_patch_names(layout)
+    kinds = {foam[name]: kind for name, kind in layout_patch_types(layout, patch_types).items()}
     for name, faces in fb.patches.items():
         if not faces:
             continue
-        out += [f"    {name}", "    {", "        type patch;", "        faces", "        ("]
+        kind, groups = foam_patch_type(kinds[name])
+        group = [f"        inGroups ({' '.join(groups)});"] if groups else []
+        out += [
+            f"    {name}",
+            "    {",
+            f"        type {kind};",
+            *group,
+            "        faces",
+            "        (",
+        ]
         for a, c in faces:
             out.append(f"            ({a} {c} {c + nv} {a + nv})")
         out += ["        );", "    }"]
@@ -499,7 +512,7 @@ def blockmeshdict_text(layout, intervals, thickness: float | None = None) -> str
 
 
 def write_blockmeshdict(
-    path: str | os.PathLike, layout, intervals, thickness: float | None = None
+    path: str | os.PathLike, layout, intervals, thickness: float | None = None, patch_types=None
 ) -> None:
     """Write the ``blockMeshDict`` of ``layout``; the file appears whole or not at all.
 
@@ -512,8 +525,10 @@ def write_blockmeshdict(
         Cells along each layout edge (the interval assignment of §7).
     thickness : float, optional
         Extent in z (default: the mean cell size).
+    patch_types : mapping of patch name to type, optional
+        The mesh's (:func:`quadblock.patches.patch_type_table`); by convention otherwise.
     """
-    text = blockmeshdict_text(layout, intervals, thickness)
+    text = blockmeshdict_text(layout, intervals, thickness, patch_types)
     with atomic_path(path) as tmp:
         write_text(tmp, text)
 

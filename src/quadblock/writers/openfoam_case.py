@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from quadblock.errors import InputError
+from quadblock.patches import foam_patch_type, patch_type_table, patch_types_of
 from quadblock.writers import atomic_path
 from quadblock.writers.openfoam import (
     EMPTY_PATCH,
@@ -131,6 +132,17 @@ relaxationFactors
 SYSTEM_FILES = {"controlDict": CONTROL_DICT, "fvSchemes": FV_SCHEMES, "fvSolution": FV_SOLUTION}
 
 
+@dataclass(frozen=True)
+class FoamPatch:
+    """One entry of ``constant/polyMesh/boundary``: faces ``start`` to ``start + count``."""
+
+    name: str
+    type: str
+    start: int
+    count: int
+    groups: tuple[str, ...] = ()
+
+
 @dataclass(frozen=True, eq=False)
 class PolyMesh:
     """OpenFOAM's face-based description of the extruded mesh (module docstring).
@@ -143,14 +155,14 @@ class PolyMesh:
     owner : (f,) int
     neighbour : (i,) int
         For the ``i`` internal faces, which come first.
-    patches : tuple of (name, type, start face, face count)
+    patches : tuple of FoamPatch
     """
 
     points: np.ndarray
     faces: np.ndarray
     owner: np.ndarray
     neighbour: np.ndarray
-    patches: tuple[tuple[str, str, int, int], ...]
+    patches: tuple[FoamPatch, ...]
 
     @property
     def n_cells(self) -> int:
@@ -207,20 +219,22 @@ def polymesh(mesh, thickness: float) -> PolyMesh:
         patch_of[k] = mesh.boundary_patches[found]
     faces, patches, start = [internal], [], len(internal)
     names = foam_names(mesh.patch_names)
+    kinds = patch_types_of(mesh)
     for k, name in enumerate(names):
         edges = lone[patch_of == k]
         if len(edges) == 0:
             continue
         faces.append(np.column_stack([a[edges], b[edges], b[edges] + n, a[edges] + n]))
         owner.append(cell[edges])
-        patches.append((name, "patch", start, len(edges)))
+        kind, groups = foam_patch_type(kinds[k])
+        patches.append(FoamPatch(name, kind, start, len(edges), groups))
         start += len(edges)
     front_back = np.empty((2 * m, 4), np.int64)
     front_back[0::2] = quads[:, [0, 3, 2, 1]]  # z = 0, normal -z
     front_back[1::2] = quads + n  # z = thickness, normal +z
     faces.append(front_back)
     owner.append(np.repeat(np.arange(m), 2))
-    patches.append((EMPTY_PATCH, "empty", start, 2 * m))
+    patches.append(FoamPatch(EMPTY_PATCH, "empty", start, 2 * m, ("empty",)))
     points = np.asarray(mesh.points, dtype=float)
     points3 = np.vstack(
         [np.column_stack([points, np.zeros(n)]), np.column_stack([points, np.full(n, thickness)])]
@@ -263,11 +277,14 @@ def polymesh_files(pm: PolyMesh, binary: bool = False) -> dict[str, bytes]:
         return foam_header(cls, obj, where, note, binary).encode()
 
     boundary = [foam_header("polyBoundaryMesh", "boundary", where), f"{len(pm.patches)}\n(\n"]
-    for name, kind, start, count in pm.patches:
-        group = "\n        inGroups        List<word> 1(empty);" if kind == "empty" else ""
+    for patch in pm.patches:
+        groups = " ".join(patch.groups)
+        group = f"\n        inGroups        List<word> {len(patch.groups)}({groups});"
         boundary.append(
-            f"    {name}\n    {{\n        type            {kind};{group}\n"
-            f"        nFaces          {count};\n        startFace       {start};\n    }}\n"
+            f"    {patch.name}\n    {{\n        type            {patch.type};"
+            f"{group if patch.groups else ''}\n"
+            f"        nFaces          {patch.count};\n        startFace       {patch.start};\n"
+            "    }\n"
         )
     boundary.append(")\n")
     if binary:
@@ -348,6 +365,7 @@ def write_case(
             tmp.write_bytes(data)
     _remove_stale_zones(folder / "constant" / "polyMesh")
     if layout is not None:
-        write_blockmeshdict(folder / "system" / "blockMeshDict", layout, intervals, dz)
+        types = patch_type_table(mesh)
+        write_blockmeshdict(folder / "system" / "blockMeshDict", layout, intervals, dz, types)
     with atomic_path(path) as tmp:
         tmp.write_text("", encoding="utf-8")

@@ -258,8 +258,9 @@ def write_mesh(
     else:
         if layout is None:
             raise InputError(f"{path}: a blockMeshDict is written from the block layout; pass it")
+        from quadblock.patches import patch_type_table
         from quadblock.writers.openfoam import intervals_from_mesh, write_blockmeshdict
 
         if intervals is None:
             intervals = intervals_from_mesh(layout, mesh)
-        write_blockmeshdict(path, layout, intervals)
+        write_blockmeshdict(path, layout, intervals, patch_types=patch_type_table(mesh))
