@@ -3,8 +3,10 @@ patch's type, and every writer that can say what a boundary is carries it."""
 
 from __future__ import annotations
 
+import json
 import re
 import shutil
+from pathlib import Path
 
 import meshio
 import numpy as np
@@ -211,7 +213,7 @@ def test_types_of_several_regions_by_name_or_by_region(tmp_path):
 
 def test_cli_patch_type_reaches_the_case_and_a_bad_one_writes_nothing(tmp_path, capsys):
     source = tmp_path / "plate.json"
-    source.write_text(__import__("json").dumps(PLATE))
+    source.write_text(json.dumps(PLATE))
     case = tmp_path / "case" / "case.foam"
     args = ["mesh", str(source), "--method", "ma", "--size", "0.4", "-q", "-o", str(case)]
     assert main([*args, "--patch-type", "outer=outlet"]) == 0
@@ -247,3 +249,38 @@ def test_blockmesh_and_checkmesh_take_the_typed_patches(channel, tmp_path):
     assert foam_patches(rebuilt / boundary) == foam_patches(direct / boundary)
     assert foam_patches(direct / boundary)["cylinder"][0] == "wall"
     assert foam_patches(direct / boundary)["top"][0] == "symmetryPlane"
+
+
+def test_case_fields_follow_the_patch_types_and_the_users_are_kept(channel, tmp_path):
+    case = tmp_path / "case"
+    quadblock.write(case / "case.foam", channel)
+    u = (case / "0" / "U").read_text()
+    p = (case / "0" / "p").read_text()
+    assert re.search(r"cylinder \{ type noSlip; \}", u)
+    assert re.search(r"inlet \{ type fixedValue; value uniform \(1 0 0\); \}", u)
+    assert re.search(r"outlet \{ type fixedValue; value uniform 0; \}", p)
+    assert re.search(r"top \{ type symmetryPlane; \}", u + p)
+    assert re.search(r"frontAndBack \{ type empty; \}", u)
+    # nu gives Re 20 on the cylinder's diameter (0.8) at the free stream of 1.
+    nu = re.search(
+        r"nu\s+\[0 2 -1 0 0 0 0\] ([\d.e-]+);", (case / "constant/transportProperties").read_text()
+    )
+    assert float(nu.group(1)) == pytest.approx(0.8 / 20, rel=0.02)
+    (case / "0" / "U").write_text("mine")
+    quadblock.write(case / "case.foam", channel)
+    assert (case / "0" / "U").read_text() == "mine"
+
+
+@pytest.mark.slow
+def test_simplefoam_runs_on_the_airfoil_case_as_written(tmp_path):
+    env = foam_environment()
+    example = Path(__file__).parent.parent / "examples" / "naca0012.dat"
+    case = tmp_path / "naca0012"
+    assert main(["mesh", str(example), "--size", "0.08", "-q", "-o", str(case / "case.foam")]) == 0
+    control = case / "system" / "controlDict"
+    control.write_text(re.sub(r"endTime\s+\d+;", "endTime 20;", control.read_text()))
+    log = run_foam("simpleFoam", case, env)
+    assert "FOAM FATAL" not in log and re.search(r"^Time = 20$", log, re.MULTILINE)
+    assert log.rstrip().endswith("End") and log.count("Solving for Ux") == 20
+    first, last = (float(x) for x in re.findall(r"Ux, Initial residual = ([\d.e-]+)", log)[::19])
+    assert last < first  # the flow converges

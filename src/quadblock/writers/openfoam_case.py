@@ -6,6 +6,9 @@
 * ``system/controlDict``, ``system/fvSchemes``, ``system/fvSolution``: a steady incompressible
   ``simpleFoam`` set-up (SIMPLE, second-order schemes), enough for ``blockMesh`` and
   ``checkMesh`` to run as written. Files already there are kept: they are the user's settings;
+* ``0/U``, ``0/p``, ``constant/transportProperties`` and ``constant/turbulenceProperties``: a
+  laminar flow whose boundary conditions follow the patch types (:mod:`.openfoam_fields`), so
+  that ``simpleFoam`` runs as written too; kept when already there, like ``system/``;
 * ``system/blockMeshDict`` (when the layout is given, :mod:`.openfoam`): ``blockMesh`` rebuilds
   the same cells from the blocks;
 * ``constant/polyMesh/{points,faces,owner,neighbour,boundary}``, the mesh itself, written
@@ -41,6 +44,7 @@ from quadblock.writers.openfoam import (
     intervals_from_mesh,
     write_blockmeshdict,
 )
+from quadblock.writers.openfoam_fields import field_files
 
 _BANNER = "// Written by quadblock: a block-structured 2D mesh, one cell thick in z.\n"
 
@@ -359,6 +363,11 @@ def write_case(
     for name, body in SYSTEM_FILES.items():
         if not (folder / "system" / name).is_file():
             files[f"system/{name}"] = (foam_header("dictionary", name, "system") + body).encode()
+    names = foam_names(mesh.patch_names)
+    fields = field_files(mesh, names, empty_patch=EMPTY_PATCH, header=foam_header)
+    for relative, text in fields.items():
+        if not (folder / relative).is_file():  # the user's fields and properties are kept
+            files[relative] = text.encode()
     intervals = None if layout is None else intervals_from_mesh(layout, mesh)
     for relative, data in files.items():
         with atomic_path(folder / relative) as tmp:
