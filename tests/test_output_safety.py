@@ -363,6 +363,22 @@ def test_nothing_appears_until_the_transaction_ends(tmp_path):
     assert _files(tmp_path) == {"a.txt", "b.txt"}
 
 
+def test_only_what_was_written_is_synced_not_the_users_other_files(tmp_path, monkeypatch):
+    # The folder an output goes into may be /tmp or a home folder: syncing everything under it
+    # once took 52 s of a 1 s run.
+    for k in range(30):
+        (tmp_path / "theirs" / str(k)).mkdir(parents=True)
+        (tmp_path / "theirs" / str(k) / "data.bin").write_bytes(b"x")
+    synced = []
+    real = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda fd: synced.append(fd) or real(fd))
+    with transaction():
+        with atomic_path(tmp_path / "mesh.txt") as tmp:
+            write_text(tmp, "mesh")
+    assert (tmp_path / "mesh.txt").read_text() == "mesh"
+    assert len(synced) <= 3  # the file, its temporary's folder, the target folder's entries
+
+
 def test_an_error_in_the_transaction_removes_every_file(tmp_path):
     with pytest.raises(RuntimeError), transaction():
         with atomic_path(tmp_path / "sub" / "a.txt") as tmp:

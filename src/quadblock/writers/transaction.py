@@ -80,13 +80,21 @@ def _new_mode(directory: bool) -> int:
 
 
 def _fsync_path(path: Path) -> None:
+    """Sync a file we wrote, or a folder we wrote with everything in it, to disk."""
     if path.is_dir():
         for child in path.rglob("*"):
             if child.is_file():
                 _fsync_path(child)
-        flags = os.O_RDONLY | getattr(os, "O_DIRECTORY", 0)
-    else:
-        flags = os.O_RDONLY
+    _fsync_entry(path)
+
+
+def _fsync_entry(path: Path) -> None:
+    """Sync one file, or one folder's own entries (its list of names), not what is in it.
+
+    The folder an output goes into holds the user's other files: only its entries need
+    syncing for the rename to survive a crash (syncing all it holds took 52 s in /tmp).
+    """
+    flags = os.O_RDONLY | (getattr(os, "O_DIRECTORY", 0) if path.is_dir() else 0)
     fd = os.open(path, flags)
     try:
         os.fsync(fd)
@@ -228,7 +236,7 @@ class Transaction:
             if old is not None:
                 _remove(old.parent)
         for folder in {entry.target.parent for entry in self._staged}:
-            _fsync_path(folder)  # the renames themselves survive a crash
+            _fsync_entry(folder)  # the renames themselves survive a crash
         self._staged.clear()
         self._made_folders.clear()
 
