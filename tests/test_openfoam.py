@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from openfoam_tools import foam_environment, foam_patches, run_foam
+from quadblock.patches import layout_patch_types
 from quadblock.quality import mesh_quality
 from quadblock.writers.openfoam import EMPTY_PATCH, write_blockmeshdict
 from writer_meshes import (
@@ -111,8 +112,11 @@ def test_blockmesh_builds_the_layout_and_checkmesh_passes(name, tmp_path, foam_e
     patches = foam_patches(polymesh / "boundary")
     assert set(patches) == {*mesh.patch_names, EMPTY_PATCH}  # no defaultFaces
     assert patches[EMPTY_PATCH] == ("empty", 2 * mesh.n_quads)
+    # By convention (the writer got no types): holes are walls, the rest plain patches.
+    kinds = layout_patch_types(case.layout)
     for k, patch in enumerate(mesh.patch_names):
-        assert patches[patch] == ("patch", int((mesh.boundary_patches == k).sum()))
+        expected = "wall" if kinds[patch] == "wall" else "patch"
+        assert patches[patch] == (expected, int((mesh.boundary_patches == k).sum()))
 
     # blockMesh spreads the nodes along the layout edges as the mesh does: same nodes there,
     # so the same boundary polygon and the same area.

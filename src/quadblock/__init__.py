@@ -28,6 +28,7 @@ from quadblock.geometry.curves import (
 )
 from quadblock.geometry.domain import Corner, Domain, Loop
 from quadblock.io import write
+from quadblock.meshing.extrude import Extrusion
 from quadblock.options import MAX_ELEMENTS
 from quadblock.pipeline import MeshedDomain, decompose, mesh
 from quadblock.progress import StageEvent
@@ -45,6 +46,7 @@ __all__ = [
     "Corner",
     "Domain",
     "EllipticalArc",
+    "Extrusion",
     "LineSegment",
     "Loop",
     "MeshedDomain",

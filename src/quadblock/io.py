@@ -15,7 +15,9 @@ from quadblock.pipeline import MeshedDomain
 from quadblock.regions import MeshedRegions
 
 
-def write(path: str | os.PathLike, result, *, file_format: str | None = None) -> None:
+def write(
+    path: str | os.PathLike, result, *, file_format: str | None = None, extrusion=None
+) -> None:
     """Write ``result`` to ``path`` in the format its extension names; whole or not at all.
 
     Parameters
@@ -31,6 +33,10 @@ def write(path: str | os.PathLike, result, *, file_format: str | None = None) ->
     file_format : str, optional
         A mesh format name (:data:`quadblock.writers.registry.FORMATS`) to override the
         extension.
+    extrusion : Extrusion, optional
+        Write the mesh extruded into hexahedra, ``Extrusion(thickness, layers)``
+        (:mod:`quadblock.meshing.extrude`): ``.vtu``, ``.msh``, ``blockMeshDict`` and OpenFOAM
+        cases.
 
     Raises
     ------
@@ -75,11 +81,12 @@ def write(path: str | os.PathLike, result, *, file_format: str | None = None) ->
             quality=result.quality,
             file_format=file_format,
             intervals=result.intervals,  # the run's own counts, not read back off the mesh
+            extrusion=extrusion,
         )
     elif isinstance(result, MeshedRegions):
-        _write_regions(path, result, file_format)
+        _write_regions(path, result, file_format, extrusion)
     elif isinstance(result, QuadMesh):
-        write_mesh(path, result, file_format=file_format)
+        write_mesh(path, result, file_format=file_format, extrusion=extrusion)
     else:
         raise InputError(
             f"{path}: cannot write a {type(result).__name__} (a MeshedDomain, a "
@@ -87,7 +94,7 @@ def write(path: str | os.PathLike, result, *, file_format: str | None = None) ->
         )
 
 
-def _write_regions(path, result: MeshedRegions, file_format: str | None) -> None:
+def _write_regions(path, result: MeshedRegions, file_format: str | None, extrusion) -> None:
     """Write the mesh of every region of ``result``; a ``blockMeshDict`` holds one only."""
     from quadblock.writers.registry import format_of, write_mesh
 
@@ -96,4 +103,5 @@ def _write_regions(path, result: MeshedRegions, file_format: str | None) -> None
             f"{path}: a blockMeshDict holds one region's blocks, and the result has "
             f"{len(result.regions)} regions: write one of result.regions"
         )
-    write_mesh(path, result.mesh, quality=result.quality, file_format=file_format)
+    mesh, quality = result.mesh, result.quality
+    write_mesh(path, mesh, quality=quality, file_format=file_format, extrusion=extrusion)

@@ -88,6 +88,17 @@ def region_number(text: str) -> int:
     return value
 
 
+def whole_number(text: str) -> int:
+    """argparse type: a whole number, 1 or more."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number from 1, not {text!r}")
+    return value
+
+
 def add_input_arguments(parser: argparse.ArgumentParser) -> None:
     from quadblock.readers import READERS
 

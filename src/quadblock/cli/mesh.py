@@ -22,6 +22,7 @@ from quadblock.cli.common import (
     patch_type_item,
     positive_number,
     read_domains,
+    whole_number,
 )
 from quadblock.cli.progress import StageBar
 from quadblock.cli.report import PICTURES, draw_picture, report_format, write_report
@@ -57,6 +58,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="the type of patch NAME: wall, patch, symmetryPlane, inlet or outlet (repeat for "
         "several; `quadblock info` lists the patches; default: holes are walls, names starting "
         "with inlet, outlet, wall or symmetry say their type, the rest are patches)",
+    )
+    parser.add_argument(
+        "--extrude",
+        type=positive_number,
+        metavar="DZ",
+        help="write the mesh extruded DZ in z into hexahedra: .vtu, .msh, blockMeshDict and "
+        "OpenFOAM cases (default: the 2D mesh; a case is then one cell thick)",
+    )
+    parser.add_argument(
+        "--extrude-layers",
+        type=whole_number,
+        default=1,
+        metavar="N",
+        help="cells in z of --extrude (default: %(default)s)",
     )
     parser.add_argument(
         "--max-elements",
@@ -101,6 +116,7 @@ def run(args: argparse.Namespace) -> int:
     if args.report:
         report_format(args.report)
     plan = plan_outputs(args)  # every output is checked before any work
+    extrusion = _extrusion(args, plan)
     with StageBar(STAGES, quiet=args.quiet, verbose=args.verbose) as bar:
         domains = read_domains(args, bar)
         kept = []
@@ -127,6 +143,7 @@ def run(args: argparse.Namespace) -> int:
                     quality=result.quality,
                     file_format=fmt,
                     intervals=intervals,
+                    extrusion=extrusion,
                 )
             if args.report:
                 names = name_mapping(plan, result.mesh, layout)
@@ -170,3 +187,20 @@ def run(args: argparse.Namespace) -> int:
     for out in [*args.output, *([args.report] if args.report else [])]:
         print(f"  wrote {out}")
     return 0
+
+
+def _extrusion(args: argparse.Namespace, plan):
+    """``--extrude`` as an :class:`~quadblock.meshing.extrude.Extrusion`, checked against
+    every output before any work (OptionError: exit 2)."""
+    from quadblock.errors import OptionError
+    from quadblock.meshing.extrude import Extrusion
+    from quadblock.writers.registry import check_extrusion
+
+    if args.extrude is None:
+        if args.extrude_layers != 1:
+            raise OptionError("--extrude-layers needs --extrude DZ")
+        return None
+    extrusion = Extrusion(args.extrude, args.extrude_layers)
+    for out, fmt in plan.meshes:
+        check_extrusion(fmt, extrusion, out)
+    return extrusion

@@ -9,6 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from quadblock.errors import InternalError
+
 
 def _frozen(a, dtype) -> np.ndarray:
     arr = np.array(a, dtype=dtype)
@@ -99,3 +101,29 @@ class QuadMesh:
         from dataclasses import replace
 
         return replace(self, points=points)
+
+
+def edge_faces(mesh) -> tuple[np.ndarray, np.ndarray]:
+    """The element and face (1..4) of each boundary edge.
+
+    A boundary edge ``a -> b`` has the domain on its left, so it is the counter-clockwise
+    edge ``quad[k] -> quad[k + 1]`` of exactly one quad: face ``k + 1`` of that element.
+
+    Returns
+    -------
+    element : (k,) int
+        0-based quad index.
+    face : (k,) int
+        1..4.
+    """
+    n = max(mesh.n_points, 1)
+    q = np.asarray(mesh.quads)
+    keys = (q * n + np.roll(q, -1, axis=1)).ravel()
+    order = np.argsort(keys)
+    edges = np.asarray(mesh.boundary_edges)
+    wanted = edges[:, 0] * n + edges[:, 1]
+    at = np.clip(np.searchsorted(keys[order], wanted), 0, max(len(keys) - 1, 0))
+    if len(wanted) and not (keys[order][at] == wanted).all():
+        raise InternalError("a boundary edge is not a counter-clockwise edge of any quad")
+    flat = order[at]
+    return flat // 4, flat % 4 + 1

@@ -27,7 +27,7 @@ import re
 
 import numpy as np
 
-from quadblock.errors import InternalError
+from quadblock.meshing.model import edge_faces
 from quadblock.writers import atomic_path, distinct_names, table, type_groups
 from quadblock.writers.transaction import write_text
 
@@ -67,32 +67,6 @@ def patch_set_names(mesh) -> list[str]:
 def _rows(ids) -> list[str]:
     ids = [str(int(i)) for i in ids]
     return [", ".join(ids[k : k + _PER_LINE]) for k in range(0, len(ids), _PER_LINE)]
-
-
-def edge_faces(mesh) -> tuple[np.ndarray, np.ndarray]:
-    """The element and face (1..4) of each boundary edge.
-
-    A boundary edge ``a -> b`` has the domain on its left, so it is the counter-clockwise
-    edge ``quad[k] -> quad[k + 1]`` of exactly one quad: face ``k + 1`` of that element.
-
-    Returns
-    -------
-    element : (k,) int
-        0-based quad index.
-    face : (k,) int
-        1..4.
-    """
-    n = max(mesh.n_points, 1)
-    q = np.asarray(mesh.quads)
-    keys = (q * n + np.roll(q, -1, axis=1)).ravel()
-    order = np.argsort(keys)
-    edges = np.asarray(mesh.boundary_edges)
-    wanted = edges[:, 0] * n + edges[:, 1]
-    at = np.clip(np.searchsorted(keys[order], wanted), 0, max(len(keys) - 1, 0))
-    if len(wanted) and not (keys[order][at] == wanted).all():
-        raise InternalError("a boundary edge is not a counter-clockwise edge of any quad")
-    flat = order[at]
-    return flat // 4, flat % 4 + 1
 
 
 def abaqus_text(mesh, heading: str = "quadblock mesh") -> str:

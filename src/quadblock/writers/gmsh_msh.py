@@ -42,9 +42,11 @@ def msh_names(names, reserved=(SURFACE_GROUP,)) -> list[str]:
     return distinct_names(cleaned, taken=reserved)
 
 
-def _bounds(xy: np.ndarray) -> str:
-    lo, hi = (xy.min(axis=0), xy.max(axis=0)) if len(xy) else (np.zeros(2), np.zeros(2))
-    return f"{float(lo[0])!r} {float(lo[1])!r} 0 {float(hi[0])!r} {float(hi[1])!r} 0"
+def _bounds(points: np.ndarray) -> str:
+    xyz = np.zeros((len(points), 3))
+    xyz[:, : points.shape[1]] = points
+    lo, hi = (xyz.min(axis=0), xyz.max(axis=0)) if len(xyz) else (np.zeros(3), np.zeros(3))
+    return " ".join(repr(float(v)) for v in (*lo, *hi))
 
 
 def _rows(first_tag: int, conn: np.ndarray) -> str:
@@ -52,54 +54,81 @@ def _rows(first_tag: int, conn: np.ndarray) -> str:
     return table(" ".join(["%d"] * table_.shape[1]) + "\n", table_) if len(conn) else ""
 
 
-def msh_text(mesh) -> str:
-    """The ``.msh`` file's text (see the module docstring)."""
-    n, m = mesh.n_points, mesh.n_quads
-    names = msh_names(mesh.patch_names)
-    groups = type_groups(mesh, [*names, SURFACE_GROUP])
-    edges = np.asarray(mesh.boundary_edges).reshape(-1, 2)
-    patches = np.asarray(mesh.boundary_patches)
-    points = np.asarray(mesh.points, dtype=float)
-    count = len(names) + 1 + len(groups)
-    out = ["$MeshFormat\n4.1 0 8\n$EndMeshFormat\n", "$PhysicalNames\n", f"{count}\n"]
-    out += [f'1 {k + 1} "{name}"\n' for k, name in enumerate(names)]
-    out.append(f'2 {len(names) + 1} "{SURFACE_GROUP}"\n')
-    # A physical curve per patch type as well (wall, inlet, ...): the patch's curve carries both.
-    type_tag = {}
-    for g, group in enumerate(groups, len(names) + 2):
-        out.append(f'1 {g} "{group.name}"\n')
-        type_tag.update({k: g for k in group.patches})
-    out += ["$EndPhysicalNames\n", "$Entities\n", f"0 {len(names)} 1 0\n"]
-    for k in range(len(names)):
-        used = np.unique(edges[patches == k])
-        tags = f"2 {k + 1} {type_tag[k]}" if k in type_tag else f"1 {k + 1}"
-        out.append(f"{k + 1} {_bounds(points[used])} {tags} 0\n")
-    curves = " ".join(str(k + 1) for k in range(len(names)))
-    out.append(f"1 {_bounds(points)} 1 {len(names) + 1} {len(names)} {curves}\n$EndEntities\n")
-    out += ["$Nodes\n", f"1 {n} {min(n, 1)} {n}\n", f"2 1 0 {n}\n"]
+#: Gmsh element type of a cell of dimension 1, 2 and 3 (line, quadrangle, hexahedron).
+_ELEMENT_TYPE = {1: 1, 2: 3, 3: 5}
+
+
+def _msh(points, cells, boundary, *, type_of: dict[int, str]) -> str:
+    """A ``.msh`` 4.1 text: one entity of the cells' dimension holding ``cells`` and every
+    node, one entity a dimension lower per ``(name, elements)`` of ``boundary``, a physical
+    group per boundary entity, one for the domain, and one per name in ``type_of`` (boundary
+    entity -> the name of its type's group)."""
+    dim = 2 if cells.shape[1] == 4 else 3
+    n, m, b = len(points), len(cells), len(boundary)
+    groups = list(dict.fromkeys(type_of.values()))
+    tag_of = {name: b + 2 + g for g, name in enumerate(groups)}
+    out = ["$MeshFormat\n4.1 0 8\n$EndMeshFormat\n", f"$PhysicalNames\n{b + 1 + len(groups)}\n"]
+    out += [f'{dim - 1} {k + 1} "{name}"\n' for k, (name, _) in enumerate(boundary)]
+    out.append(f'{dim} {b + 1} "{SURFACE_GROUP}"\n')
+    out += [f'{dim - 1} {tag_of[name]} "{name}"\n' for name in groups]
+    counts = [0, 0, 0, 0]
+    counts[dim - 1], counts[dim] = b, 1
+    out += ["$EndPhysicalNames\n", "$Entities\n", " ".join(map(str, counts)) + "\n"]
+    for k, (_, elements) in enumerate(boundary):
+        tags = f"2 {k + 1} {tag_of[type_of[k]]}" if k in type_of else f"1 {k + 1}"
+        out.append(f"{k + 1} {_bounds(points[np.unique(elements)])} {tags} 0\n")
+    bounding = " ".join(str(k + 1) for k in range(b))
+    out.append(f"1 {_bounds(points)} 1 {b + 1} {b} {bounding}\n$EndEntities\n")
+    out += ["$Nodes\n", f"1 {n} {min(n, 1)} {n}\n", f"{dim} 1 0 {n}\n"]
     out.append(table("%d\n", np.arange(1, n + 1).reshape(-1, 1)))
-    out.append(table("%r %r 0\n", points))
+    xyz = np.zeros((n, 3))
+    xyz[:, : points.shape[1]] = points
+    out.append(table("%r %r %r\n", xyz))
     out.append("$EndNodes\n")
-    total = m + len(edges)
-    out += ["$Elements\n", f"{len(names) + 1} {total} {min(total, 1)} {total}\n"]
-    out += [f"2 1 3 {m}\n", _rows(1, np.asarray(mesh.quads).reshape(-1, 4))]
+    total = m + sum(len(e) for _, e in boundary)
+    out += ["$Elements\n", f"{b + 1} {total} {min(total, 1)} {total}\n"]
+    out += [f"{dim} 1 {_ELEMENT_TYPE[dim]} {m}\n", _rows(1, cells)]
     next_tag = m + 1
-    for k in range(len(names)):
-        lines = edges[patches == k]
-        out += [f"1 {k + 1} 1 {len(lines)}\n", _rows(next_tag, lines)]
-        next_tag += len(lines)
+    for k, (_, elements) in enumerate(boundary):
+        out += [f"{dim - 1} {k + 1} {_ELEMENT_TYPE[dim - 1]} {len(elements)}\n"]
+        out.append(_rows(next_tag, elements))
+        next_tag += len(elements)
     out.append("$EndElements\n")
     return "".join(out)
 
 
-def write_msh(path: str | os.PathLike, mesh) -> None:
+def msh_text(mesh, extrusion=None) -> str:
+    """The ``.msh`` file's text (see the module docstring): the quads, or with ``extrusion``
+    (:mod:`quadblock.meshing.extrude`) the hexahedra, their boundary quads per patch and the
+    ``front`` and ``back`` ends."""
+    ends = () if extrusion is None else ("front", "back")
+    names = msh_names([*mesh.patch_names, *ends])
+    groups = type_groups(mesh, [*names, SURFACE_GROUP])
+    type_of = {k: group.name for group in groups for k in group.patches}
+    patches = np.asarray(mesh.boundary_patches)
+    if extrusion is None:
+        edges = np.asarray(mesh.boundary_edges).reshape(-1, 2)
+        boundary = [(name, edges[patches == k]) for k, name in enumerate(names)]
+        cells = np.asarray(mesh.quads).reshape(-1, 4)
+        return _msh(np.asarray(mesh.points, dtype=float), cells, boundary, type_of=type_of)
+    from quadblock.meshing.extrude import extruded
+
+    hexes = extruded(mesh, extrusion)
+    boundary = [(name, hexes.side_faces[hexes.side_patches == k]) for k, name in enumerate(names)]
+    boundary[-2:] = [(names[-2], hexes.front), (names[-1], hexes.back)]
+    return _msh(hexes.points, hexes.hexes, boundary, type_of=type_of)
+
+
+def write_msh(path: str | os.PathLike, mesh, extrusion=None) -> None:
     """Write ``mesh`` as a Gmsh 4.1 ASCII file; the file appears whole or not at all.
 
     Parameters
     ----------
     path : path ending in ``.msh``
     mesh : QuadMesh
+    extrusion : Extrusion, optional
+        Write the mesh extruded into hexahedra.
     """
-    text = msh_text(mesh)
+    text = msh_text(mesh, extrusion)
     with atomic_path(path) as tmp:
         write_text(tmp, text)

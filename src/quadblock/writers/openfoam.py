@@ -73,11 +73,20 @@ def foam_names(names: Sequence[str], reserved: Sequence[str] = (EMPTY_PATCH,)) -
     return distinct_names(cleaned, taken=reserved)
 
 
-def foam_patch_names(layout) -> dict[str, str]:
+def end_patches(layers: int) -> tuple[tuple[str, str], ...]:
+    """``(name, type)`` of the end patches: one ``empty`` patch for a 2D case (one layer), a
+    ``symmetryPlane`` at each end for an extruded one (a quasi-2D flow that runs as written)."""
+    if layers == 1:
+        return ((EMPTY_PATCH, "empty"),)
+    return (("front", "symmetryPlane"), ("back", "symmetryPlane"))
+
+
+def foam_patch_names(layout, layers: int = 1) -> dict[str, str]:
     """Each boundary patch name of ``layout`` -> its name in the ``blockMeshDict``."""
     names = [edge_patch_name(layout.domain, e) for e in layout.edges if e.on_boundary]
     unique = list(dict.fromkeys(names))
-    return dict(zip(unique, foam_names(unique), strict=True))
+    reserved = [name for name, _ in end_patches(layers)]
+    return dict(zip(unique, foam_names(unique, reserved=reserved), strict=True))
 
 
 # -- geometry of layout edges ----------------------------------------------------------------
@@ -272,7 +281,7 @@ class FoamBlocks:
     patches: dict
 
 
-def foam_blocks(layout, intervals) -> FoamBlocks:
+def foam_blocks(layout, intervals, layers: int = 1) -> FoamBlocks:
     """Split the layout where blockMesh needs it and number its vertices (module docstring).
 
     Parameters
@@ -349,7 +358,7 @@ def foam_blocks(layout, intervals) -> FoamBlocks:
             return vertex(("b", b, i, j), lambda: tfi(b, i, j, ni, nj))
         return vertex(key, lambda: key_point(key))
 
-    foam = foam_patch_names(layout)
+    foam = foam_patch_names(layout, layers)
     unique = list(foam)
     hexes: list = []
     edges: dict = {}
@@ -447,7 +456,9 @@ def _num(x: float) -> str:
     return repr(x)
 
 
-def blockmeshdict_text(layout, intervals, thickness: float | None = None, patch_types=None) -> str:
+def blockmeshdict_text(
+    layout, intervals, thickness: float | None = None, patch_types=None, *, layers: int = 1
+) -> str:
     """The text of the ``blockMeshDict`` of ``layout`` (see the module docstring).
 
     Parameters
@@ -459,9 +470,12 @@ def blockmeshdict_text(layout, intervals, thickness: float | None = None, patch_
         Extent in z; the mean cell size when not given (keeps checkMesh's aspect ratio sane).
     patch_types : mapping of patch name to type, optional
         As :func:`quadblock.patches.patch_type_table` gives a mesh's; by convention otherwise.
+    layers : int
+        Cells in z: 1 for the 2D case (an ``empty`` front and back); more for the mesh
+        extruded, with a ``symmetryPlane`` patch at each end (:func:`end_patches`).
     """
     counts = _check_intervals(layout, intervals)
-    fb = foam_blocks(layout, counts)
+    fb = foam_blocks(layout, counts, layers)
     dz = _default_thickness(layout, counts) if thickness is None else float(thickness)
     if not (dz > 0 and math.isfinite(dz)):
         raise InputError(f"thickness must be a positive length, got {thickness!r}")
@@ -474,7 +488,7 @@ def blockmeshdict_text(layout, intervals, thickness: float | None = None, patch_
     for ids, (ni, nj), b in fb.hexes:
         top = [v + nv for v in ids]
         corners = " ".join(str(v) for v in (*ids, *top))
-        out.append(f"    hex ({corners}) ({ni} {nj} 1) simpleGrading (1 1 1)  // block {b}")
+        out.append(f"    hex ({corners}) ({ni} {nj} {layers}) simpleGrading (1 1 1)  // block {b}")
     out += [");", "", "edges", "("]
     for (a, c), (kind, data) in fb.edges.items():
         for shift, z in ((0, 0.0), (nv, dz)):
@@ -484,7 +498,7 @@ def blockmeshdict_text(layout, intervals, thickness: float | None = None, patch_
                 pts = " ".join(_vec(x, y, z) for x, y in data)
                 out.append(f"    polyLine {a + shift} {c + shift} ({pts})")
     out += [");", "", "boundary", "("]
-    foam = foam_patch_names(layout)
+    foam = foam_patch_names(layout, layers)
     kinds = {foam[name]: kind for name, kind in layout_patch_types(layout, patch_types).items()}
     for name, faces in fb.patches.items():
         if not faces:
@@ -502,17 +516,32 @@ def blockmeshdict_text(layout, intervals, thickness: float | None = None, patch_
         for a, c in faces:
             out.append(f"            ({a} {c} {c + nv} {a + nv})")
         out += ["        );", "    }"]
-    out += [f"    {EMPTY_PATCH}", "    {", "        type empty;", "        faces", "        ("]
-    for ids, _, _ in fb.hexes:
-        c0, c1, c2, c3 = ids
-        out.append(f"            ({c0} {c3} {c2} {c1})")
-        out.append(f"            ({c0 + nv} {c1 + nv} {c2 + nv} {c3 + nv})")
-    out += ["        );", "    }", ");", "", "mergePatchPairs", "(", ");", ""]
+    front = [f"            ({c0} {c3} {c2} {c1})" for (c0, c1, c2, c3), _, _ in fb.hexes]
+    back = [
+        f"            ({c0 + nv} {c1 + nv} {c2 + nv} {c3 + nv})"
+        for (c0, c1, c2, c3), _, _ in fb.hexes
+    ]
+    ends = end_patches(layers)
+    faces = (
+        [[f for pair in zip(front, back, strict=True) for f in pair]]
+        if layers == 1
+        else [front, back]
+    )
+    for (name, kind), listed in zip(ends, faces, strict=True):
+        out += [f"    {name}", "    {", f"        type {kind};", "        faces", "        ("]
+        out += [*listed, "        );", "    }"]
+    out += [");", "", "mergePatchPairs", "(", ");", ""]
     return "\n".join(out)
 
 
 def write_blockmeshdict(
-    path: str | os.PathLike, layout, intervals, thickness: float | None = None, patch_types=None
+    path: str | os.PathLike,
+    layout,
+    intervals,
+    thickness: float | None = None,
+    patch_types=None,
+    *,
+    layers: int = 1,
 ) -> None:
     """Write the ``blockMeshDict`` of ``layout``; the file appears whole or not at all.
 
@@ -527,8 +556,10 @@ def write_blockmeshdict(
         Extent in z (default: the mean cell size).
     patch_types : mapping of patch name to type, optional
         The mesh's (:func:`quadblock.patches.patch_type_table`); by convention otherwise.
+    layers : int
+        Cells in z (:func:`blockmeshdict_text`).
     """
-    text = blockmeshdict_text(layout, intervals, thickness, patch_types)
+    text = blockmeshdict_text(layout, intervals, thickness, patch_types, layers=layers)
     with atomic_path(path) as tmp:
         write_text(tmp, text)
 

@@ -40,6 +40,7 @@ from quadblock.patches import foam_patch_type, patch_type_table, patch_types_of
 from quadblock.writers import atomic_path
 from quadblock.writers.openfoam import (
     EMPTY_PATCH,
+    end_patches,
     foam_names,
     intervals_from_mesh,
     write_blockmeshdict,
@@ -182,14 +183,14 @@ def default_thickness(mesh) -> float:
     return mean if mean > 0 else 1.0
 
 
-def polymesh(mesh, thickness: float) -> PolyMesh:
-    """The one-cell-thick polyMesh of ``mesh`` (module docstring).
+def case_patch_names(mesh, layers: int = 1) -> list[str]:
+    """The mesh's patch names as the case writes them, the end patches' names reserved."""
+    return foam_names(mesh.patch_names, reserved=[name for name, _ in end_patches(layers)])
 
-    Raises
-    ------
-    InputError
-        When an edge in one quad only is not a boundary edge of the mesh.
-    """
+
+def _internal_faces(mesh, layers: int):
+    """Internal faces of the swept mesh (upper-triangular order), their owners, neighbours,
+    and the directed 2D edges that are in one quad only (``a``, ``b``, ``cell``, ``lone``)."""
     n, m = mesh.n_points, mesh.n_quads
     quads = np.asarray(mesh.quads, dtype=np.int64)
     a, b = quads.ravel(), np.roll(quads, -1, axis=1).ravel()  # directed edges, cell on the left
@@ -203,14 +204,35 @@ def polymesh(mesh, thickness: float) -> PolyMesh:
     swap = cell[first] > cell[second]
     own = np.where(swap, second, first)
     nbr = np.where(swap, first, second)
-    by_cells = np.lexsort((cell[nbr], cell[own]))
-    own, nbr = own[by_cells], nbr[by_cells]
-    internal = np.column_stack([a[own], b[own], b[own] + n, a[own] + n])
-    owner, neighbour = [cell[own]], cell[nbr]
-
+    faces, owners, neighbours = [], [], []
+    for level in range(layers):
+        lo, hi = level * n, (level + 1) * n
+        faces.append(np.column_stack([a[own] + lo, b[own] + lo, b[own] + hi, a[own] + hi]))
+        owners.append(cell[own] + level * m)
+        neighbours.append(cell[nbr] + level * m)
+        if level + 1 < layers:  # between this layer and the next, normal +z
+            faces.append(quads + hi)
+            owners.append(np.arange(m) + level * m)
+            neighbours.append(np.arange(m) + (level + 1) * m)
+    faces, owners, neighbours = (np.concatenate(x) for x in (faces, owners, neighbours))
+    by_cells = np.lexsort((neighbours, owners))
     single = np.ones(len(key), bool)
     single[first] = single[second] = False
     lone = np.flatnonzero(single)
+    return faces[by_cells], owners[by_cells], neighbours[by_cells], (a, b, cell, lone)
+
+
+def polymesh(mesh, thickness: float, layers: int = 1) -> PolyMesh:
+    """The polyMesh of ``mesh`` swept ``layers`` cells over ``thickness`` (module docstring).
+
+    Raises
+    ------
+    InputError
+        When an edge in one quad only is not a boundary edge of the mesh.
+    """
+    n, m = mesh.n_points, mesh.n_quads
+    quads = np.asarray(mesh.quads, dtype=np.int64)
+    internal, owner0, neighbour, (a, b, cell, lone) = _internal_faces(mesh, layers)
     boundary_key = {(int(p), int(q)): i for i, (p, q) in enumerate(mesh.boundary_edges)}
     patch_of = np.empty(len(lone), np.int64)
     for k, e in enumerate(lone):
@@ -221,28 +243,39 @@ def polymesh(mesh, thickness: float) -> PolyMesh:
                 " quad and is not a boundary edge"
             )
         patch_of[k] = mesh.boundary_patches[found]
-    faces, patches, start = [internal], [], len(internal)
-    names = foam_names(mesh.patch_names)
+    faces, owner, patches, start = [internal], [owner0], [], len(internal)
     kinds = patch_types_of(mesh)
-    for k, name in enumerate(names):
+    for k, name in enumerate(case_patch_names(mesh, layers)):
         edges = lone[patch_of == k]
         if len(edges) == 0:
             continue
-        faces.append(np.column_stack([a[edges], b[edges], b[edges] + n, a[edges] + n]))
-        owner.append(cell[edges])
+        for level in range(layers):
+            lo, hi = level * n, (level + 1) * n
+            faces.append(
+                np.column_stack([a[edges] + lo, b[edges] + lo, b[edges] + hi, a[edges] + hi])
+            )
+            owner.append(cell[edges] + level * m)
         kind, groups = foam_patch_type(kinds[k])
-        patches.append(FoamPatch(name, kind, start, len(edges), groups))
-        start += len(edges)
-    front_back = np.empty((2 * m, 4), np.int64)
-    front_back[0::2] = quads[:, [0, 3, 2, 1]]  # z = 0, normal -z
-    front_back[1::2] = quads + n  # z = thickness, normal +z
-    faces.append(front_back)
-    owner.append(np.repeat(np.arange(m), 2))
-    patches.append(FoamPatch(EMPTY_PATCH, "empty", start, 2 * m, ("empty",)))
+        patches.append(FoamPatch(name, kind, start, layers * len(edges), groups))
+        start += layers * len(edges)
+    if layers == 1:
+        front_back = np.empty((2 * m, 4), np.int64)
+        front_back[0::2] = quads[:, [0, 3, 2, 1]]  # z = 0, normal -z
+        front_back[1::2] = quads + n  # z = thickness, normal +z
+        faces.append(front_back)
+        owner.append(np.repeat(np.arange(m), 2))
+        patches.append(FoamPatch(EMPTY_PATCH, "empty", start, 2 * m, ("empty",)))
+    else:
+        front, back = end_patches(layers)
+        ends = ((front, quads[:, [0, 3, 2, 1]], 0), (back, quads + layers * n, (layers - 1) * m))
+        for (name, kind), face, first_cell in ends:  # normals -z at the front, +z at the back
+            faces.append(face)
+            owner.append(np.arange(m) + first_cell)
+            patches.append(FoamPatch(name, kind, start, m))
+            start += m
     points = np.asarray(mesh.points, dtype=float)
-    points3 = np.vstack(
-        [np.column_stack([points, np.zeros(n)]), np.column_stack([points, np.full(n, thickness)])]
-    )
+    levels = np.linspace(0.0, thickness, layers + 1)
+    points3 = np.column_stack([np.tile(points, (layers + 1, 1)), np.repeat(levels, n)])
     return PolyMesh(
         points3, np.vstack(faces), np.concatenate(owner), np.asarray(neighbour), tuple(patches)
     )
@@ -331,6 +364,7 @@ def write_case(
     layout=None,
     thickness: float | None = None,
     binary: bool | None = None,
+    layers: int = 1,
 ) -> None:
     """Write the OpenFOAM case whose ``.foam`` file is ``path`` (module docstring).
 
@@ -345,6 +379,9 @@ def write_case(
         Extent in z (default :func:`default_thickness`), the same in both routes.
     binary : bool, optional
         Write the polyMesh in binary; by default above :data:`BINARY_CELLS` cells.
+    layers : int
+        Cells in z: 1 is the 2D case (``empty`` front and back); more is the mesh extruded,
+        with a ``symmetryPlane`` patch at each end, ``front`` and ``back``.
 
     Raises
     ------
@@ -355,16 +392,16 @@ def write_case(
     if not (np.isfinite(dz) and dz > 0):
         raise InputError(f"thickness must be a positive length, got {thickness!r}")
     folder = case_folder(path)
-    binary = mesh.n_quads > BINARY_CELLS if binary is None else binary
+    binary = mesh.n_quads * layers > BINARY_CELLS if binary is None else binary
     files = {
         f"constant/polyMesh/{name}": data
-        for name, data in polymesh_files(polymesh(mesh, dz), binary).items()
+        for name, data in polymesh_files(polymesh(mesh, dz, layers), binary).items()
     }
     for name, body in SYSTEM_FILES.items():
         if not (folder / "system" / name).is_file():
             files[f"system/{name}"] = (foam_header("dictionary", name, "system") + body).encode()
-    names = foam_names(mesh.patch_names)
-    fields = field_files(mesh, names, empty_patch=EMPTY_PATCH, header=foam_header)
+    names = case_patch_names(mesh, layers)
+    fields = field_files(mesh, names, ends=end_patches(layers), header=foam_header)
     for relative, text in fields.items():
         if not (folder / relative).is_file():  # the user's fields and properties are kept
             files[relative] = text.encode()
@@ -375,6 +412,7 @@ def write_case(
     _remove_stale_zones(folder / "constant" / "polyMesh")
     if layout is not None:
         types = patch_type_table(mesh)
-        write_blockmeshdict(folder / "system" / "blockMeshDict", layout, intervals, dz, types)
+        where = folder / "system" / "blockMeshDict"
+        write_blockmeshdict(where, layout, intervals, dz, types, layers=layers)
     with atomic_path(path) as tmp:
         tmp.write_text("", encoding="utf-8")

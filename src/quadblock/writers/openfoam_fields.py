@@ -15,7 +15,8 @@ set-up whose boundary conditions follow the patch types (:mod:`quadblock.patches
   patch          ``freestreamVelocity`` (a far field)    ``freestreamPressure``
   ============== ======================================= ===========================
 
-  and ``empty`` on ``frontAndBack``;
+  and ``empty`` on ``frontAndBack`` (``symmetryPlane`` on ``front`` and ``back`` when the mesh
+  is extruded into several layers);
 * ``constant/transportProperties`` (Newtonian, ``nu``) and ``constant/turbulenceProperties``
   (``laminar``), the names OpenFOAM v1912, Debian's, reads.
 
@@ -63,10 +64,11 @@ def reference_length(mesh) -> float:
     return extent if extent > 0 else 1.0
 
 
-def field_files(mesh, foam_names, *, empty_patch: str, header) -> dict[str, str]:
+def field_files(mesh, foam_names, *, ends, header) -> dict[str, str]:
     """``{relative path: text}`` of ``0/U``, ``0/p`` and the two ``constant/`` dictionaries.
 
-    ``foam_names`` are the mesh's patch names as the polyMesh writes them; ``header(cls, obj,
+    ``foam_names`` are the mesh's patch names as the polyMesh writes them, ``ends`` the
+    ``(name, type)`` of its end patches (``empty`` or ``symmetryPlane``); ``header(cls, obj,
     location)`` makes the FoamFile header.
     """
     kinds = patch_types_of(mesh)
@@ -78,7 +80,8 @@ def field_files(mesh, foam_names, *, empty_patch: str, header) -> dict[str, str]
         lines += ["boundaryField", "{"]
         for name, kind in zip(foam_names, kinds, strict=True):
             lines.append(f"    {name} {{ {bcs[kind].format(u=u)} }}")
-        lines += [f"    {empty_patch} {{ type empty; }}", "}", ""]
+        lines += [f"    {name} {{ type {kind}; }}" for name, kind in ends]
+        lines += ["}", ""]
         return header(cls, obj, "0") + "\n".join(lines)
 
     transport = f"transportModel  Newtonian;\nnu              [0 2 -1 0 0 0 0] {nu:.6g};\n"

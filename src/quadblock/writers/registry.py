@@ -175,6 +175,18 @@ def check_mesh(mesh) -> None:
         )
 
 
+#: The formats that write a mesh extruded into hexahedra (``--extrude``).
+EXTRUDED = ("vtu", "gmsh", "openfoam", "blockmesh")
+
+
+def check_extrusion(fmt: str, extrusion, path) -> None:
+    """Refuse (OptionError) an extruded mesh in a format that writes 2D meshes only."""
+    if extrusion is not None and fmt not in EXTRUDED:
+        raise OptionError(
+            f"{path}: --extrude writes .vtu, .msh, blockMeshDict and OpenFOAM cases, not {fmt}"
+        )
+
+
 def write_mesh(
     path: str | os.PathLike,
     mesh,
@@ -182,6 +194,7 @@ def write_mesh(
     quality=None,
     file_format: str | None = None,
     intervals=None,
+    extrusion=None,
 ) -> None:
     """Write ``mesh`` in the format its path names; the file appears whole or not at all.
 
@@ -199,6 +212,9 @@ def write_mesh(
         One of :data:`FORMATS`, to override the choice by file name.
     intervals : sequence of int, optional
         Cells along each layout edge, for ``blockMeshDict`` (default: read off ``mesh``).
+    extrusion : Extrusion, optional
+        Write the mesh extruded into hexahedra (:mod:`quadblock.meshing.extrude`): the
+        formats of :data:`EXTRUDED` only.
 
     Raises
     ------
@@ -220,13 +236,14 @@ def write_mesh(
     else:
         raise OptionError(f"unknown mesh format {file_format!r} (known: {', '.join(FORMATS)})")
     require(fmt)
+    check_extrusion(fmt, extrusion, path)
     check_mesh(mesh)
     if fmt in STRUCTURED and mesh.n_blocks == 0:
         raise InputError(f"{path}: the {fmt} format writes blocks, and the mesh has no block_nodes")
     if fmt == "vtu":
         from quadblock.writers.vtk import write_vtu
 
-        write_vtu(path, mesh, quality)
+        write_vtu(path, mesh, quality, extrusion)
     elif fmt == "vtm":
         from quadblock.writers.vtk import write_vtm
 
@@ -234,7 +251,7 @@ def write_mesh(
     elif fmt == "gmsh":
         from quadblock.writers.gmsh_msh import write_msh
 
-        write_msh(path, mesh)
+        write_msh(path, mesh, extrusion)
     elif fmt == "plot3d":
         from quadblock.writers.plot3d import write_plot3d
 
@@ -254,7 +271,10 @@ def write_mesh(
     elif fmt == "openfoam":
         from quadblock.writers.openfoam_case import write_case
 
-        write_case(path, mesh, layout)
+        if extrusion is None:
+            write_case(path, mesh, layout)
+        else:
+            write_case(path, mesh, layout, extrusion.thickness, layers=extrusion.layers)
     else:
         if layout is None:
             raise InputError(f"{path}: a blockMeshDict is written from the block layout; pass it")
@@ -263,4 +283,9 @@ def write_mesh(
 
         if intervals is None:
             intervals = intervals_from_mesh(layout, mesh)
-        write_blockmeshdict(path, layout, intervals, patch_types=patch_type_table(mesh))
+        types = patch_type_table(mesh)
+        if extrusion is None:
+            write_blockmeshdict(path, layout, intervals, patch_types=types)
+        else:
+            thickness, layers = extrusion.thickness, extrusion.layers
+            write_blockmeshdict(path, layout, intervals, thickness, types, layers=layers)

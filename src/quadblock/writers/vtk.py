@@ -41,6 +41,7 @@ from quadblock.writers.transaction import write_text
 
 VTK_LINE = 3
 VTK_QUAD = 9
+VTK_HEXAHEDRON = 12
 #: Uncompressed bytes per zlib block (VTK's own default is 32 KiB; larger blocks compress as
 #: well and keep the header short).
 BLOCK_SIZE = 1 << 20
@@ -100,8 +101,9 @@ def _data_array(name: str | None, values, *, tuples: bool = False) -> str:
 
 
 def _points(xy: np.ndarray) -> str:
+    xy = np.asarray(xy, dtype=float)
     xyz = np.zeros((len(xy), 3))
-    xyz[:, :2] = xy
+    xyz[:, : xy.shape[1]] = xy  # 2D points at z = 0, or an extruded mesh's own z
     return f"<Points>\n{_data_array(None, xyz)}</Points>\n"
 
 
@@ -153,7 +155,19 @@ def vtu_text(mesh, quality=None) -> str:
     return _unstructured(mesh.points, cells, VTK_QUAD, _cell_arrays(mesh, quality), field)
 
 
-def write_vtu(path: str | os.PathLike, mesh, quality=None) -> None:
+def hex_vtu_text(mesh, extrusion, quality=None) -> str:
+    """The ``.vtu`` text of ``mesh`` extruded (:mod:`quadblock.meshing.extrude`): hexahedra,
+    with the 2D cell data of the quad each is swept from, and ``layer`` (0 at the front)."""
+    from quadblock.meshing.extrude import extruded
+
+    hexes = extruded(mesh, extrusion)
+    arrays = {k: v[hexes.quad_ids] for k, v in _cell_arrays(mesh, quality).items()}
+    arrays["layer"] = hexes.layer_ids.astype(np.int32)
+    field = {f"patch:{name}": np.array([k]) for k, name in enumerate(vtk_names(mesh.patch_names))}
+    return _unstructured(hexes.points, hexes.hexes, VTK_HEXAHEDRON, arrays, field)
+
+
+def write_vtu(path: str | os.PathLike, mesh, quality=None, extrusion=None) -> None:
     """Write ``mesh`` as a VTK XML unstructured grid; the file appears whole or not at all.
 
     Parameters
@@ -162,8 +176,10 @@ def write_vtu(path: str | os.PathLike, mesh, quality=None) -> None:
     mesh : QuadMesh
     quality : QualityReport, optional
         The measures to store as cell data; computed when not given.
+    extrusion : Extrusion, optional
+        Write the mesh extruded into hexahedra (:func:`hex_vtu_text`) instead.
     """
-    text = vtu_text(mesh, quality)
+    text = vtu_text(mesh, quality) if extrusion is None else hex_vtu_text(mesh, extrusion, quality)
     with atomic_path(path) as tmp:
         write_text(tmp, text)
 

@@ -1,0 +1,188 @@
+"""Extrusion into hexahedra (issue 15, part 4): N layers over a thickness, in .vtu, .msh,
+blockMeshDict and OpenFOAM cases, each read back by its real consumer."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+
+import meshio
+import numpy as np
+import pytest
+
+import quadblock
+from openfoam_tools import foam_environment, foam_patches, run_foam
+from quadblock.cli.main import main
+from quadblock.errors import OptionError
+from quadblock.meshing.extrude import Extrusion, extruded
+from quadblock.readers.json_format import domains_from_dict
+from quadblock.writers.openfoam import blockmeshdict_text
+from quadblock.writers.openfoam_case import polymesh
+
+PLATE = {
+    "outer": [[0, 0], [4, 0], [4, 2], [0, 2]],
+    "holes": [{"curves": [{"type": "circle", "center": [2, 1], "radius": 0.5}]}],
+}
+EXTRUSION = Extrusion(0.3, 3)
+
+
+@pytest.fixture(scope="module")
+def plate():
+    (domain,) = domains_from_dict(PLATE)
+    return quadblock.mesh(domain, method="ma", size=0.4)
+
+
+def _hex_volumes(points, hexes):
+    """The Jacobian determinant at each corner of each hexahedron (VTK/Gmsh node order)."""
+    p = points[hexes]
+    bottom, top = p[:, :4], p[:, 4:]
+    dets = []
+    for k in range(4):
+        e1 = bottom[:, (k + 1) % 4] - bottom[:, k]
+        e2 = bottom[:, (k - 1) % 4] - bottom[:, k]
+        e3 = top[:, k] - bottom[:, k]
+        dets.append(np.einsum("ij,ij->i", np.cross(e1, e2), e3))
+    return np.array(dets)
+
+
+def _area(points, faces):
+    p = points[faces]
+    return 0.5 * np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
+
+
+def test_extruded_hexahedra_are_positive_and_their_boundary_is_closed_and_outward(plate):
+    hexes = extruded(plate.mesh, EXTRUSION)
+    m = plate.mesh.n_quads
+    assert hexes.n_cells == 3 * m and hexes.n_points == 4 * plate.mesh.n_points
+    assert np.allclose(np.unique(hexes.points[:, 2]), [0, 0.1, 0.2, 0.3])
+    assert (_hex_volumes(hexes.points, hexes.hexes) > 0).all()
+    boundary = np.vstack([hexes.side_faces, hexes.front, hexes.back])
+    area = _area(hexes.points, boundary)
+    assert np.abs(area.sum(axis=0)).max() < 1e-9  # a closed surface
+    owners = np.concatenate([hexes.side_cells, np.arange(m), np.arange(m) + 2 * m])
+    centres = hexes.points[hexes.hexes].mean(axis=1)
+    out = hexes.points[boundary].mean(axis=1) - centres[owners]
+    assert (np.einsum("ij,ij->i", area, out) > 0).all()
+    # The side faces' area is the boundary's length times the thickness.
+    sides = np.linalg.norm(_area(hexes.points, hexes.side_faces), axis=1).sum()
+    edges = plate.mesh.points[plate.mesh.boundary_edges]
+    length = np.linalg.norm(edges[:, 1] - edges[:, 0], axis=1).sum()
+    assert sides == pytest.approx(length * 0.3)
+
+
+@pytest.mark.parametrize(
+    ("thickness", "layers", "message"),
+    [
+        (0.0, 1, "extrude must be a positive number"),
+        (float("nan"), 1, "extrude must be a positive number"),
+        (1.0, 0, "extrude_layers must be from 1"),
+        (1.0, 2.5, "extrude_layers must be a whole number"),
+    ],
+)
+def test_a_bad_extrusion_is_an_option_error(thickness, layers, message):
+    with pytest.raises(OptionError, match=message):
+        Extrusion(thickness, layers)
+
+
+def test_vtu_of_hexahedra_reads_in_meshio_and_vtk(plate, tmp_path):
+    path = tmp_path / "plate.vtu"
+    quadblock.write(path, plate, extrusion=EXTRUSION)
+    read = meshio.read(path)
+    assert [c.type for c in read.cells] == ["hexahedron"]
+    assert len(read.cells[0].data) == 3 * plate.mesh.n_quads
+    assert sorted(set(read.cell_data["layer"][0])) == [0, 1, 2]
+    vtk = pytest.importorskip("vtk")
+    reader = vtk.vtkXMLUnstructuredGridReader()
+    reader.SetFileName(str(path))
+    reader.Update()
+    grid = reader.GetOutput()
+    assert grid.GetNumberOfCells() == 3 * plate.mesh.n_quads and grid.GetCellType(0) == 12
+
+
+def test_msh_of_hexahedra_has_the_patches_the_ends_and_the_volume(plate, tmp_path):
+    path = tmp_path / "plate.msh"
+    quadblock.write(path, plate, extrusion=EXTRUSION)
+    read = meshio.read(path)
+    cells = {}
+    for block in read.cells:
+        cells[block.type] = cells.get(block.type, 0) + len(block.data)
+    k = len(plate.mesh.boundary_edges)
+    assert cells == {"hexahedron": 3 * plate.mesh.n_quads, "quad": 3 * k + 2 * plate.mesh.n_quads}
+    assert {"outer", "hole1", "front", "back", "domain", "wall"} <= set(read.field_data)
+    assert read.field_data["domain"][1] == 3 and read.field_data["front"][1] == 2
+    gmsh = pytest.importorskip("gmsh")
+    gmsh.initialize(["-v", "0"])
+    try:
+        gmsh.open(str(path))
+        types, tags, _ = gmsh.model.mesh.getElements(3)
+    finally:
+        gmsh.finalize()
+    assert list(types) == [5] and len(tags[0]) == 3 * plate.mesh.n_quads
+
+
+def test_polymesh_of_layers_is_upper_triangular_closed_and_outward(plate):
+    mesh = plate.mesh
+    pm = polymesh(mesh, 0.3, layers=3)
+    n_internal = len(pm.neighbour)
+    owner, neighbour = pm.owner[:n_internal], pm.neighbour
+    assert (owner < neighbour).all()
+    assert (np.lexsort((neighbour, owner)) == np.arange(n_internal)).all()
+    area = _area(pm.points, pm.faces)
+    closure = np.zeros((3 * mesh.n_quads, 3))
+    np.add.at(closure, pm.owner, area)
+    np.subtract.at(closure, neighbour, area[:n_internal])
+    assert np.abs(closure).max() < 1e-12
+    assert [(p.name, p.type) for p in pm.patches] == [
+        ("outer", "patch"),
+        ("hole1", "wall"),
+        ("front", "symmetryPlane"),
+        ("back", "symmetryPlane"),
+    ]
+    # Internal faces: the 2D ones in each layer, and one per quad between layers.
+    internal_2d = (4 * mesh.n_quads - len(mesh.boundary_edges)) // 2
+    assert n_internal == 3 * internal_2d + 2 * mesh.n_quads
+
+
+def test_blockmeshdict_has_the_layers_and_an_end_patch_at_each_end(plate):
+    text = blockmeshdict_text(plate.layout, plate.intervals, 0.3, layers=3)
+    assert re.findall(r"\((\d+) (\d+) (\d+)\) simpleGrading", text)
+    assert {c for _, _, c in re.findall(r"\((\d+) (\d+) (\d+)\) simpleGrading", text)} == {"3"}
+    assert re.search(r"^    front\n    \{\n        type symmetryPlane;", text, re.MULTILINE)
+    assert "frontAndBack" not in text
+    flat = blockmeshdict_text(plate.layout, plate.intervals, 0.3)
+    assert "frontAndBack" in flat and "(1) simpleGrading" not in flat
+
+
+def test_cli_extrudes_and_refuses_a_2d_only_format_before_any_work(tmp_path, capsys):
+    source = tmp_path / "plate.json"
+    source.write_text(json.dumps(PLATE))
+    vtu, su2 = tmp_path / "plate.vtu", tmp_path / "plate.su2"
+    base = ["mesh", str(source), "--method", "ma", "--size", "0.4", "-q"]
+    assert main([*base, "--extrude", "0.3", "--extrude-layers", "2", "-o", str(vtu)]) == 0
+    assert meshio.read(vtu).cells[0].type == "hexahedron"
+    capsys.readouterr()
+    assert main([*base, "--extrude", "0.3", "-o", str(su2), "-o", str(tmp_path / "b.vtu")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not su2" in err
+    assert not su2.exists() and not (tmp_path / "b.vtu").exists()
+    assert main([*base, "--extrude-layers", "2", "-o", str(tmp_path / "c.vtu")]) == 2
+    assert "needs --extrude" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_checkmesh_passes_the_extruded_case_and_blockmesh_rebuilds_it(plate, tmp_path):
+    env = foam_environment()
+    direct = tmp_path / "direct"
+    quadblock.write(direct / "case.foam", plate, extrusion=EXTRUSION)
+    rebuilt = tmp_path / "rebuilt"
+    shutil.copytree(direct, rebuilt)
+    shutil.rmtree(rebuilt / "constant" / "polyMesh")
+    run_foam("blockMesh", rebuilt, env)
+    for case in (direct, rebuilt):
+        report = run_foam("checkMesh", case, env)
+        assert "Mesh OK." in report
+        cells = int(re.search(r"^\s*cells:\s+(\d+)", report, re.MULTILINE).group(1))
+        assert cells == 3 * plate.mesh.n_quads
+    boundary = "constant/polyMesh/boundary"
+    assert foam_patches(rebuilt / boundary) == foam_patches(direct / boundary)
