@@ -24,6 +24,7 @@ LAYERS: dict[str, int] = {
     "layout.model": 1,
     "patches": 1,
     "readers": 2,
+    "singularity_model": 2,
     "medial": 3,
     "offset": 3,
     "singularities": 4,
@@ -48,8 +49,6 @@ LAYERS: dict[str, int] = {
 
 #: (importer, imported) pairs that go up a layer today, with why. Edited by hand.
 KNOWN_UPWARD: dict[tuple[str, str], str] = {
-    ("medial.singularities", "singularities"): "the Singularity record lives with the dispatcher",
-    ("offset.singularities", "singularities"): "the Singularity record lives with the dispatcher",
     ("layout", "meshing.intervals"): "interval feasibility proves a layout (pass it in instead)",
 }
 

@@ -35,7 +35,7 @@ track a third of the way from the tip.
 Summed over all tracks these terms give exactly eq. (1) of the domain: the samples contribute 4
 each and the tracks -4 each, which is ``-4 chi`` because the axis is a retract of the domain,
 and the corner terms add up to ``sum (2 - n_c)`` round every corner. That is the invariant
-:meth:`quadblock.singularities.SingularitySet.check` verifies.
+:meth:`quadblock.singularity_model.SingularitySet.check` verifies.
 
 Where a track's count is not zero, its singularities are placed (§5.1):
 
@@ -60,7 +60,7 @@ import numpy as np
 
 from quadblock.errors import AttemptError, format_point
 from quadblock.medial.tracks import Tracks, altered_radii
-from quadblock.singularities import Singularity
+from quadblock.singularity_model import Singularity
 
 #: Radius of the inner square's corners of a disc's O-grid, in units of the disc's radius.
 O_GRID_RADIUS = 0.4

@@ -69,6 +69,7 @@ from quadblock.offset.loops import (
     check_chi,
     resolve,
 )
+from quadblock.singularity_model import Singularity
 
 #: The offset step as a fraction of the target element size h.
 DEFAULT_STEP = 0.5
@@ -698,15 +699,10 @@ def _around_ring(region, poly, n: np.ndarray, count: int, sign: int) -> np.ndarr
     return np.array(places).reshape(-1, 2)
 
 
-def _singularity_factory():
-    from quadblock.singularities import Singularity
-
-    def make(point, index, source, source_id, radii):
-        return Singularity(
-            (float(point[0]), float(point[1])), int(index), source, int(source_id), radii
-        )
-
-    return make
+def _singularity(point, index, source, source_id, radii) -> Singularity:
+    return Singularity(
+        (float(point[0]), float(point[1])), int(index), source, int(source_id), radii
+    )
 
 
 def offset_singularities(
@@ -724,7 +720,7 @@ def offset_singularities(
 
     Returns
     -------
-    singularities : tuple of quadblock.singularities.Singularity
+    singularities : tuple of quadblock.singularity_model.Singularity
         Sources ``"offset-type1"``, ``"offset-type2"``, ``"offset-type3"`` (``source_id``: the
         step ``i + 1`` whose offset revealed them) and ``"offset-last"`` (``source_id``: the
         step of the last shape); ``radii`` are unit vectors perpendicular to the bounding
@@ -754,7 +750,7 @@ def offset_singularities(
     if not (0 < step <= 1):
         raise OptionError(f"step must be in (0, 1] (a fraction of h), got {step}")
 
-    make = _singularity_factory()
+    make = _singularity
     tol = OffsetTolerance.of(domain)
     distance = step * size * (1.0 + STEP_NUDGE)
     loops0 = loops_of_domain(domain, tol.sample)
