@@ -17,6 +17,8 @@ import pytest
 
 from quadblock import compare as cmp
 from quadblock.cli.main import main
+from quadblock.compare.matching import match_count
+from quadblock.compare.occ import check_geometry, occ_geometry
 from quadblock.errors import InternalError
 from quadblock.geometry.build import build_domain
 from quadblock.geometry.curves import (
@@ -27,6 +29,7 @@ from quadblock.geometry.curves import (
     LineSegment,
 )
 from quadblock.geometry.domain import Loop
+from quadblock.gmsh_session import gmsh_model
 from quadblock.quality import quad_quality
 from quadblock.readers import read
 
@@ -171,44 +174,21 @@ def _fake_gmsh(count):
     return run
 
 
-def test_count_matching_converges_on_a_smooth_count(monkeypatch):
-    monkeypatch.setattr(cmp, "run_gmsh", _fake_gmsh(lambda s: round(37.0 / s**2.3)))
+def test_count_matching_converges_on_a_smooth_count():
     (domain,) = read(EXAMPLES / "fig27_plate_with_hole.json")
-    row = cmp._peer(domain, "gmsh-paving", 0.1, 1000, 0.02, cmp.MAX_TRIES, 10.0)
+    fake = _fake_gmsh(lambda s: round(37.0 / s**2.3))
+    row = match_count(domain, "gmsh-paving", 0.1, 1000, tolerance=0.02, timeout=10.0, run=fake)
     assert abs(row.elements - 1000) <= 20 and row.tries <= 4
     assert not any("off after" in n for n in row.notes)
 
 
-def test_count_matching_says_when_the_count_jumps_over_the_target(monkeypatch):
-    monkeypatch.setattr(cmp, "run_gmsh", _fake_gmsh(lambda s: 1100 if s < 0.1234 else 900))
+def test_count_matching_says_when_the_count_jumps_over_the_target():
     (domain,) = read(EXAMPLES / "fig27_plate_with_hole.json")
-    row = cmp._peer(domain, "gmsh-paving", 0.1, 1000, 0.02, cmp.MAX_TRIES, 10.0)
+    fake = _fake_gmsh(lambda s: 1100 if s < 0.1234 else 900)
+    row = match_count(domain, "gmsh-paving", 0.1, 1000, tolerance=0.02, timeout=10.0, run=fake)
     assert row.elements in (900, 1100)
     assert any(n.startswith("count ") and "% off after" in n for n in row.notes)
     assert any("gave 1100 elements" in n and n.endswith("gave 900") for n in row.notes)
-
-
-def test_clamped_bspline_piece_is_the_same_curve():
-    rng = np.random.default_rng(7)
-    pts = rng.uniform(0, 1, (7, 2))
-    weights = rng.uniform(0.5, 2.0, 7)
-    knots = np.arange(11.0)  # unclamped, uniform: the curve runs over [3, 7]
-    curve = BSplineCurve(3, knots, pts, weights)
-    for lo, hi in ((3.0, 7.0), (3.0, 5.0), (4.5, 7.0)):
-        k, p, w = cmp.clamped_bspline(3, knots, pts, weights, lo, hi)
-        piece = BSplineCurve(3, k, p, w)
-        t = np.linspace(0, 1, 33)
-        u = (lo + t * (hi - lo) - 3.0) / 4.0
-        np.testing.assert_allclose(piece.point(t), curve.point(u), atol=1e-12)
-        np.testing.assert_allclose(p[[0, -1]], curve.point(np.array([u[0], u[-1]])), atol=1e-12)
-
-
-def test_bezier_segment_is_the_same_curve():
-    ctrl = np.array([[0, 0], [1, 2], [3, 2.5], [4, 0.0]])
-    curve = BezierCurve(ctrl)
-    piece = BezierCurve(cmp.bezier_segment(ctrl, 0.2, 0.7))
-    t = np.linspace(0, 1, 17)
-    np.testing.assert_allclose(piece.point(t), curve.point(0.2 + 0.5 * t), atol=1e-12)
 
 
 def every_curve_kind():
@@ -256,9 +236,9 @@ def test_gmsh_meshes_every_kind_of_curve_exactly(method):
 def test_gmsh_geometry_that_does_not_follow_the_curve_is_refused():
     gmsh = pytest.importorskip("gmsh")
     (domain,) = read(EXAMPLES / "fig27_plate_with_hole.json")
-    with cmp._gmsh_session(gmsh, {"General.Terminal": 0}):
-        pieces = cmp._occ_geometry(gmsh, domain)
+    with gmsh_model(gmsh, {"General.Terminal": 0}, prefix="test"):
+        pieces = occ_geometry(gmsh, domain)
         tag, curve, t0, t1 = next(p for p in pieces if isinstance(p[1], CircularArc))
         wrong = CircularArc(curve.center, curve.radius * 1.01, curve.start_angle, curve.sweep)
         with pytest.raises(InternalError, match="off the domain's arc"):
-            cmp._check_geometry(gmsh, [(tag, wrong, t0, t1)], domain.tolerance.chain)
+            check_geometry(gmsh, [(tag, wrong, t0, t1)], domain.tolerance.chain)

@@ -141,3 +141,27 @@ def test_area_integral_of_a_closed_chain(name):
     x, y = pts[:, 0], pts[:, 1]
     shoelace = 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
     assert curve.area_integral + chord.area_integral == pytest.approx(shoelace, abs=1e-6)
+
+
+def test_a_bspline_piece_is_clamped_and_the_same_curve():
+    rng = np.random.default_rng(7)
+    pts = rng.uniform(0, 1, (7, 2))
+    weights = rng.uniform(0.5, 2.0, 7)
+    knots = np.arange(11.0)  # unclamped, uniform: the curve runs over [3, 7]
+    curve = BSplineCurve(3, knots, pts, weights)
+    for lo, hi in ((3.0, 7.0), (3.0, 5.0), (4.5, 7.0)):
+        piece = curve.piece((lo - 3.0) / 4.0, (hi - 3.0) / 4.0)
+        k, p = piece.knots, piece.control_points
+        assert (k[:4] == lo).all() and (k[-4:] == hi).all()  # clamped
+        t = np.linspace(0, 1, 33)
+        u = (lo + t * (hi - lo) - 3.0) / 4.0
+        np.testing.assert_allclose(piece.point(t), curve.point(u), atol=1e-12)
+        np.testing.assert_allclose(p[[0, -1]], curve.point(np.array([u[0], u[-1]])), atol=1e-12)
+
+
+def test_a_bezier_piece_is_the_same_curve():
+    ctrl = np.array([[0, 0], [1, 2], [3, 2.5], [4, 0.0]])
+    curve = BezierCurve(ctrl)
+    piece = curve.piece(0.2, 0.7)
+    t = np.linspace(0, 1, 17)
+    np.testing.assert_allclose(piece.point(t), curve.point(0.2 + 0.5 * t), atol=1e-12)

@@ -518,6 +518,23 @@ class BezierCurve(Curve):
     def to_dict(self) -> dict:
         return {"type": "bezier", "points": self.control_points.tolist()}
 
+    def piece(self, t0: float, t1: float) -> BezierCurve:
+        """The piece ``[t0, t1]`` (``0 <= t0 < t1 <= 1``) as a Bézier curve of the same degree.
+
+        The curve is the B-spline of knots ``0`` and ``1`` of multiplicity ``degree + 1``;
+        inserting ``t0`` and ``t1`` ``degree`` times each (as de Casteljau's algorithm does)
+        leaves the piece's control points between them.
+
+        Examples
+        --------
+        >>> BezierCurve([[0, 0], [1, 2], [2, 0]]).piece(0.0, 0.5).control_points.tolist()
+        [[0.0, 0.0], [0.5, 1.0], [1.0, 1.0]]
+        """
+        p = self.degree
+        knots = np.r_[np.zeros(p + 1), np.ones(p + 1)]
+        _, control, _ = _clamped_piece(p, knots, self.control_points, None, t0, t1)
+        return BezierCurve(control)
+
 
 @dataclass(frozen=True, eq=False)
 class BSplineCurve(Curve):
@@ -610,6 +627,63 @@ class BSplineCurve(Curve):
         if self.weights is not None:
             d["weights"] = self.weights.tolist()
         return d
+
+    def piece(self, t0: float, t1: float) -> BSplineCurve:
+        """The piece ``[t0, t1]`` (``0 <= t0 < t1 <= 1``) as a clamped B-spline.
+
+        Clamped: its first and last knots have multiplicity ``degree + 1``, so its first and
+        last control points are its end points, as OpenCASCADE (Gmsh's ``addBSpline``)
+        expects of an open curve. Its parameter runs over the piece's knot values.
+
+        Examples
+        --------
+        >>> unclamped = BSplineCurve(1, [0, 0, 1, 2, 2], [[0, 0], [1, 1], [2, 0]])
+        >>> half = unclamped.piece(0.25, 1.0)
+        >>> half.knots.tolist(), half.control_points.tolist()
+        ([0.5, 0.5, 1.0, 2.0, 2.0], [[0.5, 0.5], [1.0, 1.0], [2.0, 0.0]])
+        """
+        a, b = self._domain
+        knots, control, weights = _clamped_piece(
+            self.degree,
+            self.knots,
+            self.control_points,
+            self.weights,
+            a + t0 * (b - a),
+            a + t1 * (b - a),
+        )
+        return BSplineCurve(self.degree, knots, control, weights)
+
+
+def _clamped_piece(degree: int, knots, control_points, weights, lo: float, hi: float):
+    """Knots, control points and weights of the piece ``[lo, hi]`` (knot values) of a
+    (rational) B-spline, clamped: ``lo`` and ``hi`` inserted until each has multiplicity
+    ``degree`` (:meth:`scipy.interpolate.BSpline.insert_knot`, on homogeneous coordinates)."""
+    from scipy.interpolate import BSpline
+
+    p = int(degree)
+    knots = np.asarray(knots, dtype=float)
+    pts = np.asarray(control_points, dtype=float)
+    w = np.ones(len(pts)) if weights is None else np.asarray(weights, dtype=float)
+    spline = BSpline(knots, np.column_stack([pts * w[:, None], w]), p)
+    # A knot a rounding error away from an end would leave a knot interval OpenCASCADE
+    # rejects ("knots interval values too close"): take the knot itself.
+    lo, hi = (_snap_to_knot(knots, u) for u in (lo, hi))
+    for u in (lo, hi):
+        have = int(np.count_nonzero(spline.t == u))
+        if have < p:
+            spline = spline.insert_knot(u, p - have)
+    knots, hom = spline.t, spline.c
+    first = int(np.searchsorted(knots, lo, side="left")) + int(np.count_nonzero(knots == lo))
+    last = int(np.searchsorted(knots, hi, side="right")) - 1 - p
+    inner = knots[(knots > lo) & (knots < hi)]
+    piece = hom[first - p - 1 : last + 1]
+    new_knots = np.concatenate([[lo] * (p + 1), inner, [hi] * (p + 1)])
+    return new_knots, piece[:, :2] / piece[:, 2:3], piece[:, 2].copy()
+
+
+def _snap_to_knot(knots: np.ndarray, u: float) -> float:
+    nearest = float(knots[np.argmin(np.abs(knots - u))])
+    return nearest if abs(nearest - u) <= 1e-9 * float(knots[-1] - knots[0]) else float(u)
 
 
 def elliptical_arc(center, major_axis, ratio, start_param, sweep, rel_tol=1e-9) -> Curve:

@@ -38,7 +38,6 @@ import math
 import os
 import re
 import sys
-import uuid
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -48,7 +47,6 @@ import numpy as np
 from quadblock.errors import (
     InputError,
     InvalidGeometryError,
-    MissingDependencyError,
     ReadError,
     UnsupportedEntityError,
 )
@@ -62,6 +60,7 @@ from quadblock.geometry.curves import (
     elliptical_arc,
 )
 from quadblock.geometry.domain import Domain
+from quadblock.gmsh_session import gmsh_model, import_gmsh
 from quadblock.tolerance import Tolerance
 
 #: Parameter samples used to recognise a curve (the ends included).
@@ -114,19 +113,14 @@ def read_cad(
         The curves do not bound valid regions (open wires, crossings, ...).
     """
     path = Path(path)
-    try:
-        import gmsh
-    except ImportError as exc:
-        raise MissingDependencyError(
-            "reading STEP/IGES needs gmsh: pip install 'quadblock[cad]'"
-        ) from exc
+    gmsh = import_gmsh("reading STEP/IGES", "pip install 'quadblock[cad]'")
     _check_signature(path)
     options = {
         "General.Terminal": 0,
         "Geometry.OCCImportLabels": 1,  # entity names from the file
         "Geometry.OCCTargetUnit": unit,
     }
-    with _gmsh_model(gmsh, options):
+    with gmsh_model(gmsh, options, prefix="quadblock-read"):
         try:
             with _quiet_stdout():
                 gmsh.model.occ.importShapes(str(path))
@@ -167,50 +161,6 @@ def _check_signature(path: Path) -> None:
     first = head.split(b"\n", 1)[0].rstrip(b"\r")
     if len(first) < 73 or first[72:73] not in (b"S", b"C"):
         raise ReadError(f"{path}: not an IGES file (its first line has no 'S' in column 73)")
-
-
-# -- gmsh session -----------------------------------------------------------------------------
-
-
-@contextmanager
-def _gmsh_model(gmsh, options: dict[str, float | str]) -> Iterator[None]:
-    """A fresh gmsh model with ``options`` set, removed afterwards.
-
-    When the caller already runs gmsh (a peer mesher, a notebook), its session is kept: only
-    the model added here is removed, and the previous model and option values come back.
-    ``interruptible=False`` because gmsh would otherwise replace Python's SIGINT handler (and,
-    in gmsh 4.15, not put it back), and ``readConfigFiles=False`` so that a user's gmshrc
-    cannot change how files are read.
-    """
-    owner = not gmsh.isInitialized()
-    if owner:
-        gmsh.initialize(readConfigFiles=False, interruptible=False)
-        previous = None
-    else:
-        previous = gmsh.model.getCurrent()
-    saved = {}
-    for key, value in options.items():
-        get, set_ = (
-            (gmsh.option.getString, gmsh.option.setString)
-            if isinstance(value, str)
-            else (gmsh.option.getNumber, gmsh.option.setNumber)
-        )
-        saved[key] = (set_, get(key))
-        set_(key, value)
-    name = f"quadblock-read-{uuid.uuid4().hex}"
-    gmsh.model.add(name)
-    try:
-        yield
-    finally:
-        if owner:
-            gmsh.finalize()
-        else:
-            gmsh.model.setCurrent(name)
-            gmsh.model.remove()
-            if previous is not None:
-                gmsh.model.setCurrent(previous)
-            for key, (set_, value) in saved.items():
-                set_(key, value)
 
 
 @contextmanager

@@ -1,0 +1,37 @@
+"""Where a comparison ran, for its timings."""
+
+from __future__ import annotations
+
+import os
+import platform
+
+import numpy as np
+
+
+def machine_info() -> dict:
+    """The machine, for timings: processors, CPU model, system, Python and numpy versions."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as handle:
+            for line in handle:
+                if line.lower().startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    try:
+        nproc = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        nproc = os.cpu_count()
+    try:
+        load = round(os.getloadavg()[0], 2)
+    except (AttributeError, OSError):
+        load = None
+    return {
+        "nproc": nproc,
+        "cpu": cpu,
+        "system": platform.platform(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "load_average": load,
+    }
