@@ -17,6 +17,7 @@ import pytest
 
 from quadblock import compare as cmp
 from quadblock.cli.main import main
+from quadblock.compare import compare
 from quadblock.compare.matching import match_count
 from quadblock.compare.occ import check_geometry, occ_geometry
 from quadblock.errors import InternalError
@@ -59,20 +60,30 @@ def run_cli(argv) -> tuple[int, str]:
 
 @pytest.fixture(scope="module")
 def cli_runs(tmp_path_factory):
+    """Each example through ``quadblock compare``: (status, output folder, printed JSON,
+    the Comparison the command made)."""
     runs = {}
-    for stem, size in COARSE.items():
-        out = tmp_path_factory.mktemp(stem)
-        argv = ["compare", str(EXAMPLES / f"{stem}.json"), "--size", str(size), "-o", str(out)]
-        status, stdout = run_cli([*argv, "--json"])
-        runs[stem] = (status, out, json.loads(stdout))
+    made = []
+
+    def kept(*args, **kwargs):
+        made.append(compare(*args, **kwargs))
+        return made[-1]
+
+    with pytest.MonkeyPatch.context() as patch:
+        # The command's own Comparison, so that no test needs a comparison of its own.
+        patch.setattr(cmp, "compare", kept)
+        for stem, size in COARSE.items():
+            out = tmp_path_factory.mktemp(stem)
+            argv = ["compare", str(EXAMPLES / f"{stem}.json"), "--size", str(size), "-o", str(out)]
+            status, stdout = run_cli([*argv, "--json"])
+            runs[stem] = (status, out, json.loads(stdout), made[-1])
     return runs
 
 
 @pytest.fixture(scope="module")
-def plate_comparison():
+def plate_comparison(cli_runs):
     pytest.importorskip("gmsh")
-    (domain,) = read(EXAMPLES / "fig27_plate_with_hole.json")
-    return cmp.compare(domain, size=COARSE["fig27_plate_with_hole"])
+    return cli_runs["fig27_plate_with_hole"][3]
 
 
 @pytest.fixture
@@ -83,7 +94,7 @@ def no_gmsh(monkeypatch):
 
 @pytest.mark.parametrize("stem", list(COARSE))
 def test_compare_writes_its_table_and_pictures(cli_runs, stem):
-    status, out, printed = cli_runs[stem]
+    status, out, printed, _ = cli_runs[stem]
     assert status == 0
     for name in ("meshes.png", "histograms.png"):
         assert (out / name).read_bytes().startswith(PNG)
@@ -104,7 +115,7 @@ def test_compare_writes_its_table_and_pictures(cli_runs, stem):
 @pytest.mark.parametrize("stem", list(COARSE))
 def test_peer_counts_are_matched_or_say_so(cli_runs, stem):
     pytest.importorskip("gmsh")
-    _, _, data = cli_runs[stem]
+    _, _, data, _ = cli_runs[stem]
     reference = data["rows"][0]["elements"]
     for row in data["rows"][2:]:
         assert row["status"] == "ok", row["status"]
