@@ -21,6 +21,7 @@ LAYERS: dict[str, int] = {
     "progress": 0,
     "geometry": 1,
     "meshing.model": 1,
+    "gmsh_session": 1,
     "layout.model": 1,
     "patches": 1,
     "readers": 2,

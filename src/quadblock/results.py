@@ -6,9 +6,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from quadblock.geometry.domain import Domain
 from quadblock.layout.model import BlockLayout
+from quadblock.meshing.model import QuadMesh
 from quadblock.patches import patch_type_table, with_patch_types
+from quadblock.quality import QualityReport
+from quadblock.singularity_model import SingularitySet
 
 
 @dataclass(frozen=True, eq=False)
@@ -31,12 +36,12 @@ class MeshedDomain:
     """
 
     domain: Domain
-    singularities: object
+    singularities: SingularitySet
     layout: BlockLayout
-    mesh: object
-    intervals: object
-    quality: object
-    seconds: dict
+    mesh: QuadMesh
+    intervals: np.ndarray
+    quality: QualityReport
+    seconds: dict[str, float]
     method_choice: dict | None = None
 
     @property
@@ -65,8 +70,6 @@ class MeshedDomain:
         These are what the mesh has, beside the located set (``singularities``) that the
         layout started from: cancelled pairs and the fallback's nodes differ between them.
         """
-        import numpy as np
-
         mesh = self.mesh
         valence = np.bincount(mesh.quads.ravel(), minlength=mesh.n_points)
         interior = np.ones(mesh.n_points, bool)

@@ -16,12 +16,23 @@ Sign convention: index +1 is a valence-5 node (positive singularity), -1 a valen
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 from quadblock.errors import AttemptError
 from quadblock.geometry.domain import Domain
 
-#: The methods :func:`quadblock.singularities.locate_singularities` knows (checked like an enum).
-METHODS = ("ma", "offset")
+
+class Method(StrEnum):
+    """A method that locates singularities; each compares equal to its value (``"ma"``...)."""
+
+    #: The medial-axis method of §5.1 (:mod:`quadblock.medial`).
+    MA = "ma"
+    #: The inward-offset method of §6.1 (:mod:`quadblock.offset`).
+    OFFSET = "offset"
+
+
+#: The methods :func:`quadblock.singularities.locate_singularities` knows, as strings.
+METHODS: tuple[str, ...] = tuple(m.value for m in Method)
 
 
 @dataclass(frozen=True)
@@ -58,8 +69,8 @@ class SingularitySet:
     Attributes
     ----------
     domain : Domain
-    method : str
-        One of :data:`METHODS`.
+    method : Method
+        A plain string of one is taken (``"ma"``, ``"offset"``).
     size : float
         The target element size h the method worked with.
     singularities : tuple of Singularity
@@ -69,10 +80,13 @@ class SingularitySet:
     """
 
     domain: Domain
-    method: str
+    method: Method
     size: float
     singularities: tuple[Singularity, ...]
     details: object = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "method", Method(self.method))
 
     def __len__(self) -> int:
         return len(self.singularities)

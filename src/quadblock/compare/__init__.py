@@ -76,8 +76,9 @@ from quadblock.compare.records import (
     PeerMesh,
 )
 from quadblock.compare.runner import GmshError, one_line, run_gmsh
-from quadblock.errors import InputError, MissingDependencyError, OptionError
+from quadblock.errors import InputError, InternalError, MissingDependencyError, OptionError
 from quadblock.geometry.domain import Domain
+from quadblock.results import MeshedDomain
 
 __all__ = [
     "COUNT_TOLERANCE",
@@ -223,6 +224,8 @@ def _ours(domain: Domain, method: str, h: float, smooth: str) -> MethodResult:
     except Exception as exc:  # a failure of one row is a result, not the end of the table
         return MethodResult(method, f"failed: {one_line(exc)}")
     seconds = time.perf_counter() - start
+    if not isinstance(result, MeshedDomain):  # one domain is one region
+        raise InternalError(f"{method}: one domain gave {type(result).__name__}")
     notes = [f"{len(result.layout.blocks)} blocks", f"h = {h:.4g}"]
     return MethodResult(
         method,

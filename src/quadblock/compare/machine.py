@@ -19,6 +19,7 @@ def machine_info() -> dict:
                     break
     except OSError:
         pass
+    nproc: int | None
     try:
         nproc = len(os.sched_getaffinity(0))
     except (AttributeError, OSError):

@@ -62,24 +62,21 @@ def match_count(
     run : callable, optional
         ``run(domain, method, size, timeout) -> PeerMesh`` (default :func:`run_gmsh`).
     """
-    size = FIRST_SIZE[method] * h
+    size: float | None = FIRST_SIZE[method] * h
     tries: list[PeerMesh] = []
+    failure: str | None = None
     try:
-        while True:
+        while size is not None:
             tries.append(run(domain, method, size, timeout))
             if target is None or len(tries) >= max_tries:
                 break
             if abs(tries[-1].elements - target) <= tolerance * target:
                 break
             size = next_size(tries, target)
-            if size is None:
-                break
     except GmshError as exc:
         if not tries:
             return MethodResult(method, f"failed: {exc}")
         failure = f"try {len(tries) + 1} failed ({exc}); the best earlier try is kept"
-    else:
-        failure = None
     if target is None:
         best = tries[-1]
     else:

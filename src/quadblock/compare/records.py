@@ -136,7 +136,7 @@ class MethodResult:
         reference : int, optional
             The MA mesh's element count, for ``elements_vs_ma_pct``.
         """
-        row = {
+        row: dict[str, object] = {
             "method": self.method,
             "label": self.label,
             "status": self.status,
@@ -146,8 +146,8 @@ class MethodResult:
             "nodes": None,
             "elements_vs_ma_pct": None,
         }
-        measures = dict.fromkeys(_MEASURES)
-        if self.ok:
+        measures: dict[str, object] = dict.fromkeys(_MEASURES)
+        if self.ok and self.quality is not None:
             s = self.quality.summary()
             row.update(
                 elements=self.elements,

@@ -74,7 +74,8 @@ def tolerance_of(loops: Sequence[Loop]) -> Tolerance:
 
 def tolerance_of_curves(curves: Sequence[Curve]) -> Tolerance:
     """The tolerance of a drawing's curves: a line's ends, 9 samples of any other curve."""
-    ends, samples = [], []
+    ends: list[np.ndarray] = []
+    samples: list[np.ndarray] = []
     for curve in curves:
         if isinstance(curve, LineSegment):
             ends.extend((curve.p0, curve.p1))
@@ -183,7 +184,8 @@ def _where(reason: str, fallback) -> str:
 
 def _ring(loop: Loop, tol: Tolerance) -> np.ndarray:
     if all(isinstance(c, LineSegment) for c in loop.curves):
-        return np.array([c.p0 for c in loop.curves])  # a polygon is its own sampling
+        # A polygon is its own sampling.
+        return np.array([c.p0 for c in loop.curves if isinstance(c, LineSegment)])
     with np.errstate(all="ignore"):
         return loop.sample(tol.sample)
 
@@ -229,7 +231,7 @@ def _check_simple(loops: Sequence[Loop], rings: _Rings, tol: Tolerance) -> None:
 
     simple = shapely.is_simple(rings.lines)
     for k in np.flatnonzero(~simple | (np.abs(rings.areas) <= tol.merge * tol.diagonal)):
-        loop, ring = loops[k], rings.points[k]
+        loop, ring = loops[int(k)], rings.points[k]
         # A bow tie has zero signed area but is not degenerate: measure the area it covers.
         area = abs(rings.areas[k]) if simple[k] else shapely.make_valid(rings.polygons[k]).area
         if area <= tol.merge * tol.diagonal:
@@ -489,7 +491,7 @@ def chain_loops(
             stuck.append(i)
         else:
             loops.append(chain)
-    result = []
+    result: list[Loop] = []
     for chain in sorted(loops, key=lambda ch: ch[0][0]):
         oriented = [curves[i].reversed() if flip else curves[i] for i, flip in chain]
         loop_curves, loop_names = _bridged(oriented, [names[i] for i, _ in chain], radius)
@@ -550,10 +552,11 @@ def _bridged(curves: list[Curve], names: list, radius: float):
         out_n.append(names[k])
         if count == 1 or (end[0] == start[0] and end[1] == start[1]):
             continue
-        if isinstance(curves[k], LineSegment) and k + 1 < count:
-            out_c[-1] = LineSegment(curves[k].p0, start)
-        elif isinstance(curves[nxt], LineSegment) and nxt != 0:
-            curves[nxt] = LineSegment(end, curves[nxt].p1)
+        here, there = curves[k], curves[nxt]
+        if isinstance(here, LineSegment) and k + 1 < count:
+            out_c[-1] = LineSegment(here.p0, start)
+        elif isinstance(there, LineSegment) and nxt != 0:
+            curves[nxt] = LineSegment(end, there.p1)
         elif isinstance(curves[nxt], LineSegment) and isinstance(out_c[0], LineSegment):
             out_c[0] = LineSegment(end, out_c[0].p1)
         elif math.hypot(start[0] - end[0], start[1] - end[1]) > 1e-9 * radius:

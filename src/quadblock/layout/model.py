@@ -20,6 +20,7 @@ Conventions
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 
@@ -32,20 +33,36 @@ def _frozen_points(points) -> np.ndarray:
     return arr
 
 
+class VertexKind(StrEnum):
+    """What a layout vertex is; each compares equal to its value (``"corner"``...)."""
+
+    #: A corner of the domain; ``n`` its element count by eq. (3).
+    CORNER = "corner"
+    #: A singularity; ``index`` +1 or -1.
+    SINGULARITY = "singularity"
+    #: A partition line meets a smooth boundary point.
+    BOUNDARY = "boundary"
+    #: A partition line ends on another one: a T-junction, or a crossing.
+    JUNCTION = "junction"
+    #: Any other block corner inside the domain.
+    INTERIOR = "interior"
+
+
 @dataclass(frozen=True)
 class LayoutVertex:
     """A vertex of the layout.
 
-    ``kind`` is one of ``"corner"`` (a corner of the domain; ``n`` its element count by eq. 3),
-    ``"singularity"`` (``index`` +1 or -1), ``"boundary"`` (a partition line meets a smooth
-    boundary point), ``"junction"`` (a partition line ends on another one: a T-junction, or a
-    crossing), or ``"interior"`` (any other block corner inside the domain).
+    ``kind`` is a :class:`VertexKind` (a plain string of one is taken: ``"corner"``,
+    ``"singularity"``, ``"boundary"``, ``"junction"`` or ``"interior"``).
     """
 
     point: tuple[float, float]
-    kind: str
+    kind: VertexKind
     index: int = 0
     n: int = 0
+
+    def __post_init__(self):
+        object.__setattr__(self, "kind", VertexKind(self.kind))
 
 
 @dataclass(frozen=True)
@@ -143,7 +160,7 @@ class BlockLayout:
     def side_vertices(self, block: int, side: int) -> list[int]:
         """Vertex indices along side ``side`` of block ``block``, from its first corner."""
         chain = self.blocks[block].sides[side]
-        out = []
+        out: list[int] = []
         for ref in chain:
             e = self.edges[ref.edge]
             a, b = (e.start, e.end) if ref.forward else (e.end, e.start)
@@ -158,7 +175,7 @@ class BlockLayout:
 
     def side_points(self, block: int, side: int) -> np.ndarray:
         """The polyline of a block side, from its first corner: ``(k, 2)`` float."""
-        pieces = []
+        pieces: list[np.ndarray] = []
         for ref in self.blocks[block].sides[side]:
             pts = self.edges[ref.edge].points
             pts = pts if ref.forward else pts[::-1]

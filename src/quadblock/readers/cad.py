@@ -115,7 +115,7 @@ def read_cad(
     path = Path(path)
     gmsh = import_gmsh("reading STEP/IGES", "pip install 'quadblock[cad]'")
     _check_signature(path)
-    options = {
+    options: dict[str, float | str] = {
         "General.Terminal": 0,
         "Geometry.OCCImportLabels": 1,  # entity names from the file
         "Geometry.OCCTargetUnit": unit,
