@@ -18,12 +18,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
-import platform
 import time
 
 import numpy as np
 
+from quadblock.compare.machine import machine_line as machine
 from quadblock.medial.axis import medial_axis
 from quadblock.medial.singularities import medial_singularities
 from quadblock.medial.tracks import build_tracks
@@ -88,20 +87,6 @@ def measure(data: dict, repeat: int) -> dict:
         "sum": found.index_sum,
         "count": len(found.singularities),
     }
-
-
-def machine() -> str:
-    model = platform.processor() or "unknown CPU"
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    model = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return f"{model}, {os.cpu_count()} cores, load average {load:.2f}"
 
 
 def main() -> None:

@@ -26,7 +26,6 @@ import argparse
 import json
 import math
 import os
-import platform
 import resource
 import subprocess
 import sys
@@ -157,20 +156,10 @@ def _child(args: list[str], timeout: float) -> dict:
 
 
 def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as handle:
-            for line in handle:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return (
-        f"{cpu}, nproc {len(os.sched_getaffinity(0))}, {platform.platform()}, "
-        f"Python {platform.python_version()}, load average {load:.2f}"
-    )
+    """The machine in one line (quadblock imported here, not when this module is)."""
+    from quadblock.compare.machine import machine_line
+
+    return machine_line()
 
 
 def plot(singular: dict, meshing: list[dict], path: Path) -> None:

@@ -20,8 +20,6 @@ prints the wall times and their ratio:
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,17 +35,9 @@ CASES = {
 
 
 def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as handle:
-            for line in handle:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return f"{cpu}, nproc {len(os.sched_getaffinity(0))}, load average {load:.2f}"
+    from quadblock.compare.machine import machine_line
+
+    return machine_line()
 
 
 def main(argv=None) -> int:

@@ -21,11 +21,10 @@ from quadblock.meshing.model import QuadMesh
 from quadblock.meshing.transfinite import transfinite_mesh
 from quadblock.meshing.validate import (
     boundary_segment_area,
-    corner_cross,
     mesh_area,
-    quad_areas,
     validate_mesh,
 )
+from quadblock.quality import corner_jacobians, signed_area
 
 
 def tfi(hand, h):
@@ -75,7 +74,7 @@ def test_a_clockwise_mesh_is_caught_though_its_jacobian_looks_perfect():
     mesh = tfi(hand, 0.25)
     flipped = replace(mesh, quads=mesh.quads[:, ::-1], boundary_edges=mesh.boundary_edges[:, ::-1])
     # |J| / (|e1| |e2|) is 1 at every corner of these squares, but they run clockwise.
-    cross = corner_cross(flipped.points, flipped.quads)
+    cross = corner_jacobians(flipped.points, flipped.quads)
     assert np.allclose(np.abs(cross), 0.0625)
     with pytest.raises(MeshCheckError, match=r"quad 0 at .* is clockwise"):
         validate_mesh(flipped, hand.domain)
@@ -190,7 +189,7 @@ def test_the_net_singularity_number_must_be_eq_1s():
 def test_areas():
     hand = plate_with_hole_layout()
     mesh = tfi(hand, 0.1)
-    assert quad_areas(mesh.points, mesh.quads).min() > 0
+    assert signed_area(mesh.points, mesh.quads).min() > 0
     # Chords cut the circle short: the mesh is a little larger than the plate minus the disc.
     assert mesh_area(mesh) > hand.domain.area
     assert mesh_area(mesh) == pytest.approx(hand.domain.area, rel=1e-3)

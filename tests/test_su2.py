@@ -15,20 +15,9 @@ import pytest
 
 from quadblock.writers.registry import format_of, write_mesh
 from quadblock.writers.su2 import marker_tags
-from writer_meshes import curved_t_junction_case, quarter_annulus_case, rectangle_2x1_case
-
-CASES = {
-    "rectangle_2x1": rectangle_2x1_case,
-    "quarter_annulus": quarter_annulus_case,
-    "curved_t_junction": curved_t_junction_case,
-}
+from writer_meshes import rectangle_2x1_case, writer_case  # noqa: F401 (the fixture `case`)
 
 NODES_OF_TYPE = {3: 2, 5: 3, 9: 4}  # SU2's element types: VTK line, triangle, quad
-
-
-@pytest.fixture(params=sorted(CASES))
-def case(request):
-    return CASES[request.param]()
 
 
 def _keyword(lines, name: str) -> str:

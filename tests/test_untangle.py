@@ -21,8 +21,8 @@ from quadblock.meshing.untangle import (
     untangled,
     winslow,
 )
-from quadblock.meshing.validate import corner_cross, validate_mesh
-from quadblock.quality import scaled_jacobian
+from quadblock.meshing.validate import validate_mesh
+from quadblock.quality import corner_jacobians, scaled_jacobian
 from quadblock.readers.json_format import domains_from_dict
 
 CORPUS = Path(__file__).parent / "corpus"
@@ -69,7 +69,7 @@ def s_band(outer: float, *, foot: bool = False):
 
 def inverted(mesh: QuadMesh) -> np.ndarray:
     """Quads that the orientation check of validate_mesh rejects."""
-    return (corner_cross(mesh.points, mesh.quads) <= 0).any(axis=1)
+    return (corner_jacobians(mesh.points, mesh.quads) <= 0).any(axis=1)
 
 
 def min_scaled_jacobian(mesh: QuadMesh) -> float:
@@ -173,9 +173,8 @@ def test_folded_blocks_agrees_with_the_orientation_check():
             -1, 4
         )
         mesh = QuadMesh(grid.reshape(-1, 2), quads, np.zeros(len(quads)), block_nodes=(ids,))
-        cross = corner_cross(mesh.points, mesh.quads)
+        cross = corner_jacobians(mesh.points, mesh.quads)
         assert folded_blocks(mesh).size == int((cross <= 0).any())
-        assert np.array_equal(grid_corner_cross(grid).reshape(4, -1).T, cross)
 
 
 def test_a_fold_of_the_sides_is_left_as_it_is():

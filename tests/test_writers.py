@@ -22,21 +22,10 @@ from quadblock.quality import mesh_quality
 from quadblock.writers.registry import FORMATS, format_of, write_mesh
 from writer_meshes import (
     curved_t_junction_case,
-    quarter_annulus_case,
     rectangle_2x1_case,
     t_junction_case,
+    writer_case,  # noqa: F401 (the fixture `case`)
 )
-
-CASES = {
-    "rectangle_2x1": rectangle_2x1_case,
-    "quarter_annulus": quarter_annulus_case,
-    "curved_t_junction": curved_t_junction_case,
-}
-
-
-@pytest.fixture(params=sorted(CASES))
-def case(request):
-    return CASES[request.param]()
 
 
 def _patch_nodes(mesh, k: int) -> set[int]:

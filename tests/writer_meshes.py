@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pytest
 
 from quadblock.layout.model import Block, BlockLayout, BoundaryPiece, LayoutEdge, LayoutVertex
 from quadblock.layout.model import SideRef as S
@@ -378,3 +379,17 @@ ALL_CASES = (
     curved_t_junction_case,
     annulus_case,
 )
+
+
+#: The cases every writer is read back on: straight sides, arcs, and a T-junction on an arc.
+WRITER_CASES = {
+    "rectangle_2x1": rectangle_2x1_case,
+    "quarter_annulus": quarter_annulus_case,
+    "curved_t_junction": curved_t_junction_case,
+}
+
+
+@pytest.fixture(params=sorted(WRITER_CASES), name="case")
+def writer_case(request) -> Case:
+    """The fixture ``case``: each of :data:`WRITER_CASES` (import it into a test module)."""
+    return WRITER_CASES[request.param]()

@@ -96,6 +96,16 @@ def corner_jacobians(points, quads) -> np.ndarray:
     return corner_cross(*edge_vectors(points, quads))
 
 
+def _corner_edges(points, quads) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`edge_vectors` ``ex, ey``, their lengths, and at each corner the product of the
+    lengths of its two edges (a fresh array: the callers divide by it in place)."""
+    ex, ey = edge_vectors(points, quads)
+    length = np.hypot(ex, ey)
+    product = length[:, PREVIOUS_CORNER]
+    product *= length
+    return ex, ey, length, product
+
+
 def scaled_jacobian(points, quads) -> np.ndarray:
     """Minimum over the corners of the corner Jacobian over its two edge lengths.
 
@@ -115,12 +125,9 @@ def scaled_jacobian(points, quads) -> np.ndarray:
     >>> scaled_jacobian(pts, [[0, 1, 2, 3]]).tolist(), scaled_jacobian(pts, [[0, 3, 2, 1]]).tolist()
     ([1.0], [-1.0])
     """
-    ex, ey = edge_vectors(points, quads)
+    ex, ey, length, denom = _corner_edges(points, quads)
     jac = corner_cross(ex, ey)
-    length = np.hypot(ex, ey)
     degenerate = (length <= np.finfo(float).tiny).any(axis=1)
-    denom = length[:, PREVIOUS_CORNER]
-    denom *= length
     denom[denom <= 0] = 1.0
     jac /= denom
     value = jac.min(axis=1)
@@ -130,10 +137,7 @@ def scaled_jacobian(points, quads) -> np.ndarray:
 
 def _corner_cosines(points, quads) -> np.ndarray:
     """``cos`` of the angle at each corner, ``(m, 4)``; 1 (an angle of 0) where an edge is 0."""
-    ex, ey = edge_vectors(points, quads)
-    length = np.hypot(ex, ey)
-    denom = length[:, PREVIOUS_CORNER]
-    denom *= length
+    ex, ey, _, denom = _corner_edges(points, quads)
     dot = ex[:, PREVIOUS_CORNER] * ex
     dot += ey[:, PREVIOUS_CORNER] * ey
     degenerate = denom <= 0

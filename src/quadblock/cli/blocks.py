@@ -11,9 +11,9 @@ import argparse
 from quadblock.cli.common import (
     add_input_arguments,
     add_method_arguments,
-    add_plot_window_argument,
+    add_output_arguments,
     emit_json,
-    numbered,
+    plot_regions,
     read_domains,
 )
 from quadblock.cli.progress import StageBar
@@ -22,16 +22,9 @@ from quadblock.cli.progress import StageBar
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input_arguments(parser)
     add_method_arguments(parser)
-    parser.add_argument(
-        "--json", action="store_true", help="print the layout as JSON (default: off)"
+    add_output_arguments(
+        parser, json_help="print the layout as JSON", drawing="draw the blocks and partition lines"
     )
-    parser.add_argument(
-        "--plot",
-        metavar="PNG",
-        help="draw the blocks and partition lines; PNG.K.png for region K of several "
-        "(default: none)",
-    )
-    add_plot_window_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -47,10 +40,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from quadblock.plotting.layout import plot_layout
 
-        for k, layout in enumerate(layouts, 1):
-            path = args.plot if len(layouts) == 1 else numbered(args.plot, k)
-            title = args.file.name + (f", region {k}" if len(layouts) > 1 else "")
-            plot_layout(layout, path, title=title, window=args.plot_window)
+        plot_regions(args, layouts, plot_layout)
     if args.json:
         from quadblock.meshing.intervals import assign_intervals
         from quadblock.pipeline import resolve_size

@@ -8,6 +8,7 @@ import math
 import re
 import sys
 import warnings
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from quadblock.errors import OptionError, QuadblockWarning
@@ -178,6 +179,42 @@ def read_domains(
 def emit_json(data) -> None:
     json.dump(data, sys.stdout, indent=2)
     sys.stdout.write("\n")
+
+
+def emit_region_summaries(args: argparse.Namespace, summaries: list[dict]) -> None:
+    """Print the JSON of a file's regions: the first region's keys at the top, and every
+    region's under ``domains`` when there are several."""
+    data = {"file": str(args.file), "regions": len(summaries), **summaries[0]}
+    if len(summaries) > 1:
+        data["domains"] = summaries
+    emit_json(data)
+
+
+def add_output_arguments(parser: argparse.ArgumentParser, *, json_help: str, drawing: str) -> None:
+    """``--json``, ``--plot PNG`` and ``--plot-window``, as ``info``, ``singularities`` and
+    ``blocks`` have them; ``drawing`` says what ``--plot`` draws."""
+    parser.add_argument("--json", action="store_true", help=f"{json_help} (default: off)")
+    parser.add_argument(
+        "--plot",
+        metavar="PNG",
+        help=f"{drawing}; PNG.K.png for region K of several (default: none)",
+    )
+    add_plot_window_argument(parser)
+
+
+def region_title(args: argparse.Namespace, k: int, count: int) -> str:
+    """The file's name, and which region when it holds several (or ``--region`` chose one)."""
+    if args.region is not None:
+        return f"{args.file.name}, region {args.region}"
+    return args.file.name + (f", region {k} of {count}" if count > 1 else "")
+
+
+def plot_regions(args: argparse.Namespace, items: Sequence, draw: Callable[..., None]) -> None:
+    """``draw(item, path, title=..., window=...)`` for each region's item: to ``--plot``,
+    or to ``PNG.K.png`` for region K of several."""
+    for k, item in enumerate(items, 1):
+        path = args.plot if len(items) == 1 else numbered(args.plot, k)
+        draw(item, path, title=region_title(args, k, len(items)), window=args.plot_window)
 
 
 def add_method_arguments(parser: argparse.ArgumentParser, *, auto: bool = False) -> None:

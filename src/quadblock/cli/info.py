@@ -9,10 +9,11 @@ import argparse
 
 from quadblock.cli.common import (
     add_input_arguments,
-    add_plot_window_argument,
-    emit_json,
-    numbered,
+    add_output_arguments,
+    emit_region_summaries,
+    plot_regions,
     read_domains,
+    region_title,
 )
 from quadblock.cli.progress import StageBar
 from quadblock.geometry.domain import Domain
@@ -21,16 +22,11 @@ from quadblock.patches import domain_patch_types
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input_arguments(parser)
-    parser.add_argument(
-        "--json", action="store_true", help="print JSON instead of a table (default: off)"
+    add_output_arguments(
+        parser,
+        json_help="print JSON instead of a table",
+        drawing="draw the domain and its corners, one picture per region",
     )
-    parser.add_argument(
-        "--plot",
-        metavar="PNG",
-        help="draw the domain and its corners; one picture per region, PNG.K.png for region K "
-        "of several (default: none)",
-    )
-    add_plot_window_argument(parser)
 
 
 def domain_summary(domain: Domain) -> dict:
@@ -113,23 +109,10 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from quadblock.plotting.domain import plot_domain
 
-        for k, domain in enumerate(domains, 1):
-            path = args.plot if len(domains) == 1 else numbered(args.plot, k)
-            plot_domain(domain, path, title=_title(args, k, len(domains)), window=args.plot_window)
+        plot_regions(args, domains, plot_domain)
     if args.json:
-        summaries = [domain_summary(d) for d in domains]
-        data = {"file": str(args.file), "regions": len(domains), **summaries[0]}
-        if len(domains) > 1:
-            data["domains"] = summaries
-        emit_json(data)
+        emit_region_summaries(args, [domain_summary(d) for d in domains])
     else:
         for k, d in enumerate(domains, 1):
-            print(_table(d, _title(args, k, len(domains))))
+            print(_table(d, region_title(args, k, len(domains))))
     return 0
-
-
-def _title(args: argparse.Namespace, k: int, count: int) -> str:
-    """The file's name, and which region when it holds several."""
-    if args.region is not None:
-        return f"{args.file.name}, region {args.region}"
-    return args.file.name + (f", region {k} of {count}" if count > 1 else "")

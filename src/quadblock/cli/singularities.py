@@ -12,10 +12,11 @@ import argparse
 from quadblock.cli.common import (
     add_input_arguments,
     add_method_arguments,
-    add_plot_window_argument,
-    emit_json,
-    numbered,
+    add_output_arguments,
+    emit_region_summaries,
+    plot_regions,
     read_domains,
+    region_title,
 )
 from quadblock.cli.progress import StageBar
 from quadblock.progress import stage
@@ -24,16 +25,12 @@ from quadblock.progress import stage
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input_arguments(parser)
     add_method_arguments(parser)
-    parser.add_argument(
-        "--json", action="store_true", help="print JSON instead of a table (default: off)"
+    add_output_arguments(
+        parser,
+        json_help="print JSON instead of a table",
+        drawing="draw the medial axis and tracks (ma) or the offset pattern (offset), and the "
+        "singularities",
     )
-    parser.add_argument(
-        "--plot",
-        metavar="PNG",
-        help="draw the medial axis and tracks (ma) or the offset pattern (offset), and the "
-        "singularities; PNG.K.png for region K of several (default: none)",
-    )
-    add_plot_window_argument(parser)
 
 
 def track_counts(found) -> dict[str, int]:
@@ -99,20 +96,12 @@ def run(args: argparse.Namespace) -> int:
             with stage(bar, "singularities", d.name or ""):
                 results.append(locate_singularities(d, method=args.method, size=args.size))
     if args.plot:
-        for k, found in enumerate(results, 1):
-            path = args.plot if len(results) == 1 else numbered(args.plot, k)
-            title = args.file.name + (f", region {k}" if len(results) > 1 else "")
-            _plot(found, path, title=title, window=args.plot_window)
+        plot_regions(args, results, _plot)
     if args.json:
-        summaries = [singularity_summary(f) for f in results]
-        data = {"file": str(args.file), "regions": len(results), **summaries[0]}
-        if len(results) > 1:
-            data["domains"] = summaries
-        emit_json(data)
+        emit_region_summaries(args, [singularity_summary(f) for f in results])
     else:
         for k, found in enumerate(results, 1):
-            title = args.file.name + (f", region {k} of {len(results)}" if len(results) > 1 else "")
-            print(_table(found, title))
+            print(_table(found, region_title(args, k, len(results))))
     return 0
 
 

@@ -36,3 +36,13 @@ def machine_info() -> dict:
         "numpy": np.__version__,
         "load_average": load,
     }
+
+
+def machine_line() -> str:
+    """:func:`machine_info` in one line, for the header of a benchmark's output."""
+    info = machine_info()
+    load = info["load_average"]
+    return (
+        f"{info['cpu']}, nproc {info['nproc']}, {info['system']}, Python {info['python']}, "
+        f"load average {'-' if load is None else f'{load:.2f}'}"
+    )

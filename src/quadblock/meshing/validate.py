@@ -40,6 +40,7 @@ import numpy as np
 from quadblock.errors import MeshCheckError, format_point
 from quadblock.geometry.domain import Domain
 from quadblock.meshing.model import QuadMesh
+from quadblock.quality import corner_jacobians, signed_area
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(8)
 #: Chords of a boundary edge's curve piece measured against its midpoint: their own sagitta is
@@ -53,41 +54,9 @@ def _fail(check: str, detail: str) -> MeshCheckError:
     return MeshCheckError(f"mesh check '{check}' failed: {detail}")
 
 
-def corner_cross(points: np.ndarray, quads: np.ndarray) -> np.ndarray:
-    """Twice the signed area of the corner triangles of each quad (corner Jacobians).
-
-    Parameters
-    ----------
-    points : (n, 2) float
-    quads : (m, 4) int
-
-    Returns
-    -------
-    cross : (m, 4) float
-        ``(p[k+1] - p[k]) x (p[k-1] - p[k])`` at corner ``k``: positive for a convex corner of a
-        counter-clockwise quad.
-    """
-    x, y = points[:, 0], points[:, 1]
-    cx = [x[quads[:, k]] for k in range(4)]
-    cy = [y[quads[:, k]] for k in range(4)]
-    out = np.empty((len(quads), 4))
-    for k in range(4):
-        a, b = (k + 1) % 4, (k - 1) % 4
-        out[:, k] = (cx[a] - cx[k]) * (cy[b] - cy[k]) - (cy[a] - cy[k]) * (cx[b] - cx[k])
-    return out
-
-
-def quad_areas(points: np.ndarray, quads: np.ndarray) -> np.ndarray:
-    """Signed (shoelace) area of each quad: ``(m,)`` float, positive when counter-clockwise."""
-    x, y = points[:, 0], points[:, 1]
-    x0, x1, x2, x3 = (x[quads[:, k]] for k in range(4))
-    y0, y1, y2, y3 = (y[quads[:, k]] for k in range(4))
-    return 0.5 * ((x0 - x2) * (y1 - y3) - (x1 - x3) * (y0 - y2))
-
-
 def mesh_area(mesh: QuadMesh) -> float:
     """Sum of the signed areas of the quads of ``mesh``."""
-    return float(quad_areas(mesh.points, mesh.quads).sum())
+    return float(signed_area(mesh.points, mesh.quads).sum())
 
 
 def _where_quad(mesh: QuadMesh, q: int) -> str:
@@ -120,12 +89,12 @@ def _check_all_quad(mesh: QuadMesh) -> None:
 
 
 def _check_orientation(mesh: QuadMesh) -> None:
-    cross = corner_cross(mesh.points, mesh.quads)
+    cross = corner_jacobians(mesh.points, mesh.quads)
     bad = (cross <= 0.0).any(axis=1)
     if not bad.any():
         return
     q = int(np.flatnonzero(bad)[0])
-    area = float(quad_areas(mesh.points, mesh.quads[q : q + 1])[0])
+    area = float(signed_area(mesh.points, mesh.quads[q : q + 1])[0])
     if area <= 0:
         why = f"is clockwise or degenerate (signed area {area:.3g})"
     else:
