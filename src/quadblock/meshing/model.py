@@ -94,6 +94,18 @@ class QuadMesh:
     def n_blocks(self) -> int:
         return len(self.block_nodes)
 
+    def curve_places(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(node_curve, node_param)``: where each boundary node is on the domain's curves.
+
+        Raises
+        ------
+        ValueError
+            The mesh does not carry them (a mesh made without its domain).
+        """
+        if self.node_curve is None or self.node_param is None:
+            raise ValueError("the mesh has no node_curve / node_param")
+        return self.node_curve, self.node_param
+
     def with_points(self, points) -> QuadMesh:
         """A copy with moved nodes (smoothing returns these)."""
         from dataclasses import replace

@@ -203,7 +203,7 @@ def _check_loops(mesh: QuadMesh, domain: Domain, boundary: np.ndarray) -> np.nda
             "conforming",
             f"the boundary edges form {cycles.size} closed cycles, the domain has {loops} loops",
         )
-    loop_of = mesh.node_curve[nodes, 0]
+    loop_of = mesh.curve_places()[0][nodes, 0]
     ranks = np.searchsorted(cycles, cycle)
     for c in range(cycles.size):
         members = loop_of[ranks == c]
@@ -233,7 +233,7 @@ def _check_loops(mesh: QuadMesh, domain: Domain, boundary: np.ndarray) -> np.nda
 
 
 def _check_geometry(mesh: QuadMesh, domain: Domain, nodes: np.ndarray) -> None:
-    curve, param = mesh.node_curve, mesh.node_param
+    curve, param = mesh.curve_places()
     claimed = np.flatnonzero(curve[:, 0] >= 0)
     stray = np.setdiff1d(claimed, nodes)
     if stray.size:
@@ -370,9 +370,10 @@ def boundary_segment_area(mesh: QuadMesh, domain: Domain) -> float:
     edges = mesh.boundary_edges
     if not len(edges):
         return 0.0
-    loop_a, curve_a = mesh.node_curve[edges[:, 0]].T
-    curve_b = mesh.node_curve[edges[:, 1], 1]
-    ta, tb = mesh.node_param[edges[:, 0]], mesh.node_param[edges[:, 1]]
+    node_curve, node_param = mesh.curve_places()
+    loop_a, curve_a = node_curve[edges[:, 0]].T
+    curve_b = node_curve[edges[:, 1], 1]
+    ta, tb = node_param[edges[:, 0]], node_param[edges[:, 1]]
     pa, pb = mesh.points[edges[:, 0]], mesh.points[edges[:, 1]]
     chords = 0.5 * (pa[:, 0] * pb[:, 1] - pb[:, 0] * pa[:, 1])
     total = -float(chords.sum())
@@ -407,9 +408,10 @@ def _midpoint_offsets(mesh: QuadMesh, domain: Domain):
     smallest radius of curvature of that piece's curves, and the tangent jumps at the smooth
     joins it passes: three ``(k,)`` float arrays."""
     edges = mesh.boundary_edges
-    loop_a, curve_a = mesh.node_curve[edges[:, 0]].T
-    curve_b = mesh.node_curve[edges[:, 1], 1]
-    ta, tb = mesh.node_param[edges[:, 0]], mesh.node_param[edges[:, 1]]
+    node_curve, node_param = mesh.curve_places()
+    loop_a, curve_a = node_curve[edges[:, 0]].T
+    curve_b = node_curve[edges[:, 1], 1]
+    ta, tb = node_param[edges[:, 0]], node_param[edges[:, 1]]
     mid = 0.5 * (mesh.points[edges[:, 0]] + mesh.points[edges[:, 1]])
     dist, radius, turn = np.empty(len(edges)), np.empty(len(edges)), np.zeros(len(edges))
     s = np.linspace(0.0, 1.0, _PIECE_SAMPLES + 1)
@@ -442,7 +444,7 @@ def _check_boundary(mesh: QuadMesh, domain: Domain, size: float) -> None:
     if bad.size:
         k = int(bad[np.argmax(dist[bad] / tol[bad])])
         u, v = (int(x) for x in edges[k])
-        loop, c = (int(x) for x in mesh.node_curve[u])
+        loop, c = (int(x) for x in mesh.curve_places()[0][u])
         raise _fail(
             "boundary",
             f"the boundary edge from node {u} to {v} at "
