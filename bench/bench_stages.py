@@ -6,8 +6,7 @@ root (``--quick`` stops at 10^4 segments and 10^5 elements). It prints three tab
 
 1. **singularities stage** against boundary segments, 10^2 to 10^5:
    :func:`quadblock.singularities.locate_singularities` on a star-shaped outline with a little
-   radial noise (every vertex a corner), by each method (the offset method shows
-   "unavailable" while it raises ``MethodNotAvailableError``), at the default size h;
+   radial noise (every vertex a corner), by each method, at the default size h;
 2. **meshing stages** against elements, 10^3 to 10^6: :func:`quadblock.pipeline.mesh` on the
    symmetric plate with a hole (``examples/fig27_plate_with_hole.json``) at a shrinking size
    h, calibrated on a coarse run (quads ~ c / h^2); the columns are the ``seconds`` of each
@@ -78,7 +77,7 @@ def _peak_mib() -> float:
 
 def one_singularities(segments: int, method: str) -> dict:
     from quadblock.readers.json_format import domains_from_dict
-    from quadblock.singularities import MethodNotAvailableError, locate_singularities
+    from quadblock.singularities import locate_singularities
 
     (domain,) = domains_from_dict(star(segments))
     corners = len(domain.corners)  # the model's cached classification, outside the timing
@@ -86,8 +85,6 @@ def one_singularities(segments: int, method: str) -> dict:
     start = time.perf_counter()
     try:
         found = locate_singularities(domain, method=method)
-    except MethodNotAvailableError as exc:
-        return {"status": f"unavailable: {exc}"}
     except Exception as exc:
         return {"status": f"failed: {type(exc).__name__}: {exc}"}
     seconds = time.perf_counter() - start
@@ -239,8 +236,6 @@ def main(argv=None) -> int:
             rows.append(row)
             if row["status"] != "ok":
                 print(f"| {method} | {n:,} | | {row['status']} | | | | |")
-                if row["status"].startswith("unavailable"):
-                    break
                 continue
             per = row["seconds"] / (n * math.log2(n)) * 1e6
             print(
