@@ -1,4 +1,4 @@
-"""Checks that a quad mesh is what the paper's method promises (EQUATIONS.md, §7).
+"""Checks that a quad mesh is what the paper's method promises (Sun et al. 2021, §7).
 
 :func:`validate_mesh` raises :class:`~quadblock.errors.InternalError` with a one-line message
 naming the failing check and the place (element or node id and its coordinates) unless:
