@@ -1,4 +1,4 @@
-"""Checks that a quad mesh is what the paper's method promises (EQUATIONS.md, §7).
+"""Checks that a quad mesh is what the paper's method promises (Sun et al. 2021, §7).
 
 :func:`validate_mesh` raises :class:`~quadblock.errors.InternalError` with a one-line message
 naming the failing check and the place (element or node id and its coordinates) unless:
@@ -40,6 +40,7 @@ import numpy as np
 from quadblock.errors import MeshCheckError, format_point
 from quadblock.geometry.domain import Domain
 from quadblock.meshing.model import QuadMesh
+from quadblock.quality import corner_jacobians, signed_area
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(8)
 #: Chords of a boundary edge's curve piece measured against its midpoint: their own sagitta is
@@ -53,41 +54,9 @@ def _fail(check: str, detail: str) -> MeshCheckError:
     return MeshCheckError(f"mesh check '{check}' failed: {detail}")
 
 
-def corner_cross(points: np.ndarray, quads: np.ndarray) -> np.ndarray:
-    """Twice the signed area of the corner triangles of each quad (corner Jacobians).
-
-    Parameters
-    ----------
-    points : (n, 2) float
-    quads : (m, 4) int
-
-    Returns
-    -------
-    cross : (m, 4) float
-        ``(p[k+1] - p[k]) x (p[k-1] - p[k])`` at corner ``k``: positive for a convex corner of a
-        counter-clockwise quad.
-    """
-    x, y = points[:, 0], points[:, 1]
-    cx = [x[quads[:, k]] for k in range(4)]
-    cy = [y[quads[:, k]] for k in range(4)]
-    out = np.empty((len(quads), 4))
-    for k in range(4):
-        a, b = (k + 1) % 4, (k - 1) % 4
-        out[:, k] = (cx[a] - cx[k]) * (cy[b] - cy[k]) - (cy[a] - cy[k]) * (cx[b] - cx[k])
-    return out
-
-
-def quad_areas(points: np.ndarray, quads: np.ndarray) -> np.ndarray:
-    """Signed (shoelace) area of each quad: ``(m,)`` float, positive when counter-clockwise."""
-    x, y = points[:, 0], points[:, 1]
-    x0, x1, x2, x3 = (x[quads[:, k]] for k in range(4))
-    y0, y1, y2, y3 = (y[quads[:, k]] for k in range(4))
-    return 0.5 * ((x0 - x2) * (y1 - y3) - (x1 - x3) * (y0 - y2))
-
-
 def mesh_area(mesh: QuadMesh) -> float:
     """Sum of the signed areas of the quads of ``mesh``."""
-    return float(quad_areas(mesh.points, mesh.quads).sum())
+    return float(signed_area(mesh.points, mesh.quads).sum())
 
 
 def _where_quad(mesh: QuadMesh, q: int) -> str:
@@ -120,12 +89,12 @@ def _check_all_quad(mesh: QuadMesh) -> None:
 
 
 def _check_orientation(mesh: QuadMesh) -> None:
-    cross = corner_cross(mesh.points, mesh.quads)
+    cross = corner_jacobians(mesh.points, mesh.quads)
     bad = (cross <= 0.0).any(axis=1)
     if not bad.any():
         return
     q = int(np.flatnonzero(bad)[0])
-    area = float(quad_areas(mesh.points, mesh.quads[q : q + 1])[0])
+    area = float(signed_area(mesh.points, mesh.quads[q : q + 1])[0])
     if area <= 0:
         why = f"is clockwise or degenerate (signed area {area:.3g})"
     else:
@@ -234,7 +203,7 @@ def _check_loops(mesh: QuadMesh, domain: Domain, boundary: np.ndarray) -> np.nda
             "conforming",
             f"the boundary edges form {cycles.size} closed cycles, the domain has {loops} loops",
         )
-    loop_of = mesh.node_curve[nodes, 0]
+    loop_of = mesh.curve_places()[0][nodes, 0]
     ranks = np.searchsorted(cycles, cycle)
     for c in range(cycles.size):
         members = loop_of[ranks == c]
@@ -264,7 +233,7 @@ def _check_loops(mesh: QuadMesh, domain: Domain, boundary: np.ndarray) -> np.nda
 
 
 def _check_geometry(mesh: QuadMesh, domain: Domain, nodes: np.ndarray) -> None:
-    curve, param = mesh.node_curve, mesh.node_param
+    curve, param = mesh.curve_places()
     claimed = np.flatnonzero(curve[:, 0] >= 0)
     stray = np.setdiff1d(claimed, nodes)
     if stray.size:
@@ -401,9 +370,10 @@ def boundary_segment_area(mesh: QuadMesh, domain: Domain) -> float:
     edges = mesh.boundary_edges
     if not len(edges):
         return 0.0
-    loop_a, curve_a = mesh.node_curve[edges[:, 0]].T
-    curve_b = mesh.node_curve[edges[:, 1], 1]
-    ta, tb = mesh.node_param[edges[:, 0]], mesh.node_param[edges[:, 1]]
+    node_curve, node_param = mesh.curve_places()
+    loop_a, curve_a = node_curve[edges[:, 0]].T
+    curve_b = node_curve[edges[:, 1], 1]
+    ta, tb = node_param[edges[:, 0]], node_param[edges[:, 1]]
     pa, pb = mesh.points[edges[:, 0]], mesh.points[edges[:, 1]]
     chords = 0.5 * (pa[:, 0] * pb[:, 1] - pb[:, 0] * pa[:, 1])
     total = -float(chords.sum())
@@ -438,9 +408,10 @@ def _midpoint_offsets(mesh: QuadMesh, domain: Domain):
     smallest radius of curvature of that piece's curves, and the tangent jumps at the smooth
     joins it passes: three ``(k,)`` float arrays."""
     edges = mesh.boundary_edges
-    loop_a, curve_a = mesh.node_curve[edges[:, 0]].T
-    curve_b = mesh.node_curve[edges[:, 1], 1]
-    ta, tb = mesh.node_param[edges[:, 0]], mesh.node_param[edges[:, 1]]
+    node_curve, node_param = mesh.curve_places()
+    loop_a, curve_a = node_curve[edges[:, 0]].T
+    curve_b = node_curve[edges[:, 1], 1]
+    ta, tb = node_param[edges[:, 0]], node_param[edges[:, 1]]
     mid = 0.5 * (mesh.points[edges[:, 0]] + mesh.points[edges[:, 1]])
     dist, radius, turn = np.empty(len(edges)), np.empty(len(edges)), np.zeros(len(edges))
     s = np.linspace(0.0, 1.0, _PIECE_SAMPLES + 1)
@@ -473,7 +444,7 @@ def _check_boundary(mesh: QuadMesh, domain: Domain, size: float) -> None:
     if bad.size:
         k = int(bad[np.argmax(dist[bad] / tol[bad])])
         u, v = (int(x) for x in edges[k])
-        loop, c = (int(x) for x in mesh.node_curve[u])
+        loop, c = (int(x) for x in mesh.curve_places()[0][u])
         raise _fail(
             "boundary",
             f"the boundary edge from node {u} to {v} at "
