@@ -310,11 +310,13 @@ def test_limit_flags_raise_the_limits_on_the_command_line(tmp_path, capsys):
 def test_ten_thousand_holes_validate_in_a_few_seconds():
     from quadblock.readers.json_format import domains_from_dict
 
-    start = time.perf_counter()
+    # CPU time, not wall time: the test runs beside others (pytest-xdist) on a shared machine,
+    # where 1.3 s of work once took 28 s of wall time.
+    start = time.process_time()
     (domain,) = domains_from_dict(_grid_of_holes(10_000))
-    elapsed = time.perf_counter() - start
+    elapsed = time.process_time() - start
     assert len(domain.holes) == 10_000
-    # About 1.3 s here (docs/benchmarks.md); all pairs would take minutes.
+    # About 0.9 s of CPU here (docs/benchmarks.md); all pairs would take minutes.
     assert elapsed < 8.0
 
 
