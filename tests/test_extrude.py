@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import re
 import shutil
+import subprocess
 
 import meshio
 import numpy as np
@@ -186,3 +187,36 @@ def test_checkmesh_passes_the_extruded_case_and_blockmesh_rebuilds_it(plate, tmp
         assert cells == 3 * plate.mesh.n_quads
     boundary = "constant/polyMesh/boundary"
     assert foam_patches(rebuilt / boundary) == foam_patches(direct / boundary)
+
+
+def test_cgns_of_3d_zones_passes_cgnscheck_and_has_the_ends(plate, tmp_path):
+    pytest.importorskip("CGNS")
+    import CGNS.MAP
+    import CGNS.PAT.cgnsutils as utils
+
+    path = tmp_path / "plate.cgns"
+    quadblock.write(path, plate, extrusion=EXTRUSION)
+    tree, _, _ = CGNS.MAP.load(str(path))
+    zones = utils.getAllNodesByTypeSet(tree, ["Zone_t"])
+    assert len(zones) == plate.mesh.n_blocks
+    sizes = [utils.getNodeByPath(tree, z)[1] for z in zones]
+    assert all(s.shape == (3, 3) and s[2, 0] == 4 and s[2, 1] == 3 for s in sizes)
+    families = {
+        where.split("/")[2]: utils.getNodeByPath(tree, where)[1].tobytes().decode()
+        for where in utils.getAllNodesByTypeSet(tree, ["FamilyBC_t"])
+    }
+    assert families == {
+        "outer": "UserDefined",
+        "hole1": "BCWall",
+        "front": "BCSymmetryPlane",
+        "back": "BCSymmetryPlane",
+    }
+    cells = sum(int(s[0, 1] * s[1, 1] * s[2, 1]) for s in sizes)
+    assert cells == 3 * plate.mesh.n_quads
+    cgnscheck = shutil.which("cgnscheck")
+    if cgnscheck is None:
+        pytest.skip("cgnscheck (Debian package cgns-convert) is not installed")
+    run = subprocess.run([cgnscheck, "-v", str(path)], capture_output=True, text=True, check=False)
+    output = run.stdout + run.stderr
+    assert run.returncode == 0 and "checking complete" in output, output
+    assert not re.search(r"^ERROR", output, re.MULTILINE), output

@@ -113,59 +113,95 @@ def _transform(run) -> list[int]:
     return transform
 
 
-def cgns_tree(mesh):
-    """The CGNS/Python tree of ``mesh`` (see the module docstring)."""
+def cgns_tree(mesh, extrusion=None):
+    """The CGNS/Python tree of ``mesh`` (see the module docstring); with ``extrusion``
+    (:mod:`quadblock.meshing.extrude`), 3D zones of ``layers`` cells in k, and the families
+    ``front`` (k = 1) and ``back`` (k = layers + 1) as symmetry planes."""
     _, cgnslib, ck = pycgns()
+    dim = 2 if extrusion is None else 3
     tree = cgnslib.newCGNSTree(version=3.4)
-    base = cgnslib.newCGNSBase(tree, BASE_NAME, 2, 2)
-    names = cgns_names(mesh.patch_names, n_blocks=len(mesh.block_nodes))
-    for name, kind in zip(names, patch_types_of(mesh), strict=True):
+    base = cgnslib.newCGNSBase(tree, BASE_NAME, dim, dim)
+    ends = () if extrusion is None else ("front", "back")
+    names = cgns_names([*mesh.patch_names, *ends], n_blocks=len(mesh.block_nodes))
+    kinds = [*patch_types_of(mesh), *(PatchType.SYMMETRY_PLANE for _ in ends)]
+    for name, kind in zip(names, kinds, strict=True):
         family = cgnslib.newFamily(base, name)
         cgnslib.newFamilyBC(family, getattr(ck, CGNS_BC_TYPES[kind]))
     runs = face_runs(mesh)
+    levels = None if extrusion is None else extrusion.levels()
     for b, grid in enumerate(mesh.block_nodes):
-        nj, ni = grid.shape[0] - 1, grid.shape[1] - 1
-        size = np.array([[ni + 1, ni, 0], [nj + 1, nj, 0]], dtype=np.int32, order="F")
-        zone = cgnslib.newZone(base, zone_name(b), size, ck.Structured_s)
-        xy = mesh.points[grid.T]  # [i, j]
-        for axis, name in enumerate((ck.CoordinateX_s, ck.CoordinateY_s)):
-            cgnslib.newCoordinates(zone, name, np.asfortranarray(xy[..., axis]))
+        zone = _zone(cgnslib, ck, base, mesh, b, levels)
         mine = [r for r in runs if r.block == b]
-        connections = [r for r in mine if not r.is_boundary]
-        if connections:
-            zgc = cgnslib.newZoneGridConnectivity(zone)
-            used: dict[str, int] = {}
-            for run in connections:
-                lo, hi = sorted((run.donor_first, run.donor_last))
-                donor_window = face_range(mesh.block_nodes[run.donor], run.donor_face, lo, hi)
-                if run.donor_first > run.donor_last:
-                    donor_window = donor_window[:, ::-1]
-                name = _unique(
-                    f"{zone_name(b)}_{run.face}_to_{zone_name(run.donor)}_{run.donor_face}", used
-                )
-                cgnslib.newGridConnectivity1to1(
-                    zgc,
-                    name,
-                    zone_name(run.donor),
-                    face_range(grid, run.face, run.first, run.last),
-                    donor_window,
-                    _transform(run),
-                )
+        _connections(cgnslib, zone, mesh, b, [r for r in mine if not r.is_boundary], levels)
         boundary = [r for r in mine if r.is_boundary]
-        if boundary:
+        windows = [(names[r.patch], face_range(grid, r.face, r.first, r.last)) for r in boundary]
+        windows = [(patch, _swept(window, levels)) for patch, window in windows]
+        if levels is not None:
+            nj, ni = grid.shape[0] - 1, grid.shape[1] - 1
+            k = len(levels)
+            windows += [(names[-2], np.array([[1, ni + 1], [1, nj + 1], [1, 1]]))]
+            windows += [(names[-1], np.array([[1, ni + 1], [1, nj + 1], [k, k]]))]
+        if windows:
             zbc = cgnslib.newZoneBC(zone)
-            used = {}
-            for run in boundary:
-                patch = names[run.patch]
-                window = face_range(grid, run.face, run.first, run.last)
-                cgnslib.newBC(
-                    zbc,
-                    _unique(patch, used),
-                    window.tolist(),
-                    btype=ck.FamilySpecified_s,
-                    family=patch,
-                )
+            used: dict[str, int] = {}
+            for patch, window in windows:
+                name = _unique(patch, used)
+                cgnslib.newBC(zbc, name, window.tolist(), btype=ck.FamilySpecified_s, family=patch)
     return tree
+
+
+def _swept(window: np.ndarray, levels) -> np.ndarray:
+    """A 2D node range ``[[i0, i1], [j0, j1]]`` through every level in k, when extruded."""
+    if levels is None:
+        return window
+    return np.vstack([window, [[1, len(levels)]]])
+
+
+def _zone(cgnslib, ck, base, mesh, b: int, levels):
+    """Block ``b`` as a structured zone with its coordinates (swept through ``levels``)."""
+    grid = mesh.block_nodes[b]
+    nj, ni = grid.shape[0] - 1, grid.shape[1] - 1
+    rows = [[ni + 1, ni, 0], [nj + 1, nj, 0]]
+    if levels is not None:
+        rows.append([len(levels), len(levels) - 1, 0])
+    zone = cgnslib.newZone(base, zone_name(b), np.array(rows, np.int32, order="F"), ck.Structured_s)
+    xy = mesh.points[grid.T]  # [i, j]
+    if levels is None:
+        coordinates = [xy[..., 0], xy[..., 1]]
+    else:
+        shape = (*xy.shape[:2], len(levels))
+        coordinates = [np.broadcast_to(xy[..., a, None], shape) for a in (0, 1)]
+        coordinates.append(np.broadcast_to(levels, shape))
+    axes = (ck.CoordinateX_s, ck.CoordinateY_s, ck.CoordinateZ_s)[: len(coordinates)]
+    for name, values in zip(axes, coordinates, strict=True):
+        cgnslib.newCoordinates(zone, name, np.asfortranarray(values))
+    return zone
+
+
+def _connections(cgnslib, zone, mesh, b: int, connections, levels) -> None:
+    """The 1-to-1 interfaces of block ``b`` with its neighbours."""
+    if not connections:
+        return
+    grid = mesh.block_nodes[b]
+    zgc = cgnslib.newZoneGridConnectivity(zone)
+    used: dict[str, int] = {}
+    for run in connections:
+        lo, hi = sorted((run.donor_first, run.donor_last))
+        donor_window = face_range(mesh.block_nodes[run.donor], run.donor_face, lo, hi)
+        if run.donor_first > run.donor_last:
+            donor_window = donor_window[:, ::-1]
+        name = _unique(
+            f"{zone_name(b)}_{run.face}_to_{zone_name(run.donor)}_{run.donor_face}", used
+        )
+        transform = _transform(run) + ([] if levels is None else [3])  # k runs alike in both
+        cgnslib.newGridConnectivity1to1(
+            zgc,
+            name,
+            zone_name(run.donor),
+            _swept(face_range(grid, run.face, run.first, run.last), levels),
+            _swept(donor_window, levels),
+            transform,
+        )
 
 
 def _unique(name: str, used: dict[str, int]) -> str:
@@ -215,7 +251,7 @@ def _read_back(zones: int):
     return check
 
 
-def write_cgns(path: str | os.PathLike, mesh) -> None:
+def write_cgns(path: str | os.PathLike, mesh, extrusion=None) -> None:
     """Write ``mesh`` as a structured multi-zone CGNS/HDF5 file, whole or not at all.
 
     The file is read back before it replaces ``path``.
@@ -225,9 +261,11 @@ def write_cgns(path: str | os.PathLike, mesh) -> None:
     path : path ending in ``.cgns``
     mesh : QuadMesh
         With ``block_nodes``.
+    extrusion : Extrusion, optional
+        Write 3D zones, the mesh extruded (:func:`cgns_tree`).
     """
     cgns_map, _, _ = pycgns()
-    tree = cgns_tree(mesh)
+    tree = cgns_tree(mesh, extrusion)
     with atomic_path(path, check=_read_back(mesh.n_blocks)) as tmp:
         _check_space(tmp.parent, _tree_bytes(tree))
         try:

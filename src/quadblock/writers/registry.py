@@ -176,14 +176,15 @@ def check_mesh(mesh) -> None:
 
 
 #: The formats that write a mesh extruded into hexahedra (``--extrude``).
-EXTRUDED = ("vtu", "gmsh", "openfoam", "blockmesh")
+EXTRUDED = ("vtu", "gmsh", "cgns", "openfoam", "blockmesh")
 
 
 def check_extrusion(fmt: str, extrusion, path) -> None:
     """Refuse (OptionError) an extruded mesh in a format that writes 2D meshes only."""
     if extrusion is not None and fmt not in EXTRUDED:
         raise OptionError(
-            f"{path}: --extrude writes .vtu, .msh, blockMeshDict and OpenFOAM cases, not {fmt}"
+            f"{path}: --extrude writes .vtu, .msh, .cgns, blockMeshDict and OpenFOAM cases, "
+            f"not {fmt}"
         )
 
 
@@ -259,7 +260,7 @@ def write_mesh(
     elif fmt == "cgns":
         from quadblock.writers.cgns import write_cgns
 
-        write_cgns(path, mesh)
+        write_cgns(path, mesh, extrusion)
     elif fmt == "abaqus":
         from quadblock.writers.abaqus import write_abaqus
 
