@@ -16,10 +16,10 @@ import quadblock
 from openfoam_tools import foam_environment, foam_patches, run_foam
 from quadblock.cli.main import main
 from quadblock.errors import OptionError
-from quadblock.meshing.extrude import Extrusion, extruded
+from quadblock.meshing.extrude import Extrusion, Wedge, extruded
 from quadblock.readers.json_format import domains_from_dict
 from quadblock.writers.openfoam import blockmeshdict_text
-from quadblock.writers.openfoam_case import polymesh
+from quadblock.writers.openfoam_case import polymesh, wedge_polymesh
 
 PLATE = {
     "outer": [[0, 0], [4, 0], [4, 2], [0, 2]],
@@ -220,3 +220,116 @@ def test_cgns_of_3d_zones_passes_cgnscheck_and_has_the_ends(plate, tmp_path):
     output = run.stdout + run.stderr
     assert run.returncode == 0 and "checking complete" in output, output
     assert not re.search(r"^ERROR", output, re.MULTILINE), output
+
+
+# -- the axisymmetric wedge ------------------------------------------------------------------
+
+#: A nozzle in the (x, r) half-plane: its bottom side is the axis.
+NOZZLE = {
+    "outer": {
+        "curves": [
+            {"type": "line", "points": [[0, 0], [6, 0]], "name": "axis"},
+            {"type": "line", "points": [[6, 0], [6, 0.8]], "name": "outlet"},
+            {"type": "line", "points": [[6, 0.8], [3, 0.5]], "name": "wall"},
+            {"type": "line", "points": [[3, 0.5], [0, 1]], "name": "wall"},
+            {"type": "line", "points": [[0, 1], [0, 0]], "name": "inlet"},
+        ]
+    }
+}
+
+
+@pytest.fixture(scope="module")
+def nozzle():
+    (domain,) = domains_from_dict(NOZZLE)
+    return quadblock.mesh(domain, method="ma", size=0.25)
+
+
+@pytest.mark.parametrize("angle", [0, -5, 90, float("inf"), "5"])
+def test_a_bad_wedge_angle_is_an_option_error(angle):
+    with pytest.raises(OptionError, match="wedge must be"):
+        Wedge(angle)
+
+
+def test_wedge_polymesh_has_prisms_on_the_axis_and_is_closed(nozzle):
+    mesh = nozzle.mesh
+    pm = wedge_polymesh(mesh, Wedge(5))
+    on_axis = np.abs(mesh.points[:, 1]) < 1e-12
+    assert len(pm.points) == 2 * mesh.n_points - on_axis.sum()  # one point each on the axis
+    n_internal = len(pm.neighbour)
+    assert (pm.owner[:n_internal] < pm.neighbour).all()
+    assert (np.lexsort((pm.neighbour, pm.owner[:n_internal])) == np.arange(n_internal)).all()
+    # Area vectors of polygons (triangles padded with -1) close every cell.
+    closure = np.zeros((mesh.n_quads, 3))
+    for k, face in enumerate(pm.faces):
+        p = pm.points[face[face >= 0]]
+        area = 0.5 * np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
+        closure[pm.owner[k]] += area
+        if k < n_internal:
+            closure[pm.neighbour[k]] -= area
+    assert np.abs(closure).max() < 1e-12
+    # A cell with a side on the axis is a prism: its two sides that meet the axis are
+    # triangles (so is any cell with a corner there).
+    triangle = (pm.faces < 0).any(axis=1)
+    per_cell = np.bincount(pm.owner[triangle], minlength=mesh.n_quads)
+    per_cell += np.bincount(pm.neighbour[triangle[:n_internal]], minlength=mesh.n_quads)
+    touching = on_axis[mesh.quads].any(axis=1)
+    assert (on_axis[mesh.quads].sum(axis=1) == 2).any()
+    assert (per_cell[touching] == 2).all() and (per_cell[~touching] == 0).all()
+    kinds = {p.name: (p.type, p.count) for p in pm.patches}
+    assert kinds["front"] == ("wedge", mesh.n_quads) and kinds["back"] == kinds["front"]
+    assert kinds["axis"] == ("patch", 0)  # its faces have no area
+    # The wedge patches lie at -2.5 and +2.5 degrees about the x axis.
+    front = next(p for p in pm.patches if p.name == "front")
+    ids = pm.faces[front.start : front.start + front.count]
+    y, z = pm.points[ids[ids >= 0], 1], pm.points[ids[ids >= 0], 2]
+    assert np.allclose(np.degrees(np.arctan2(z[y > 0], y[y > 0])), -2.5)
+
+
+def test_wedge_blockmeshdict_collapses_the_axis_vertices(nozzle):
+    text = blockmeshdict_text(nozzle.layout, nozzle.intervals, wedge=Wedge(5))
+    hexes = re.findall(r"hex \(([\d ]+)\)", text)
+    collapsed = [ids for ids in hexes if len(set(ids.split())) < 8]
+    assert collapsed and all(len(set(ids.split())) == 6 for ids in collapsed)  # prisms
+    assert re.search(r"^    front\n    \{\n        type wedge;", text, re.MULTILINE)
+    assert re.search(r"^    back\n    \{\n        type wedge;", text, re.MULTILINE)
+
+
+def test_cli_wedge_is_refused_below_the_axis_and_outside_openfoam(tmp_path, capsys):
+    source = tmp_path / "plate.json"
+    source.write_text(json.dumps(PLATE))  # 0 <= y <= 2: on the right side
+    below = tmp_path / "below.json"
+    below.write_text(json.dumps({"outer": [[0, -1], [4, -1], [4, 2], [0, 2]]}))
+    case = tmp_path / "case" / "case.foam"
+    base = ["--method", "ma", "--size", "0.4", "-q", "--wedge", "5"]
+    assert main(["mesh", str(source), *base, "-o", str(case)]) == 0
+    assert "wedge" in (case.parent / "constant/polyMesh/boundary").read_text()
+    for args, message in (
+        (["mesh", str(below), *base, "-o", str(tmp_path / "b" / "b.foam")], "y >= 0"),
+        (["mesh", str(source), *base, "-o", str(tmp_path / "w.vtu")], "not vtu"),
+        (["mesh", str(source), *base, "--extrude", "1", "-o", str(tmp_path / "c/c.foam")], "one"),
+    ):
+        capsys.readouterr()
+        assert main(args) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and message in err, err
+    assert not (tmp_path / "b").exists() and not (tmp_path / "w.vtu").exists()
+
+
+@pytest.mark.slow
+def test_checkmesh_passes_the_wedge_and_blockmesh_rebuilds_it_and_simplefoam_runs(nozzle, tmp_path):
+    env = foam_environment()
+    direct = tmp_path / "direct"
+    quadblock.write(direct / "case.foam", nozzle, extrusion=Wedge(5))
+    rebuilt = tmp_path / "rebuilt"
+    shutil.copytree(direct, rebuilt)
+    shutil.rmtree(rebuilt / "constant" / "polyMesh")
+    log = run_foam("blockMesh", rebuilt, env)
+    assert "Warning" not in log
+    for case in (direct, rebuilt):
+        report = run_foam("checkMesh", case, env)
+        assert "Mesh OK." in report and re.search(r"prisms:\s+[1-9]", report)
+    boundary = "constant/polyMesh/boundary"
+    assert foam_patches(rebuilt / boundary) == foam_patches(direct / boundary)
+    control = direct / "system" / "controlDict"
+    control.write_text(re.sub(r"endTime\s+\d+;", "endTime 10;", control.read_text()))
+    assert run_foam("simpleFoam", direct, env).rstrip().endswith("End")

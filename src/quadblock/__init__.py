@@ -28,7 +28,7 @@ from quadblock.geometry.curves import (
 )
 from quadblock.geometry.domain import Corner, Domain, Loop
 from quadblock.io import write
-from quadblock.meshing.extrude import Extrusion
+from quadblock.meshing.extrude import Extrusion, Wedge
 from quadblock.options import MAX_ELEMENTS
 from quadblock.pipeline import MeshedDomain, decompose, mesh
 from quadblock.progress import StageEvent
@@ -52,6 +52,7 @@ __all__ = [
     "MeshedDomain",
     "MeshedRegions",
     "StageEvent",
+    "Wedge",
     "__version__",
     "build_domain",
     "decompose",

@@ -33,10 +33,11 @@ def write(
     file_format : str, optional
         A mesh format name (:data:`quadblock.writers.registry.FORMATS`) to override the
         extension.
-    extrusion : Extrusion, optional
+    extrusion : Extrusion or Wedge, optional
         Write the mesh extruded into hexahedra, ``Extrusion(thickness, layers)``
-        (:mod:`quadblock.meshing.extrude`): ``.vtu``, ``.msh``, ``blockMeshDict`` and OpenFOAM
-        cases.
+        (:mod:`quadblock.meshing.extrude`): ``.vtu``, ``.msh``, ``.cgns``, ``blockMeshDict``
+        and OpenFOAM cases; or ``Wedge(angle_deg)``, an axisymmetric OpenFOAM case or
+        ``blockMeshDict`` about the x axis.
 
     Raises
     ------

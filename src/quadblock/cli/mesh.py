@@ -15,6 +15,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+import numpy as np
+
 from quadblock.cli.common import (
     add_input_arguments,
     add_method_arguments,
@@ -26,6 +28,7 @@ from quadblock.cli.common import (
 )
 from quadblock.cli.progress import StageBar
 from quadblock.cli.report import PICTURES, draw_picture, report_format, write_report
+from quadblock.meshing.extrude import Extrusion, Wedge
 from quadblock.meshing.smooth import SMOOTHING_METHODS
 from quadblock.options import MAX_ELEMENTS
 from quadblock.progress import STAGES, stage
@@ -74,6 +77,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="cells in z of --extrude (default: %(default)s)",
     )
     parser.add_argument(
+        "--wedge",
+        type=positive_number,
+        metavar="DEG",
+        help="write an axisymmetric OpenFOAM wedge of DEG degrees about the x axis (the "
+        "domain drawn in y >= 0, the axis along y = 0; blockMeshDict and .foam cases only; "
+        "default: none)",
+    )
+    parser.add_argument(
         "--max-elements",
         type=positive_number,
         default=MAX_ELEMENTS,
@@ -119,6 +130,10 @@ def run(args: argparse.Namespace) -> int:
     extrusion = _extrusion(args, plan)
     with StageBar(STAGES, quiet=args.quiet, verbose=args.verbose) as bar:
         domains = read_domains(args, bar)
+        if isinstance(extrusion, Wedge):  # before any work: the whole domain on one side
+            for domain in domains:
+                x0, y0, x1, y1 = domain.bounds
+                extrusion.on_axis(np.array([[x0, y0], [x1, y1]]))
         kept = []
         if len(domains) > 1:
             kept = check_several_regions(plan, f"{args.file.name} holds {len(domains)} regions")
@@ -193,14 +208,18 @@ def _extrusion(args: argparse.Namespace, plan):
     """``--extrude`` as an :class:`~quadblock.meshing.extrude.Extrusion`, checked against
     every output before any work (OptionError: exit 2)."""
     from quadblock.errors import OptionError
-    from quadblock.meshing.extrude import Extrusion
     from quadblock.writers.registry import check_extrusion
 
-    if args.extrude is None:
+    if args.wedge is not None:
+        if args.extrude is not None:
+            raise OptionError("--wedge and --extrude are two ways out: give one of them")
+        extrusion = Wedge(args.wedge)
+    elif args.extrude is None:
         if args.extrude_layers != 1:
             raise OptionError("--extrude-layers needs --extrude DZ")
         return None
-    extrusion = Extrusion(args.extrude, args.extrude_layers)
+    else:
+        extrusion = Extrusion(args.extrude, args.extrude_layers)
     for out, fmt in plan.meshes:
         check_extrusion(fmt, extrusion, out)
     return extrusion

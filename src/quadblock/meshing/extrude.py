@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quadblock.errors import OptionError
+from quadblock.errors import InputError, OptionError
 from quadblock.meshing.model import edge_faces
 
 #: The most layers an extrusion may have: far beyond any real 2D-to-3D extrusion, and a bound
@@ -133,3 +133,60 @@ def extruded(mesh, extrusion: Extrusion) -> HexMesh:
         patch_names=tuple(mesh.patch_names),
         layers=layers,
     )
+
+
+#: A node is on the axis of a wedge when its radius (y) is at most this share of the mesh's
+#: extent: points drawn on the axis come out at round-off from y = 0, and the wedge's two
+#: copies of such a node must be one point.
+AXIS_RELATIVE = 1e-9
+
+
+@dataclass(frozen=True)
+class Wedge:
+    """An axisymmetric wedge: the mesh, drawn in the (x, r) half-plane y >= 0, turned by
+    ``angle_deg`` about the x axis, half each way (OpenFOAM's ``wedge`` patches at
+    ``-angle/2`` and ``+angle/2``). Nodes on the axis are one point, so the cells along the
+    axis are prisms.
+
+    Raises
+    ------
+    OptionError
+        An angle that is not a number in (0, 90) degrees (OpenFOAM asks for a few degrees).
+    """
+
+    angle_deg: float
+
+    def __post_init__(self):
+        angle = self.angle_deg
+        if isinstance(angle, bool) or not isinstance(angle, int | float):
+            raise OptionError(f"wedge must be an angle in degrees, not {angle!r}")
+        if not (math.isfinite(angle) and 0 < angle < 90):
+            raise OptionError(f"wedge must be an angle between 0 and 90 degrees, not {angle!r}")
+        object.__setattr__(self, "angle_deg", float(angle))
+
+    def on_axis(self, points: np.ndarray) -> np.ndarray:
+        """``(n,) bool``: the 2D points on the axis (radius 0 within round-off).
+
+        Raises
+        ------
+        InputError
+            When a point lies below the axis (y < 0): the wedge turns the half-plane y >= 0.
+        """
+        points = np.asarray(points, dtype=float)
+        extent = float(np.ptp(points, axis=0).max()) if len(points) else 1.0
+        tolerance = AXIS_RELATIVE * max(extent, float(np.abs(points).max(initial=0.0)))
+        below = np.flatnonzero(points[:, 1] < -tolerance)
+        if len(below):
+            x, y = points[below[0]]
+            raise InputError(
+                f"wedge: the mesh must lie on the side y >= 0 of the axis it turns about (the x "
+                f"axis), but node {int(below[0])} is at ({x:.6g}, {y:.6g})"
+            )
+        return points[:, 1] <= tolerance
+
+    def placed(self, points: np.ndarray, side: int) -> np.ndarray:
+        """``(n, 3)``: the 2D points turned to the wedge's ``side`` (-1 front, +1 back)."""
+        points = np.asarray(points, dtype=float)
+        half = math.radians(self.angle_deg) / 2
+        y = np.maximum(points[:, 1], 0.0)
+        return np.column_stack([points[:, 0], y * math.cos(half), side * y * math.sin(half)])

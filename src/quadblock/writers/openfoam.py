@@ -73,19 +73,22 @@ def foam_names(names: Sequence[str], reserved: Sequence[str] = (EMPTY_PATCH,)) -
     return distinct_names(cleaned, taken=reserved)
 
 
-def end_patches(layers: int) -> tuple[tuple[str, str], ...]:
+def end_patches(layers: int, wedge=None) -> tuple[tuple[str, str], ...]:
     """``(name, type)`` of the end patches: one ``empty`` patch for a 2D case (one layer), a
-    ``symmetryPlane`` at each end for an extruded one (a quasi-2D flow that runs as written)."""
+    ``symmetryPlane`` at each end for an extruded one (a quasi-2D flow that runs as written),
+    a ``wedge`` at each side of an axisymmetric one."""
+    if wedge is not None:
+        return (("front", "wedge"), ("back", "wedge"))
     if layers == 1:
         return ((EMPTY_PATCH, "empty"),)
     return (("front", "symmetryPlane"), ("back", "symmetryPlane"))
 
 
-def foam_patch_names(layout, layers: int = 1) -> dict[str, str]:
+def foam_patch_names(layout, layers: int = 1, wedge=None) -> dict[str, str]:
     """Each boundary patch name of ``layout`` -> its name in the ``blockMeshDict``."""
     names = [edge_patch_name(layout.domain, e) for e in layout.edges if e.on_boundary]
     unique = list(dict.fromkeys(names))
-    reserved = [name for name, _ in end_patches(layers)]
+    reserved = [name for name, _ in end_patches(layers, wedge)]
     return dict(zip(unique, foam_names(unique, reserved=reserved), strict=True))
 
 
@@ -281,7 +284,7 @@ class FoamBlocks:
     patches: dict
 
 
-def foam_blocks(layout, intervals, layers: int = 1) -> FoamBlocks:
+def foam_blocks(layout, intervals, layers: int = 1, wedge=None) -> FoamBlocks:
     """Split the layout where blockMesh needs it and number its vertices (module docstring).
 
     Parameters
@@ -358,7 +361,7 @@ def foam_blocks(layout, intervals, layers: int = 1) -> FoamBlocks:
             return vertex(("b", b, i, j), lambda: tfi(b, i, j, ni, nj))
         return vertex(key, lambda: key_point(key))
 
-    foam = foam_patch_names(layout, layers)
+    foam = foam_patch_names(layout, layers, wedge)
     unique = list(foam)
     hexes: list = []
     edges: dict = {}
@@ -456,8 +459,37 @@ def _num(x: float) -> str:
     return repr(x)
 
 
+@dataclass(frozen=True)
+class _Sides:
+    """Where the blockMeshDict puts the layout's two copies: at z = 0 and z = thickness, or
+    turned to either side of the x axis for a wedge (:class:`~quadblock.meshing.extrude.Wedge`),
+    where a vertex on the axis is one vertex for both."""
+
+    thickness: float
+    wedge: object = None
+
+    def place(self, xy: np.ndarray, side: int) -> np.ndarray:
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        if self.wedge is not None:
+            return self.wedge.placed(xy, -1 if side == 0 else 1)
+        return np.column_stack([xy, np.full(len(xy), side * self.thickness)])
+
+    def tops(self, points: np.ndarray) -> np.ndarray:
+        """The vertex index of each vertex's copy at the back."""
+        n = len(points)
+        if self.wedge is None:
+            return np.arange(n) + n
+        return np.where(self.wedge.on_axis(points), np.arange(n), np.arange(n) + n)
+
+
 def blockmeshdict_text(
-    layout, intervals, thickness: float | None = None, patch_types=None, *, layers: int = 1
+    layout,
+    intervals,
+    thickness: float | None = None,
+    patch_types=None,
+    *,
+    layers: int = 1,
+    wedge=None,
 ) -> str:
     """The text of the ``blockMeshDict`` of ``layout`` (see the module docstring).
 
@@ -473,65 +505,73 @@ def blockmeshdict_text(
     layers : int
         Cells in z: 1 for the 2D case (an ``empty`` front and back); more for the mesh
         extruded, with a ``symmetryPlane`` patch at each end (:func:`end_patches`).
+    wedge : Wedge, optional
+        An axisymmetric wedge about the x axis instead (one cell, ``wedge`` patches ``front``
+        and ``back``; blocks on the axis collapse into prisms).
     """
     counts = _check_intervals(layout, intervals)
-    fb = foam_blocks(layout, counts, layers)
+    fb = foam_blocks(layout, counts, layers, wedge)
     dz = _default_thickness(layout, counts) if thickness is None else float(thickness)
     if not (dz > 0 and math.isfinite(dz)):
         raise InputError(f"thickness must be a positive length, got {thickness!r}")
-    nv = len(fb.points)
+    sides = _Sides(dz, wedge)
+    top = sides.tops(fb.points)
     out = [_HEADER, "scale 1;", "", "vertices", "("]
-    for z in (0.0, dz):
-        for k, (x, y) in enumerate(fb.points):
-            out.append(f"    {_vec(x, y, z)}  // {k + (nv if z else 0)}")
+    for side in (0, 1):
+        for k, xyz in enumerate(sides.place(fb.points, side)):
+            out.append(f"    {_vec(*xyz)}  // {k + side * len(fb.points)}")
     out += [");", "", "blocks", "("]
     for ids, (ni, nj), b in fb.hexes:
-        top = [v + nv for v in ids]
-        corners = " ".join(str(v) for v in (*ids, *top))
+        corners = " ".join(str(v) for v in (*ids, *top[ids]))
         out.append(f"    hex ({corners}) ({ni} {nj} {layers}) simpleGrading (1 1 1)  // block {b}")
-    out += [");", "", "edges", "("]
+    out += [");", "", "edges", "(", *_edge_lines(fb, sides, top), ");", "", "boundary", "("]
+    out += _boundary_lines(layout, fb, top, patch_types=patch_types, layers=layers, wedge=wedge)
+    out += [");", "", "mergePatchPairs", "(", ");", ""]
+    return "\n".join(out)
+
+
+def _edge_lines(fb: FoamBlocks, sides: _Sides, top: np.ndarray) -> list[str]:
+    """The curved edges of both copies of the layout."""
+    out = []
     for (a, c), (kind, data) in fb.edges.items():
-        for shift, z in ((0, 0.0), (nv, dz)):
+        for side, (p, q) in enumerate(((a, c), (top[a], top[c]))):
+            if side == 1 and p == a and q == c:
+                continue  # an edge on a wedge's axis is one edge
             if kind == "arc":
-                out.append(f"    arc {a + shift} {c + shift} {_vec(data[0], data[1], z)}")
+                out.append(f"    arc {p} {q} {_vec(*sides.place(data, side)[0])}")
             else:
-                pts = " ".join(_vec(x, y, z) for x, y in data)
-                out.append(f"    polyLine {a + shift} {c + shift} ({pts})")
-    out += [");", "", "boundary", "("]
-    foam = foam_patch_names(layout, layers)
+                pts = " ".join(_vec(*xyz) for xyz in sides.place(data, side))
+                out.append(f"    polyLine {p} {q} ({pts})")
+    return out
+
+
+def _boundary_lines(layout, fb: FoamBlocks, top, *, patch_types, layers: int, wedge) -> list[str]:
+    """The boundary patches: the layout's, then the two ends."""
+    out = []
+    foam = foam_patch_names(layout, layers, wedge)
     kinds = {foam[name]: kind for name, kind in layout_patch_types(layout, patch_types).items()}
     for name, faces in fb.patches.items():
+        # A face along a wedge's axis has no area: blockMesh collapses it, leaving its patch
+        # with no face there, as the polyMesh route writes it.
         if not faces:
             continue
         kind, groups = foam_patch_type(kinds[name])
-        group = [f"        inGroups ({' '.join(groups)});"] if groups else []
-        out += [
-            f"    {name}",
-            "    {",
-            f"        type {kind};",
-            *group,
-            "        faces",
-            "        (",
-        ]
-        for a, c in faces:
-            out.append(f"            ({a} {c} {c + nv} {a + nv})")
+        out += [f"    {name}", "    {", f"        type {kind};"]
+        out += [f"        inGroups ({' '.join(groups)});"] if groups else []
+        out += ["        faces", "        ("]
+        out += [f"            ({a} {c} {top[c]} {top[a]})" for a, c in faces]
         out += ["        );", "    }"]
     front = [f"            ({c0} {c3} {c2} {c1})" for (c0, c1, c2, c3), _, _ in fb.hexes]
-    back = [
-        f"            ({c0 + nv} {c1 + nv} {c2 + nv} {c3 + nv})"
-        for (c0, c1, c2, c3), _, _ in fb.hexes
-    ]
-    ends = end_patches(layers)
-    faces = (
-        [[f for pair in zip(front, back, strict=True) for f in pair]]
-        if layers == 1
-        else [front, back]
-    )
+    back = [f"            ({' '.join(str(top[v]) for v in ids)})" for ids, _, _ in fb.hexes]
+    ends = end_patches(layers, wedge)
+    if len(ends) == 1:  # one empty patch: each block's front and back together
+        faces = [[f for pair in zip(front, back, strict=True) for f in pair]]
+    else:
+        faces = [front, back]
     for (name, kind), listed in zip(ends, faces, strict=True):
         out += [f"    {name}", "    {", f"        type {kind};", "        faces", "        ("]
         out += [*listed, "        );", "    }"]
-    out += [");", "", "mergePatchPairs", "(", ");", ""]
-    return "\n".join(out)
+    return out
 
 
 def write_blockmeshdict(
@@ -542,6 +582,7 @@ def write_blockmeshdict(
     patch_types=None,
     *,
     layers: int = 1,
+    wedge=None,
 ) -> None:
     """Write the ``blockMeshDict`` of ``layout``; the file appears whole or not at all.
 
@@ -558,8 +599,10 @@ def write_blockmeshdict(
         The mesh's (:func:`quadblock.patches.patch_type_table`); by convention otherwise.
     layers : int
         Cells in z (:func:`blockmeshdict_text`).
+    wedge : Wedge, optional
+        An axisymmetric wedge instead (:func:`blockmeshdict_text`).
     """
-    text = blockmeshdict_text(layout, intervals, thickness, patch_types, layers=layers)
+    text = blockmeshdict_text(layout, intervals, thickness, patch_types, layers=layers, wedge=wedge)
     with atomic_path(path) as tmp:
         write_text(tmp, text)
 

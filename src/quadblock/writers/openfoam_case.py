@@ -156,7 +156,8 @@ class PolyMesh:
     ----------
     points : (2n, 3) float
     faces : (f, 4) int
-        Point indices of each face, counter-clockwise seen from where its normal points.
+        Point indices of each face, counter-clockwise seen from where its normal points; a
+        triangle (a wedge's faces along the axis) ends in -1.
     owner : (f,) int
     neighbour : (i,) int
         For the ``i`` internal faces, which come first.
@@ -183,9 +184,10 @@ def default_thickness(mesh) -> float:
     return mean if mean > 0 else 1.0
 
 
-def case_patch_names(mesh, layers: int = 1) -> list[str]:
+def case_patch_names(mesh, layers: int = 1, wedge=None) -> list[str]:
     """The mesh's patch names as the case writes them, the end patches' names reserved."""
-    return foam_names(mesh.patch_names, reserved=[name for name, _ in end_patches(layers)])
+    reserved = [name for name, _ in end_patches(layers, wedge)]
+    return foam_names(mesh.patch_names, reserved=reserved)
 
 
 def _internal_faces(mesh, layers: int):
@@ -222,8 +224,10 @@ def _internal_faces(mesh, layers: int):
     return faces[by_cells], owners[by_cells], neighbours[by_cells], (a, b, cell, lone)
 
 
-def polymesh(mesh, thickness: float, layers: int = 1) -> PolyMesh:
+def polymesh(mesh, thickness: float, layers: int = 1, names=None) -> PolyMesh:
     """The polyMesh of ``mesh`` swept ``layers`` cells over ``thickness`` (module docstring).
+
+    ``names`` are the patch names to write (default :func:`case_patch_names`).
 
     Raises
     ------
@@ -245,7 +249,7 @@ def polymesh(mesh, thickness: float, layers: int = 1) -> PolyMesh:
         patch_of[k] = mesh.boundary_patches[found]
     faces, owner, patches, start = [internal], [owner0], [], len(internal)
     kinds = patch_types_of(mesh)
-    for k, name in enumerate(case_patch_names(mesh, layers)):
+    for k, name in enumerate(names or case_patch_names(mesh, layers)):
         edges = lone[patch_of == k]
         if len(edges) == 0:
             continue
@@ -279,6 +283,59 @@ def polymesh(mesh, thickness: float, layers: int = 1) -> PolyMesh:
     return PolyMesh(
         points3, np.vstack(faces), np.concatenate(owner), np.asarray(neighbour), tuple(patches)
     )
+
+
+def wedge_polymesh(mesh, wedge) -> PolyMesh:
+    """The polyMesh of ``mesh`` turned about the x axis by ``wedge`` (an
+    :class:`~quadblock.meshing.extrude.Wedge`): one cell thick, the ends two ``wedge`` patches,
+    and the nodes on the axis one point each, so that the cells there are prisms.
+
+    It is the one-layer polyMesh with its points moved: the axis nodes' two copies merged,
+    faces along the axis dropped (they have no area), faces that touch it made triangles.
+    """
+    n = mesh.n_points
+    flat = polymesh(mesh, 1.0, names=case_patch_names(mesh, wedge=wedge))
+    axis = wedge.on_axis(mesh.points)
+    # Point ids: node p in front is p, at the back n + p, or p itself on the axis.
+    back = np.where(axis, np.arange(n), np.arange(n) + n)
+    faces = np.where(flat.faces >= n, back[flat.faces % n], flat.faces)
+    faces = _without_repeats(faces)
+    keep = (faces >= 0).sum(axis=1) >= 3
+    if not keep[: len(flat.neighbour)].all():
+        raise InputError("wedge: an internal edge of the mesh lies on the axis")
+    patches, start, order = [], len(flat.neighbour), [np.arange(len(flat.neighbour))]
+    for patch in flat.patches:
+        ids = np.arange(patch.start, patch.start + patch.count)
+        if patch.type == "empty":  # the ends: front faces come at even places, back at odd
+            ends = end_patches(1, wedge)  # front at -angle/2, back at +angle/2
+            for (name, kind), part in zip(ends, (ids[0::2], ids[1::2]), strict=True):
+                patches.append(FoamPatch(name, kind, start, len(part)))
+                order.append(part)
+                start += len(part)
+            continue
+        ids = ids[keep[ids]]  # a patch all along the axis stays, with no face, as blockMesh has it
+        patches.append(FoamPatch(patch.name, patch.type, start, len(ids), patch.groups))
+        order.append(ids)
+        start += len(ids)
+    order = np.concatenate(order)
+    points = np.vstack([wedge.placed(mesh.points, -1), wedge.placed(mesh.points, +1)])
+    used = np.zeros(2 * n, bool)
+    faces = faces[order]
+    used[faces[faces >= 0]] = True
+    renumber = np.cumsum(used) - 1
+    faces = np.where(faces >= 0, renumber[np.maximum(faces, 0)], -1)
+    return PolyMesh(points[used], faces, flat.owner[order], flat.neighbour, tuple(patches))
+
+
+def _without_repeats(faces: np.ndarray) -> np.ndarray:
+    """Each face with a point that repeats its predecessor (cyclically) left out, padded -1."""
+    repeat = faces == np.roll(faces, 1, axis=1)
+    out = faces.copy()
+    for k in np.flatnonzero(repeat.any(axis=1)):  # only the faces that touch the axis
+        ids = faces[k][~repeat[k]]
+        out[k] = -1
+        out[k, : len(ids)] = ids
+    return out
 
 
 def _table(array: np.ndarray, fmt: str) -> str:
@@ -324,12 +381,20 @@ def polymesh_files(pm: PolyMesh, binary: bool = False) -> dict[str, bytes]:
             "    }\n"
         )
     boundary.append(")\n")
+    # A wedge's faces along its axis are triangles: rows padded with -1.
+    sizes = (pm.faces >= 0).sum(axis=1)
     if binary:
-        offsets = np.arange(len(pm.faces) + 1) * pm.faces.shape[1]
+        offsets = np.concatenate([[0], np.cumsum(sizes)])
         faces = header("faceCompactList", "faces") + _list(offsets, "", True) + b"\n"
-        faces += _list(pm.faces.ravel(), "", True)
-    else:
+        faces += _list(pm.faces[pm.faces >= 0], "", True)
+    elif (sizes == 4).all():
         faces = header("faceList", "faces") + _list(pm.faces, "4(%d %d %d %d)", False)
+    else:
+        rows = "".join(
+            f"{len(ids)}({' '.join(map(str, ids))})\n"
+            for ids in (row[row >= 0].tolist() for row in pm.faces)
+        )
+        faces = header("faceList", "faces") + f"{len(pm.faces)}\n(\n{rows})\n".encode()
     return {
         "points": header("vectorField", "points") + _list(pm.points, "(%.17g %.17g %.17g)", binary),
         "faces": faces,
@@ -365,6 +430,7 @@ def write_case(
     thickness: float | None = None,
     binary: bool | None = None,
     layers: int = 1,
+    wedge=None,
 ) -> None:
     """Write the OpenFOAM case whose ``.foam`` file is ``path`` (module docstring).
 
@@ -382,6 +448,9 @@ def write_case(
     layers : int
         Cells in z: 1 is the 2D case (``empty`` front and back); more is the mesh extruded,
         with a ``symmetryPlane`` patch at each end, ``front`` and ``back``.
+    wedge : Wedge, optional
+        An axisymmetric case about the x axis instead (:func:`wedge_polymesh`), the mesh drawn
+        in y >= 0.
 
     Raises
     ------
@@ -393,15 +462,13 @@ def write_case(
         raise InputError(f"thickness must be a positive length, got {thickness!r}")
     folder = case_folder(path)
     binary = mesh.n_quads * layers > BINARY_CELLS if binary is None else binary
-    files = {
-        f"constant/polyMesh/{name}": data
-        for name, data in polymesh_files(polymesh(mesh, dz, layers), binary).items()
-    }
+    pm = polymesh(mesh, dz, layers) if wedge is None else wedge_polymesh(mesh, wedge)
+    files = {f"constant/polyMesh/{name}": data for name, data in polymesh_files(pm, binary).items()}
     for name, body in SYSTEM_FILES.items():
         if not (folder / "system" / name).is_file():
             files[f"system/{name}"] = (foam_header("dictionary", name, "system") + body).encode()
-    names = case_patch_names(mesh, layers)
-    fields = field_files(mesh, names, ends=end_patches(layers), header=foam_header)
+    names = case_patch_names(mesh, layers, wedge)
+    fields = field_files(mesh, names, ends=end_patches(layers, wedge), header=foam_header)
     for relative, text in fields.items():
         if not (folder / relative).is_file():  # the user's fields and properties are kept
             files[relative] = text.encode()
@@ -413,6 +480,6 @@ def write_case(
     if layout is not None:
         types = patch_type_table(mesh)
         where = folder / "system" / "blockMeshDict"
-        write_blockmeshdict(where, layout, intervals, dz, types, layers=layers)
+        write_blockmeshdict(where, layout, intervals, dz, types, layers=layers, wedge=wedge)
     with atomic_path(path) as tmp:
         tmp.write_text("", encoding="utf-8")

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from quadblock.errors import InputError, OptionError
+from quadblock.meshing.extrude import Wedge
 
 #: Format name -> the path endings it is chosen by.
 FORMATS: dict[str, tuple[str, ...]] = {
@@ -180,7 +181,10 @@ EXTRUDED = ("vtu", "gmsh", "cgns", "openfoam", "blockmesh")
 
 
 def check_extrusion(fmt: str, extrusion, path) -> None:
-    """Refuse (OptionError) an extruded mesh in a format that writes 2D meshes only."""
+    """Refuse (OptionError) an extruded mesh in a format that writes 2D meshes only, or a
+    wedge in anything but OpenFOAM's."""
+    if isinstance(extrusion, Wedge) and fmt not in ("openfoam", "blockmesh"):
+        raise OptionError(f"{path}: --wedge writes blockMeshDict and OpenFOAM cases, not {fmt}")
     if extrusion is not None and fmt not in EXTRUDED:
         raise OptionError(
             f"{path}: --extrude writes .vtu, .msh, .cgns, blockMeshDict and OpenFOAM cases, "
@@ -213,9 +217,10 @@ def write_mesh(
         One of :data:`FORMATS`, to override the choice by file name.
     intervals : sequence of int, optional
         Cells along each layout edge, for ``blockMeshDict`` (default: read off ``mesh``).
-    extrusion : Extrusion, optional
+    extrusion : Extrusion or Wedge, optional
         Write the mesh extruded into hexahedra (:mod:`quadblock.meshing.extrude`): the
-        formats of :data:`EXTRUDED` only.
+        formats of :data:`EXTRUDED` only; or, a ``Wedge``, turned about the x axis into an
+        axisymmetric OpenFOAM case or blockMeshDict.
 
     Raises
     ------
@@ -274,6 +279,8 @@ def write_mesh(
 
         if extrusion is None:
             write_case(path, mesh, layout)
+        elif isinstance(extrusion, Wedge):
+            write_case(path, mesh, layout, wedge=extrusion)
         else:
             write_case(path, mesh, layout, extrusion.thickness, layers=extrusion.layers)
     else:
@@ -287,6 +294,8 @@ def write_mesh(
         types = patch_type_table(mesh)
         if extrusion is None:
             write_blockmeshdict(path, layout, intervals, patch_types=types)
+        elif isinstance(extrusion, Wedge):
+            write_blockmeshdict(path, layout, intervals, patch_types=types, wedge=extrusion)
         else:
             thickness, layers = extrusion.thickness, extrusion.layers
             write_blockmeshdict(path, layout, intervals, thickness, types, layers=layers)
