@@ -30,6 +30,8 @@ demo: $(STAMP)
 		--plot-blocks $(OUT)/plate_with_hole.mesh-blocks.png --histograms $(OUT)/plate_with_hole.quality.png
 	$(BIN)/quadblock mesh $(EXAMPLE) --method ma -q -o $(OUT)/plate_with_hole.msh \
 		--report $(OUT)/plate_with_hole.report.html
+	$(BIN)/quadblock mesh $(EXAMPLE) --method ma -q --extrude 0.5 --extrude-layers 4 \
+		-o $(OUT)/plate_with_hole.3d.vtu -o $(OUT)/plate_with_hole_3d_case/case.foam
 	$(BIN)/quadblock singularities $(EXAMPLE) --method offset --plot $(OUT)/plate_with_hole.offset-singularities.png
 	$(BIN)/quadblock mesh $(EXAMPLE) --method offset -o $(OUT)/plate_with_hole.offset.vtu \
 		--report $(OUT)/plate_with_hole.offset.report.json --plot $(OUT)/plate_with_hole.offset.mesh.png
