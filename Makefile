@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,cad,vtk,cgns]'
+	$(BIN)/python -m pip install --quiet -e '.[test,cad,vtk,cgns,batch]'
 	touch $(STAMP)
 
 EXAMPLE := examples/plate_with_hole.svg

@@ -41,6 +41,7 @@ LAYERS: dict[str, int] = {
     "regions": 10,
     "compare": 11,
     "io": 12,
+    "batch": 12.5,
     "report_html": 12,
     "plotting": 12,
     "cli": 13,

@@ -18,6 +18,7 @@ quadblock.errors.OptionError: size must be a positive number, not 0
 """
 
 from quadblock import errors
+from quadblock.batch import batch
 from quadblock.geometry.build import build_domain, domains_from_loops
 from quadblock.geometry.curves import (
     BezierCurve,
@@ -54,6 +55,7 @@ __all__ = [
     "StageEvent",
     "Wedge",
     "__version__",
+    "batch",
     "build_domain",
     "decompose",
     "domains_from_loops",

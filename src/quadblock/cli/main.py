@@ -23,6 +23,7 @@ SUBCOMMANDS = {
     "blocks": "quadblock.cli.blocks",
     "mesh": "quadblock.cli.mesh",
     "compare": "quadblock.cli.compare",
+    "batch": "quadblock.cli.batch",
     "completion": "quadblock.cli.completion",
 }
 

@@ -15,6 +15,14 @@ from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeEl
 from quadblock.progress import StageEvent
 
 
+def terminal_bar(console: Console, *columns, quiet: bool) -> Progress | None:
+    """A rich bar of ``columns`` on ``console`` that goes away when it stops; None when
+    ``quiet`` or off a terminal, where a bar would be noise in a log."""
+    if quiet or not console.is_terminal:
+        return None
+    return Progress(*columns, console=console, transient=True)
+
+
 class StageBar:
     """A progress callback that draws the stages of one command.
 
@@ -35,17 +43,15 @@ class StageBar:
         self.stages = tuple(stages)
         self.verbose = verbose and not quiet
         self.console = Console(file=stream or sys.stderr, force_terminal=terminal)
-        self._progress = None
-        if not quiet and self.console.is_terminal:
-            self._progress = Progress(
-                SpinnerColumn(),
-                TextColumn("{task.description}"),
-                BarColumn(),
-                TextColumn("{task.completed}/{task.total}"),
-                TimeElapsedColumn(),
-                console=self.console,
-                transient=True,
-            )
+        self._progress = terminal_bar(
+            self.console,
+            SpinnerColumn(),
+            TextColumn("{task.description}"),
+            BarColumn(),
+            TextColumn("{task.completed}/{task.total}"),
+            TimeElapsedColumn(),
+            quiet=quiet,
+        )
         self._task = None
         self._done: set[str] = set()
 
