@@ -35,6 +35,8 @@ demo: $(STAMP)
 	$(BIN)/quadblock singularities $(EXAMPLE) --method offset --plot $(OUT)/plate_with_hole.offset-singularities.png
 	$(BIN)/quadblock mesh $(EXAMPLE) --method offset -o $(OUT)/plate_with_hole.offset.vtu \
 		--report $(OUT)/plate_with_hole.offset.report.json --plot $(OUT)/plate_with_hole.offset.mesh.png
+	$(BIN)/quadblock batch examples/plate_with_hole.svg examples/fig10a_notch.json \
+		examples/fig8_convex_arc.json --method ma --format vtu,msh --workers 2 -o $(OUT)/batch
 	@echo "demo: mesh files, pictures and the quality reports are in $(OUT)/"
 
 test: $(STAMP)

@@ -3,6 +3,7 @@ dead worker's case runs once more, and bad input stops the command before any wo
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import signal
@@ -23,7 +24,9 @@ from quadblock.batch import (
     RESULTS_CSV,
     RESULTS_PARQUET,
     STARTED_TOPIC,
+    BatchProgress,
     Case,
+    CaseRow,
     batch,
     collect_cases,
     finished_row,
@@ -31,6 +34,7 @@ from quadblock.batch import (
     report_path,
     run_case,
 )
+from quadblock.cli.batch import BatchBar
 from quadblock.cli.main import main
 from quadblock.errors import InputError
 
@@ -231,3 +235,33 @@ def test_a_worker_killed_mid_case_is_replaced_and_the_case_retried_once(client, 
     assert table.status[0] == "ok" and table.attempts[0] == 2
     assert table.worker[0] != killed[0]
     client.wait_for_workers(2, timeout=60)  # the nanny started a new one
+
+
+def test_a_case_s_warnings_are_in_its_row_not_on_stderr(tmp_path, capfd):
+    plate = Path(__file__).resolve().parents[1] / "examples" / "plate_with_hole.svg"
+    row = run_case(Case("plate", plate, "ma", SIZE), outdir=tmp_path, formats=("vtu",))
+    assert row.status == "ok"
+    assert "stroke" in row.warnings
+    assert "stroke" not in capfd.readouterr().err
+
+
+def _progress(done, failed, resumed=0):
+    row = CaseRow.of(Case("a", Path("a.json")), "ok", input_hash="-")
+    return BatchProgress(total=10, done=done, failed=failed, resumed=resumed, row=row)
+
+
+def test_batch_bar_shows_done_failed_rate_and_eta_on_a_terminal():
+    stream = io.StringIO()
+    with BatchBar(10, stream=stream, terminal=True) as bar:
+        bar(_progress(4, 1, resumed=2))
+        assert bar.fields(_progress(4, 1, resumed=2))["failed"] == 1
+        figures = bar.fields(_progress(4, 1, resumed=2))
+    assert figures["rate"].endswith("cases/s") and figures["eta"].startswith("eta ")
+    assert "4/10" in stream.getvalue()
+
+
+def test_batch_bar_is_silent_off_a_terminal():
+    stream = io.StringIO()
+    with BatchBar(10, stream=stream, terminal=False) as bar:
+        bar(_progress(1, 0))
+    assert stream.getvalue() == ""

@@ -39,7 +39,7 @@ from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from uuid import uuid4
 
-from quadblock.errors import InputError, MissingDependencyError, OptionError
+from quadblock.errors import InputError, MissingDependencyError, OptionError, QuadblockWarning
 from quadblock.io import write
 from quadblock.options import MAX_ELEMENTS, check_options
 from quadblock.regions import method_of
@@ -148,6 +148,8 @@ class CaseRow:
         How many times a worker started it (2: its first worker died).
     resumed : bool
         Taken from an earlier run's report, not run again.
+    warnings : str
+        quadblock's warnings about the input (a stroke ignored, ...), `` | `` between them.
     input_hash, options_hash : str
     """
 
@@ -169,6 +171,7 @@ class CaseRow:
     worker: str = ""
     attempts: int = 1
     resumed: bool = False
+    warnings: str = ""
     input_hash: str = ""
     options_hash: str = ""
 
@@ -466,7 +469,12 @@ def run_case(
     digest = input_hash(case.file)
     common = {"worker": worker, "input_hash": digest}
     try:
-        result = mesh(case.file, progress=_deadline(start, timeout), **case.options())
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = mesh(case.file, progress=_deadline(start, timeout), **case.options())
+        # Only quadblock's own warnings are news; on a worker, Python's would go to its stderr.
+        said = [str(w.message) for w in caught if issubclass(w.category, QuadblockWarning)]
+        common["warnings"] = " | ".join(dict.fromkeys(said))
         check = _deadline(start, timeout)
         if check is not None:
             check(None)  # not one file once the time is past
