@@ -134,6 +134,7 @@ def test_tables_give_each_case_its_own_options(tmp_path):
         ("name,size\na,1\n", "no 'file' column"),
         ("file,size\na.json,1\na.json,-1\n", "cases.csv:3: size must be a positive number"),
         ("file,method\na.json,x\n", "cases.csv:2: method must be one of auto, ma, offset"),
+        ("name,file\n../up,a.json\n", "cases.csv:2: name '../up' must be a plain file name"),
     ],
 )
 def test_a_bad_table_is_refused_naming_the_place(tmp_path, table, message):

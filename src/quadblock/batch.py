@@ -318,6 +318,8 @@ def _case_of_row(row: dict, table: Path, line: int, method: str, size: float | N
     except OptionError as exc:
         raise InputError(f"{where}: {exc}") from exc
     name = str(cell("name")).strip() if cell("name") is not None else file.stem
+    if Path(name).name != name or name.startswith("."):
+        raise InputError(f"{where}: name {name!r} must be a plain file name (it names outputs)")
     return Case(name, file, own_method, size if own_size is None else own_size)
 
 
@@ -731,7 +733,7 @@ def run_cases(
                 time.sleep(POLL_SECONDS)
     finally:
         client.unsubscribe_topic(STARTED_TOPIC)
-    table.flush(force=True)
+        table.flush(force=True)  # on Ctrl-C too: the rows so far are kept
     return table.ordered()
 
 
@@ -739,6 +741,8 @@ def _row_of(future, case: Case) -> CaseRow:
     """The row of a finished future: its result, or the error that the task itself raised."""
     if future.status == "finished":
         return future.result()
+    if future.status == "cancelled":  # by the scheduler or a closing client, not by a timeout
+        return CaseRow.of(case, "failed", error="cancelled by the cluster")
     exc = future.exception()
     from distributed import KilledWorker
 
@@ -821,6 +825,8 @@ def batch(
         raise OptionError(f"timeout must be a positive number of seconds, not {timeout!r}")
     check_outdir(outdir, found, formats)
     options = {"outdir": outdir, "formats": formats, "timeout": timeout, "progress": progress}
+    if client is not None and (workers is not None or scheduler is not None):
+        raise OptionError("client is a cluster of its own: not with workers or scheduler")
     if client is not None:
         return results_frame(run_cases(found, client=client, **options))
     with open_client(workers=workers, scheduler=scheduler) as own:
