@@ -16,9 +16,9 @@ options hash as now, and whose outputs are all there, is not run again (its row 
 the report, ``resumed`` true). Since a case's outputs and report are renamed into place
 together, a batch killed at any moment loses only the cases that were running.
 
-Only the standard library is imported here at the top: ``dask``, ``pandas`` and ``pyarrow``
-(the ``batch`` extra) are imported where they are used, and :func:`require_dask` checks them
-before any work.
+Beside quadblock's own modules, only the standard library is imported at the top: ``dask``,
+``pandas`` and ``pyarrow`` (the ``batch`` extra) are imported where they are used, and
+:func:`require_dask` checks them before any work.
 """
 
 from __future__ import annotations
