@@ -9,9 +9,10 @@ Both runs are in this one process, side by side: first every case by
 :func:`quadblock.batch.run_case` in a loop (the serial time, after one warm-up case), then all
 of them by :func:`quadblock.batch.run_cases` on a local cluster of ``--workers`` processes
 (the cluster's start is timed apart). Columns: cases, the serial wall time, the cluster's
-start, the batch's wall time, the speed-up (serial / batch), and the per-case overhead of the
-scheduler: ``(workers x batch - serial) / cases``, the time each case costs a worker beyond
-its own work.
+start, the batch's wall time, the speed-up (serial / batch), the cases' own time (the sum of
+the rows' seconds) in each run, and the per-case overhead of the scheduler:
+``(workers x batch - the batch's cases' own time) / cases``, the time each case costs a worker
+beyond its own work.
 """
 
 from __future__ import annotations
@@ -64,13 +65,20 @@ def main() -> None:
             rows = run_cases(cases, client=client, outdir=folder / "batch", formats=("vtu",))
             t_batch = time.perf_counter() - t2
     failed = sum(r.status != "ok" for r in serial) + sum(r.status != "ok" for r in rows)
-    overhead = (args.workers * t_batch - t_serial) / count
+    # On a machine shared with other work the cases themselves run slower in one run than in
+    # the other; the workers' own time of each case (its row's seconds) takes that out.
+    in_cases = sum(r.seconds for r in rows)
+    overhead = (args.workers * t_batch - in_cases) / count
     print(f"# {platform.machine()}, {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}")
-    print("| cases | serial | cluster start | batch | speed-up | overhead / case | failed |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| cases | serial | cluster start | batch | speed-up | the cases' own time, serial "
+        "/ batch | overhead / case | failed |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     print(
         f"| {count} | {t_serial:.1f} s | {t_start:.1f} s | {t_batch:.1f} s "
-        f"({args.workers} workers) | {t_serial / t_batch:.2f}x | {1000 * overhead:.0f} ms "
+        f"({args.workers} workers) | {t_serial / t_batch:.2f}x | "
+        f"{sum(r.seconds for r in serial):.1f} s / {in_cases:.1f} s | {1000 * overhead:.0f} ms "
         f"| {failed} |"
     )
 

@@ -141,7 +141,8 @@ class CaseRow:
     sj_min, sj_avg, sj_pct_above_095, min_angle_min, aspect_ratio_max : float or None
         The quality figures (scaled Jacobian, minimum angle in degrees, aspect ratio).
     seconds : float
-        The case's wall time on its worker (up to the cancellation for a timeout).
+        The case's wall time on its worker, writing included (up to the cancellation for a
+        timeout; the row in the case's report is the time before its writing).
     worker : str
         The address of the worker that ran it (``local`` outside a cluster).
     attempts : int
@@ -483,6 +484,7 @@ def run_case(
         row = CaseRow.of(case, "ok", **_figures(result), **common)
         row = replace(row, seconds=time.perf_counter() - start)
         _write_case(result, row, outdir=Path(outdir), formats=formats)
+        row = replace(row, seconds=time.perf_counter() - start)  # the writing too, now done
     except CaseTimeout as exc:
         row = CaseRow.of(case, "timeout", error=str(exc), **common)
         return replace(row, seconds=time.perf_counter() - start)
