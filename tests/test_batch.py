@@ -198,18 +198,19 @@ def test_scheduler_option_runs_on_the_cluster_at_that_address(tmp_path, capsys):
     assert "3 cases: 3 ok" in capsys.readouterr().out
 
 
-def test_a_case_past_the_timeout_is_cancelled_and_reported(client, tmp_path):
-    hang = tmp_path / "plate.json"  # at this size a run takes minutes
-    hang.write_text(json.dumps(PLATE_WITH_HOLE.data))
-    quick = _rectangle(tmp_path / "quick.json", 1)
-    cases = [Case("hang", hang, "ma", 0.004), Case("quick", quick, "ma", SIZE)]
-    t0 = time.monotonic()
-    table = batch(cases, outdir=tmp_path / "out", timeout=5, client=client)
-    assert time.monotonic() - t0 < 60
-    assert list(table.status) == ["timeout", "ok"]
-    assert "timeout of 5 s" in table.error[0]
-    assert not (tmp_path / "out" / "hang.vtu").exists()
-    client.wait_for_workers(2, timeout=60)  # the hung case's worker was restarted
+def test_a_cluster_without_workers_fails_its_cases_instead_of_waiting(tmp_path, monkeypatch):
+    from distributed import Client, LocalCluster
+
+    # quadblock.batch is the function; the module is the one in sys.modules.
+    monkeypatch.setattr(sys.modules["quadblock.batch"], "NO_WORKER_SECONDS", 1)
+    case = Case("a", _rectangle(tmp_path / "a.json", 1), "ma", SIZE)
+    with (
+        LocalCluster(n_workers=0, processes=False, dashboard_address=":0") as cluster,
+        Client(cluster) as client,
+    ):
+        table = batch([case], outdir=tmp_path / "out", client=client)
+    assert list(table.status) == ["failed"]
+    assert table.error[0] == "no worker in the cluster for 1 s"
 
 
 def test_a_worker_killed_mid_case_is_replaced_and_the_case_retried_once(client, tmp_path):
@@ -236,6 +237,21 @@ def test_a_worker_killed_mid_case_is_replaced_and_the_case_retried_once(client, 
     assert table.status[0] == "ok" and table.attempts[0] == 2
     assert table.worker[0] != killed[0]
     client.wait_for_workers(2, timeout=60)  # the nanny started a new one
+
+
+def test_a_case_past_the_timeout_is_cancelled_and_reported(client, tmp_path):
+    hang = tmp_path / "plate.json"  # at this size a run takes minutes
+    hang.write_text(json.dumps(PLATE_WITH_HOLE.data))
+    quick = _rectangle(tmp_path / "quick.json", 1)
+    cases = [Case("hang", hang, "ma", 0.004), Case("quick", quick, "ma", SIZE)]
+    t0 = time.monotonic()
+    table = batch(cases, outdir=tmp_path / "out", timeout=5, client=client)
+    assert time.monotonic() - t0 < 60
+    assert list(table.status) == ["timeout", "ok"]
+    assert "timeout of 5 s" in table.error[0]
+    assert not (tmp_path / "out" / "hang.vtu").exists()
+    # Its worker was restarted: the process running the hung case is gone.
+    assert table.worker[0] not in client.scheduler_info()["workers"]
 
 
 def test_a_case_s_warnings_are_in_its_row_not_on_stderr(tmp_path, capfd):

@@ -67,6 +67,10 @@ POLL_SECONDS = 0.02
 #: cost the driver more than the cases' scheduling.
 TABLE_EVERY_SECONDS = 0.5
 
+#: How long (seconds) a cluster may have no worker before the cases left are failed rows:
+#: long beside a worker's restart (2-20 s on a loaded machine).
+NO_WORKER_SECONDS = 120
+
 #: How many times a case may be on a worker that dies (the scheduler's ``allowed-failures``
 #: of the cluster :func:`open_client` starts): once, then it is a row of its own.
 ALLOWED_FAILURES = 1
@@ -722,6 +726,7 @@ def run_cases(
             for case in todo
         }
         finished = as_completed(futures)
+        workers = _Workers(client)
         while not finished.is_empty():
             ready = finished.next_batch(block=False)
             for future in ready:
@@ -730,6 +735,8 @@ def run_cases(
                     table.add(replace(_row_of(future, case), attempts=max(attempts[case.name], 1)))
             if timeout is not None:
                 _cancel_late(futures, started, table, client=client, timeout=timeout)
+            if workers.gone():
+                _give_up(futures, table, f"no worker in the cluster for {NO_WORKER_SECONDS:g} s")
             table.flush()
             if not ready:
                 time.sleep(POLL_SECONDS)
@@ -737,6 +744,34 @@ def run_cases(
         client.unsubscribe_topic(STARTED_TOPIC)
         table.flush(force=True)  # on Ctrl-C too: the rows so far are kept
     return table.ordered()
+
+
+class _Workers:
+    """Whether the cluster has had no worker for :data:`NO_WORKER_SECONDS`: its cases would
+    wait for ever (a nanny can close for good when it restarts its worker, dask/distributed
+    issue 7312). Asked at most once a second."""
+
+    def __init__(self, client) -> None:
+        self.client = client
+        self.asked = -math.inf
+        self.last_seen = time.monotonic()
+
+    def gone(self) -> bool:
+        now = time.monotonic()
+        if now - self.asked < 1:
+            return False
+        self.asked = now
+        if self.client.scheduler_info().get("workers"):
+            self.last_seen = now
+        return now - self.last_seen > NO_WORKER_SECONDS
+
+
+def _give_up(futures: Mapping, table: _Table, why: str) -> None:
+    """Cancel every case without a row, each a failed row saying ``why``."""
+    for future, case in futures.items():
+        if case.name not in table.rows:
+            future.cancel()
+            table.add(CaseRow.of(case, "failed", error=why))
 
 
 def _row_of(future, case: Case) -> CaseRow:
