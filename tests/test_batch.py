@@ -180,6 +180,16 @@ def test_a_missing_batch_extra_is_exit_2_before_any_work(tmp_path, capsys, monke
     assert not out.exists()
 
 
+def test_a_scheduler_that_cannot_be_reached_is_exit_2(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(sys.modules["quadblock.batch"], "CONNECT_SECONDS", 1)
+    out = tmp_path / "out"
+    argv = ["batch", str(_rectangle(tmp_path / "a.json", 1)), "-o", str(out)]
+    status, err = _cli([*argv, "--scheduler", "tcp://127.0.0.1:9"], capsys)
+    assert status == 2
+    assert err.startswith("error: --scheduler tcp://127.0.0.1:9: cannot connect")
+    assert err.count("\n") == 1 and not out.exists()
+
+
 def test_scheduler_option_runs_on_the_cluster_at_that_address(tmp_path, capsys):
     from distributed import LocalCluster
 

@@ -67,6 +67,9 @@ POLL_SECONDS = 0.02
 #: cost the driver more than the cases' scheduling.
 TABLE_EVERY_SECONDS = 0.5
 
+#: How long (seconds) to try to reach a scheduler given by its address.
+CONNECT_SECONDS = 10
+
 #: How long (seconds) a cluster may have no worker before the cases left are failed rows:
 #: long beside a worker's restart (2-20 s on a loaded machine).
 NO_WORKER_SECONDS = 120
@@ -601,7 +604,7 @@ def open_client(*, workers: int | None = None, scheduler: str | None = None) -> 
         if workers is not None:
             raise OptionError("workers is the size of a local cluster: not with scheduler")
         try:
-            client = Client(scheduler, timeout=10)
+            client = Client(scheduler, timeout=CONNECT_SECONDS)
         except (OSError, TimeoutError, ValueError) as exc:
             raise InputError(f"scheduler {scheduler}: cannot connect ({exc})") from exc
         with client:

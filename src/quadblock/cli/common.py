@@ -30,6 +30,10 @@ FLAGS = {
     "max_segments": "--max-segments",
     "max_expansion": "--max-expansion",
     "max_depth": "--max-depth",
+    "scheduler": "--scheduler",
+    "workers": "--workers",
+    "formats": "--format",
+    "timeout": "--timeout",
 }
 
 
