@@ -255,10 +255,12 @@ def test_a_case_past_the_timeout_is_cancelled_and_reported(client, tmp_path):
     quick = _rectangle(tmp_path / "quick.json", 1)
     cases = [Case("hang", hang, "ma", 0.004), Case("quick", quick, "ma", SIZE)]
     t0 = time.monotonic()
-    table = batch(cases, outdir=tmp_path / "out", timeout=5, client=client)
-    assert time.monotonic() - t0 < 60
+    # 20 s: far below the hung case's minutes, far above the quick one's second even on a
+    # loaded machine (at 5 s, a load of 20 timed the quick case out too).
+    table = batch(cases, outdir=tmp_path / "out", timeout=20, client=client)
+    assert time.monotonic() - t0 < 150
     assert list(table.status) == ["timeout", "ok"]
-    assert "timeout of 5 s" in table.error[0]
+    assert "timeout of 20 s" in table.error[0]
     assert not (tmp_path / "out" / "hang.vtu").exists()
     # Its worker was restarted: the process running the hung case is gone.
     assert table.worker[0] not in client.scheduler_info()["workers"]
