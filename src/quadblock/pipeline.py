@@ -216,6 +216,8 @@ def mesh(
             note = f"the mesh of an earlier layout failed: {first_error}"
             layout = replace(layout, notes=(*layout.notes, note))
         break
+    if attempt is not None:
+        layout, result = _slivers_collapsed_if_better(layout, result, size=h, smooth=smooth)
     if (
         attempt is not None
         and attempt.cancel_within > 0
@@ -225,6 +227,8 @@ def mesh(
             layout, result = _pairs_kept_if_better(
                 found, layout, result, attempt, size=h, smooth=smooth
             )
+        # When the kept pairs won, their layout has slivers of its own.
+        layout, result = _slivers_collapsed_if_better(layout, result, size=h, smooth=smooth)
     t3 = time.perf_counter()
     with stage(progress, "quality", f"{result.mesh.n_quads} quads"):
         quality = mesh_quality(result.mesh)
@@ -410,3 +414,52 @@ def _pairs_kept_if_better(found, layout, result, attempt, *, size: float, smooth
         return replace(other, notes=(*other.notes, note)), other_result
     note = f"the +/- pairs stay cancelled, keeping them meshes no better: {figures}"
     return replace(layout, notes=(*layout.notes, note)), result
+
+
+def _slivers_collapsed_if_better(layout, result, *, size: float, smooth: str):
+    """``(layout, result)``: the layout as it came, or one with its sliver sheets collapsed
+    (:func:`~quadblock.layout.simplify.simplified_layout`, with its angle limit and without),
+    whichever meshes best by :func:`better_method`'s rule; fewer blocks break a tie, so a
+    simpler layout wins it. Merging two lines can leave a singularity with one wide sector
+    instead of two: a layout without slivers but a worse mesh (the offset heptagon: 50 % above
+    0.95 against 98 %), so the mesh decides.
+    """
+    from dataclasses import replace
+
+    from quadblock.layout.simplify import MAX_ANGLE_DEVIATION_DEG, simplified_layout
+    from quadblock.meshing.intervals import assign_intervals
+    from quadblock.meshing.pipeline import mesh_layout
+    from quadblock.quality import mesh_quality
+
+    if any(note.startswith("sliver sheets") for note in layout.notes):
+        return layout, result  # this layout's slivers were tried already
+    best = (layout, result, mesh_quality(result.mesh).summary())
+    tried = {len(layout.blocks)}
+    for limit in (MAX_ANGLE_DEVIATION_DEG, None):
+        simpler, intervals = simplified_layout(
+            layout, result.intervals, size, assign=assign_intervals, max_deviation=limit
+        )
+        if len(simpler.blocks) in tried:
+            continue
+        tried.add(len(simpler.blocks))
+        try:
+            other = mesh_layout(simpler, size, smooth=smooth, intervals=intervals)
+        except AttemptError:
+            continue
+        summary = mesh_quality(other.mesh).summary()
+        if _mesh_rank(simpler, summary) > _mesh_rank(best[0], best[2]):
+            best = (simpler, other, summary)
+    chosen, mesh_result, theirs = best
+    if chosen is layout:
+        note = (
+            f"sliver sheets kept: collapsing them meshes no better (blocks tried: {sorted(tried)})"
+        )
+        return replace(layout, notes=(*layout.notes, note)), result
+    mine = mesh_quality(result.mesh).summary()
+    note = (
+        f"sliver sheets collapsed, they mesh better: min scaled Jacobian "
+        f"{theirs['scaled_jacobian_min']:.3f} and {theirs['scaled_jacobian_pct_above_0.95']:.1f} % "
+        f"above 0.95, against {mine['scaled_jacobian_min']:.3f} and "
+        f"{mine['scaled_jacobian_pct_above_0.95']:.1f} % with {len(layout.blocks)} blocks"
+    )
+    return replace(chosen, notes=(*chosen.notes, note)), mesh_result

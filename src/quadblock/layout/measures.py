@@ -164,6 +164,23 @@ def vertex_angles(layout: BlockLayout, vertex: int) -> tuple[float, ...]:
     return tuple(float(g) for g in np.degrees(gaps))
 
 
+def vertex_elements(layout: BlockLayout) -> np.ndarray:
+    """Elements at each vertex of ``layout``, its valence in the mesh: one per block it is a
+    corner of, two per block whose side runs through it.
+
+    Returns
+    -------
+    elements : (n_vertices,) int
+    """
+    elements = np.zeros(len(layout.vertices), dtype=np.int64)
+    for b in range(len(layout.blocks)):
+        corners = set(layout.block_corners(b))
+        for s in range(4):
+            for vertex in layout.side_vertices(b, s)[:-1]:
+                elements[vertex] += 1 if vertex in corners else 2
+    return elements
+
+
 def layout_measures(layout: BlockLayout, intervals) -> LayoutMeasures:
     """The :class:`LayoutMeasures` of ``layout`` meshed with ``intervals`` per edge.
 
