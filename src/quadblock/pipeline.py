@@ -433,15 +433,18 @@ def _slivers_collapsed_if_better(layout, result, *, size: float, smooth: str):
 
     if any(note.startswith("sliver sheets") for note in layout.notes):
         return layout, result  # this layout's slivers were tried already
-    best = (layout, result, mesh_quality(result.mesh).summary())
-    tried = {len(layout.blocks)}
+    candidates = {}
     for limit in (MAX_ANGLE_DEVIATION_DEG, None):
         simpler, intervals = simplified_layout(
             layout, result.intervals, size, assign=assign_intervals, max_deviation=limit
         )
-        if len(simpler.blocks) in tried:
-            continue
-        tried.add(len(simpler.blocks))
+        if simpler is not layout:
+            candidates.setdefault(len(simpler.blocks), (simpler, intervals))
+    if not candidates:
+        return layout, result
+    mine = mesh_quality(result.mesh).summary()
+    best = (layout, result, mine)
+    for simpler, intervals in candidates.values():
         try:
             other = mesh_layout(simpler, size, smooth=smooth, intervals=intervals)
         except AttemptError:
@@ -451,11 +454,8 @@ def _slivers_collapsed_if_better(layout, result, *, size: float, smooth: str):
             best = (simpler, other, summary)
     chosen, mesh_result, theirs = best
     if chosen is layout:
-        note = (
-            f"sliver sheets kept: collapsing them meshes no better (blocks tried: {sorted(tried)})"
-        )
+        note = f"sliver sheets kept: {sorted(candidates)} blocks without them mesh no better"
         return replace(layout, notes=(*layout.notes, note)), result
-    mine = mesh_quality(result.mesh).summary()
     note = (
         f"sliver sheets collapsed, they mesh better: min scaled Jacobian "
         f"{theirs['scaled_jacobian_min']:.3f} and {theirs['scaled_jacobian_pct_above_0.95']:.1f} % "
