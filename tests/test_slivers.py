@@ -151,6 +151,26 @@ def test_a_singularity_never_goes_onto_the_boundary():
         collapsed_sheet(layout, ring, (wall + 1) % 2)
 
 
+def test_the_end_of_a_named_patch_stays_where_it_is():
+    # The bottom wall is two patches meeting at (2, 0), between the two lines' feet.
+    def line(a, b, name=None):
+        return {"type": "line", "points": [a, b], **({"name": name} if name else {})}
+
+    curves = [
+        line([0, 0], [2, 0], "left"),
+        line([2, 0], [4, 0], "right"),
+        line([4, 0], [4, 1]),
+        line([4, 1], [0, 1]),
+        line([0, 1], [0, 0]),
+    ]
+    domain = domain_of({"outer": {"curves": curves}})
+    points = [(0, 0), (1.95, 0), (2, 0), (2.05, 0), (4, 0), (4, 1), (2.05, 1), (1.95, 1), (0, 1)]
+    blocks = [[0, 1, 7, 8], [1, 2, 3, 6, 7], [3, 4, 5, 6]]
+    layout = manual_layout(domain, points, blocks)
+    with pytest.raises(CollapseRefused, match="patch's end would move"):
+        collapsed_sheet(layout, 1, 0)
+
+
 def test_a_layout_without_slivers_comes_back_as_it_is():
     layout = rectangle(
         [(0, 0), (2, 0), (4, 0), (4, 1), (2, 1), (0, 1)], [[0, 1, 4, 5], [1, 2, 3, 4]]

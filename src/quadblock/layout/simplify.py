@@ -103,7 +103,7 @@ def domain_width_across(layout: BlockLayout, block: int, rungs: int, polygon=Non
     chord = shapely.LineString([middle - reach, middle + reach]).intersection(polygon)
     pieces = [g for g in getattr(chord, "geoms", [chord]) if g.length > 0]
     centre = shapely.Point(middle)
-    return min((g for g in pieces), key=lambda g: g.distance(centre), default=chord).length
+    return min(pieces, key=lambda g: g.distance(centre), default=chord).length
 
 
 def slivers(layout: BlockLayout, intervals, size: float) -> tuple[Sliver, ...]:
@@ -349,6 +349,10 @@ class _Collapse:
             raise CollapseRefused(f"two corners or singularities would merge near {where}")
         if fixed and kinds[fixed[0]] == "singularity" and on_boundary:
             raise CollapseRefused(f"a singularity would go onto the boundary near {where}")
+        patches = [v for v in on_boundary if v not in fixed and self._splits_patches(v)]
+        if patches and (fixed or len(on_boundary) > 1):
+            # The point where one patch name ends and the next begins stays where it is.
+            raise CollapseRefused(f"a patch's end would move near {where}")
         if fixed:
             keep = fixed[0]
         elif len(on_boundary) == 1:
@@ -363,6 +367,14 @@ class _Collapse:
         self.kind[rep] = self.kind[keep]
         if keep in self.stops:
             self.stops[rep] = self.stops[keep]
+
+    def _splits_patches(self, v: int) -> bool:
+        """Is boundary vertex ``v`` where one patch name of its loop gives way to another?"""
+        stop = self.stops.get(v)
+        if stop is None or stop.t != 0.0:
+            return False
+        names = self.layout.domain.loops[stop.loop].names
+        return len(names) > 1 and names[stop.curve] != names[stop.curve - 1]
 
     def _boundary_midpoint(self, vertices: list[int]) -> int:
         """Two landing points of lines on one boundary edge meet halfway along it."""
