@@ -138,8 +138,8 @@ def simplified_layout(
 
     Each collapse is kept only when the layout stays valid (:func:`check_collapsed`) and
     feasible, has fewer :func:`slivers`, and its angles stay within ``max_deviation`` (or no
-    worse). The layout's notes count the blocks before
-    and after; ``layout`` itself comes back when nothing was collapsed.
+    worse). The layout's notes count the blocks before and after; ``layout`` itself comes
+    back when nothing was collapsed.
 
     Parameters
     ----------
