@@ -270,3 +270,19 @@ def test_no_slivers_on_the_canonical_shapes(meshed, name, method):
     listed, reason = REMAINING.get((name, method), (0, ""))
     assert found <= listed, f"{name} by {method}: {found} slivers, {listed} listed ({reason})"
     assert found == listed, f"{name} by {method}: {found} slivers now, update REMAINING"
+
+
+def test_the_mesh_decides_whether_a_collapse_is_kept(meshed):
+    # Round the diamond hole the collapsed layout meshes better; on the heptagon by ma only
+    # the collapse without the angle limit removes slivers, and it meshes worse.
+    kept = meshed("diamond_hole", "ma").layout.notes
+    assert any(n.startswith("sliver sheets collapsed, they mesh better") for n in kept)
+    assert any(n.startswith("sliver sheets collapsed: 20 blocks -> 14") for n in kept)
+    refused = meshed("heptagon", "ma").layout.notes
+    assert any(n.startswith("sliver sheets kept: [7] blocks") for n in refused)
+
+
+def test_the_report_measures_the_collapsed_layout(meshed):
+    result = meshed("diamond_hole", "offset")
+    measures = result.report()["layout_measures"]
+    assert len(measures["block_widths"]) == len(result.layout.blocks) == 16
