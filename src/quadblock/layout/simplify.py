@@ -49,6 +49,9 @@ WIDE_DOMAIN = 6.0
 #: this limit, 11 blocks and 98 %). The pipeline also tries the collapse without the limit
 #: and keeps whichever meshes best.
 MAX_ANGLE_DEVIATION_DEG = 30.0
+#: At most this many collapses are tried on one layout (each is a validation and an interval
+#: assignment, some 10-100 ms): the pass stays a fraction of the meshing on large layouts.
+MAX_TRIALS = 100
 #: Points along each rail when two rails are averaged into one line.
 RAIL_SAMPLES = 65
 
@@ -161,11 +164,15 @@ def simplified_layout(
     before = len(layout.blocks)
     current = slivers(layout, intervals, size)
     refused: set[tuple] = set()
-    while current:
+    trials = 0
+    while current and trials < MAX_TRIALS:
         for sliver in current:
             key = _sheet_key(layout, sliver)
             if key in refused:
                 continue
+            trials += 1
+            if trials > MAX_TRIALS:
+                break
             try:
                 trial = collapsed_sheet(layout, sliver.block, sliver.rungs)
                 check_collapsed(trial, singularities)
