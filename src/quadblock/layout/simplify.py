@@ -34,7 +34,14 @@ import numpy as np
 from quadblock.errors import AttemptError
 from quadblock.layout.build import _boundary_edges, _BoundaryStop
 from quadblock.layout.measures import layout_measures, vertex_elements
-from quadblock.layout.model import Block, BlockLayout, LayoutEdge, LayoutVertex, SideRef
+from quadblock.layout.model import (
+    Block,
+    BlockLayout,
+    LayoutEdge,
+    LayoutVertex,
+    SideRef,
+    VertexKind,
+)
 
 #: A block fewer elements across than this is a sliver (issue 12: "thinner than 3 elements").
 MIN_WIDTH = 3
@@ -368,7 +375,7 @@ class _Collapse:
             keep = self._boundary_midpoint(on_boundary)
         else:
             self.position[rep] = np.mean([self.position[v] for v in group], axis=0)
-            self.kind[rep] = ("junction", 0, 2)
+            self.kind[rep] = (VertexKind.JUNCTION, 0, 2)
             return
         self.position[rep] = self.position[keep]
         self.kind[rep] = self.kind[keep]
@@ -429,7 +436,7 @@ class _Collapse:
         return self.find(a), self.find(b)
 
     def _polyline(self, chain: list[SideRef]) -> np.ndarray:
-        pieces = []
+        pieces: list[np.ndarray] = []
         for ref in chain:
             pts = self.layout.edges[ref.edge].points
             pts = pts if ref.forward else pts[::-1]
@@ -462,7 +469,7 @@ class _Collapse:
             stop, point = _project_on_pieces(self.layout.domain, pieces, self.position[v])
             self.stops[v] = self._normal_stop(stop.loop, stop.curve, stop.t)
             self.position[v] = point
-            self.kind[v] = ("boundary", 0, 2)
+            self.kind[v] = (VertexKind.BOUNDARY, 0, 2)
         for ref in line:
             a, c = self._ends(ref)
             self.replaced[ref.edge] = [("wall", a, c, ref.forward)]
@@ -519,7 +526,8 @@ class _Collapse:
         vertices = []
         for v in keep:
             kind, idx, n = self.kind[v]
-            vertices.append(LayoutVertex(tuple(map(float, self.position[v])), kind, idx, n))
+            x, y = (float(c) for c in self.position[v])
+            vertices.append(LayoutVertex((x, y), kind, idx, n))
         edges: list[LayoutEdge] = []
         mapping: dict[int, list[tuple]] = {}
         for e, edge in enumerate(layout.edges):
@@ -557,7 +565,7 @@ class _Collapse:
                 if not refs:
                     raise CollapseRefused(f"block {b} would lose a side")
                 sides.append(tuple(refs))
-            blocks.append(Block(tuple(sides)))
+            blocks.append(Block((sides[0], sides[1], sides[2], sides[3])))
         return BlockLayout(
             layout.domain, tuple(vertices), tuple(edges), tuple(blocks), layout.method, layout.notes
         )
@@ -610,7 +618,7 @@ def _expanded(item: tuple, walls: dict) -> list[SideRef]:
 
 def _project_on_pieces(domain, pieces, point: np.ndarray):
     """The nearest point of the curve pieces to ``point``: ``(_Stop, point)``."""
-    best = None
+    best: tuple[float, _Stop, np.ndarray] | None = None
     for piece in pieces:
         curve = domain.loops[piece.loop].curves[piece.curve]
         ts = np.linspace(piece.t0, piece.t1, 129)
@@ -627,6 +635,8 @@ def _project_on_pieces(domain, pieces, point: np.ndarray):
         dist = float(np.linalg.norm(curve.point(t) - point))
         if best is None or dist < best[0]:
             best = (dist, _Stop(piece.loop, piece.curve, t), np.asarray(curve.point(t), float))
+    if best is None:
+        raise CollapseRefused("a wall rail without curve pieces")
     return best[1], best[2]
 
 
