@@ -26,6 +26,7 @@ LAYERS: dict[str, int] = {
     "patches": 1,
     "readers": 2,
     "singularity_model": 2,
+    "sizing": 2,
     "medial": 3,
     "offset": 3,
     "singularities": 4,

@@ -9,8 +9,11 @@ from __future__ import annotations
 import math
 import operator
 
+import numpy as np
+
 from quadblock.errors import OptionError
 from quadblock.geometry.domain import Domain
+from quadblock.sizing import DEFAULT_GROWTH, SizeField, check_sizes
 
 #: The default of ``max_elements``: past a few million quads a run takes minutes and its files
 #: hundreds of MB (the 4 x 2 plate at h = 0.001: 8.6 million quads, a 527 MB .vtu, 5 minutes).
@@ -24,6 +27,8 @@ def check_options(
     smooth: str = "laplace",
     max_elements: int | None = MAX_ELEMENTS,
     region: int | None = None,
+    sizes=None,
+    growth: float = DEFAULT_GROWTH,
 ) -> None:
     """Refuse a bad option before any work, naming the parameter.
 
@@ -31,7 +36,8 @@ def check_options(
     ------
     OptionError
         ``method must be one of auto, ma, offset, not 'x'``, ``size must be a positive number, not
-        0``, ...
+        0``, ``growth must be a number greater than 1, not 0.9`` (:func:`quadblock.sizing.
+        check_sizes`; the patch names of ``sizes`` are checked once the domain is read), ...
 
     Examples
     --------
@@ -58,6 +64,7 @@ def check_options(
             number = math.nan
         if isinstance(value, bool) or not math.isfinite(number) or number <= 0:
             raise OptionError(f"{name} must be a positive number, not {value!r}")
+    check_sizes(sizes, growth)
     try:
         if region is None or operator.index(region) >= 1:
             return
@@ -66,20 +73,40 @@ def check_options(
     raise OptionError(f"region must be a whole number from 1, not {region!r}")
 
 
-def estimated_elements(domain: Domain, size: float) -> float:
+#: Points of the grid on which :func:`estimated_elements` averages ``1 / h²`` under a size
+#: field, about.
+_ESTIMATE_POINTS = 40_000
+
+
+def estimated_elements(domain: Domain, size: float, field: SizeField | None = None) -> float:
     """About how many quads of size ``size`` fill ``domain``: its area / size².
 
     Quads along curved boundaries come out a little smaller than h, so the mesh has somewhat
     more (the 4 x 2 plate with a hole at h = 0.001: 7.2 million estimated, 8.6 million made).
+    Under a graded size ``field`` it is the area times the mean of ``1 / h²`` over a grid of
+    points in the domain.
     """
-    return float(domain.area) / float(size) ** 2
+    if field is None or field.uniform:
+        return float(domain.area) / float(size) ** 2
+    import shapely
+
+    x0, y0, x1, y1 = domain.bounds
+    step = math.sqrt((x1 - x0) * (y1 - y0) / _ESTIMATE_POINTS)
+    gx, gy = np.meshgrid(np.arange(x0, x1, step) + step / 2, np.arange(y0, y1, step) + step / 2)
+    inside = shapely.contains_xy(domain.polygon(), gx.ravel(), gy.ravel())
+    points = np.column_stack([gx.ravel()[inside], gy.ravel()[inside]])
+    if len(points) == 0:
+        return float(domain.area) / float(size) ** 2
+    return float(domain.area) * float(np.mean(field.at(points) ** -2.0))
 
 
-def check_element_count(domain: Domain, size: float, max_elements: int | None) -> None:
+def check_element_count(
+    domain: Domain, size: float, max_elements: int | None, field: SizeField | None = None
+) -> None:
     """Refuse, before any work, a size that would make more than ``max_elements`` quads."""
     if max_elements is None:
         return
-    estimate = estimated_elements(domain, size)
+    estimate = estimated_elements(domain, size, field)
     if estimate > max_elements:
         raise OptionError(
             f"size {size:.4g} would make about {estimate:.3g} quads (area {domain.area:.4g} / "

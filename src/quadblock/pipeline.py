@@ -17,6 +17,7 @@ from quadblock.patches import check_patch_names, check_patch_types, domain_patch
 from quadblock.progress import ProgressCallback, stage
 from quadblock.regions import MeshedRegions, region_patch_name, region_progress
 from quadblock.results import MeshedDomain
+from quadblock.sizing import DEFAULT_GROWTH, SizeField
 
 
 def resolve_size(domain: Domain, size: float | None) -> float:
@@ -107,6 +108,8 @@ def mesh(
     smooth: str = "laplace",
     region: int | None = None,
     *,
+    sizes: Mapping[str, float] | None = None,
+    growth: float = DEFAULT_GROWTH,
     max_elements: int | None = MAX_ELEMENTS,
     patch_types: Mapping[str, str] | None = None,
     progress: ProgressCallback | None = None,
@@ -132,6 +135,14 @@ def mesh(
     region : int, optional
         Mesh only this region (1-based) of a file (or sequence) that holds several; default:
         every region.
+    sizes : mapping of str to float, optional
+        Element sizes on boundary patches (named as ``quadblock info`` lists them, e.g.
+        ``{"hole": 0.02}``), spread into the domain by ``growth`` and capped at ``size``
+        (:class:`~quadblock.sizing.SizeField`): the edges are graded, the blocks follow.
+        Of several regions, each takes the sizes of its own patches.
+    growth : float
+        How fast the size may grow away from a sized patch: neighbouring elements differ by
+        this factor at most (default 1.2).
     max_elements : int or None
         Refuse, before any work, a size that would give more quads than this (estimated by
         :func:`estimated_elements`); None: no limit.
@@ -147,7 +158,8 @@ def mesh(
     ------
     OptionError
         A bad option, named by its parameter (``size must be a positive number, not 0``),
-        before any work; or a size that would pass ``max_elements``.
+        before any work; a name of ``sizes`` that no region has as a patch (the message lists
+        the patches); or a size that would pass ``max_elements``.
 
     Examples
     --------
@@ -161,33 +173,60 @@ def mesh(
 
     from quadblock.quality import mesh_quality
 
-    check_options(method=method, size=size, smooth=smooth, max_elements=max_elements, region=region)
+    check_options(
+        method=method,
+        size=size,
+        smooth=smooth,
+        max_elements=max_elements,
+        region=region,
+        sizes=sizes,
+        growth=growth,
+    )
     types = check_patch_types(patch_types)
     domains = _regions(source, region, progress)
     if types:  # the names are checked before any work, then every patch gets its type
         check_patch_names(types, _known_patches(domains), where="the domain")
         options = dict(method=method, size=size, smooth=smooth, max_elements=max_elements)
+        options.update(sizes=sizes, growth=growth)
         return mesh(domains, **options, progress=progress).with_patch_types(types)
     if len(domains) > 1:
-        for each in domains:  # every region's size is checked before any region is meshed
-            check_element_count(each, resolve_size(each, size), max_elements)
+        fields = _fields(domains, size, sizes, growth)
+        for each, field in zip(domains, fields, strict=True):
+            # every region's size is checked before any region is meshed
+            check_element_count(each, field.size, max_elements, field)
         options = dict(method=method, size=size, smooth=smooth, max_elements=max_elements)
         return MeshedRegions.of(
             [
-                mesh(each, **options, progress=region_progress(progress, k, len(domains)))
+                mesh(
+                    each,
+                    **options,
+                    sizes=_own_sizes(each, sizes, k, domains),
+                    growth=growth,
+                    progress=region_progress(progress, k, len(domains)),
+                )
                 for k, each in enumerate(domains, 1)
             ]
         )
     (domain,) = domains
+    (field,) = _fields(domains, size, sizes, growth)
     if method == "auto":
         options = {"size": size, "smooth": smooth, "max_elements": max_elements}
-        return _auto(domain, progress=progress, **options)
-    h = resolve_size(domain, size)
-    check_element_count(domain, h, max_elements)
+        return _auto(domain, progress=progress, sizes=sizes, growth=growth, **options)
+    h = field.size
+    check_element_count(domain, h, max_elements, field)
     frame = Frame.of(domain)
     if not frame.is_identity:  # far from the origin: mesh it centred, move the result back
         with frame.active():
-            local = mesh(frame.local, method, h, smooth, max_elements=None, progress=progress)
+            local = mesh(
+                frame.local,
+                method,
+                h,
+                smooth,
+                sizes=sizes,
+                growth=growth,
+                max_elements=None,
+                progress=progress,
+            )
         return frame.meshed(local)
     t0 = time.perf_counter()
     found, layouts = _attempts(domain, h, method, progress)
@@ -205,7 +244,7 @@ def mesh(
         try:
             with stage(progress, "meshing", f"{len(layout.blocks)} blocks"):
                 layout, result = _mesh_attempt(
-                    layout, h, smooth=smooth, intervals=intervals, progress=progress
+                    layout, field, smooth=smooth, intervals=intervals, progress=progress
                 )
         except AttemptError as exc:
             first_error = first_error or exc
@@ -223,7 +262,7 @@ def mesh(
     ):
         with stage(progress, "meshing", "the located +/- pairs kept"):
             layout, result = _pairs_kept_if_better(
-                found, layout, result, attempt, size=h, smooth=smooth
+                found, layout, result, attempt, field=field, smooth=smooth
             )
     t3 = time.perf_counter()
     with stage(progress, "quality", f"{result.mesh.n_quads} quads"):
@@ -270,6 +309,36 @@ def _regions(source, region: int | None, progress: ProgressCallback | None) -> l
     return [domains[region - 1]]
 
 
+def _fields(domains: list[Domain], size, sizes, growth) -> list[SizeField]:
+    """The size field of each region; a name of ``sizes`` must be a patch of one of them
+    (or ``region<k>_<name>``, region k's alone, where there are several)."""
+    known = _known_patches(domains)
+    unknown = [name for name in sizes or () if name not in known]
+    if unknown:
+        where = "of any region" if len(domains) > 1 else f"of {domains[0].name or 'the domain'}"
+        raise OptionError(
+            f"sizes: {unknown[0]!r} is not a patch {where}; the patches are {', '.join(known)}"
+        )
+    return [
+        SizeField.of(each, resolve_size(each, size), _own_sizes(each, sizes, k, domains), growth)
+        for k, each in enumerate(domains, 1)
+    ]
+
+
+def _own_sizes(domain: Domain, sizes, k: int, domains: list[Domain]) -> dict | None:
+    """The entries of ``sizes`` for region ``k`` (``domain``), by its own patch names: those
+    it names as they are, and ``region<k>_<name>`` when there are several regions."""
+    if not sizes:
+        return None
+    own = {}
+    for name in domain_patch_names(domain):
+        if name in sizes:
+            own[name] = sizes[name]
+        if len(domains) > 1 and region_patch_name(k, name) in sizes:
+            own[name] = sizes[region_patch_name(k, name)]
+    return own
+
+
 def _attempts(domain: Domain, size: float, method: str, progress):
     """The located singularities and the generator of ``(layout, intervals)`` to try in turn.
 
@@ -291,7 +360,7 @@ def _attempts(domain: Domain, size: float, method: str, progress):
     return found, block_layouts(domain, found.singularities, size, method=method)
 
 
-def _mesh_attempt(layout: BlockLayout, size: float, *, smooth: str, intervals, progress=None):
+def _mesh_attempt(layout: BlockLayout, field: SizeField, *, smooth: str, intervals, progress=None):
     """``(layout, result)`` of :func:`~quadblock.meshing.pipeline.mesh_layout`.
 
     On the fallback layout, a mesh that fails after smoothing is made again without it (the
@@ -301,7 +370,8 @@ def _mesh_attempt(layout: BlockLayout, size: float, *, smooth: str, intervals, p
 
     from quadblock.meshing.pipeline import mesh_layout
 
-    options = {"intervals": intervals, "progress": progress}
+    size = field.size
+    options = {"intervals": intervals, "progress": progress, "field": field}
     if not layout.method.endswith("+fallback"):
         return layout, mesh_layout(layout, size, smooth=smooth, **options)
     try:
@@ -373,7 +443,7 @@ def _auto(domain: Domain, *, progress, **options) -> MeshedDomain:
     return replace(winner, method_choice=choice, seconds=seconds)
 
 
-def _pairs_kept_if_better(found, layout, result, attempt, *, size: float, smooth: str):
+def _pairs_kept_if_better(found, layout, result, attempt, *, field: SizeField, smooth: str):
     """``(layout, result)``: the layout as it came, or the one with the located +/- pairs
     kept (the same tracing choices without cancelling), whichever meshes better by
     :func:`better_method`'s rule. Cancelling a close pair gives a simpler layout, but not
@@ -386,12 +456,13 @@ def _pairs_kept_if_better(found, layout, result, attempt, *, size: float, smooth
     from quadblock.meshing.pipeline import mesh_layout
 
     kept = replace(attempt, cancel_within=0.0)
+    size = field.size
     try:
         other, intervals = layout_attempt(
             found.domain, found.singularities, size, layout.method, kept
         )
         other = _noted(other)
-        other_result = mesh_layout(other, size, smooth=smooth, intervals=intervals)
+        other_result = mesh_layout(other, size, smooth=smooth, intervals=intervals, field=field)
     except AttemptError as exc:
         note = f"keeping the located +/- pairs gave no mesh ({exc}); they stay cancelled"
         return replace(layout, notes=(*layout.notes, note)), result

@@ -23,6 +23,8 @@ FLAGS = {
     "smooth": "--smooth",
     "region": "--region",
     "max_elements": "--max-elements",
+    "sizes": "--size-on",
+    "growth": "--growth",
     "layers": "--layer",
     "snap": "--snap",
     "face": "--face",

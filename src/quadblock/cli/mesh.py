@@ -6,7 +6,8 @@ valences summing to eq. 1). The output format follows each -o path's extension: 
 .msh, .p3d/.xyz, .cgns, .inp, .su2, a path ending in blockMeshDict, or DIR/NAME.foam for a
 whole OpenFOAM case in DIR. A file of several regions gives one mesh of them all (block ids
 and patches per region, patch names region2_hole1; a blockMeshDict holds one region only);
---region K meshes region K alone. Every output (each -o, --report and the pictures) is checked
+--region K meshes region K alone. --size-on NAME=H and --growth G grade the mesh from sizes on
+boundary patches (quadblock.sizing). Every output (each -o, --report and the pictures) is checked
 before any work and written all together or not at all.
 """
 
@@ -32,6 +33,7 @@ from quadblock.meshing.extrude import Extrusion, Wedge
 from quadblock.meshing.smooth import SMOOTHING_METHODS
 from quadblock.options import MAX_ELEMENTS
 from quadblock.progress import STAGES, stage
+from quadblock.sizing import DEFAULT_GROWTH
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -45,6 +47,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="OUT",
         help="mesh file to write, format by extension (repeat for several formats; "
         "default: FILE's name with .vtu, next to FILE)",
+    )
+    parser.add_argument(
+        "--size-on",
+        action="append",
+        type=patch_size,
+        default=[],
+        metavar="NAME=H",
+        help="element size H on boundary patch NAME (as `quadblock info` lists the patches), "
+        "spread into the domain by --growth; repeat for several patches (default: none)",
+    )
+    parser.add_argument(
+        "--growth",
+        type=float,
+        default=DEFAULT_GROWTH,
+        metavar="G",
+        help="how fast the size grows away from a --size-on patch: neighbouring elements "
+        "differ by this factor at most (default: %(default)g)",
     )
     parser.add_argument(
         "--smooth",
@@ -113,6 +132,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_plot_window_argument(parser)
 
 
+def patch_size(text: str) -> tuple[str, float]:
+    """argparse type of ``--size-on``: ``NAME=H`` with H a positive number."""
+    name, sep, value = text.rpartition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"must be NAME=H, not {text!r}")
+    try:
+        return name, positive_number(value)
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"{name}: size {exc}") from exc
+
+
 def run(args: argparse.Namespace) -> int:
     from quadblock.cli.outputs import check_several_regions, name_mapping, plan_outputs, writing
     from quadblock.options import check_options
@@ -120,7 +150,10 @@ def run(args: argparse.Namespace) -> int:
     from quadblock.regions import regions_of
     from quadblock.writers.registry import write_mesh
 
-    check_options(method=args.method, size=args.size, smooth=args.smooth)
+    sizes = dict(args.size_on) or None
+    check_options(
+        method=args.method, size=args.size, smooth=args.smooth, sizes=sizes, growth=args.growth
+    )
     if not args.output:
         # As gmsh does: the mesh goes next to the input, named after it.
         args.output = [str(args.file.with_suffix(".vtu"))]
@@ -142,6 +175,8 @@ def run(args: argparse.Namespace) -> int:
             method=args.method,
             size=args.size,
             smooth=args.smooth,
+            sizes=sizes,
+            growth=args.growth,
             max_elements=args.max_elements,
             patch_types=dict(args.patch_type),
             progress=bar,

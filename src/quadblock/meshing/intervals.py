@@ -35,6 +35,7 @@ from scipy import sparse
 
 from quadblock.errors import AttemptError, InternalError, OptionError
 from quadblock.layout.model import BlockLayout
+from quadblock.sizing import SizeField
 from quadblock.tolerance import BOUNDARY_SPACING
 
 
@@ -162,18 +163,31 @@ def boundary_minimum(layout: BlockLayout, size: float) -> np.ndarray:
     return least
 
 
-def assign_intervals(layout: BlockLayout, size: float) -> np.ndarray:
+def field_targets(layout: BlockLayout, field: SizeField) -> np.ndarray:
+    """Each edge's target count under a size field: ``integral ds / h(s)`` along it, ``(n_edges,)``.
+
+    A uniform field gives ``length / h``, the targets :func:`assign_intervals` takes by default.
+    """
+    return np.array([field.intervals(edge.points) for edge in layout.edges], dtype=float)
+
+
+def assign_intervals(
+    layout: BlockLayout, size: float, *, targets: np.ndarray | None = None
+) -> np.ndarray:
     """Integer interval counts for the edges of ``layout`` (paper §7; Mitchell 1997).
 
     Opposite sides of every block get equal counts (a side split by T-junctions counts the
-    sum of its edges), and each count is as close as possible to ``length / size``, the
-    deviations weighted by length.
+    sum of its edges), and each count is as close as possible to its target, ``length / size``
+    by default, the deviations weighted by the target (by length, for a uniform size).
 
     Parameters
     ----------
     layout : BlockLayout
     size : float
-        Target element size ``h``.
+        Target element size ``h`` (the global one under a size field: it sets the fewest
+        intervals of curved boundary edges, :func:`boundary_minimum`).
+    targets : (n_edges,) float, optional
+        The count each edge should have, from a size field (:func:`field_targets`).
 
     Returns
     -------
@@ -194,9 +208,13 @@ def assign_intervals(layout: BlockLayout, size: float) -> np.ndarray:
     n = len(layout.edges)
     if n == 0:
         return np.zeros(0, dtype=np.int64)
-    lengths = np.array([e.length for e in layout.edges], dtype=float)
-    target = np.maximum(lengths / h, 1.0)
-    weight = np.maximum(lengths / h, 1e-9)
+    if targets is None:
+        targets = np.array([e.length for e in layout.edges], dtype=float) / h
+    targets = np.asarray(targets, dtype=float).reshape(-1)
+    if targets.size != n:
+        raise InternalError(f"{targets.size} interval targets for a layout of {n} edges")
+    target = np.maximum(targets, 1.0)
+    weight = np.maximum(targets, 1e-9)
     a_eq = side_balance_matrix(layout)
     eye = sparse.identity(n, format="csr")
     # Variables z = [x, s]: s_e - x_e >= -t_e and s_e + x_e >= t_e make s_e >= |x_e - t_e|.

@@ -13,13 +13,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadblock.layout.model import BlockLayout
-from quadblock.meshing.intervals import assign_intervals
+from quadblock.meshing.intervals import assign_intervals, field_targets
 from quadblock.meshing.model import QuadMesh
-from quadblock.meshing.smooth import DEFAULT_ITERATIONS, check_method, smoothed
+from quadblock.meshing.smooth import (
+    DEFAULT_ITERATIONS,
+    check_method,
+    field_spacing,
+    smoothed,
+    uniform_spacing,
+)
 from quadblock.meshing.transfinite import transfinite_mesh, vertex_nodes
 from quadblock.meshing.untangle import untangled
 from quadblock.meshing.validate import validate_mesh
 from quadblock.progress import ProgressCallback, stage
+from quadblock.sizing import SizeField
 
 
 @dataclass(frozen=True)
@@ -77,6 +84,7 @@ def mesh_layout(
     validate: bool = True,
     intervals=None,
     progress: ProgressCallback | None = None,
+    field: SizeField | None = None,
 ) -> MeshResult:
     """Mesh ``layout`` with elements of size about ``size`` (paper §7).
 
@@ -97,6 +105,10 @@ def mesh_layout(
         assigns them to prove a layout feasible); otherwise they are assigned here.
     progress : callable, optional
         Told when the "smoothing" stage starts and ends (:mod:`quadblock.progress`).
+    field : SizeField, optional
+        Sizes over the domain (:mod:`quadblock.sizing`): the interval targets are its
+        integrals along the edges, the edges are graded by it, and the smoothing spreads the
+        boundary nodes by it. Default (or a uniform field): ``size`` everywhere.
 
     Returns
     -------
@@ -112,15 +124,21 @@ def mesh_layout(
     """
     check_method(smooth)
     t0 = time.perf_counter()
-    counts = assign_intervals(layout, size) if intervals is None else intervals
+    graded = field is not None and not field.uniform
+    if graded:
+        # Counts proved for a uniform size do not fit the field; the equalities are the same.
+        counts = assign_intervals(layout, size, targets=field_targets(layout, field))
+    else:
+        counts = assign_intervals(layout, size) if intervals is None else intervals
     t1 = time.perf_counter()
     # A block whose transfinite interpolation folds gets the Winslow grid of its sides instead:
     # the smoothing never lowers the worst quad, so it would not unfold it. Part of the
     # transfinite stage (the block meshes); folded blocks are rare, the check is one pass.
-    mesh = untangled(transfinite_mesh(layout, counts))
+    mesh = untangled(transfinite_mesh(layout, counts, field=field if graded else None))
     t2 = time.perf_counter()
+    spacing = field_spacing(layout.domain, field) if graded else uniform_spacing
     with stage(progress, "smoothing", f"{mesh.n_quads} quads"):
-        mesh = smoothed(mesh, layout.domain, iterations=iterations, method=smooth)
+        mesh = smoothed(mesh, layout.domain, iterations=iterations, method=smooth, spacing=spacing)
     t3 = time.perf_counter()
     if validate:
         validate_mesh(mesh, layout.domain, layout_singularities(layout, mesh), size=size)

@@ -8,7 +8,8 @@ distribution along the geometry edge" and then smooths the interior. Here:
 1. **Boundary.** The boundary nodes of each loop are taken in order; the nodes that stay put
    are the domain's corners and any node sitting exactly on a join of two curves. Between two
    such nodes the others go to positions spread by arc length along the true curves by a
-   :data:`Spacing` (even now: :func:`uniform_spacing`; a graded one is the hook for sizes).
+   :data:`Spacing`: evenly (:func:`uniform_spacing`), or by the size field under sizes
+   (:func:`field_spacing`), so that the smoothing keeps the grading.
    A loop with no fixed node, such as a circle, keeps its mean position. Every block whose
    side nodes moved gets its transfinite interpolation again from its new sides, so that the
    interior follows (:func:`~quadblock.meshing.transfinite.coons_patch`).
@@ -54,6 +55,7 @@ from quadblock.meshing.model import QuadMesh
 from quadblock.meshing.transfinite import coons_patch
 from quadblock.meshing.untangle import WinslowSettings, minimised_winslow
 from quadblock.quality import GOOD_SCALED_JACOBIAN, scaled_jacobian
+from quadblock.sizing import SizeField
 
 SMOOTHING_METHODS = ("none", "laplace")
 #: L-BFGS iterations of the interior optimisation.
@@ -81,6 +83,24 @@ def uniform_spacing(loop: int, start: float, end: float, count: int) -> np.ndarr
     [1.0, 1.25, 1.5, 1.75, 2.0]
     """
     return np.linspace(start, end, count + 1)
+
+
+def field_spacing(domain: Domain, field: SizeField) -> Spacing:
+    """The :data:`Spacing` that spreads boundary nodes by a size field, as the edges were.
+
+    The nodes between two fixed ones go where ``integral ds / h`` along the loop's true
+    curves reaches equal steps (:meth:`~quadblock.sizing.SizeField.fractions`), so that the
+    smoothing keeps the grading on the boundary instead of evening it out.
+    """
+    if field.uniform:
+        return uniform_spacing
+
+    def spacing(loop: int, start: float, end: float, count: int) -> np.ndarray:
+        k = int(np.clip(4 * (end - start) / field.smallest, 32, 8192)) + 1
+        points = _curve_at(domain, loop, np.linspace(start, end, k))[2]
+        return start + field.fractions(points, count) * (end - start)
+
+    return spacing
 
 
 @dataclass(frozen=True, eq=False)

@@ -3,9 +3,10 @@
 "For each block, the mesh can be generated using a mapping algorithm ... the mesh sizing
 along each block edge is selected to be evenly distributed." Nodes are made once per layout
 *edge*, evenly by arc length (on the true curve for a boundary edge: an arc's nodes lie on the
-arc exactly), and shared by the blocks on both sides, so the mesh is conforming with one global
-numbering. Each block's interior is then filled by one vectorised Coons-patch expression of its
-four sides.
+arc exactly), or graded by a size field (:mod:`quadblock.sizing`), and shared by the blocks on
+both sides, so the mesh is conforming with one global numbering. Each block's interior is then
+filled by one vectorised Coons-patch expression of its four sides, which carries the grading
+of the sides inside.
 
 The blending parameters of the patch are the sides' normalised arc lengths, intersected
 (Thompson, Soni & Weatherill, *Handbook of Grid Generation*, ch. 3): at node ``(i, j)``
@@ -28,6 +29,7 @@ from quadblock.geometry.domain import Domain
 from quadblock.layout.model import BlockLayout, LayoutEdge
 from quadblock.meshing.model import QuadMesh
 from quadblock.patches import edge_patch_name
+from quadblock.sizing import SizeField
 
 #: Parameters this close to 1 are the end of the curve: the node names the next curve, t = 0.
 _END_PARAM = 1e-12
@@ -86,8 +88,8 @@ def coons_patch(bottom, right, top, left) -> np.ndarray:
     )
 
 
-def boundary_edge_nodes(domain: Domain, edge: LayoutEdge, count: int):
-    """``count + 1`` nodes evenly by arc length along the true curves of a boundary edge.
+def boundary_edge_nodes(domain: Domain, edge: LayoutEdge, count: int, fractions=None):
+    """``count + 1`` nodes by arc length along the true curves of a boundary edge.
 
     Parameters
     ----------
@@ -96,6 +98,9 @@ def boundary_edge_nodes(domain: Domain, edge: LayoutEdge, count: int):
         An edge with ``boundary`` pieces.
     count : int
         Number of intervals.
+    fractions : (count + 1,) float, optional
+        Arc-length fractions of the nodes, increasing from 0 to 1 (a size field's,
+        :meth:`~quadblock.sizing.SizeField.fractions`); default: evenly spaced.
 
     Returns
     -------
@@ -112,7 +117,7 @@ def boundary_edge_nodes(domain: Domain, edge: LayoutEdge, count: int):
     stop = np.array([c.length_at(p.t1) for c, p in zip(curves, pieces, strict=True)])
     lengths = np.abs(stop - base)
     cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
-    s = np.linspace(0.0, cumulative[-1], count + 1)
+    s = _spread(fractions, count) * cumulative[-1]
     which = np.clip(np.searchsorted(cumulative, s, side="right") - 1, 0, len(pieces) - 1)
     loop_ids = np.empty(count + 1, dtype=np.int64)
     curve_ids = np.empty(count + 1, dtype=np.int64)
@@ -144,12 +149,20 @@ def boundary_edge_nodes(domain: Domain, edge: LayoutEdge, count: int):
     return points, np.stack([loop_ids, curve_ids], axis=1), params
 
 
-def _interior_edge_nodes(edge: LayoutEdge, count: int) -> np.ndarray:
-    """``count + 1`` nodes evenly by arc length along the polyline of an interior edge."""
+def _spread(fractions, count: int) -> np.ndarray:
+    """``fractions`` ((count + 1,) float), or even ones when they are None."""
+    if fractions is None:
+        return np.linspace(0.0, 1.0, count + 1)
+    return np.asarray(fractions, dtype=float)
+
+
+def _interior_edge_nodes(edge: LayoutEdge, count: int, fractions=None) -> np.ndarray:
+    """``count + 1`` nodes by arc length along the polyline of an interior edge (evenly by
+    default, else at arc-length ``fractions``)."""
     pts = edge.points
     steps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     cumulative = np.concatenate([[0.0], np.cumsum(steps)])
-    s = np.linspace(0.0, cumulative[-1], count + 1)
+    s = _spread(fractions, count) * cumulative[-1]
     return np.stack([np.interp(s, cumulative, pts[:, 0]), np.interp(s, cumulative, pts[:, 1])], 1)
 
 
@@ -167,7 +180,7 @@ def vertex_nodes(layout: BlockLayout) -> np.ndarray:
     return nodes
 
 
-def transfinite_mesh(layout: BlockLayout, intervals) -> QuadMesh:
+def transfinite_mesh(layout: BlockLayout, intervals, *, field: SizeField | None = None) -> QuadMesh:
     """The structured mesh of every block by transfinite interpolation (paper §7).
 
     Parameters
@@ -176,6 +189,10 @@ def transfinite_mesh(layout: BlockLayout, intervals) -> QuadMesh:
     intervals : (n_edges,) int
         Intervals per edge, from :func:`~quadblock.meshing.intervals.assign_intervals`; opposite
         sides of every block must have equal sums.
+    field : SizeField, optional
+        Spreads the nodes of every edge by the field (graded edges,
+        :meth:`~quadblock.sizing.SizeField.fractions`); the patch interpolates the grading
+        into the blocks. Default: evenly by arc length.
 
     Returns
     -------
@@ -233,8 +250,9 @@ def transfinite_mesh(layout: BlockLayout, intervals) -> QuadMesh:
         ids[0], ids[-1] = vertex_node[edge.start], vertex_node[edge.end]
         ids[1:-1] = np.arange(cursor, cursor + m - 1)
         cursor += m - 1
+        fractions = None if field is None or field.uniform else field.fractions(edge.points, m)
         if edge.on_boundary:
-            pts, curve, param = boundary_edge_nodes(domain, edge, m)
+            pts, curve, param = boundary_edge_nodes(domain, edge, m, fractions)
             inner = slice(1, -1)
             points[ids[inner]] = pts[inner]
             node_curve[ids[inner]] = curve[inner]
@@ -248,7 +266,7 @@ def transfinite_mesh(layout: BlockLayout, intervals) -> QuadMesh:
                         param[k],
                     )
         else:
-            points[ids[1:-1]] = _interior_edge_nodes(edge, m)[1:-1]
+            points[ids[1:-1]] = _interior_edge_nodes(edge, m, fractions)[1:-1]
         edge_ids.append(ids)
 
     def side_ids(b: int, k: int) -> np.ndarray:
