@@ -35,7 +35,7 @@ from scipy import sparse
 
 from quadblock.errors import AttemptError, InternalError, OptionError
 from quadblock.layout.model import BlockLayout
-from quadblock.sizing import SizeField
+from quadblock.sizing import SIZE_SLACK, SizeField, patch_of
 from quadblock.tolerance import BOUNDARY_SPACING
 
 
@@ -171,8 +171,31 @@ def field_targets(layout: BlockLayout, field: SizeField) -> np.ndarray:
     return np.array([field.intervals(edge.points) for edge in layout.edges], dtype=float)
 
 
+def field_minimum(layout: BlockLayout, field: SizeField, targets: np.ndarray) -> np.ndarray:
+    """The fewest intervals of each edge under a size field: ``(n_edges,)`` int, at least 1.
+
+    An edge on a patch that asks for a size gets at least its target over
+    :data:`~quadblock.sizing.SIZE_SLACK`: a size asked for is kept even where the chord of the
+    edge runs through coarser parts (the weighted deviations alone let three coarse edges
+    outvote it, at a 3 x 2 plate's hole 50 % coarser than asked). Other edges need 1.
+    """
+    sized = {source.name for source in field.sources}
+    least = np.ones(len(layout.edges), dtype=np.int64)
+    for e, edge in enumerate(layout.edges):
+        if edge.on_boundary:
+            piece = edge.boundary[0]
+            name = edge.patch or patch_of(layout.domain, piece.loop, piece.curve)
+            if name in sized:
+                least[e] = max(1, math.ceil(targets[e] / SIZE_SLACK - 1e-9))
+    return least
+
+
 def assign_intervals(
-    layout: BlockLayout, size: float, *, targets: np.ndarray | None = None
+    layout: BlockLayout,
+    size: float,
+    *,
+    targets: np.ndarray | None = None,
+    fewest: np.ndarray | None = None,
 ) -> np.ndarray:
     """Integer interval counts for the edges of ``layout`` (paper §7; Mitchell 1997).
 
@@ -188,6 +211,8 @@ def assign_intervals(
         intervals of curved boundary edges, :func:`boundary_minimum`).
     targets : (n_edges,) float, optional
         The count each edge should have, from a size field (:func:`field_targets`).
+    fewest : (n_edges,) int, optional
+        Lower bounds on the counts beside :func:`boundary_minimum` (:func:`field_minimum`).
 
     Returns
     -------
@@ -229,6 +254,8 @@ def assign_intervals(
     cost = np.concatenate([np.zeros(n), weight])
     integrality = np.concatenate([np.ones(n), np.zeros(n)])
     least = boundary_minimum(layout, h)
+    if fewest is not None:
+        least = np.maximum(least, np.asarray(fewest, dtype=np.int64))
     bounds = Bounds(np.concatenate([least, np.zeros(n)]), np.inf)
     res = milp(cost, constraints=constraints, integrality=integrality, bounds=bounds)
     if res.status == 2 or res.x is None:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadblock.layout.model import BlockLayout
-from quadblock.meshing.intervals import assign_intervals, field_targets
+from quadblock.meshing.intervals import assign_intervals, field_minimum, field_targets
 from quadblock.meshing.model import QuadMesh
 from quadblock.meshing.smooth import (
     DEFAULT_ITERATIONS,
@@ -127,7 +127,9 @@ def mesh_layout(
     graded = field is not None and not field.uniform
     if graded:
         # Counts proved for a uniform size do not fit the field; the equalities are the same.
-        counts = assign_intervals(layout, size, targets=field_targets(layout, field))
+        targets = field_targets(layout, field)
+        fewest = field_minimum(layout, field, targets)
+        counts = assign_intervals(layout, size, targets=targets, fewest=fewest)
     else:
         counts = assign_intervals(layout, size) if intervals is None else intervals
     t1 = time.perf_counter()

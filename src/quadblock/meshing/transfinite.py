@@ -112,25 +112,7 @@ def boundary_edge_nodes(domain: Domain, edge: LayoutEdge, count: int, fractions=
         Parameter on that curve.
     """
     pieces = edge.boundary
-    curves = [domain.loops[p.loop].curves[p.curve] for p in pieces]
-    base = np.array([c.length_at(p.t0) for c, p in zip(curves, pieces, strict=True)])
-    stop = np.array([c.length_at(p.t1) for c, p in zip(curves, pieces, strict=True)])
-    lengths = np.abs(stop - base)
-    cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
-    s = _spread(fractions, count) * cumulative[-1]
-    which = np.clip(np.searchsorted(cumulative, s, side="right") - 1, 0, len(pieces) - 1)
-    loop_ids = np.empty(count + 1, dtype=np.int64)
-    curve_ids = np.empty(count + 1, dtype=np.int64)
-    params = np.empty(count + 1)
-    for k, (piece, curve) in enumerate(zip(pieces, curves, strict=True)):
-        mask = which == k
-        if not mask.any():
-            continue
-        local = s[mask] - cumulative[k]
-        sign = 1.0 if piece.t1 >= piece.t0 else -1.0
-        params[mask] = np.atleast_1d(curve.param_at_length(base[k] + sign * local))
-        loop_ids[mask] = piece.loop
-        curve_ids[mask] = piece.curve
+    loop_ids, curve_ids, params = boundary_params(domain, edge, _spread(fractions, count))
     # The ends are the pieces' own ends, exactly.
     params[0], curve_ids[0] = pieces[0].t0, pieces[0].curve
     params[-1], curve_ids[-1] = pieces[-1].t1, pieces[-1].curve
@@ -147,6 +129,38 @@ def boundary_edge_nodes(domain: Domain, edge: LayoutEdge, count: int, fractions=
         mask = (loop_ids == loop) & (curve_ids == c)
         points[mask] = domain.loops[loop].curves[c].point(params[mask])
     return points, np.stack([loop_ids, curve_ids], axis=1), params
+
+
+def boundary_params(domain: Domain, edge: LayoutEdge, fractions) -> tuple[np.ndarray, ...]:
+    """Where arc-length ``fractions`` ((k,) float in [0, 1]) of a boundary edge fall.
+
+    Returns
+    -------
+    loop, curve : (k,) int
+        The curve of each point (the piece it falls in).
+    param : (k,) float
+        Its parameter on that curve.
+    """
+    pieces = edge.boundary
+    curves = [domain.loops[p.loop].curves[p.curve] for p in pieces]
+    base = np.array([c.length_at(p.t0) for c, p in zip(curves, pieces, strict=True)])
+    stop = np.array([c.length_at(p.t1) for c, p in zip(curves, pieces, strict=True)])
+    cumulative = np.concatenate([[0.0], np.cumsum(np.abs(stop - base))])
+    s = np.asarray(fractions, dtype=float) * cumulative[-1]
+    which = np.clip(np.searchsorted(cumulative, s, side="right") - 1, 0, len(pieces) - 1)
+    loop_ids = np.empty(s.size, dtype=np.int64)
+    curve_ids = np.empty(s.size, dtype=np.int64)
+    params = np.empty(s.size)
+    for k, (piece, curve) in enumerate(zip(pieces, curves, strict=True)):
+        mask = which == k
+        if not mask.any():
+            continue
+        local = s[mask] - cumulative[k]
+        sign = 1.0 if piece.t1 >= piece.t0 else -1.0
+        params[mask] = np.atleast_1d(curve.param_at_length(base[k] + sign * local))
+        loop_ids[mask] = piece.loop
+        curve_ids[mask] = piece.curve
+    return loop_ids, curve_ids, np.clip(params, 0.0, 1.0)
 
 
 def _spread(fractions, count: int) -> np.ndarray:

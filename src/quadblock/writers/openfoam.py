@@ -39,11 +39,13 @@ import math
 import os
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
 
 from quadblock.errors import InputError, InternalError
+from quadblock.meshing.transfinite import boundary_params, coons_patch
 from quadblock.patches import edge_patch_name, foam_patch_type, layout_patch_types
 from quadblock.writers import atomic_path, distinct_names
 from quadblock.writers.transaction import write_text
@@ -115,11 +117,19 @@ def _single_curve(layout, e: int):
 def edge_point(layout, e: int, fractions) -> np.ndarray:
     """Points of layout edge ``e`` at arc-length fractions (0 at its start): ``(k, 2)``.
 
-    An edge along one domain curve is evaluated on the true curve, any other on its polyline.
+    A boundary edge is evaluated on the true curves, any other on its polyline.
     """
     fractions = np.atleast_1d(np.asarray(fractions, dtype=float))
     found = _single_curve(layout, e)
-    if found is None:
+    if found is None and layout.edges[e].on_boundary:
+        loops, curves, params = boundary_params(layout.domain, layout.edges[e], fractions)
+        pts = np.array(
+            [
+                layout.domain.loops[k].curves[c].point(t)
+                for k, c, t in zip(loops, curves, params, strict=True)
+            ]
+        ).reshape(-1, 2)
+    elif found is None:
         pts = _polyline_at(layout.edges[e].points, fractions)
     else:
         curve, t0, t1 = found
@@ -150,12 +160,11 @@ def _edge_shape(layout, e: int, f0: float, f1: float, cells: int):
     ``(k, 2)`` strictly between the two ends.
     """
     found = _single_curve(layout, e)
-    if found is not None:
-        curve = found[0]
-        if curve.kind == "line":
-            return None
-        if curve.kind == "arc":
-            return ("arc", edge_point(layout, e, [(f0 + f1) / 2])[0])
+    if found is not None and found[0].kind == "line":
+        return None
+    if found is not None and found[0].kind == "arc":
+        return ("arc", edge_point(layout, e, [(f0 + f1) / 2])[0])
+    if layout.edges[e].on_boundary:
         count = max(8, 4 * cells)
         inner = edge_point(layout, e, np.linspace(f0, f1, count + 1)[1:-1])
         return ("polyLine", inner)
@@ -276,15 +285,19 @@ class FoamBlocks:
         ``(a, b) -> ("arc", mid (2,))`` or ``("polyLine", points (k, 2))``, ``a -> b``.
     patches : dict
         Patch name -> list of ``(a, b)`` bottom vertex pairs, the domain on the left of ``a -> b``.
+    gradings : list of 4-tuples of (k,) float
+        Per hex, the cell lengths along its bottom (``0 -> 1``), right (``1 -> 2``), top
+        (``3 -> 2``) and left (``0 -> 3``) sides, for its ``edgeGrading``.
     """
 
     points: np.ndarray
     hexes: list
     edges: dict
     patches: dict
+    gradings: list = field(default_factory=list)
 
 
-def foam_blocks(layout, intervals, layers: int = 1, wedge=None) -> FoamBlocks:
+def foam_blocks(layout, intervals, layers: int = 1, wedge=None, *, fractions=None) -> FoamBlocks:
     """Split the layout where blockMesh needs it and number its vertices (module docstring).
 
     Parameters
@@ -292,6 +305,9 @@ def foam_blocks(layout, intervals, layers: int = 1, wedge=None) -> FoamBlocks:
     layout : BlockLayout
     intervals : sequence of int, or mapping edge -> int
         The cell count along each layout edge; opposite block sides must add up alike.
+    fractions : sequence of (count + 1,) float, optional
+        The arc-length fractions of the nodes along each layout edge (a graded mesh's,
+        :func:`fractions_from_mesh`); default: evenly spaced.
 
     Raises
     ------
@@ -299,8 +315,11 @@ def foam_blocks(layout, intervals, layers: int = 1, wedge=None) -> FoamBlocks:
         When a count is missing or not a positive integer, or opposite sides differ.
     """
     counts = _check_intervals(layout, intervals)
+    spread = _check_fractions(counts, fractions)
+    nodes = [edge_point(layout, e, f) for e, f in enumerate(spread)]
     sides = _sides(layout, counts)
     cuts = _split(layout, sides, counts)
+    grids = [_block_grid(sides[b], nodes) for b in range(len(layout.blocks))]
     keys: dict[tuple, int] = {}
     coords: list[np.ndarray] = []
 
@@ -323,7 +342,7 @@ def foam_blocks(layout, intervals, layers: int = 1, wedge=None) -> FoamBlocks:
         if key[0] == "v":
             return np.asarray(layout.vertices[key[1]].point, dtype=float)
         _, e, local = key
-        return edge_point(layout, e, [local / counts[e]])[0]
+        return nodes[e][local]
 
     def boundary_key(b: int, i: int, j: int, ni: int, nj: int) -> tuple | None:
         if j == 0:
@@ -336,65 +355,85 @@ def foam_blocks(layout, intervals, layers: int = 1, wedge=None) -> FoamBlocks:
             return side_key(b, 3, nj - j)
         return None
 
-    def tfi(b: int, i: int, j: int, ni: int, nj: int) -> np.ndarray:
-        s, t = i / ni, j / nj
-        bottom = key_point(boundary_key(b, i, 0, ni, nj))
-        top = key_point(boundary_key(b, i, nj, ni, nj))
-        left = key_point(boundary_key(b, 0, j, ni, nj))
-        right = key_point(boundary_key(b, ni, j, ni, nj))
-        c = [key_point(boundary_key(b, *ij, ni, nj)) for ij in ((0, 0), (ni, 0), (0, nj))]
-        c.append(key_point(boundary_key(b, ni, nj, ni, nj)))
-        return (
-            (1 - t) * bottom
-            + t * top
-            + (1 - s) * left
-            + s * right
-            - (1 - s) * (1 - t) * c[0]
-            - s * (1 - t) * c[1]
-            - (1 - s) * t * c[2]
-            - s * t * c[3]
-        )
-
     def grid_vertex(b: int, i: int, j: int, ni: int, nj: int) -> int:
         key = boundary_key(b, i, j, ni, nj)
         if key is None:
-            return vertex(("b", b, i, j), lambda: tfi(b, i, j, ni, nj))
+            return vertex(("b", b, i, j), lambda: grids[b][j, i])
         return vertex(key, lambda: key_point(key))
 
     foam = foam_patch_names(layout, layers, wedge)
     unique = list(foam)
     hexes: list = []
+    gradings: list = []
     edges: dict = {}
     patches: dict = {foam[n]: [] for n in unique}
 
     for b, (icuts, jcuts) in enumerate(cuts):
         ni, nj = icuts[-1], jcuts[-1]
+        grid = grids[b]
         for j0, j1 in itertools.pairwise(jcuts):
             for i0, i1 in itertools.pairwise(icuts):
                 corners = [(i0, j0), (i1, j0), (i1, j1), (i0, j1)]
                 ids = [grid_vertex(b, i, j, ni, nj) for i, j in corners]
                 hexes.append((ids, (i1 - i0, j1 - j0), b))
+                steps = []
                 for k in range(4):
                     (ia, ja), (ib, jb) = corners[k], corners[(k + 1) % 4]
                     a, c = ids[k], ids[(k + 1) % 4]
                     on = _on_side(ia, ja, ib, jb, ni, nj)
                     if on is None:
+                        line = np.array([grid[j, i] for i, j in _grid_line(ia, ja, ib, jb)])
+                        steps.append(np.linalg.norm(np.diff(line, axis=0), axis=1))
                         if (a, c) not in edges and (c, a) not in edges:
-                            line = [tfi(b, i, j, ni, nj) for i, j in _grid_line(ia, ja, ib, jb)]
-                            shape = _interior_shape(np.array(line))
+                            shape = _interior_shape(line)
                             if shape is not None:
                                 edges[(a, c)] = shape
                         continue
                     side, pa, pb = on
                     e, la, lb = _same_edge(sides[b][side], pa, pb)
+                    # Along a layout edge blockMesh spreads by arc length, as the fractions are.
+                    lo, hi = min(la, lb), max(la, lb)
+                    part = np.diff(spread[e][lo : hi + 1])
+                    steps.append(part if lb > la else part[::-1])
                     if (a, c) not in edges and (c, a) not in edges:
-                        shape = _edge_shape(layout, e, la / counts[e], lb / counts[e], abs(lb - la))
+                        f0, f1 = spread[e][la], spread[e][lb]
+                        shape = _edge_shape(layout, e, f0, f1, abs(lb - la))
                         if shape is not None:
                             edges[(a, c)] = shape
                     edge = layout.edges[e]
                     if edge.on_boundary:
                         patches[foam[edge_patch_name(layout.domain, edge)]].append((a, c))
-    return FoamBlocks(np.array(coords).reshape(-1, 2), hexes, edges, patches)
+                # blockMesh grades x1 edges 0 -> 1 and 3 -> 2, x2 edges 0 -> 3 and 1 -> 2.
+                gradings.append((steps[0], steps[1], steps[2][::-1], steps[3][::-1]))
+    return FoamBlocks(np.array(coords).reshape(-1, 2), hexes, edges, patches, gradings)
+
+
+def _check_fractions(counts: list[int], fractions) -> list[np.ndarray]:
+    """Each edge's node fractions: ``fractions`` checked, or even ones when None."""
+    if fractions is None:
+        return [np.linspace(0.0, 1.0, n + 1) for n in counts]
+    out = [np.asarray(f, dtype=float).reshape(-1) for f in fractions]
+    if len(out) != len(counts):
+        raise InputError(f"fractions: {len(out)} given for a layout of {len(counts)} edges")
+    for e, (f, n) in enumerate(zip(out, counts, strict=True)):
+        if f.size != n + 1 or f[0] != 0.0 or f[-1] != 1.0 or np.any(np.diff(f) <= 0):
+            raise InputError(f"fractions: edge {e} needs {n + 1} increasing fractions from 0 to 1")
+    return out
+
+
+def _block_grid(block_sides: list[list[_Entry]], nodes: list[np.ndarray]) -> np.ndarray:
+    """The transfinite grid ``(nj + 1, ni + 1, 2)`` of a block from its edges' nodes.
+
+    The same patch as the mesh's (:func:`~quadblock.meshing.transfinite.coons_patch`), so that
+    the cut lines and the vertices inside a split block are where the mesh has its nodes.
+    """
+
+    def chain(entries: list[_Entry]) -> np.ndarray:
+        parts = [nodes[x.edge] if x.forward else nodes[x.edge][::-1] for x in entries]
+        return np.concatenate([parts[0], *(p[1:] for p in parts[1:])])
+
+    bottom, right, top, left = (chain(entries) for entries in block_sides)
+    return coons_patch(bottom, right, top[::-1], left[::-1])
 
 
 def _on_side(ia: int, ja: int, ib: int, jb: int, ni: int, nj: int):
@@ -482,6 +521,57 @@ class _Sides:
         return np.where(self.wedge.on_axis(points), np.arange(n), np.arange(n) + n)
 
 
+#: Cells whose lengths differ by less than this fraction are the same length, and steps whose
+#: ratios do: ``simpleGrading (1 1 1)`` or one geometric section, not a section per cell.
+GRADING_RELATIVE = 1e-9
+
+
+def grading_text(steps) -> str:
+    """blockMesh's grading of a block edge with cell lengths ``steps`` ((k,) float), in order.
+
+    ``1`` for even cells, an expansion ratio (last / first) for a geometric run, else a
+    multi-grading list of sections ``(length fraction, cell fraction, expansion)``, one per
+    geometric run of cells, which blockMesh spreads exactly as ``steps`` are.
+
+    Examples
+    --------
+    >>> grading_text([1.0, 1.0, 1.0])
+    '1'
+    >>> grading_text([1.0, 2.0, 4.0])
+    '4.0'
+    >>> grading_text([1.0, 2.0, 2.0])
+    '((0.6 0.6666666666666666 2.0) (0.4 0.3333333333333333 1.0))'
+    """
+    steps = np.asarray(steps, dtype=float)
+    ratios = steps[1:] / steps[:-1]
+    runs, start = [], 0
+    for k in range(1, len(steps)):
+        # Cell k joins the run of the cells before it when it grows by the run's ratio.
+        if k - start >= 2 and abs(ratios[k - 1] - ratios[k - 2]) > GRADING_RELATIVE * ratios[k - 2]:
+            runs.append((start, k))
+            start = k
+    runs.append((start, len(steps)))
+    if len(runs) == 1:
+        expansion = steps[-1] / steps[0]
+        return "1" if abs(expansion - 1.0) <= GRADING_RELATIVE else repr(float(expansion))
+    total, count = float(steps.sum()), len(steps)
+    sections = [
+        f"({float(steps[a:b].sum()) / total!r} {(b - a) / count!r} "
+        f"{float(steps[b - 1] / steps[a])!r})"
+        for a, b in runs
+    ]
+    return "(" + " ".join(sections) + ")"
+
+
+def _grading(steps: tuple) -> str:
+    """``simpleGrading (1 1 1)`` for an even hex, else its ``edgeGrading``."""
+    bottom, right, top, left = (grading_text(x) for x in steps)
+    if bottom == right == top == left == "1":
+        return "simpleGrading (1 1 1)"
+    x1, x2 = f"{bottom} {top} {top} {bottom}", f"{left} {right} {right} {left}"
+    return f"edgeGrading ({x1} {x2} 1 1 1 1)"
+
+
 def blockmeshdict_text(
     layout,
     intervals,
@@ -490,6 +580,7 @@ def blockmeshdict_text(
     *,
     layers: int = 1,
     wedge=None,
+    fractions=None,
 ) -> str:
     """The text of the ``blockMeshDict`` of ``layout`` (see the module docstring).
 
@@ -508,9 +599,12 @@ def blockmeshdict_text(
     wedge : Wedge, optional
         An axisymmetric wedge about the x axis instead (one cell, ``wedge`` patches ``front``
         and ``back``; blocks on the axis collapse into prisms).
+    fractions : sequence of (count + 1,) float, optional
+        Arc-length fractions of the nodes along each layout edge (:func:`fractions_from_mesh`),
+        which ``edgeGrading`` carries; default: even cells, ``simpleGrading (1 1 1)``.
     """
     counts = _check_intervals(layout, intervals)
-    fb = foam_blocks(layout, counts, layers, wedge)
+    fb = foam_blocks(layout, counts, layers, wedge, fractions=fractions)
     dz = _default_thickness(layout, counts) if thickness is None else float(thickness)
     if not (dz > 0 and math.isfinite(dz)):
         raise InputError(f"thickness must be a positive length, got {thickness!r}")
@@ -521,9 +615,9 @@ def blockmeshdict_text(
         for k, xyz in enumerate(sides.place(fb.points, side)):
             out.append(f"    {_vec(*xyz)}  // {k + side * len(fb.points)}")
     out += [");", "", "blocks", "("]
-    for ids, (ni, nj), b in fb.hexes:
+    for (ids, (ni, nj), b), steps in zip(fb.hexes, fb.gradings, strict=True):
         corners = " ".join(str(v) for v in (*ids, *top[ids]))
-        out.append(f"    hex ({corners}) ({ni} {nj} {layers}) simpleGrading (1 1 1)  // block {b}")
+        out.append(f"    hex ({corners}) ({ni} {nj} {layers}) {_grading(steps)}  // block {b}")
     out += [");", "", "edges", "(", *_edge_lines(fb, sides, top), ");", "", "boundary", "("]
     out += _boundary_lines(layout, fb, top, patch_types=patch_types, layers=layers, wedge=wedge)
     out += [");", "", "mergePatchPairs", "(", ");", ""]
@@ -583,6 +677,7 @@ def write_blockmeshdict(
     *,
     layers: int = 1,
     wedge=None,
+    fractions=None,
 ) -> None:
     """Write the ``blockMeshDict`` of ``layout``; the file appears whole or not at all.
 
@@ -601,8 +696,12 @@ def write_blockmeshdict(
         Cells in z (:func:`blockmeshdict_text`).
     wedge : Wedge, optional
         An axisymmetric wedge instead (:func:`blockmeshdict_text`).
+    fractions : sequence of (count + 1,) float, optional
+        Arc-length fractions of the nodes along each layout edge (default: even).
     """
-    text = blockmeshdict_text(layout, intervals, thickness, patch_types, layers=layers, wedge=wedge)
+    text = blockmeshdict_text(
+        layout, intervals, thickness, patch_types, layers=layers, wedge=wedge, fractions=fractions
+    )
     with atomic_path(path) as tmp:
         write_text(tmp, text)
 
@@ -650,3 +749,80 @@ def intervals_from_mesh(layout, mesh) -> list[int]:
     if missing:
         raise InputError(f"layout edges {missing} are on no block side")
     return [int(n) for n in counts]
+
+
+def fractions_from_mesh(layout, mesh, intervals) -> list[np.ndarray]:
+    """The arc-length fractions of the nodes along each layout edge, read off a mesh of it.
+
+    A node on a single curve of the domain is placed by its curve parameter (the arc length
+    along the curve, as blockMesh spreads an ``arc``); other edges by the chords between
+    their nodes. Fractions within :data:`GRADING_RELATIVE` of even are made even.
+
+    Parameters
+    ----------
+    layout : BlockLayout
+    mesh : QuadMesh
+        Made of ``layout`` (its block ``b`` is layout block ``b``).
+    intervals : sequence of int
+        Cells along each layout edge (:func:`intervals_from_mesh`).
+
+    Returns
+    -------
+    fractions : list of (count + 1,) float
+    """
+    counts = _check_intervals(layout, intervals)
+    sides = _sides(layout, counts)
+    out: list[np.ndarray | None] = [None] * len(layout.edges)
+    for b, grid in enumerate(mesh.block_nodes):
+        for k, nodes in enumerate((grid[0, :], grid[:, -1], grid[-1, ::-1], grid[::-1, 0])):
+            for x in sides[b][k]:
+                if out[x.edge] is None:
+                    ids = nodes[x.offset : x.offset + x.count + 1]
+                    out[x.edge] = _node_fractions(
+                        layout, mesh, x.edge, ids if x.forward else ids[::-1]
+                    )
+    return [
+        f if f is not None else np.linspace(0.0, 1.0, n + 1)
+        for f, n in zip(out, counts, strict=True)
+    ]
+
+
+def _node_fractions(layout, mesh, e: int, ids: np.ndarray) -> np.ndarray:
+    """Fractions along edge ``e`` of the mesh nodes ``ids`` (from its start)."""
+    edge = layout.edges[e]
+    fractions = _curve_fractions(layout, mesh, edge, ids[1:-1]) if edge.on_boundary else None
+    if fractions is None:
+        # Where the nodes are along the edge's polyline (or, off it after smoothing, nearest).
+        line = shapely.LineString(edge.points)
+        fractions = shapely.line_locate_point(line, shapely.points(mesh.points[ids]))
+        fractions = np.maximum.accumulate(fractions / line.length)
+        fractions[0], fractions[-1] = 0.0, 1.0
+    else:
+        fractions = np.concatenate([[0.0], fractions, [1.0]])
+    even = np.linspace(0.0, 1.0, len(ids))
+    if np.max(np.abs(fractions - even)) <= GRADING_RELATIVE:
+        return even
+    return fractions
+
+
+def _curve_fractions(layout, mesh, edge, inner: np.ndarray) -> np.ndarray | None:
+    """Arc-length fractions along a boundary edge of its mesh nodes ``inner`` from their
+    curve parameters, or None when a node is on none of the edge's pieces."""
+    if mesh.node_param is None or not len(inner):
+        return None if mesh.node_param is None else np.zeros(0)
+    curves = [layout.domain.loops[p.loop].curves[p.curve] for p in edge.boundary]
+    base = [float(c.length_at(p.t0)) for c, p in zip(curves, edge.boundary, strict=True)]
+    lengths = [
+        abs(float(c.length_at(p.t1)) - b)
+        for c, p, b in zip(curves, edge.boundary, base, strict=True)
+    ]
+    out = np.full(len(inner), np.nan)
+    offset = 0.0
+    for curve, piece, b, length in zip(curves, edge.boundary, base, lengths, strict=True):
+        lo, hi = min(piece.t0, piece.t1), max(piece.t0, piece.t1)
+        t = mesh.node_param[inner]
+        on = np.all(mesh.node_curve[inner] == (piece.loop, piece.curve), axis=1)
+        on &= (t >= lo) & (t <= hi) & np.isnan(out)
+        out[on] = offset + np.abs(np.asarray(curve.length_at(t[on])) - b)
+        offset += length
+    return None if np.isnan(out).any() else out / offset

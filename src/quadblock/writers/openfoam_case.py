@@ -42,6 +42,7 @@ from quadblock.writers.openfoam import (
     EMPTY_PATCH,
     end_patches,
     foam_names,
+    fractions_from_mesh,
     intervals_from_mesh,
     write_blockmeshdict,
 )
@@ -473,6 +474,7 @@ def write_case(
         if not (folder / relative).is_file():  # the user's fields and properties are kept
             files[relative] = text.encode()
     intervals = None if layout is None else intervals_from_mesh(layout, mesh)
+    fractions = None if layout is None else fractions_from_mesh(layout, mesh, intervals)
     for relative, data in files.items():
         with atomic_path(folder / relative) as tmp:
             tmp.write_bytes(data)
@@ -480,6 +482,8 @@ def write_case(
     if layout is not None:
         types = patch_type_table(mesh)
         where = folder / "system" / "blockMeshDict"
-        write_blockmeshdict(where, layout, intervals, dz, types, layers=layers, wedge=wedge)
+        write_blockmeshdict(
+            where, layout, intervals, dz, types, layers=layers, wedge=wedge, fractions=fractions
+        )
     with atomic_path(path) as tmp:
         tmp.write_text("", encoding="utf-8")

@@ -209,7 +209,8 @@ def write_mesh(
     mesh : QuadMesh
     layout : BlockLayout, optional
         Needed for ``blockMeshDict`` (blockMesh meshes the layout's blocks itself; the cell
-        counts along each layout edge are read off ``mesh``); an OpenFOAM case (``.foam``)
+        counts and their grading along each layout edge are read off ``mesh``); an OpenFOAM
+        case (``.foam``)
         gets a ``blockMeshDict`` when it is given.
     quality : QualityReport, optional
         Stored as cell data by the VTK formats; computed there when not given.
@@ -287,15 +288,21 @@ def write_mesh(
         if layout is None:
             raise InputError(f"{path}: a blockMeshDict is written from the block layout; pass it")
         from quadblock.patches import patch_type_table
-        from quadblock.writers.openfoam import intervals_from_mesh, write_blockmeshdict
+        from quadblock.writers.openfoam import (
+            fractions_from_mesh,
+            intervals_from_mesh,
+            write_blockmeshdict,
+        )
 
         if intervals is None:
             intervals = intervals_from_mesh(layout, mesh)
         types = patch_type_table(mesh)
+        # The mesh's own spacing along every edge (graded, or evened by the smoothing).
+        graded = {"patch_types": types, "fractions": fractions_from_mesh(layout, mesh, intervals)}
         if extrusion is None:
-            write_blockmeshdict(path, layout, intervals, patch_types=types)
+            write_blockmeshdict(path, layout, intervals, **graded)
         elif isinstance(extrusion, Wedge):
-            write_blockmeshdict(path, layout, intervals, patch_types=types, wedge=extrusion)
+            write_blockmeshdict(path, layout, intervals, wedge=extrusion, **graded)
         else:
             thickness, layers = extrusion.thickness, extrusion.layers
-            write_blockmeshdict(path, layout, intervals, thickness, types, layers=layers)
+            write_blockmeshdict(path, layout, intervals, thickness, layers=layers, **graded)
