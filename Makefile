@@ -32,6 +32,9 @@ demo: $(STAMP)
 		--report $(OUT)/plate_with_hole.report.html
 	$(BIN)/quadblock mesh $(EXAMPLE) --method ma -q --extrude 0.5 --extrude-layers 4 \
 		-o $(OUT)/plate_with_hole.3d.vtu -o $(OUT)/plate_with_hole_3d_case/case.foam
+	$(BIN)/quadblock mesh $(EXAMPLE) --method ma --size 0.1 --size-on hole=0.015 --growth 1.15 \
+		-o $(OUT)/plate_with_hole_sized.vtu -o $(OUT)/plate_with_hole_sized_case/case.foam \
+		--report $(OUT)/plate_with_hole_sized.report.json --plot $(OUT)/plate_with_hole_sized.mesh.png
 	$(BIN)/quadblock singularities $(EXAMPLE) --method offset --plot $(OUT)/plate_with_hole.offset-singularities.png
 	$(BIN)/quadblock mesh $(EXAMPLE) --method offset -o $(OUT)/plate_with_hole.offset.vtu \
 		--report $(OUT)/plate_with_hole.offset.report.json --plot $(OUT)/plate_with_hole.offset.mesh.png

@@ -175,3 +175,52 @@ def test_blockmesh_rebuilds_the_graded_points(plate, tmp_path):
     )
     assert np.max(distance[on_edges] / local[on_edges]) < 5e-3
     assert np.max(distance / local) < 0.15
+
+
+def test_the_report_gives_the_aspect_ratio_per_zone(graded):
+    zones = graded.report()["aspect_ratio_per_zone"]
+    assert [z["block"] for z in zones] == list(range(graded.mesh.n_blocks))
+    largest = max(z["max"] for z in zones)
+    assert largest == pytest.approx(graded.quality.summary()["aspect_ratio_max"])
+    assert all(1.0 <= z["mean"] <= z["max"] for z in zones)
+
+
+def test_smoothing_keeps_the_grading_and_the_worst_element(plate):
+    def hole_quads(result):
+        m = result.mesh
+        hole = m.patch_names.index("hole")
+        nodes = np.unique(m.boundary_edges[m.boundary_patches == hole])
+        touching = np.isin(m.quads, nodes).any(axis=1)
+        return np.sqrt(signed_area(m.points, m.quads[touching])).mean()
+
+    options = {"method": "ma", "size": H, "sizes": {"hole": HOLE}}
+    mapped, smoothed = mesh(plate, smooth="none", **options), mesh(plate, **options)
+    assert hole_quads(smoothed) == pytest.approx(hole_quads(mapped), rel=0.1)
+    assert hole_quads(smoothed) < 1.5 * HOLE
+    sj = [r.quality.summary()["scaled_jacobian_min"] for r in (mapped, smoothed)]
+    assert sj[1] >= sj[0]
+
+
+def test_each_region_takes_the_sizes_of_its_own_patches():
+    from test_regions import PERCENT
+
+    whole = mesh(PERCENT, method="ma", sizes={"hole1": 0.02})
+    bar = mesh(PERCENT, method="ma", region=2)
+    assert np.array_equal(whole.regions[1].mesh.points, bar.mesh.points)
+    for k in (0, 2):
+        ring = whole.regions[k]
+        assert _patch_edge_lengths(ring, "hole1").max() < 0.02 * 1.2
+    with pytest.raises(OptionError, match="'hole9' is not a patch of any region"):
+        mesh(PERCENT, method="ma", sizes={"hole9": 0.02})
+
+
+def test_the_element_count_is_estimated_with_the_sizes(plate):
+    from quadblock.options import estimated_elements
+
+    field = SizeField.of(plate, H, {"hole": HOLE}, GROWTH)
+    estimate = estimated_elements(plate, H, field)
+    made = mesh(plate, method="ma", size=H, sizes={"hole": HOLE}).mesh.n_quads
+    assert estimate > 2 * estimated_elements(plate, H)
+    assert made / 2 < estimate < made * 1.5
+    with pytest.raises(OptionError, match="with the sizes on patches"):
+        mesh(plate, method="ma", size=H, sizes={"hole": 1e-4}, max_elements=10_000)

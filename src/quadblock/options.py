@@ -108,9 +108,14 @@ def check_element_count(
         return
     estimate = estimated_elements(domain, size, field)
     if estimate > max_elements:
+        how = (
+            f"area {domain.area:.4g} / size²"
+            if field is None or field.uniform
+            else "with the sizes on patches"
+        )
         raise OptionError(
-            f"size {size:.4g} would make about {estimate:.3g} quads (area {domain.area:.4g} / "
-            f"size²), more than max_elements {max_elements:g}: raise max_elements or the size"
+            f"size {size:.4g} would make about {estimate:.3g} quads ({how}), more than "
+            f"max_elements {max_elements:g}: raise max_elements or the size"
         )
 
 

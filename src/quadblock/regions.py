@@ -258,6 +258,11 @@ class MeshedRegions:
             "patches": list(self.mesh.patch_names),
             "patch_types": patch_type_table(self.mesh),
             "quality": self.quality.summary(),
+            "aspect_ratio_per_zone": [
+                {**zone, "block": zone["block"] + e["first_block_id"], "region": e["region"]}
+                for e in entries
+                for zone in e["aspect_ratio_per_zone"]
+            ],
             "seconds": self.seconds,
             "notes": self.notes,
             "regions": entries,

@@ -90,8 +90,26 @@ class MeshedDomain:
 
         return replace(self, mesh=with_patch_types(self.mesh, patch_types))
 
+    def zone_aspect_ratios(self) -> list[dict]:
+        """Per block (a zone of the structured formats): its quads' largest and mean aspect
+        ratio (Verdict's), so that a graded zone's stretched cells are read as its design.
+        """
+        import numpy as np
+
+        blocks, ratio = self.mesh.block_ids, self.quality.aspect_ratio
+        count = np.bincount(blocks, minlength=self.mesh.n_blocks)
+        total = np.bincount(blocks, weights=ratio, minlength=self.mesh.n_blocks)
+        largest = np.full(self.mesh.n_blocks, np.nan)
+        np.fmax.at(largest, blocks, ratio)
+        return [
+            {"block": b, "max": float(largest[b]), "mean": float(total[b] / count[b])}
+            for b in range(self.mesh.n_blocks)
+            if count[b]
+        ]
+
     def report(self) -> dict:
-        """The run's report: counts, quality summary, N_R, singularities, blocks, seconds."""
+        """The run's report: counts, quality summary, N_R, singularities, blocks, the aspect
+        ratio per zone, seconds."""
         from quadblock.layout.measures import layout_measures
 
         return {
@@ -112,6 +130,7 @@ class MeshedDomain:
             "patches": list(self.mesh.patch_names),
             "patch_types": patch_type_table(self.mesh),
             "quality": self.quality.summary(),
+            "aspect_ratio_per_zone": self.zone_aspect_ratios(),
             "seconds": dict(self.seconds),
             "notes": list(self.layout.notes),
             **({"method_choice": self.method_choice} if self.method_choice else {}),

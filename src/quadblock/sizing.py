@@ -37,9 +37,6 @@ DEFAULT_GROWTH = 1.2
 #: A patch is sampled every this fraction of its size (the distance is then within an eighth
 #: of the size, a 2.5 % error in ``h`` at growth 1.2).
 SAMPLES_PER_SIZE = 4
-#: An edge on a patch with a size gets at least its target count over this (cells at most
-#: 15 % longer than asked; :func:`quadblock.meshing.intervals.field_minimum`).
-SIZE_SLACK = 1.15
 #: Points per polyline along which :meth:`SizeField.fractions` integrates ``1 / h``, at most
 #: and at least: the integral is the trapezoid rule on them, smooth in ``h``.
 _MOST_SAMPLES = 8192

@@ -35,7 +35,7 @@ from scipy import sparse
 
 from quadblock.errors import AttemptError, InternalError, OptionError
 from quadblock.layout.model import BlockLayout
-from quadblock.sizing import SIZE_SLACK, SizeField, patch_of
+from quadblock.sizing import SizeField, patch_of
 from quadblock.tolerance import BOUNDARY_SPACING
 
 
@@ -174,10 +174,12 @@ def field_targets(layout: BlockLayout, field: SizeField) -> np.ndarray:
 def field_minimum(layout: BlockLayout, field: SizeField, targets: np.ndarray) -> np.ndarray:
     """The fewest intervals of each edge under a size field: ``(n_edges,)`` int, at least 1.
 
-    An edge on a patch that asks for a size gets at least its target over
-    :data:`~quadblock.sizing.SIZE_SLACK`: a size asked for is kept even where the chord of the
-    edge runs through coarser parts (the weighted deviations alone let three coarse edges
-    outvote it, at a 3 x 2 plate's hole 50 % coarser than asked). Other edges need 1.
+    An edge on a patch that asks for a size gets at least its target, rounded up: a size asked
+    for is kept even where the chord of the edge runs through coarser parts (the weighted
+    deviations alone let the coarse edges outvote it: the fig. 27 plate's hole at h = 0.2
+    came out 50 % coarser than the 0.04 asked). Fewer intervals would be made up in the
+    middle of the edge (its ends keep the field's size), 30 % coarser there at 15 % fewer.
+    Other edges need 1.
     """
     sized = {source.name for source in field.sources}
     least = np.ones(len(layout.edges), dtype=np.int64)
@@ -186,7 +188,7 @@ def field_minimum(layout: BlockLayout, field: SizeField, targets: np.ndarray) ->
             piece = edge.boundary[0]
             name = edge.patch or patch_of(layout.domain, piece.loop, piece.curve)
             if name in sized:
-                least[e] = max(1, math.ceil(targets[e] / SIZE_SLACK - 1e-9))
+                least[e] = max(1, math.ceil(targets[e] - 1e-9))
     return least
 
 

@@ -17,6 +17,7 @@ from quadblock.meshing.intervals import assign_intervals, field_minimum, field_t
 from quadblock.meshing.model import QuadMesh
 from quadblock.meshing.smooth import (
     DEFAULT_ITERATIONS,
+    GRADED_SIZE_KEPT,
     check_method,
     field_spacing,
     smoothed,
@@ -138,9 +139,19 @@ def mesh_layout(
     # transfinite stage (the block meshes); folded blocks are rare, the check is one pass.
     mesh = untangled(transfinite_mesh(layout, counts, field=field if graded else None))
     t2 = time.perf_counter()
+    # The smoothing spreads the boundary by the field and keeps each quad's size near the
+    # graded patch's.
     spacing = field_spacing(layout.domain, field) if graded else uniform_spacing
+    kept = GRADED_SIZE_KEPT if graded else None
     with stage(progress, "smoothing", f"{mesh.n_quads} quads"):
-        mesh = smoothed(mesh, layout.domain, iterations=iterations, method=smooth, spacing=spacing)
+        mesh = smoothed(
+            mesh,
+            layout.domain,
+            iterations=iterations,
+            method=smooth,
+            spacing=spacing,
+            size_kept=kept,
+        )
     t3 = time.perf_counter()
     if validate:
         validate_mesh(mesh, layout.domain, layout_singularities(layout, mesh), size=size)

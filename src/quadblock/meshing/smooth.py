@@ -54,7 +54,7 @@ from quadblock.geometry.domain import Domain
 from quadblock.meshing.model import QuadMesh
 from quadblock.meshing.transfinite import coons_patch
 from quadblock.meshing.untangle import WinslowSettings, minimised_winslow
-from quadblock.quality import GOOD_SCALED_JACOBIAN, scaled_jacobian
+from quadblock.quality import GOOD_SCALED_JACOBIAN, scaled_jacobian, signed_area
 from quadblock.sizing import SizeField
 
 SMOOTHING_METHODS = ("none", "laplace")
@@ -65,6 +65,10 @@ _END_PARAM = 1e-12
 ORTHOGONALITY = 64.0
 #: Quads in the region the optimisation moves, at most (about: it grows by rings).
 _ACTIVE_QUADS = 20_000
+#: A graded mesh's quads may change their size by at most this factor in the smoothing: the
+#: Winslow optimisation evens sizes out, and made the quads along the fig. 27 plate's hole,
+#: sized 0.04, 24 % larger; the moves past it are taken back (:func:`_no_worse`).
+GRADED_SIZE_KEPT = 1.1
 #: A move that makes a quad too poor is halved this many times, then taken back.
 _HALVINGS = 3
 
@@ -226,6 +230,7 @@ def smoothed(
     method: str = "laplace",
     *,
     spacing: Spacing = uniform_spacing,
+    size_kept: float | None = None,
 ) -> QuadMesh:
     """A copy of ``mesh`` after the smoothing of paper §7 (see the module's docstring).
 
@@ -243,6 +248,11 @@ def smoothed(
         CLI has always had; the interior is optimised on the Winslow functional).
     spacing : Spacing
         Where boundary nodes go between fixed ones (:func:`uniform_spacing`).
+    size_kept : float, optional
+        The factor by which a quad's size (the square root of its area) may change at most
+        (:data:`GRADED_SIZE_KEPT` for a graded mesh): moves past it are taken back as those
+        that make a quad too poor are, so that the interior optimisation, which evens sizes
+        out, keeps the grading. Default: no limit.
 
     Returns
     -------
@@ -278,7 +288,7 @@ def smoothed(
     for start in starts:
         start_sj = sj if start is mesh else scaled_jacobian(start.points, start.quads)
         candidate = _optimised(start, budget, start_sj)
-        candidate, after = _no_worse(mesh, candidate, sj)
+        candidate, after = _no_worse(mesh, candidate, sj, size_kept=size_kept)
         if _better(after, best[1]):
             best = (candidate, after)
     return replace(best[0]) if best[0] is mesh else best[0]
@@ -355,12 +365,13 @@ def _evened_boundary(mesh: QuadMesh, domain: Domain, spacing: Spacing) -> QuadMe
 
 
 def _no_worse(
-    before: QuadMesh, after: QuadMesh, sj_before: np.ndarray
+    before: QuadMesh, after: QuadMesh, sj_before: np.ndarray, *, size_kept: float | None = None
 ) -> tuple[QuadMesh, np.ndarray]:
     """``after`` with the moves that made a quad too poor taken back, in halves.
 
     A quad is too poor when its scaled Jacobian is below both its own value in ``before`` and
-    the minimum of ``before`` (or 0). Its interior nodes go half of the way back to where
+    the minimum of ``before`` (or 0), or, with ``size_kept``, when its area changed by more
+    than ``size_kept²`` either way. Its interior nodes go half of the way back to where
     ``before`` has them, then half of that, and after :data:`_HALVINGS` halvings all the way;
     its boundary nodes go back at once (a move along a curve is not a straight line). Moving
     nodes back changes the quads around them, so the test runs again on those until none is
@@ -383,9 +394,14 @@ def _no_worse(
     changed = np.flatnonzero((move != 0).any(axis=1)[before.quads].any(axis=1))
     quads = before.quads[changed]
     check = np.arange(changed.size)
+    area_before = signed_area(before.points, quads) if size_kept is not None else None
     while check.size:
         sj[changed[check]] = scaled_jacobian(points, quads[check])
-        poor = check[sj[changed[check]] < floor[changed[check]]]
+        too_poor = sj[changed[check]] < floor[changed[check]]
+        if area_before is not None:
+            ratio = signed_area(points, quads[check]) / area_before[check]
+            too_poor |= (ratio > size_kept**2) | (ratio < size_kept**-2)
+        poor = check[too_poor]
         if poor.size == 0:
             break
         nodes = np.unique(quads[poor])
