@@ -152,7 +152,11 @@ class SizeField:
         points = np.asarray(points, dtype=float).reshape(-1, 2)
         h = np.full(len(points), self.size)
         for source in self.sources:
-            distance, _ = source.tree.query(points)
+            # Past this distance the patch's size has grown to the cap: the search stops there
+            # (far from a circle, every sample is nearly as near, and an unbounded search
+            # visits them all: 0.6 s per 8,192 points near a 42,000-sample hole).
+            reach = (self.size - source.size) / (self.growth - 1.0)
+            distance, _ = source.tree.query(points, distance_upper_bound=reach)
             np.minimum(h, source.size + (self.growth - 1.0) * distance, out=h)
         return h
 
