@@ -35,7 +35,8 @@ from scipy import sparse
 
 from quadblock.errors import AttemptError, InternalError, OptionError
 from quadblock.layout.model import BlockLayout
-from quadblock.sizing import SizeField, patch_of
+from quadblock.patches import edge_patch_name
+from quadblock.sizing import SizeField
 from quadblock.tolerance import BOUNDARY_SPACING
 
 
@@ -184,11 +185,8 @@ def field_minimum(layout: BlockLayout, field: SizeField, targets: np.ndarray) ->
     sized = {source.name for source in field.sources}
     least = np.ones(len(layout.edges), dtype=np.int64)
     for e, edge in enumerate(layout.edges):
-        if edge.on_boundary:
-            piece = edge.boundary[0]
-            name = edge.patch or patch_of(layout.domain, piece.loop, piece.curve)
-            if name in sized:
-                least[e] = max(1, math.ceil(targets[e] - 1e-9))
+        if edge.on_boundary and edge_patch_name(layout.domain, edge) in sized:
+            least[e] = max(1, math.ceil(targets[e] - 1e-9))
     return least
 
 
