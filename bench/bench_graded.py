@@ -26,8 +26,9 @@ TARGETS = (10_000, 100_000, 1_000_000)
 def _one(quads: int, graded: bool) -> dict:
     import quadblock
 
-    # Calibrate on a coarse run: quads ~ c / h^2 (a graded run has more, near the hole).
-    probe = 0.1
+    # Calibrate on a coarse run: quads ~ c / h^2 (a graded run's count grows more slowly, by
+    # its band along the hole: the probe is fine enough for that to be small).
+    probe = 0.03
     sizes = (lambda h: {"hole": h / 5}) if graded else (lambda h: None)
     coarse = quadblock.mesh(EXAMPLE, method="ma", size=probe, sizes=sizes(probe))
     size = probe * math.sqrt(coarse.mesh.n_quads / quads)

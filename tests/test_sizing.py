@@ -212,6 +212,12 @@ def test_each_region_takes_the_sizes_of_its_own_patches():
         assert _patch_edge_lengths(ring, "hole1").max() < 0.02 * 1.2
     with pytest.raises(OptionError, match="'hole9' is not a patch of any region"):
         mesh(PERCENT, method="ma", sizes={"hole9": 0.02})
+    # A region's own patch by its name in the combined mesh: that region's alone.
+    first = mesh(PERCENT, method="ma", sizes={"region1_hole1": 0.02})
+    assert np.array_equal(first.regions[0].mesh.points, whole.regions[0].mesh.points)
+    assert np.array_equal(
+        first.regions[2].mesh.points, mesh(PERCENT, method="ma", region=3).mesh.points
+    )
 
 
 def test_the_element_count_is_estimated_with_the_sizes(plate):

@@ -15,8 +15,12 @@ query costs ``O(log n)``.
 Along a layout edge, the mesh follows the field by equidistribution: an edge of arc length
 ``L`` gets ``n ~ integral of ds / h(s)`` intervals, and its node ``k`` sits where that integral
 reaches ``k / n`` of its total (:meth:`SizeField.fractions`). Where the field grows linearly
-from a patch this is the geometric distribution of ratio ``g`` (``ds / dk = h_p + (g - 1) s``
-has geometric steps); where it is capped it is even; both end spacings follow the field.
+from a patch this is the geometric distribution of ratio ``exp(g - 1) ~ g``
+(``ds / dk = h_p + (g - 1) s`` has geometric steps); where it is capped it is even. The
+interval assignment may give an edge more or fewer intervals than the integral (opposite
+sides of a block share their count); the difference is made up in the middle of the edge, so
+that both end spacings stay the field's and the edges beyond them continue without a jump
+(the two-sided stretching of Vinokur, *J. Comput. Phys.* 50, 1983, in the field's terms).
 """
 
 from __future__ import annotations
@@ -206,15 +210,19 @@ class SizeField:
         out[0], out[-1] = 0.0, 1.0
         return out
 
+    def samples(self, length: float) -> int:
+        """How many points resolve the field along a line of ``length``: a few per smallest
+        size, within :data:`_FEWEST_SAMPLES` and :data:`_MOST_SAMPLES`."""
+        wanted = SAMPLES_PER_SIZE * length / self.smallest if self.sources else 1
+        return int(np.clip(math.ceil(wanted) + 1, _FEWEST_SAMPLES, _MOST_SAMPLES))
+
     def _inverse_along(self, points) -> tuple[np.ndarray, np.ndarray]:
         """Arc length and ``1 / h`` at points resampled along a polyline finely enough."""
         points = np.asarray(points, dtype=float).reshape(-1, 2)
         steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
         cumulative = np.concatenate([[0.0], np.cumsum(steps)])
         length = float(cumulative[-1])
-        wanted = SAMPLES_PER_SIZE * length / self.smallest if self.sources else 1
-        k = int(np.clip(math.ceil(wanted) + 1, _FEWEST_SAMPLES, _MOST_SAMPLES))
-        s = np.linspace(0.0, length, k)
+        s = np.linspace(0.0, length, self.samples(length))
         xy = np.column_stack([np.interp(s, cumulative, points[:, a]) for a in range(2)])
         return s, 1.0 / self.at(xy)
 

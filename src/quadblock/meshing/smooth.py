@@ -27,8 +27,9 @@ distribution along the geometry edge" and then smooths the interior. Here:
 3. **Guarantee.** A quad whose scaled Jacobian ended below both its own value before
    smoothing and the mesh's minimum before smoothing (0 if that is negative) has the moves
    of its nodes halved, then taken back, until no such quad is left (at worst the input mesh
-   itself). The mesh's minimum scaled Jacobian therefore never decreases and no element that
-   was not inverted becomes so; the scaled Jacobian is the quality report's
+   itself); on a graded mesh, so does a quad whose size changed by more than
+   :data:`GRADED_SIZE_KEPT`. The mesh's minimum scaled Jacobian therefore never decreases and
+   no element that was not inverted becomes so; the scaled Jacobian is the quality report's
    (:func:`quadblock.quality.scaled_jacobian`).
 4. **Choice.** Both starts are optimised, the transfinite mesh as it is and the one with the
    evened boundary, and the better of them and of the input is kept: the most quads above
@@ -100,8 +101,7 @@ def field_spacing(domain: Domain, field: SizeField) -> Spacing:
         return uniform_spacing
 
     def spacing(loop: int, start: float, end: float, count: int) -> np.ndarray:
-        k = int(np.clip(4 * (end - start) / field.smallest, 32, 8192)) + 1
-        points = _curve_at(domain, loop, np.linspace(start, end, k))[2]
+        points = _curve_at(domain, loop, np.linspace(start, end, field.samples(end - start)))[2]
         return start + field.fractions(points, count) * (end - start)
 
     return spacing
@@ -400,7 +400,10 @@ def _no_worse(
         too_poor = sj[changed[check]] < floor[changed[check]]
         if area_before is not None:
             ratio = signed_area(points, quads[check]) / area_before[check]
-            too_poor |= (ratio > size_kept**2) | (ratio < size_kept**-2)
+            # (a quad inverted before has no size to keep: the scaled Jacobian rules it)
+            too_poor |= (area_before[check] > 0) & (
+                (ratio > size_kept**2) | (ratio < size_kept**-2)
+            )
         poor = check[too_poor]
         if poor.size == 0:
             break

@@ -13,9 +13,16 @@ Conventions
   side 0 (``i``), ``x2`` along side 3 reversed (``j``), ``x3`` along +z.
 * Curved edges: ``arc`` through the mid-point of a piece of a circular arc; ``polyLine``
   through points of the true curve, or of the edge's polyline, otherwise; no entry for a
-  straight edge. blockMesh spreads nodes uniformly by length along all three, as
-  :func:`edge_point` does, so that the nodes on the layout edges are the same as those of a
-  mesh made from the same intervals.
+  straight edge. blockMesh spreads nodes by length along all three, as :func:`edge_point`
+  does.
+* Grading: the spacing of the mesh's nodes along every layout edge is read off the mesh
+  (:func:`fractions_from_mesh`: graded by sizes, or evened by the smoothing) and written as
+  each block's ``edgeGrading``, multi-grading sections of geometric runs of cells
+  (:func:`grading_text`), so that blockMesh puts the mesh's nodes on every block edge; a
+  block whose edges are even is ``simpleGrading (1 1 1)``. Inside a block blockMesh blends
+  the edges its own way, which is the mesh's transfinite patch for even edges (within 1e-5
+  of a cell) but not for graded ones (within 10 % of a cell on the fig. 27 plate, the hole
+  at a fifth of h).
 * Boundary faces are listed outward (``a b b' a'`` for a side ``a -> b`` with the domain on its
   left).
 
