@@ -230,3 +230,19 @@ def test_the_element_count_is_estimated_with_the_sizes(plate):
     assert made / 2 < estimate < made * 1.5
     with pytest.raises(OptionError, match="with the sizes on patches"):
         mesh(plate, method="ma", size=H, sizes={"hole": 1e-4}, max_elements=10_000)
+
+
+def test_plot3d_carries_the_graded_points(graded, tmp_path):
+    from quadblock.writers.registry import write_mesh
+
+    path = tmp_path / "graded.p3d"
+    write_mesh(path, graded.mesh)
+    numbers = np.array(path.read_text().split(), dtype=float)
+    count = int(numbers[0])
+    dims = numbers[1 : 1 + 2 * count].reshape(-1, 2).astype(int)
+    values, start = numbers[1 + 2 * count :], 0
+    for grid, (ni, nj) in zip(graded.mesh.block_nodes, dims, strict=True):
+        xy = values[start : start + 2 * ni * nj].reshape(2, -1).T
+        start += 2 * ni * nj
+        assert np.array_equal(xy, graded.mesh.points[grid.ravel()])
+    assert start == values.size  # every block, nothing else
