@@ -141,15 +141,14 @@ def test_blockmeshdict_of_a_graded_mesh_has_edge_grading(graded, tmp_path):
     assert "edgeGrading" not in text
 
 
-@pytest.mark.slow
-def test_blockmesh_rebuilds_the_graded_points(plate, tmp_path):
+def _blockmesh_points(result, folder) -> np.ndarray:
+    """The points blockMesh makes of the result's blockMeshDict, at z = 0: ``(n, 2)``."""
     from openfoam_tools import foam_environment
     from quadblock.writers.registry import write_mesh
     from test_openfoam import _FOAM_HEADER, CASE_FILES, _points
 
     env = foam_environment()
-    result = mesh(plate, method="ma", size=H, sizes={"hole": HOLE}, smooth="none")
-    system = tmp_path / "system"
+    system = folder / "system"
     system.mkdir()
     for name, body in CASE_FILES.items():
         (system / name).write_text(_FOAM_HEADER.format(name=name) + body)
@@ -157,11 +156,17 @@ def test_blockmesh_rebuilds_the_graded_points(plate, tmp_path):
         system / "blockMeshDict", result.mesh, layout=result.layout, intervals=result.intervals
     )
     run = subprocess.run(
-        ["blockMesh", "-case", str(tmp_path)], capture_output=True, text=True, env=env
+        ["blockMesh", "-case", str(folder)], capture_output=True, text=True, env=env
     )
     assert run.returncode == 0, run.stdout + run.stderr
-    points = _points(tmp_path / "constant" / "polyMesh" / "points")
-    bottom = points[np.isclose(points[:, 2], 0.0)][:, :2]
+    points = _points(folder / "constant" / "polyMesh" / "points")
+    return points[np.isclose(points[:, 2], 0.0)][:, :2]
+
+
+@pytest.mark.slow
+def test_blockmesh_rebuilds_the_graded_points(plate, tmp_path):
+    result = mesh(plate, method="ma", size=H, sizes={"hole": HOLE}, smooth="none")
+    bottom = _blockmesh_points(result, tmp_path)
     assert len(bottom) == result.mesh.n_points
     distance, _ = cKDTree(bottom).query(result.mesh.points)
     local = SizeField.of(plate, H, {"hole": HOLE}).at(result.mesh.points)
@@ -175,6 +180,17 @@ def test_blockmesh_rebuilds_the_graded_points(plate, tmp_path):
     )
     assert np.max(distance[on_edges] / local[on_edges]) < 5e-3
     assert np.max(distance / local) < 0.15
+
+
+@pytest.mark.slow
+def test_blockmesh_rebuilds_the_boundary_of_a_smoothed_graded_mesh(graded, tmp_path):
+    # The smoothing moved the boundary nodes along the curves (spread by the field): the
+    # blockMeshDict grades every boundary edge as they are now.
+    bottom = _blockmesh_points(graded, tmp_path)
+    boundary = np.unique(graded.mesh.boundary_edges)
+    distance, _ = cKDTree(bottom).query(graded.mesh.points[boundary])
+    local = SizeField.of(graded.domain, H, {"hole": HOLE}).at(graded.mesh.points[boundary])
+    assert np.max(distance / local) < 5e-3
 
 
 def test_the_report_gives_the_aspect_ratio_per_zone(graded):
