@@ -272,11 +272,13 @@ def test_case_fields_follow_the_patch_types_and_the_users_are_kept(channel, tmp_
 
 
 @pytest.mark.slow
-def test_simplefoam_runs_on_the_airfoil_case_as_written(tmp_path):
+def test_simplefoam_runs_on_the_graded_airfoil_case_as_written(tmp_path):
     env = foam_environment()
     example = Path(__file__).parent.parent / "examples" / "naca0012.dat"
     case = tmp_path / "naca0012"
-    assert main(["mesh", str(example), "--size", "0.08", "-q", "-o", str(case / "case.foam")]) == 0
+    # The graded case of issue 15: cells of 0.01 chord at the airfoil, growing by 1.15.
+    grading = ["--size", "0.08", "--size-on", "airfoil=0.01", "--growth", "1.15"]
+    assert main(["mesh", str(example), *grading, "-q", "-o", str(case / "case.foam")]) == 0
     control = case / "system" / "controlDict"
     control.write_text(re.sub(r"endTime\s+\d+;", "endTime 20;", control.read_text()))
     log = run_foam("simpleFoam", case, env)
