@@ -294,3 +294,23 @@ def test_batch_bar_is_silent_off_a_terminal():
     with BatchBar(10, stream=stream, terminal=False) as bar:
         bar(_progress(1, 0))
     assert stream.getvalue() == ""
+
+
+def test_relative_paths_mean_the_drivers_folder_whatever_the_workers(client, tmp_path, monkeypatch):
+    driver = tmp_path / "driver"
+    driver.mkdir()
+    _rectangle(driver / "r.json", 1)
+    # The workers started in another folder (the fixture's), as on a cluster started elsewhere.
+    monkeypatch.chdir(driver)
+    table = batch(["r.json"], outdir="out", method="ma", size=SIZE, client=client)
+    assert list(table.status) == ["ok"], list(table.error)
+    assert (driver / "out" / "r.vtu").is_file()
+
+
+def test_a_vtm_folder_that_is_also_a_case_folder_is_refused_before_any_work(tmp_path, capsys):
+    source = _rectangle(tmp_path / "sq.json", 1)
+    out = tmp_path / "out"
+    assert main(["batch", str(source), "-o", str(out), "--format", "vtm,foam"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "replaces whole" in err
+    assert not (out / "results.csv").exists()

@@ -124,7 +124,7 @@ def test_msh_of_hexahedra_has_the_patches_the_ends_and_the_volume(plate, tmp_pat
 
 def test_polymesh_of_layers_is_upper_triangular_closed_and_outward(plate):
     mesh = plate.mesh
-    pm = polymesh(mesh, 0.3, layers=3)
+    pm = polymesh(mesh, 0.3, extrusion=EXTRUSION)
     n_internal = len(pm.neighbour)
     owner, neighbour = pm.owner[:n_internal], pm.neighbour
     assert (owner < neighbour).all()
@@ -146,13 +146,13 @@ def test_polymesh_of_layers_is_upper_triangular_closed_and_outward(plate):
 
 
 def test_blockmeshdict_has_the_layers_and_an_end_patch_at_each_end(plate):
-    text = blockmeshdict_text(plate.layout, plate.intervals, 0.3, layers=3)
-    assert re.findall(r"\((\d+) (\d+) (\d+)\) simpleGrading", text)
-    assert {c for _, _, c in re.findall(r"\((\d+) (\d+) (\d+)\) simpleGrading", text)} == {"3"}
+    text = blockmeshdict_text(plate.layout, plate.intervals, extrusion=EXTRUSION)
+    assert {c for _, _, c in re.findall(r"\((\d+) (\d+) (\d+)\) \w+Grading", text)} == {"3"}
     assert re.search(r"^    front\n    \{\n        type symmetryPlane;", text, re.MULTILINE)
     assert "frontAndBack" not in text
     flat = blockmeshdict_text(plate.layout, plate.intervals, 0.3)
-    assert "frontAndBack" in flat and "(1) simpleGrading" not in flat
+    assert "frontAndBack" in flat and "front\n" not in flat
+    assert {c for _, _, c in re.findall(r"\((\d+) (\d+) (\d+)\) \w+Grading", flat)} == {"1"}
 
 
 def test_cli_extrudes_and_refuses_a_2d_only_format_before_any_work(tmp_path, capsys):
@@ -286,7 +286,7 @@ def test_wedge_polymesh_has_prisms_on_the_axis_and_is_closed(nozzle):
 
 
 def test_wedge_blockmeshdict_collapses_the_axis_vertices(nozzle):
-    text = blockmeshdict_text(nozzle.layout, nozzle.intervals, wedge=Wedge(5))
+    text = blockmeshdict_text(nozzle.layout, nozzle.intervals, extrusion=Wedge(5))
     hexes = re.findall(r"hex \(([\d ]+)\)", text)
     collapsed = [ids for ids in hexes if len(set(ids.split())) < 8]
     assert collapsed and all(len(set(ids.split())) == 6 for ids in collapsed)  # prisms
@@ -333,3 +333,46 @@ def test_checkmesh_passes_the_wedge_and_blockmesh_rebuilds_it_and_simplefoam_run
     control = direct / "system" / "controlDict"
     control.write_text(re.sub(r"endTime\s+\d+;", "endTime 10;", control.read_text()))
     assert run_foam("simpleFoam", direct, env).rstrip().endswith("End")
+
+
+def test_one_layer_extruded_is_3d_in_every_format_not_openfoams_2d_case(plate):
+    pm = polymesh(plate.mesh, 0.1, extrusion=Extrusion(0.3))
+    assert [(p.name, p.type) for p in pm.patches][-2:] == [
+        ("front", "symmetryPlane"),
+        ("back", "symmetryPlane"),
+    ]
+    assert polymesh(plate.mesh, 0.1).patches[-1].type == "empty"  # the 2D case
+
+
+def test_a_users_patch_named_front_is_renamed_alike_in_every_format(tmp_path, capsys):
+    source = tmp_path / "sq.json"
+    square = {
+        "outer": {
+            "curves": [
+                {"type": "line", "points": [[0, 0], [2, 0]]},
+                {"type": "line", "points": [[2, 0], [2, 1]]},
+                {"type": "line", "points": [[2, 1], [0, 1]], "name": "front"},
+                {"type": "line", "points": [[0, 1], [0, 0]]},
+            ]
+        }
+    }
+    source.write_text(json.dumps(square))
+    outs = [tmp_path / "c" / "case.foam", tmp_path / "m.msh", tmp_path / "m.cgns"]
+    argv = ["mesh", str(source), "--size", "0.5", "--extrude", "0.2", "-q"]
+    argv += [a for out in outs for a in ("-o", str(out))] + ["--report", str(tmp_path / "r.json")]
+    assert main(argv) == 0
+    report = json.loads((tmp_path / "r.json").read_text())
+    renamed = {out: entry["patch_names"]["front"] for out, entry in report["outputs"].items()}
+    assert set(renamed.values()) == {"front_2"}, renamed
+    boundary = (outs[0].parent / "constant/polyMesh/boundary").read_text()
+    assert "front_2" in boundary
+    assert "front_2" in meshio.read(outs[1]).field_data
+
+
+def test_wedge_takes_no_extrude_layers(tmp_path, capsys):
+    source = tmp_path / "plate.json"
+    source.write_text(json.dumps(PLATE))
+    argv = ["mesh", str(source), "-q", "--wedge", "5", "--extrude-layers", "4"]
+    assert main([*argv, "-o", str(tmp_path / "w" / "case.foam")]) == 2
+    assert "--extrude-layers goes with --extrude" in capsys.readouterr().err
+    assert not (tmp_path / "w").exists()

@@ -68,6 +68,9 @@ def test_holes_are_walls_and_the_outer_loop_a_patch_by_convention():
         ("outlet2", False, PatchType.OUTLET),
         ("wall_top", False, PatchType.WALL),
         ("symmetry", False, PatchType.SYMMETRY_PLANE),
+        ("sym_top", False, PatchType.SYMMETRY_PLANE),
+        ("Sym", False, PatchType.SYMMETRY_PLANE),
+        ("symbol_cutout", True, PatchType.WALL),  # a word that starts with sym is not one
         ("farfield", False, PatchType.PATCH),
         ("cylinder", True, PatchType.WALL),
         ("inlet_jet", True, PatchType.INLET),  # the name says more than being a hole

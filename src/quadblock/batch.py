@@ -701,7 +701,9 @@ def run_cases(
     """
     from distributed import as_completed
 
-    outdir = Path(outdir)
+    # Absolute paths: a worker of a cluster started elsewhere has its own working folder.
+    outdir = Path(outdir).absolute()
+    cases = [replace(case, file=Path(case.file).absolute()) for case in cases]
     outdir.mkdir(parents=True, exist_ok=True)  # not by every case's first output at once
     table = _Table(cases, outdir, progress)
     todo = []
@@ -881,10 +883,17 @@ def check_outdir(outdir: str | os.PathLike, cases: Sequence[Case], formats: Sequ
     ------
     OutputError
     """
+    from quadblock.writers.registry import files_of, folders_of
     from quadblock.writers.transaction import check_targets
 
     outdir = Path(outdir)
     files = [outdir / RESULTS_CSV, outdir / RESULTS_PARQUET]
+    folders = []
     for case in cases:
-        files += [*output_paths(outdir, case.name, formats), report_path(outdir, case.name)]
-    check_targets(files, inputs=[c.file for c in cases])
+        # With a format's companion files and the folders it replaces whole (a .vtm's pieces),
+        # as `quadblock mesh` checks them: a .vtm folder cannot also be a case folder.
+        for path in output_paths(outdir, case.name, formats):
+            files += files_of(path)
+            folders += folders_of(path)
+        files.append(report_path(outdir, case.name))
+    check_targets(files, folders, inputs=[c.file for c in cases])

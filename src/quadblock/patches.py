@@ -5,7 +5,8 @@ layer, an SVG id, a JSON ``name``), else its loop's (``outer``, ``hole1``, ``hol
 Every patch has a :class:`PatchType`. By convention, as CFD tools name them:
 
 * a patch whose name starts with ``inlet``/``inflow`` is an inlet, ``outlet``/``outflow`` an
-  outlet, ``wall`` a wall, ``symmetry``/``sym`` a symmetry plane (case-insensitive);
+  outlet, ``wall`` a wall, ``symmetry`` (or the word ``sym``: ``sym``, ``sym_top``, not
+  ``symbol``) a symmetry plane (case-insensitive);
 * else a patch on a hole (an obstacle: a cylinder, an airfoil) is a wall;
 * else (the outer boundary, a far field) it is a plain patch.
 
@@ -41,8 +42,12 @@ NAME_CONVENTIONS: tuple[tuple[tuple[str, ...], PatchType], ...] = (
     (("inlet", "inflow"), PatchType.INLET),
     (("outlet", "outflow"), PatchType.OUTLET),
     (("wall",), PatchType.WALL),
-    (("symmetry", "sym"), PatchType.SYMMETRY_PLANE),
+    (("symmetry",), PatchType.SYMMETRY_PLANE),
 )
+
+#: Short prefixes that say a type only as a word of their own (``sym``, ``sym_top``, ``sym2``;
+#: not ``symbol_cutout``).
+SHORT_CONVENTIONS: tuple[tuple[str, PatchType], ...] = (("sym", PatchType.SYMMETRY_PLANE),)
 
 #: Prefix of the patch names of region k in a mesh of several regions (``region2_hole1``).
 REGION_PREFIX = "region"
@@ -121,6 +126,10 @@ def conventional_type(name: str, *, on_hole: bool) -> PatchType:
     lower = name.lower()
     for prefixes, kind in NAME_CONVENTIONS:
         if lower.startswith(prefixes):
+            return kind
+    for prefix, kind in SHORT_CONVENTIONS:
+        rest = lower[len(prefix) :]
+        if lower.startswith(prefix) and not rest[:1].isalpha():
             return kind
     return PatchType.WALL if on_hole else PatchType.PATCH
 

@@ -78,15 +78,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=patch_type_item,
         metavar="NAME=TYPE",
         help="the type of patch NAME: wall, patch, symmetryPlane, inlet or outlet (repeat for "
-        "several; `quadblock info` lists the patches; default: holes are walls, names starting "
-        "with inlet, outlet, wall or symmetry say their type, the rest are patches)",
+        "several; `quadblock info` lists the patches; default: names starting with inlet or "
+        "inflow, outlet or outflow, wall, symmetry or the word sym say their type, other "
+        "holes are walls, the rest are patches)",
     )
     parser.add_argument(
         "--extrude",
         type=positive_number,
         metavar="DZ",
-        help="write the mesh extruded DZ in z into hexahedra: .vtu, .msh, blockMeshDict and "
-        "OpenFOAM cases (default: the 2D mesh; a case is then one cell thick)",
+        help="write the mesh extruded DZ in z into hexahedra, with front and back patches at the "
+        "ends: .vtu, .msh, .cgns, blockMeshDict and OpenFOAM cases (default: the 2D mesh; an "
+        "OpenFOAM case is then one cell thick between empty patches)",
     )
     parser.add_argument(
         "--extrude-layers",
@@ -196,7 +198,7 @@ def run(args: argparse.Namespace) -> int:
                     extrusion=extrusion,
                 )
             if args.report:
-                names = name_mapping(plan, result.mesh, layout)
+                names = name_mapping(plan, result.mesh, layout, extrusion)
                 extra = {"outputs": names, "warnings": args.read_warnings}
                 write_report(args.report, result, title=args.file.name, extra=extra)
             for kind in PICTURES:
@@ -248,6 +250,8 @@ def _extrusion(args: argparse.Namespace, plan):
     if args.wedge is not None:
         if args.extrude is not None:
             raise OptionError("--wedge and --extrude are two ways out: give one of them")
+        if args.extrude_layers != 1:
+            raise OptionError("--extrude-layers goes with --extrude, not --wedge (one cell)")
         extrusion = Wedge(args.wedge)
     elif args.extrude is None:
         if args.extrude_layers != 1:

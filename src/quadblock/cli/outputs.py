@@ -121,13 +121,14 @@ def check_several_regions(plan: OutputPlan, holds: str) -> list[str]:
     return warnings
 
 
-def name_mapping(plan: OutputPlan, mesh, layout) -> dict[str, dict]:
-    """For the report: each mesh output's format and the name each patch got in it."""
+def name_mapping(plan: OutputPlan, mesh, layout, extrusion=None) -> dict[str, dict]:
+    """For the report: each mesh output's format and the name each patch got in it (its end
+    patches' names taken when the mesh is extruded or turned)."""
     from quadblock.writers.registry import written_names
 
     out = {}
     for path, fmt in plan.meshes:
-        names = written_names(fmt, mesh, layout)
+        names = written_names(fmt, mesh, layout, extrusion)
         out[str(path)] = {
             "format": fmt,
             "patch_names": dict(zip(mesh.patch_names, names, strict=True)),

@@ -190,3 +190,14 @@ class Wedge:
         half = math.radians(self.angle_deg) / 2
         y = np.maximum(points[:, 1], 0.0)
         return np.column_stack([points[:, 0], y * math.cos(half), side * y * math.sin(half)])
+
+
+def z_cells(extrusion) -> int:
+    """Cells in z: an extrusion's layers, one for a wedge or the 2D mesh (``None``)."""
+    return extrusion.layers if isinstance(extrusion, Extrusion) else 1
+
+
+def end_names(extrusion) -> tuple[str, ...]:
+    """The names of the two ends of an extruded or turned mesh (none for the 2D mesh). Every
+    format reserves them, so a patch of the user's with such a name is renamed alike."""
+    return () if extrusion is None else ("front", "back")

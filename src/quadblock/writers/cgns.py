@@ -36,6 +36,7 @@ import unicodedata
 import numpy as np
 
 from quadblock.errors import MissingDependencyError
+from quadblock.meshing.extrude import end_names
 from quadblock.patches import PatchType, patch_types_of
 from quadblock.writers import atomic_path, distinct_names
 from quadblock.writers.structured import face_range, face_runs
@@ -71,12 +72,13 @@ def pycgns():
 NAME_LENGTH = 32
 
 
-def cgns_names(names, n_blocks: int = 0) -> list[str]:
+def cgns_names(names, n_blocks: int = 0, ends=()) -> list[str]:
     """Valid, distinct CGNS node names for the patch names ``names``.
 
     A CGNS name is ASCII, has at most 32 characters and no ``/``; room is left for the ``.2``
     that tells apart several BC nodes of one patch in one zone. Families sit beside the zones
-    ``block_1 .. block_<n_blocks>`` and the base node, so those names are taken.
+    ``block_1 .. block_<n_blocks>`` and the base node, so those names are taken, and so are
+    ``ends``, the end families of an extruded mesh.
 
     Examples
     --------
@@ -88,7 +90,7 @@ def cgns_names(names, n_blocks: int = 0) -> list[str]:
         ascii_name = unicodedata.normalize("NFKD", name).encode("ascii", "ignore").decode()
         clean = re.sub(r"[^\x20-\x7e]|/", "_", ascii_name).strip()
         cleaned.append("patch" if clean in ("", ".", "..") else clean[: NAME_LENGTH - 4])
-    taken = [BASE_NAME, *(zone_name(b) for b in range(n_blocks))]
+    taken = [BASE_NAME, *(zone_name(b) for b in range(n_blocks)), *ends]
     return distinct_names(cleaned, taken=taken, limit=NAME_LENGTH - 4)
 
 
@@ -121,8 +123,8 @@ def cgns_tree(mesh, extrusion=None):
     dim = 2 if extrusion is None else 3
     tree = cgnslib.newCGNSTree(version=3.4)
     base = cgnslib.newCGNSBase(tree, BASE_NAME, dim, dim)
-    ends = () if extrusion is None else ("front", "back")
-    names = cgns_names([*mesh.patch_names, *ends], n_blocks=len(mesh.block_nodes))
+    ends = end_names(extrusion)
+    names = [*cgns_names(mesh.patch_names, n_blocks=len(mesh.block_nodes), ends=ends), *ends]
     kinds = [*patch_types_of(mesh), *(PatchType.SYMMETRY_PLANE for _ in ends)]
     for name, kind in zip(names, kinds, strict=True):
         family = cgnslib.newFamily(base, name)

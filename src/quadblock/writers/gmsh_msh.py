@@ -21,6 +21,7 @@ import re
 
 import numpy as np
 
+from quadblock.meshing.extrude import end_names
 from quadblock.writers import atomic_path, distinct_names, table, type_groups
 from quadblock.writers.transaction import write_text
 
@@ -32,14 +33,15 @@ NAME_BYTES = 200
 _UNSAFE = re.compile(r'["\\\x00-\x1f\x7f]')
 
 
-def msh_names(names, reserved=(SURFACE_GROUP,)) -> list[str]:
-    """Physical names gmsh and meshio read back unchanged, distinct from each other."""
+def msh_names(names, reserved=(SURFACE_GROUP,), ends=()) -> list[str]:
+    """Physical names gmsh and meshio read back unchanged, distinct from each other and from
+    ``ends``, the end patches' names of an extruded mesh (reserved, as in every format)."""
     cleaned = []
     for name in names:
         clean = _UNSAFE.sub("_", name).strip() or "patch"
         # Cut to NAME_BYTES less room for a suffix, on a character boundary.
         cleaned.append(clean.encode("utf-8")[: NAME_BYTES - 8].decode("utf-8", "ignore"))
-    return distinct_names(cleaned, taken=reserved)
+    return distinct_names(cleaned, taken=[*reserved, *ends])
 
 
 def _bounds(points: np.ndarray) -> str:
@@ -101,8 +103,8 @@ def msh_text(mesh, extrusion=None) -> str:
     """The ``.msh`` file's text (see the module docstring): the quads, or with ``extrusion``
     (:mod:`quadblock.meshing.extrude`) the hexahedra, their boundary quads per patch and the
     ``front`` and ``back`` ends."""
-    ends = () if extrusion is None else ("front", "back")
-    names = msh_names([*mesh.patch_names, *ends])
+    ends = end_names(extrusion)
+    names = [*msh_names(mesh.patch_names, ends=ends), *ends]
     groups = type_groups(mesh, [*names, SURFACE_GROUP])
     type_of = {k: group.name for group in groups for k in group.patches}
     patches = np.asarray(mesh.boundary_patches)

@@ -52,6 +52,7 @@ import numpy as np
 import shapely
 
 from quadblock.errors import InputError, InternalError
+from quadblock.meshing.extrude import Extrusion, Wedge, end_names, z_cells
 from quadblock.meshing.transfinite import boundary_params, coons_patch
 from quadblock.patches import edge_patch_name, foam_patch_type, layout_patch_types
 from quadblock.writers import atomic_path, distinct_names
@@ -82,22 +83,22 @@ def foam_names(names: Sequence[str], reserved: Sequence[str] = (EMPTY_PATCH,)) -
     return distinct_names(cleaned, taken=reserved)
 
 
-def end_patches(layers: int, wedge=None) -> tuple[tuple[str, str], ...]:
-    """``(name, type)`` of the end patches: one ``empty`` patch for a 2D case (one layer), a
-    ``symmetryPlane`` at each end for an extruded one (a quasi-2D flow that runs as written),
-    a ``wedge`` at each side of an axisymmetric one."""
-    if wedge is not None:
-        return (("front", "wedge"), ("back", "wedge"))
-    if layers == 1:
+def end_patches(extrusion=None) -> tuple[tuple[str, str], ...]:
+    """``(name, type)`` of the end patches: one ``empty`` patch for the 2D case (``None``), a
+    ``symmetryPlane`` at each end of an extruded one (:class:`~quadblock.meshing.extrude.
+    Extrusion`: a quasi-2D flow that runs as written, whatever its layers), a ``wedge`` at
+    each side of an axisymmetric one (:class:`~quadblock.meshing.extrude.Wedge`)."""
+    if extrusion is None:
         return ((EMPTY_PATCH, "empty"),)
-    return (("front", "symmetryPlane"), ("back", "symmetryPlane"))
+    kind = "wedge" if isinstance(extrusion, Wedge) else "symmetryPlane"
+    return tuple((name, kind) for name in end_names(extrusion))
 
 
-def foam_patch_names(layout, layers: int = 1, wedge=None) -> dict[str, str]:
+def foam_patch_names(layout, extrusion=None) -> dict[str, str]:
     """Each boundary patch name of ``layout`` -> its name in the ``blockMeshDict``."""
     names = [edge_patch_name(layout.domain, e) for e in layout.edges if e.on_boundary]
     unique = list(dict.fromkeys(names))
-    reserved = [name for name, _ in end_patches(layers, wedge)]
+    reserved = [name for name, _ in end_patches(extrusion)]
     return dict(zip(unique, foam_names(unique, reserved=reserved), strict=True))
 
 
@@ -304,7 +305,7 @@ class FoamBlocks:
     gradings: list = field(default_factory=list)
 
 
-def foam_blocks(layout, intervals, layers: int = 1, wedge=None, *, fractions=None) -> FoamBlocks:
+def foam_blocks(layout, intervals, extrusion=None, *, fractions=None) -> FoamBlocks:
     """Split the layout where blockMesh needs it and number its vertices (module docstring).
 
     Parameters
@@ -368,7 +369,7 @@ def foam_blocks(layout, intervals, layers: int = 1, wedge=None, *, fractions=Non
             return vertex(("b", b, i, j), lambda: grids[b][j, i])
         return vertex(key, lambda: key_point(key))
 
-    foam = foam_patch_names(layout, layers, wedge)
+    foam = foam_patch_names(layout, extrusion)
     unique = list(foam)
     hexes: list = []
     gradings: list = []
@@ -585,8 +586,7 @@ def blockmeshdict_text(
     thickness: float | None = None,
     patch_types=None,
     *,
-    layers: int = 1,
-    wedge=None,
+    extrusion=None,
     fractions=None,
 ) -> str:
     """The text of the ``blockMeshDict`` of ``layout`` (see the module docstring).
@@ -597,25 +597,28 @@ def blockmeshdict_text(
     intervals : sequence of int, or mapping edge -> int
         Cells along each layout edge.
     thickness : float, optional
-        Extent in z; the mean cell size when not given (keeps checkMesh's aspect ratio sane).
+        Extent in z of the 2D case; the mean cell size when not given (keeps checkMesh's
+        aspect ratio sane).
     patch_types : mapping of patch name to type, optional
         As :func:`quadblock.patches.patch_type_table` gives a mesh's; by convention otherwise.
-    layers : int
-        Cells in z: 1 for the 2D case (an ``empty`` front and back); more for the mesh
-        extruded, with a ``symmetryPlane`` patch at each end (:func:`end_patches`).
-    wedge : Wedge, optional
-        An axisymmetric wedge about the x axis instead (one cell, ``wedge`` patches ``front``
-        and ``back``; blocks on the axis collapse into prisms).
+    extrusion : Extrusion or Wedge, optional
+        The mesh extruded (its layers in z over its thickness, a ``symmetryPlane`` patch at
+        each end), or an axisymmetric wedge about the x axis (one cell, ``wedge`` patches;
+        blocks on the axis collapse into prisms); default: the 2D case, one cell thick
+        between the ``empty`` ends (:func:`end_patches`).
     fractions : sequence of (count + 1,) float, optional
         Arc-length fractions of the nodes along each layout edge (:func:`fractions_from_mesh`),
         which ``edgeGrading`` carries; default: even cells, ``simpleGrading (1 1 1)``.
     """
     counts = _check_intervals(layout, intervals)
-    fb = foam_blocks(layout, counts, layers, wedge, fractions=fractions)
+    fb = foam_blocks(layout, counts, extrusion, fractions=fractions)
+    if isinstance(extrusion, Extrusion):
+        thickness = extrusion.thickness
     dz = _default_thickness(layout, counts) if thickness is None else float(thickness)
     if not (dz > 0 and math.isfinite(dz)):
         raise InputError(f"thickness must be a positive length, got {thickness!r}")
-    sides = _Sides(dz, wedge)
+    sides = _Sides(dz, extrusion if isinstance(extrusion, Wedge) else None)
+    layers = z_cells(extrusion)
     top = sides.tops(fb.points)
     out = [_HEADER, "scale 1;", "", "vertices", "("]
     for side in (0, 1):
@@ -626,7 +629,7 @@ def blockmeshdict_text(
         corners = " ".join(str(v) for v in (*ids, *top[ids]))
         out.append(f"    hex ({corners}) ({ni} {nj} {layers}) {_grading(steps)}  // block {b}")
     out += [");", "", "edges", "(", *_edge_lines(fb, sides, top), ");", "", "boundary", "("]
-    out += _boundary_lines(layout, fb, top, patch_types=patch_types, layers=layers, wedge=wedge)
+    out += _boundary_lines(layout, fb, top, patch_types=patch_types, extrusion=extrusion)
     out += [");", "", "mergePatchPairs", "(", ");", ""]
     return "\n".join(out)
 
@@ -646,10 +649,10 @@ def _edge_lines(fb: FoamBlocks, sides: _Sides, top: np.ndarray) -> list[str]:
     return out
 
 
-def _boundary_lines(layout, fb: FoamBlocks, top, *, patch_types, layers: int, wedge) -> list[str]:
+def _boundary_lines(layout, fb: FoamBlocks, top, *, patch_types, extrusion) -> list[str]:
     """The boundary patches: the layout's, then the two ends."""
     out = []
-    foam = foam_patch_names(layout, layers, wedge)
+    foam = foam_patch_names(layout, extrusion)
     kinds = {foam[name]: kind for name, kind in layout_patch_types(layout, patch_types).items()}
     for name, faces in fb.patches.items():
         # A face along a wedge's axis has no area: blockMesh collapses it, leaving its patch
@@ -664,7 +667,7 @@ def _boundary_lines(layout, fb: FoamBlocks, top, *, patch_types, layers: int, we
         out += ["        );", "    }"]
     front = [f"            ({c0} {c3} {c2} {c1})" for (c0, c1, c2, c3), _, _ in fb.hexes]
     back = [f"            ({' '.join(str(top[v]) for v in ids)})" for ids, _, _ in fb.hexes]
-    ends = end_patches(layers, wedge)
+    ends = end_patches(extrusion)
     if len(ends) == 1:  # one empty patch: each block's front and back together
         faces = [[f for pair in zip(front, back, strict=True) for f in pair]]
     else:
@@ -682,8 +685,7 @@ def write_blockmeshdict(
     thickness: float | None = None,
     patch_types=None,
     *,
-    layers: int = 1,
-    wedge=None,
+    extrusion=None,
     fractions=None,
 ) -> None:
     """Write the ``blockMeshDict`` of ``layout``; the file appears whole or not at all.
@@ -699,15 +701,13 @@ def write_blockmeshdict(
         Extent in z (default: the mean cell size).
     patch_types : mapping of patch name to type, optional
         The mesh's (:func:`quadblock.patches.patch_type_table`); by convention otherwise.
-    layers : int
-        Cells in z (:func:`blockmeshdict_text`).
-    wedge : Wedge, optional
-        An axisymmetric wedge instead (:func:`blockmeshdict_text`).
+    extrusion : Extrusion or Wedge, optional
+        The mesh extruded or turned into a wedge (:func:`blockmeshdict_text`).
     fractions : sequence of (count + 1,) float, optional
         Arc-length fractions of the nodes along each layout edge (default: even).
     """
     text = blockmeshdict_text(
-        layout, intervals, thickness, patch_types, layers=layers, wedge=wedge, fractions=fractions
+        layout, intervals, thickness, patch_types, extrusion=extrusion, fractions=fractions
     )
     with atomic_path(path) as tmp:
         write_text(tmp, text)

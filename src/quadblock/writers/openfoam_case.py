@@ -28,6 +28,7 @@ A polyMesh of more than :data:`BINARY_CELLS` cells is written in OpenFOAM's bina
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 from dataclasses import dataclass
@@ -36,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from quadblock.errors import InputError
+from quadblock.meshing.extrude import Extrusion, Wedge, z_cells
 from quadblock.patches import foam_patch_type, patch_type_table, patch_types_of
 from quadblock.writers import atomic_path
 from quadblock.writers.openfoam import (
@@ -47,6 +49,7 @@ from quadblock.writers.openfoam import (
     write_blockmeshdict,
 )
 from quadblock.writers.openfoam_fields import field_files
+from quadblock.writers.transaction import current, transaction
 
 _BANNER = "// Written by quadblock: a block-structured 2D mesh, one cell thick in z.\n"
 
@@ -185,9 +188,9 @@ def default_thickness(mesh) -> float:
     return mean if mean > 0 else 1.0
 
 
-def case_patch_names(mesh, layers: int = 1, wedge=None) -> list[str]:
+def case_patch_names(mesh, extrusion=None) -> list[str]:
     """The mesh's patch names as the case writes them, the end patches' names reserved."""
-    reserved = [name for name, _ in end_patches(layers, wedge)]
+    reserved = [name for name, _ in end_patches(extrusion)]
     return foam_names(mesh.patch_names, reserved=reserved)
 
 
@@ -225,8 +228,10 @@ def _internal_faces(mesh, layers: int):
     return faces[by_cells], owners[by_cells], neighbours[by_cells], (a, b, cell, lone)
 
 
-def polymesh(mesh, thickness: float, layers: int = 1, names=None) -> PolyMesh:
-    """The polyMesh of ``mesh`` swept ``layers`` cells over ``thickness`` (module docstring).
+def polymesh(mesh, thickness: float, *, extrusion=None, names=None) -> PolyMesh:
+    """The polyMesh of ``mesh`` (module docstring): the 2D case one cell over ``thickness``,
+    or, with an :class:`~quadblock.meshing.extrude.Extrusion`, its layers over its thickness
+    between a ``symmetryPlane`` patch at each end.
 
     ``names`` are the patch names to write (default :func:`case_patch_names`).
 
@@ -237,6 +242,9 @@ def polymesh(mesh, thickness: float, layers: int = 1, names=None) -> PolyMesh:
     """
     n, m = mesh.n_points, mesh.n_quads
     quads = np.asarray(mesh.quads, dtype=np.int64)
+    layers = z_cells(extrusion)
+    if isinstance(extrusion, Extrusion):
+        thickness = extrusion.thickness
     internal, owner0, neighbour, (a, b, cell, lone) = _internal_faces(mesh, layers)
     boundary_key = {(int(p), int(q)): i for i, (p, q) in enumerate(mesh.boundary_edges)}
     patch_of = np.empty(len(lone), np.int64)
@@ -250,7 +258,7 @@ def polymesh(mesh, thickness: float, layers: int = 1, names=None) -> PolyMesh:
         patch_of[k] = mesh.boundary_patches[found]
     faces, owner, patches, start = [internal], [owner0], [], len(internal)
     kinds = patch_types_of(mesh)
-    for k, name in enumerate(names or case_patch_names(mesh, layers)):
+    for k, name in enumerate(names or case_patch_names(mesh, extrusion)):
         edges = lone[patch_of == k]
         if len(edges) == 0:
             continue
@@ -263,7 +271,7 @@ def polymesh(mesh, thickness: float, layers: int = 1, names=None) -> PolyMesh:
         kind, groups = foam_patch_type(kinds[k])
         patches.append(FoamPatch(name, kind, start, layers * len(edges), groups))
         start += layers * len(edges)
-    if layers == 1:
+    if extrusion is None:
         front_back = np.empty((2 * m, 4), np.int64)
         front_back[0::2] = quads[:, [0, 3, 2, 1]]  # z = 0, normal -z
         front_back[1::2] = quads + n  # z = thickness, normal +z
@@ -271,7 +279,7 @@ def polymesh(mesh, thickness: float, layers: int = 1, names=None) -> PolyMesh:
         owner.append(np.repeat(np.arange(m), 2))
         patches.append(FoamPatch(EMPTY_PATCH, "empty", start, 2 * m, ("empty",)))
     else:
-        front, back = end_patches(layers)
+        front, back = end_patches(extrusion)
         ends = ((front, quads[:, [0, 3, 2, 1]], 0), (back, quads + layers * n, (layers - 1) * m))
         for (name, kind), face, first_cell in ends:  # normals -z at the front, +z at the back
             faces.append(face)
@@ -295,7 +303,7 @@ def wedge_polymesh(mesh, wedge) -> PolyMesh:
     faces along the axis dropped (they have no area), faces that touch it made triangles.
     """
     n = mesh.n_points
-    flat = polymesh(mesh, 1.0, names=case_patch_names(mesh, wedge=wedge))
+    flat = polymesh(mesh, 1.0, names=case_patch_names(mesh, wedge))
     axis = wedge.on_axis(mesh.points)
     # Point ids: node p in front is p, at the back n + p, or p itself on the axis.
     back = np.where(axis, np.arange(n), np.arange(n) + n)
@@ -308,7 +316,7 @@ def wedge_polymesh(mesh, wedge) -> PolyMesh:
     for patch in flat.patches:
         ids = np.arange(patch.start, patch.start + patch.count)
         if patch.type == "empty":  # the ends: front faces come at even places, back at odd
-            ends = end_patches(1, wedge)  # front at -angle/2, back at +angle/2
+            ends = end_patches(wedge)  # front at -angle/2, back at +angle/2
             for (name, kind), part in zip(ends, (ids[0::2], ids[1::2]), strict=True):
                 patches.append(FoamPatch(name, kind, start, len(part)))
                 order.append(part)
@@ -430,8 +438,8 @@ def write_case(
     layout=None,
     thickness: float | None = None,
     binary: bool | None = None,
-    layers: int = 1,
-    wedge=None,
+    *,
+    extrusion=None,
 ) -> None:
     """Write the OpenFOAM case whose ``.foam`` file is ``path`` (module docstring).
 
@@ -443,33 +451,46 @@ def write_case(
     layout : BlockLayout, optional
         Without it no ``blockMeshDict`` is written (the polyMesh alone is the mesh).
     thickness : float, optional
-        Extent in z (default :func:`default_thickness`), the same in both routes.
+        Extent in z of the 2D case (default :func:`default_thickness`), the same in both
+        routes.
     binary : bool, optional
         Write the polyMesh in binary; by default above :data:`BINARY_CELLS` cells.
-    layers : int
-        Cells in z: 1 is the 2D case (``empty`` front and back); more is the mesh extruded,
-        with a ``symmetryPlane`` patch at each end, ``front`` and ``back``.
-    wedge : Wedge, optional
-        An axisymmetric case about the x axis instead (:func:`wedge_polymesh`), the mesh drawn
-        in y >= 0.
+    extrusion : Extrusion or Wedge, optional
+        The mesh extruded (its layers over its thickness, a ``symmetryPlane`` patch at each
+        end, ``front`` and ``back``), or an axisymmetric case about the x axis
+        (:func:`wedge_polymesh`, the mesh drawn in y >= 0); default: the 2D case, one cell
+        thick between ``empty`` ends.
 
     Raises
     ------
     InputError
         A thickness that is not a positive length, or a mesh or layout that does not fit.
     """
+    # One transaction for the whole case, when the caller has none (the CLI has one): the case
+    # appears whole or not at all.
+    with transaction() if current() is None else contextlib.nullcontext():
+        _write_case_files(path, mesh, layout, thickness, binary, extrusion)
+
+
+def _write_case_files(path, mesh, layout, thickness, binary, extrusion) -> None:
+    """:func:`write_case`'s files, staged in the current transaction."""
+    if isinstance(extrusion, Extrusion):
+        thickness = extrusion.thickness
     dz = default_thickness(mesh) if thickness is None else float(thickness)
     if not (np.isfinite(dz) and dz > 0):
         raise InputError(f"thickness must be a positive length, got {thickness!r}")
     folder = case_folder(path)
-    binary = mesh.n_quads * layers > BINARY_CELLS if binary is None else binary
-    pm = polymesh(mesh, dz, layers) if wedge is None else wedge_polymesh(mesh, wedge)
+    binary = mesh.n_quads * z_cells(extrusion) > BINARY_CELLS if binary is None else binary
+    if isinstance(extrusion, Wedge):
+        pm = wedge_polymesh(mesh, extrusion)
+    else:
+        pm = polymesh(mesh, dz, extrusion=extrusion)
     files = {f"constant/polyMesh/{name}": data for name, data in polymesh_files(pm, binary).items()}
     for name, body in SYSTEM_FILES.items():
         if not (folder / "system" / name).is_file():
             files[f"system/{name}"] = (foam_header("dictionary", name, "system") + body).encode()
-    names = case_patch_names(mesh, layers, wedge)
-    fields = field_files(mesh, names, ends=end_patches(layers, wedge), header=foam_header)
+    names = case_patch_names(mesh, extrusion)
+    fields = field_files(mesh, names, ends=end_patches(extrusion), header=foam_header)
     for relative, text in fields.items():
         if not (folder / relative).is_file():  # the user's fields and properties are kept
             files[relative] = text.encode()
@@ -478,12 +499,13 @@ def write_case(
     for relative, data in files.items():
         with atomic_path(folder / relative) as tmp:
             tmp.write_bytes(data)
-    _remove_stale_zones(folder / "constant" / "polyMesh")
     if layout is not None:
         types = patch_type_table(mesh)
         where = folder / "system" / "blockMeshDict"
         write_blockmeshdict(
-            where, layout, intervals, dz, types, layers=layers, wedge=wedge, fractions=fractions
+            where, layout, intervals, dz, types, extrusion=extrusion, fractions=fractions
         )
     with atomic_path(path) as tmp:
         tmp.write_text("", encoding="utf-8")
+    # Last, once every file is staged: an old mesh's zones would not fit the new one.
+    _remove_stale_zones(folder / "constant" / "polyMesh")

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from quadblock.errors import InputError, OptionError
-from quadblock.meshing.extrude import Wedge
+from quadblock.meshing.extrude import Wedge, end_names
 
 #: Format name -> the path endings it is chosen by.
 FORMATS: dict[str, tuple[str, ...]] = {
@@ -76,8 +76,9 @@ def folders_of(path: str | os.PathLike) -> list[Path]:
     return [path.with_suffix("")] if format_of(path) == "vtm" else []
 
 
-def written_names(fmt: str, mesh, layout=None) -> list[str]:
-    """The name each of ``mesh.patch_names`` gets in a file of format ``fmt``.
+def written_names(fmt: str, mesh, layout=None, extrusion=None) -> list[str]:
+    """The name each of ``mesh.patch_names`` gets in a file of format ``fmt`` (extruded or
+    turned by ``extrusion``, whose end patches' names are taken).
 
     Examples
     --------
@@ -94,22 +95,22 @@ def written_names(fmt: str, mesh, layout=None) -> list[str]:
     if fmt == "gmsh":
         from quadblock.writers.gmsh_msh import msh_names
 
-        return msh_names(names)
+        return msh_names(names, ends=end_names(extrusion))
     if fmt == "cgns":
         from quadblock.writers.cgns import cgns_names
 
-        return cgns_names(names, n_blocks=mesh.n_blocks)
+        return cgns_names(names, n_blocks=mesh.n_blocks, ends=end_names(extrusion))
     if fmt == "abaqus":
         from quadblock.writers.abaqus import patch_set_names
 
         return patch_set_names(mesh)
     if fmt in ("blockmesh", "openfoam"):
-        from quadblock.writers.openfoam import foam_names, foam_patch_names
+        from quadblock.writers.openfoam import end_patches, foam_names, foam_patch_names
 
         # A case's polyMesh is named by foam_names, as a blockMeshDict without the layout.
         if layout is None or fmt == "openfoam":
-            return foam_names(names)
-        written = foam_patch_names(layout)
+            return foam_names(names, reserved=[name for name, _ in end_patches(extrusion)])
+        written = foam_patch_names(layout, extrusion)
         return [written.get(name, name) for name in names]
     return names
 
@@ -278,12 +279,7 @@ def write_mesh(
     elif fmt == "openfoam":
         from quadblock.writers.openfoam_case import write_case
 
-        if extrusion is None:
-            write_case(path, mesh, layout)
-        elif isinstance(extrusion, Wedge):
-            write_case(path, mesh, layout, wedge=extrusion)
-        else:
-            write_case(path, mesh, layout, extrusion.thickness, layers=extrusion.layers)
+        write_case(path, mesh, layout, extrusion=extrusion)
     else:
         if layout is None:
             raise InputError(f"{path}: a blockMeshDict is written from the block layout; pass it")
@@ -299,10 +295,4 @@ def write_mesh(
         types = patch_type_table(mesh)
         # The mesh's own spacing along every edge (graded, or evened by the smoothing).
         graded = {"patch_types": types, "fractions": fractions_from_mesh(layout, mesh, intervals)}
-        if extrusion is None:
-            write_blockmeshdict(path, layout, intervals, **graded)
-        elif isinstance(extrusion, Wedge):
-            write_blockmeshdict(path, layout, intervals, wedge=extrusion, **graded)
-        else:
-            thickness, layers = extrusion.thickness, extrusion.layers
-            write_blockmeshdict(path, layout, intervals, thickness, layers=layers, **graded)
+        write_blockmeshdict(path, layout, intervals, extrusion=extrusion, **graded)

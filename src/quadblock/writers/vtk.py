@@ -157,13 +157,22 @@ def vtu_text(mesh, quality=None) -> str:
 
 def hex_vtu_text(mesh, extrusion, quality=None) -> str:
     """The ``.vtu`` text of ``mesh`` extruded (:mod:`quadblock.meshing.extrude`): hexahedra,
-    with the 2D cell data of the quad each is swept from, and ``layer`` (0 at the front)."""
-    from quadblock.meshing.extrude import extruded
+    with the 2D cell data of the quad each is swept from, and ``layer`` (0 at the front); the
+    field data ``boundary_faces`` ((k, 4) nodes, normals out) and ``boundary_patches`` index
+    the patches ``patch:<name>``, ``front`` and ``back`` last."""
+    from quadblock.meshing.extrude import end_names, extruded
 
     hexes = extruded(mesh, extrusion)
     arrays = {k: v[hexes.quad_ids] for k, v in _cell_arrays(mesh, quality).items()}
     arrays["layer"] = hexes.layer_ids.astype(np.int32)
-    field = {f"patch:{name}": np.array([k]) for k, name in enumerate(vtk_names(mesh.patch_names))}
+    # The boundary as in 2D, a face a row: the patches swept, then the ends front and back.
+    p, m = len(mesh.patch_names), len(hexes.front)
+    field = {
+        "boundary_faces": np.vstack([hexes.side_faces, hexes.front, hexes.back]),
+        "boundary_patches": np.concatenate([hexes.side_patches, np.full(m, p), np.full(m, p + 1)]),
+    }
+    names = [*vtk_names([*mesh.patch_names, *end_names(extrusion)])]
+    field.update({f"patch:{name}": np.array([k]) for k, name in enumerate(names)})
     return _unstructured(hexes.points, hexes.hexes, VTK_HEXAHEDRON, arrays, field)
 
 
