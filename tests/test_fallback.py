@@ -16,11 +16,13 @@ import pytest
 
 import quadblock
 from canonical import ANNULUS, CANONICAL, PLATE_WITH_HOLE, SQUARE
+from generated import shape
 from paper_shapes import PAPER_SHAPES
-from quadblock.errors import AttemptError
+from quadblock.errors import AttemptError, InvalidGeometryError
 from quadblock.layout import fallback_attempt
 from quadblock.layout.fallback import fallback_layout
 from quadblock.meshing.pipeline import mesh_layout
+from quadblock.readers.json_format import domains_from_dict
 
 CORPUS = Path(__file__).parent / "corpus"
 REAL = ["glyph_Q.json", "glyph_ampersand.json", "part_gear.dxf", "naca4415_channel_bezier.json"]
@@ -92,3 +94,38 @@ def test_the_mesh_singular_nodes_are_reported_beside_the_located_set():
     report = quadblock.mesh(PLATE_WITH_HOLE.domain(), method="ma").report()
     assert report["fallback"] is False
     assert sorted(n["valence"] for n in report["mesh_singular_nodes"]) == [5, 5, 5, 5]
+
+
+def _slot_with_a_tip(tilt_deg: float) -> dict:
+    """A C-shaped plate whose slot ends in a tip between the line y = 2 and an arc leaving the
+    tip ``tilt_deg`` off the line's direction (+1: a 359 deg corner, the arc curving away)."""
+    tip, radius, sweep = np.array([1.0, 2.0]), 2.0, 60.0
+    tilt = np.radians(tilt_deg)
+    centre = tip + radius * np.array([-np.sin(tilt), np.cos(tilt)])
+    start = -90.0 + tilt_deg
+    end = centre + radius * np.array(
+        [np.cos(np.radians(start + sweep)), np.sin(np.radians(start + sweep))]
+    )
+    arc = {"type": "arc", "center": centre.tolist(), "radius": radius}
+    arc |= {"start_deg": start, "sweep_deg": sweep}
+    lines = [[[-1, 0], [4, 0]], [[4, 0], [4, 2]], [[4, 2], [1, 2]]]
+    after = [[end.tolist(), [4, 4]], [[4, 4], [-1, 4]], [[-1, 4], [-1, 0]]]
+    curves = [{"type": "line", "points": p} for p in lines]
+    curves += [arc] + [{"type": "line", "points": p} for p in after]
+    return {"outer": {"curves": curves}}
+
+
+def test_a_359_degree_tip_between_a_line_and_an_arc_meshes():
+    (domain,) = domains_from_dict(_slot_with_a_tip(1.0))
+    assert max(c.angle_deg for c in domain.corners) == pytest.approx(359.0)
+    _check(domain, domain.tolerance.diagonal / 20)
+
+
+def test_an_arc_that_cuts_the_line_again_beside_a_tip_is_an_input_error():
+    """arc-star+holes 106 ended in InternalError: its line, 1 deg off the arc's tangent, cuts
+    the arc again 0.22 from the corner (a lens 0.001 wide that the sampled check missed), so
+    no ring round the 359 deg corner was simple. The loop crosses itself: an input error."""
+    with pytest.raises(InvalidGeometryError, match=r"outer loop crosses itself near \(1\.07"):
+        domains_from_dict(_slot_with_a_tip(-1.0))
+    with pytest.raises(InvalidGeometryError, match=r"crosses itself near \(-2\.47\d*, 8\.47"):
+        domains_from_dict(shape("arc-star+holes", 106))

@@ -89,6 +89,14 @@ TOUCH_RELATIVE = 1e-6
 #: curves tangent back to back): no element fits a zero angle, so it is refused as input.
 #: Sharp tips of a fraction of a degree are meshed (the corner of one element).
 CUSP_ANGLE = math.radians(0.01)
+#: Two curves meeting at a corner this close (radians) to 0 or 360 deg, one of them curved, are
+#: checked for crossing each other on a sampling within the merge distance: a curve that
+#: crosses the other near the corner leaves a lens about ``r theta^2 / 2`` wide (r its radius),
+#: which the loops' sampling within the sample tolerance misses when it is thinner than that
+#: (arc-star+holes 106: a line 1 deg off an arc's tangent cuts the arc again 0.22 away, a lens
+#: 0.001 wide on a domain 22 across). Past 30 deg the lens is wider than the sample tolerance
+#: unless the radius is under 1e-3 of the diagonal.
+NEAR_CUSP_ANGLE = math.radians(30.0)
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,13 @@ import numpy as np
 from quadblock.errors import InputError, InvalidGeometryError, format_point
 from quadblock.geometry.curves import BezierCurve, CircularArc, Curve, LineSegment
 from quadblock.geometry.domain import Domain, Loop
-from quadblock.tolerance import CUSP_ANGLE, MERGE_RELATIVE, TOUCH_RELATIVE, Tolerance
+from quadblock.tolerance import (
+    CUSP_ANGLE,
+    MERGE_RELATIVE,
+    NEAR_CUSP_ANGLE,
+    TOUCH_RELATIVE,
+    Tolerance,
+)
 
 #: Largest Bézier degree whose Bernstein coefficients stay finite in float64 (C(1029, 514)
 #: overflows); a real drawing uses degree 2 or 3.
@@ -631,6 +637,31 @@ def chain_curves(
     return result.loops
 
 
+def _check_corner_crossings(domain: Domain) -> None:
+    """Refuse two curves that meet at a near-cusp corner and cross each other beside it, in a
+    lens too thin for the sampled simplicity check (:data:`NEAR_CUSP_ANGLE`)."""
+    import shapely
+
+    tol, loops = domain.tolerance, domain.loops
+    for corner in domain.corners:
+        theta = min(corner.angle, 2 * math.pi - corner.angle)
+        if theta >= NEAR_CUSP_ANGLE or len(loops[corner.loop].curves) < 2:
+            continue
+        curves = loops[corner.loop].curves
+        before, after = curves[corner.curve - 1], curves[corner.curve]
+        if isinstance(before, LineSegment) and isinstance(after, LineSegment):
+            continue  # two segments meet only at their shared end, or overlap (a cusp)
+        a, b = (shapely.LineString(c.sample(tol.merge)) for c in (before, after))
+        hits = shapely.get_coordinates(a.intersection(b))
+        # Within this of a shared end the two samplings may touch although the curves do not.
+        near = 4 * tol.merge / math.sin(theta) + tol.merge
+        ends = [corner.point] + ([after.end] if len(curves) == 2 else [])
+        far = np.all([np.hypot(*(hits - e).T) > near for e in ends], axis=0)
+        if far.any():
+            label = loops[corner.loop].label
+            raise InvalidGeometryError(f"{label} crosses itself near {format_point(hits[far][0])}")
+
+
 def check_meshable(domain: Domain) -> None:
     """Refuse what the methods cannot mesh although it bounds a region: loops that touch
     (tangent holes, a hole tangent to the outer loop) and 0° cusps.
@@ -651,6 +682,7 @@ def check_meshable(domain: Domain) -> None:
                 f"{label} has a {corner.angle_deg:.0f}° cusp near {format_point(corner.point)}: "
                 "no quad mesh fits a zero angle (round the tip or cut it off)"
             )
+    _check_corner_crossings(domain)
     loops = domain.loops
     coarse = [shapely.LinearRing(loop.sample(tol.sample)) for loop in loops]
     tree = shapely.STRtree(coarse)
