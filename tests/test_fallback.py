@@ -118,7 +118,7 @@ def _slot_with_a_tip(tilt_deg: float) -> dict:
 def test_a_359_degree_tip_between_a_line_and_an_arc_meshes():
     (domain,) = domains_from_dict(_slot_with_a_tip(1.0))
     assert max(c.angle_deg for c in domain.corners) == pytest.approx(359.0)
-    _check(domain, domain.tolerance.diagonal / 20)
+    _check(domain, domain.tolerance.diagonal / 10)
 
 
 def test_an_arc_that_cuts_the_line_again_beside_a_tip_is_an_input_error():

@@ -55,11 +55,24 @@ SAGITTA_IN_THICKNESS = 0.3
 #: not across the two arms of a corner sharper than 19 deg (the kite block of a one-element
 #: corner fills a sharp tip at any thickness).
 CLEARANCE_DETOUR = 6.0
+#: A boundary node whose interior angle is further than this from 180 deg sends rays into the
+#: domain (it is a corner of ring blocks); a node nearer to straight may lie on the outer side
+#: of a ring block, which then spans several boundary pieces: a polyline's vertices every h/8
+#: would otherwise each be a ring block, and the inner polygon's triangles as fine (a wavy
+#: outline of 1,000 segments made 19,090 blocks).
+RAY_TURN = math.radians(30.0)
 #: Growth of the spacing from one layer of interior points to the next, off the ring.
 GRADING = 1.5
-#: Rounds of splitting the ring edges a Delaunay triangulation misses before the constrained
-#: triangulation of the ring alone is used instead.
-CONFORM_ROUNDS = 6
+#: Rounds of splitting the ring edges a Delaunay triangulation misses, and of refining it,
+#: before the last conforming triangulation is taken (the constrained triangulation of the ring
+#: alone when none conformed).
+REFINE_ROUNDS = 24
+#: A triangle with an angle under this is refined: the quad at that corner has a scaled
+#: Jacobian about its sine, 0.42 (Ruppert's refinement terminates for angles up to 20.7 deg;
+#: beyond it the rounds are capped, and it mostly converges up to about 30).
+REFINE_ANGLE = math.radians(25.0)
+#: Triangles with every side shorter than this fraction of the core spacing are not refined.
+REFINE_FINEST = 0.02
 #: Halvings of the ring thickness tried before giving up (2^-16 of the first thickness).
 MAX_HALVINGS = 16
 #: Relative tolerance on the ring and inner polygon's total area against the domain's.
@@ -128,8 +141,6 @@ class _Thickness:
 
     @classmethod
     def of(cls, domain: Domain, size: float) -> _Thickness:
-        from scipy.spatial import cKDTree
-
         pts, loop_of, s_of, length_of = [], [], [], []
         for li, loop in enumerate(domain.loops):
             ring = loop.sample(min(domain.tolerance.sample, 0.05 * size))
@@ -148,17 +159,7 @@ class _Thickness:
             s_of.append(s)
             length_of.append(np.full(len(dense), total))
         points, loops, arc, length = (np.concatenate(x) for x in (pts, loop_of, s_of, length_of))
-        tree = cKDTree(points)
-        local = np.full(len(points), float(size))
-        for k, near in enumerate(tree.query_ball_point(points, r=size / 0.3)):
-            near = np.asarray(near, int)
-            dist = np.linalg.norm(points[near] - points[k], axis=1)
-            gap = np.abs(arc[near] - arc[k])
-            gap = np.minimum(gap, length[k] - gap)
-            other = (loops[near] != loops[k]) | (gap > CLEARANCE_DETOUR * dist + 1e-12)
-            if other.any():
-                local[k] = min(local[k], 0.3 * float(dist[other].min()))
-        return cls(points, local)
+        return cls(points, _clearance(points, loops, arc, length, size))
 
     @cached_property
     def _tree(self):
@@ -171,15 +172,38 @@ class _Thickness:
         k = int(self._tree.query(np.asarray(point, float))[1])
         return self.scale * float(self.local[k])
 
+    def at_points(self, points) -> np.ndarray:
+        """``(k,)`` the thickness at each boundary point of ``points`` ``(k, 2)``."""
+        return self.scale * self.local[self._tree.query(np.asarray(points, float))[1]]
+
     def along(self, curve) -> float:
         """The thinnest the ring gets along ``curve``."""
-        return min(
-            self.at(p)
-            for p in curve.sample(np.inf if curve.kind == "line" else 1e-2 * curve.length)
-        )
+        samples = curve.sample(np.inf if curve.kind == "line" else 1e-2 * curve.length)
+        return float(self.at_points(samples).min())
 
     def halved(self) -> _Thickness:
         return replace(self, scale=0.5 * self.scale)
+
+
+def _clearance(points, loops, arc, length, size: float) -> np.ndarray:
+    """``(k,)`` ``min(h, 0.3 clearance)`` at each boundary sample (:class:`_Thickness`).
+
+    The pairs of samples closer than ``h / 0.3`` come from a k-d tree, a chunk of samples at a
+    time (all pairs at once of a 10,000-segment outline would be millions).
+    """
+    from scipy.spatial import cKDTree
+
+    tree, local = cKDTree(points), np.full(len(points), float(size))
+    chunk = 4096
+    for start in range(0, len(points), chunk):
+        block = cKDTree(points[start : start + chunk])
+        pairs = block.sparse_distance_matrix(tree, size / 0.3, output_type="ndarray")
+        i, j, dist = start + pairs["i"], pairs["j"], pairs["v"]
+        gap = np.abs(arc[i] - arc[j])
+        gap = np.minimum(gap, length[i] - gap)
+        other = (loops[i] != loops[j]) | (gap > CLEARANCE_DETOUR * dist + 1e-12)
+        np.minimum.at(local, i[other], 0.3 * dist[other])
+    return local
 
 
 def _boundary_nodes(domain: Domain, *, thickness: _Thickness, piece: float) -> list[list[_Node]]:
@@ -277,8 +301,75 @@ class _Ring:
     inner: list[int]  # the inner polygon's vertex ids, in the loop's direction
 
 
-def _ring(build: _Builder, nodes: list[_Node], field: _Thickness) -> _Ring:
-    """Boundary vertices, ray and fan vertices of one loop (no edges yet)."""
+def _ray_nodes(nodes: list[_Node], field: _Thickness, piece: float) -> np.ndarray:
+    """``(m,)`` bool: the boundary nodes of one loop that send rays (corners of ring blocks).
+
+    A node must when it wants other than two elements, turns more than :data:`RAY_TURN`, or
+    neighbours a one-element corner. Between those, the fewest further nodes are taken, each
+    ring block's outer side then at most ``piece`` long and within 0.3 of the ring's
+    thickness from its chord (:data:`SAGITTA_IN_THICKNESS`), as a single curved piece is.
+    """
+    m = len(nodes)
+    pts = np.array([nd.point for nd in nodes], float)
+    n = np.array([nd.n for nd in nodes])
+    angle = np.array([interior_angle(nd.incoming, nd.outgoing) for nd in nodes])
+    ray = (n > 2) | (np.abs(angle - math.pi) > RAY_TURN)
+    ones = np.flatnonzero(n == 1)
+    ray[(ones - 1) % m] = ray[(ones + 1) % m] = True
+    ray[ones] = False
+    stops = np.flatnonzero(ray | (n == 1))
+    if len(stops) == 0:
+        ray[0], stops = True, np.array([0])
+    thick = field.at_points(pts)
+    for a, b in zip(stops, np.roll(stops, -1), strict=True):
+        run = np.arange(a, a + ((b - a - 1) % m) + 2) % m  # a, ..., b (b = a: the whole loop)
+        for k in _span_ends(pts[run], thick[run], piece):
+            ray[run[k]] = True
+    if ray.sum() < 4:
+        ray[n != 1] = True
+    return ray
+
+
+def _span_ends(pts: np.ndarray, thick: np.ndarray, piece: float) -> list[int]:
+    """Indices in ``pts`` (a run of boundary nodes, both ends rays) of the further rays.
+
+    A span fits when its nodes lie within 0.3 thickness of its chord, and where the
+    transfinite map puts them: every boundary node is a mesh node, while the nodes of the
+    block's straight inner side are spread evenly, so a short piece between long ones would
+    skew its quads (their offset along the side is held under 0.3 thickness, the pieces'
+    interval counts estimated as their length in h, at least one).
+    """
+    from itertools import accumulate
+
+    step = np.hypot(*np.diff(pts, axis=0).T)
+    arc = np.concatenate([[0.0], np.cumsum(step)])
+    count = np.concatenate([[0.0], np.cumsum(np.maximum(1.0, np.round(step / (piece / 4))))])
+    ends, cur, last = [], 0, len(pts) - 1
+    while True:
+        reach = int(np.searchsorted(arc, arc[cur] + piece, side="right")) - 1
+        ks = np.arange(cur + 1, min(max(reach, cur + 1), last) + 1)
+        inner = slice(cur + 1, ks[-1] + 1)
+        chord, rel = pts[ks] - pts[cur], pts[inner] - pts[cur]
+        # off[k, i]: how far node i lies off the chord to node k, times the chord's length.
+        off = np.abs(np.outer(chord[:, 0], rel[:, 1]) - np.outer(chord[:, 1], rel[:, 0]))
+        off /= np.maximum(np.hypot(*chord.T), 1e-300)[:, None]
+        # shift[k, i]: node i's arc length against where the even spread of span k puts it.
+        share = (count[inner] - count[cur])[None, :] / (count[ks] - count[cur])[:, None]
+        shift = np.abs((arc[inner] - arc[cur])[None, :] - share * (arc[ks] - arc[cur])[:, None])
+        worst = np.maximum(off, shift)
+        worst[np.triu_indices(len(ks), 0)] = 0.0
+        low = np.asarray(list(accumulate(thick[inner].tolist(), min)))
+        fits = worst.max(axis=1) <= SAGITTA_IN_THICKNESS * np.minimum(low, thick[cur])
+        fits[0] = True
+        if ks[-1] == last and fits[-1]:
+            return ends
+        cur = int(ks[np.flatnonzero(fits)[-1]])
+        ends.append(cur)
+
+
+def _ring(build: _Builder, nodes: list[_Node], field: _Thickness, ray: np.ndarray) -> _Ring:
+    """Boundary vertices, ray and fan vertices of one loop (no edges yet); only the nodes
+    ``ray`` send rays."""
     m = len(nodes)
     pts = [nd.point for nd in nodes]
     kinds = ["corner" if nd.corner else "boundary" for nd in nodes]
@@ -299,7 +390,7 @@ def _ring(build: _Builder, nodes: list[_Node], field: _Thickness) -> _Ring:
         shared[(c - 1) % m] = p
         shared[(c + 1) % m] = p
     for j in range(m):
-        if nodes[j].n == 1:
+        if nodes[j].n == 1 or not ray[j]:
             continue
         if j in shared:
             if nodes[j].n != 2:
@@ -387,15 +478,18 @@ def _ring_edges_and_blocks(build: _Builder, nodes: list[_Node], ring: _Ring, mid
             )
             continue
         rays, fans = ring.rays[j], ring.fans[j]
+        if not rays:
+            continue  # on the outer side of the block of the ray before it
         for f in range(len(fans)):
             r0, r1, fm = rays[f], rays[f + 1], fans[f]
             build.block([build.ref(b[j], r0)], mid(r0, fm), mid(fm, r1), [build.ref(r1, b[j])])
+        while not ring.rays[k] and nodes[k].n != 1:
+            k = (k + 1) % m
         if nodes[k].n == 1:
             continue
+        outer = [build.ref(b[i % m], b[(i + 1) % m]) for i in range(j, j + (k - j - 1) % m + 1)]
         back, fwd = ring.rays[k][-1], rays[0]
-        build.block(
-            [build.ref(b[j], b[k])], [build.ref(b[k], back)], mid(back, fwd), [build.ref(fwd, b[j])]
-        )
+        build.block(outer, [build.ref(b[k], back)], mid(back, fwd), [build.ref(fwd, b[j])])
 
 
 def _ring_polygons(build: _Builder, first_block: int) -> list[np.ndarray]:
@@ -518,12 +612,15 @@ def _ccw(pts: np.ndarray, tri: np.ndarray) -> np.ndarray:
 
 
 def _delaunay(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray, spacing: float):
-    """Delaunay of the ring and graded interior points, made to conform to the ring.
+    """Delaunay of the ring and graded interior points, conforming and refined.
 
     A ring edge the Delaunay triangulation misses is split at its midpoint (a new ring point,
-    on the ring) and the triangulation made again, a few rounds at most. Returns ``(pts, tri,
-    ring_ids)`` with the ring's new points after the given ones, or None when it still does
-    not conform.
+    on the ring) and the triangulation made again. Once it conforms, a triangle with an angle
+    under :data:`REFINE_ANGLE` gets its circumcentre as a new point, or, when that lies outside
+    the inner polygon or in a ring edge's diametral circle, that ring edge is split instead
+    (Ruppert's refinement): the quads of a triangle's corner are as square as the corner's sine.
+    Returns ``(pts, tri, ring_ids, r)`` with the ring's ``r`` points first (the given ones, then
+    the splits), or None when it never conforms.
     """
     import shapely
     from scipy.spatial import Delaunay, QhullError
@@ -532,41 +629,148 @@ def _delaunay(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray, spacing:
     interior = _near_ring(polygon, ring_ids, ring_pts, spacing)
     interior = np.concatenate([interior, _lattice(polygon, spacing, interior)])
     ring_pts = np.asarray(ring_pts, float)
-    for _ in range(CONFORM_ROUNDS):
+    found, original = None, len(ring_pts)
+    for _ in range(REFINE_ROUNDS):
         pts = np.concatenate([ring_pts, interior])
         try:
             tri = Delaunay(pts).simplices
         except (QhullError, ValueError):
-            return None
+            return found
         cen = pts[tri].mean(axis=1)
         tri = _ccw(pts, tri[shapely.contains_xy(polygon, cen[:, 0], cen[:, 1])])
+        # A ring edge's midpoint and its ends can make a flat triangle along the ring.
+        tri = tri[_signed_areas(pts, tri) > 1e-12 * spacing * spacing]
         edges = {
             (min(a, b), max(a, b)) for t in tri.tolist() for a, b in itertools.pairwise([*t, t[0]])
         }
-        added = []
-        for ids in ring_ids:
-            out = []
-            for a, b in itertools.pairwise([*ids, ids[0]]):
-                out.append(a)
-                if (min(a, b), max(a, b)) not in edges:
-                    added.append(0.5 * (ring_pts[a] + ring_pts[b]))
-                    out.append(len(ring_pts) + len(added) - 1)
-            ids[:] = out
-        if not added:
+        ring_edges = [
+            (min(a, b), max(a, b))
+            for ids in ring_ids
+            for a, b in itertools.pairwise([*ids, ids[0]])
+        ]
+        split = {e for e in ring_edges if e not in edges}
+        if not split:
             areas = _signed_areas(pts, tri)
             ok = math.isclose(areas.sum(), polygon.area, rel_tol=1e-9)
             if not ok or areas.min(initial=1.0) <= 1e-9 * spacing * spacing:
-                return None
+                return found
             # The interior points come after every ring point (old and new) in ``pts``.
-            return pts, tri, ring_ids, len(ring_pts)
-        ring_pts = np.concatenate([ring_pts, np.asarray(added)])
-        # Interior points right by a new ring point would make slivers: drop them.
-        if len(interior):
-            from scipy.spatial import cKDTree
+            found = pts, tri, [list(ids) for ids in ring_ids], len(ring_pts)
+            centres, split = _refinement(polygon, pts, tri, ring_edges, spacing)
+            if not len(centres) and not split:
+                return found
+            interior = np.concatenate([interior, centres])
+        ring_pts, interior = _split_ring(ring_ids, ring_pts, interior, split, spacing)
+        _even_splits(ring_ids, ring_pts, original)
+    return found
 
-            gap = cKDTree(np.asarray(added)).query(interior)[0]
-            interior = interior[gap > 0.25 * spacing / 4]
-    return None
+
+def _even_splits(ring_ids, ring_pts: np.ndarray, original: int) -> None:
+    """Spread the split points of each ring edge evenly along it (``ring_pts`` in place).
+
+    Halving gives pieces of 1/2, 1/4, 1/4 of an edge, while the ring block's outer side has its
+    nodes evenly spaced: on a ring thinner than the pieces, the cross lines between the two
+    would slant (star+holes 77: 284 quads under SJ 0.3 in the ring).
+    """
+    for ids in ring_ids:
+        starts = [k for k, v in enumerate(ids) if v < original]
+        for a, b in zip(starts, [*starts[1:], starts[0] + len(ids)], strict=True):
+            run = [ids[k % len(ids)] for k in range(a, b + 1)]
+            if len(run) > 2:
+                f = np.linspace(0.0, 1.0, len(run))[1:-1, None]
+                ring_pts[run[1:-1]] = (1 - f) * ring_pts[run[0]] + f * ring_pts[run[-1]]
+
+
+def _split_ring(ring_ids, ring_pts, interior, split, spacing: float):
+    """Split the ring edges ``split`` at their midpoints (``ring_ids`` in place); returns the
+    ring points with the new ones appended and the interior points not right by them."""
+    added = []
+    for ids in ring_ids:
+        out = []
+        for a, b in itertools.pairwise([*ids, ids[0]]):
+            out.append(a)
+            if (min(a, b), max(a, b)) in split:
+                added.append(0.5 * (ring_pts[a] + ring_pts[b]))
+                out.append(len(ring_pts) + len(added) - 1)
+        ids[:] = out
+    if not added:
+        return ring_pts, interior
+    added = np.asarray(added)
+    if len(interior):
+        from scipy.spatial import cKDTree
+
+        # Interior points right by a new ring point would make slivers: drop them.
+        interior = interior[cKDTree(added).query(interior)[0] > 0.25 * spacing / 4]
+    return np.concatenate([ring_pts, added]), interior
+
+
+def _refinement(polygon, pts: np.ndarray, tri: np.ndarray, ring_edges, spacing: float):
+    """``(centres (k, 2), ring edges to split)`` for the triangles with an angle under
+    :data:`REFINE_ANGLE` (one refinement round of :func:`_delaunay`).
+
+    A triangle's small angle between two ring edges is the ring's own and stays; so do
+    triangles already finer than :data:`REFINE_FINEST` of ``spacing``, which bounds the rounds
+    where the ring itself is that fine.
+    """
+    import shapely
+    from scipy.spatial import cKDTree
+
+    a, b, c = (pts[tri[:, k]] for k in range(3))
+    la, lb, lc = np.hypot(*(c - b).T), np.hypot(*(a - c).T), np.hypot(*(b - a).T)
+    area2 = 2 * np.abs(_signed_areas(pts, tri))
+    # The sine of each angle, opposite sides la, lb, lc: 2 area / (product of the other two).
+    sines = area2[:, None] / np.column_stack([lb * lc, la * lc, la * lb])
+    # An angle over 90 deg has a large sine but is not the small one: compare cosines too.
+    small = np.argmin(np.column_stack([la, lb, lc]), axis=1)
+    worst = sines[np.arange(len(tri)), small]
+    ring = set(ring_edges)
+    vertex = tri[np.arange(len(tri)), small]
+    others = tri[np.arange(len(tri))[:, None], (small[:, None] + [1, 2]) % 3]
+    own = np.array(
+        [
+            (min(v, p), max(v, p)) in ring and (min(v, q), max(v, q)) in ring
+            for v, (p, q) in zip(vertex.tolist(), others.tolist(), strict=True)
+        ],
+        bool,
+    )
+    fine = np.maximum(np.maximum(la, lb), lc) < REFINE_FINEST * spacing
+    bad = np.flatnonzero((worst < math.sin(REFINE_ANGLE)) & ~own & ~fine)
+    if not len(bad):
+        return np.zeros((0, 2)), set()
+    centres, radius = _circumcentres(a[bad], b[bad], c[bad])
+    edges = np.asarray(ring_edges, int)
+    mids = 0.5 * (pts[edges[:, 0]] + pts[edges[:, 1]])
+    halves = 0.5 * np.hypot(*(pts[edges[:, 1]] - pts[edges[:, 0]]).T)
+    dist, near = cKDTree(mids).query(centres, k=min(8, len(mids)))
+    dist, near = dist.reshape(len(centres), -1), near.reshape(len(centres), -1)
+    encroach = dist < halves[near]
+    inside = shapely.contains_xy(polygon, centres[:, 0], centres[:, 1])
+    hit = encroach.any(axis=1) | ~inside
+    first = np.where(encroach.any(axis=1), np.argmax(encroach, axis=1), 0)
+    split = {tuple(edges[near[k, first[k]]]) for k in np.flatnonzero(hit)}
+    keep = np.flatnonzero(~hit)
+    keep = keep[np.argsort(-radius[keep], kind="stable")]
+    chosen: list[int] = []
+    tree = cKDTree(centres[keep]) if len(keep) else None
+    taken = np.zeros(len(centres), bool)
+    for k in keep.tolist():
+        if taken[k]:
+            continue
+        chosen.append(k)
+        # Centres of neighbouring bad triangles are often close: one of them will do.
+        for j in tree.query_ball_point(centres[k], 0.5 * radius[k]):
+            taken[keep[j]] = True
+    return centres[chosen], split
+
+
+def _circumcentres(a: np.ndarray, b: np.ndarray, c: np.ndarray):
+    """``(centres (k, 2), radii (k,))`` of the triangles ``a, b, c`` (each ``(k, 2)``)."""
+    u, v = b - a, c - a
+    d = 2 * (u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
+    uu, vv = (u * u).sum(axis=1), (v * v).sum(axis=1)
+    x = (v[:, 1] * uu - u[:, 1] * vv) / d
+    y = (u[:, 0] * vv - v[:, 0] * uu) / d
+    return a + np.column_stack([x, y]), np.hypot(x, y)
 
 
 def _relaxed(pts: np.ndarray, tri: np.ndarray, *, fixed: int, sweeps: int = 8):
@@ -799,7 +1003,10 @@ def fallback_layout(domain: Domain, size: float, *, method: str, reason: str = "
         build = _Builder(domain)
         try:
             loops = _boundary_nodes(domain, thickness=thickness, piece=piece)
-            rings = [_ring(build, nodes, thickness) for nodes in loops]
+            rings = [
+                _ring(build, nodes, thickness, _ray_nodes(nodes, thickness, piece))
+                for nodes in loops
+            ]
             inner = _inner_polygon(build, rings)
             pts, tri, vid, splits = _triangulated(build, inner, rings, piece)
             mid = _midpoints(build)
