@@ -129,3 +129,28 @@ def test_an_arc_that_cuts_the_line_again_beside_a_tip_is_an_input_error():
         domains_from_dict(_slot_with_a_tip(-1.0))
     with pytest.raises(InvalidGeometryError, match=r"crosses itself near \(-2\.47\d*, 8\.47"):
         domains_from_dict(shape("arc-star+holes", 106))
+
+
+def test_the_inner_triangulation_has_no_sliver_beside_a_cluster_of_ring_points():
+    """A cluster of ring points on one side of a square made fans of slivers across it (quads
+    of SJ 0.02-0.07 on star+holes 77, 104, 163); the refinement keeps every angle over 20 deg."""
+    from shapely.geometry import Polygon
+
+    from quadblock.layout.fallback import _triangles, _worst_sine
+
+    cluster = np.column_stack([np.linspace(1.5, 2.5, 21), np.zeros(21)])
+    ring = np.concatenate([[[0.0, 0.0]], cluster, [[4.0, 0.0], [4.0, 4.0], [0.0, 4.0]]])
+    pts, tri, _, _ = _triangles(Polygon(ring), [list(range(len(ring)))], ring, 2.0)
+    assert _worst_sine(pts, tri) > np.sin(np.radians(20))
+
+
+def test_a_finely_drawn_outline_gets_blocks_by_h_not_by_its_segments():
+    """A polyline's vertices every h/8 were each a ring block and each a fan of triangles: a
+    1,000-segment wavy outline made 19,090 blocks (18 s). Straight runs now share a block."""
+    a = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    r = 1 + 0.3 * np.sin(7 * a)
+    (domain,) = domains_from_dict(
+        {"outer": np.column_stack([r * np.cos(a), r * np.sin(a)]).tolist()}
+    )
+    layout = fallback_layout(domain, 0.1, method="ma")
+    assert len(layout.blocks) < 600
