@@ -71,6 +71,10 @@ REFINE_ROUNDS = 24
 #: Jacobian about its sine, 0.42 (Ruppert's refinement terminates for angles up to 20.7 deg;
 #: beyond it the rounds are capped, and it mostly converges up to about 30).
 REFINE_ANGLE = math.radians(25.0)
+#: The refinement stops once it has this many times the points of the first conforming
+#: triangulation: beside the ring's own small angles (a thin ring's fans) it can cascade.
+#: Twice left 34-117 quads under SJ 0.3 on star+holes 77, 104, 200; four times 8-38.
+REFINE_GROWTH = 4.0
 #: Triangles with every side shorter than this fraction of the core spacing are not refined.
 REFINE_FINEST = 0.02
 #: Halvings of the ring thickness tried before giving up (2^-16 of the first thickness).
@@ -202,7 +206,12 @@ def _clearance(points, loops, arc, length, size: float) -> np.ndarray:
         gap = np.abs(arc[i] - arc[j])
         gap = np.minimum(gap, length[i] - gap)
         other = (loops[i] != loops[j]) | (gap > CLEARANCE_DETOUR * dist + 1e-12)
-        np.minimum.at(local, i[other], 0.3 * dist[other])
+        i, near = i[other], 0.3 * dist[other]
+        # The nearest per sample: written largest first, so that the smallest stays.
+        order = np.argsort(-near, kind="stable")
+        nearest = np.full(len(points), np.inf)
+        nearest[i[order]] = near[order]
+        local = np.minimum(local, nearest)
     return local
 
 
@@ -212,20 +221,24 @@ def _boundary_nodes(domain: Domain, *, thickness: _Thickness, piece: float) -> l
     loops = []
     for li, loop in enumerate(domain.loops):
         count = len(loop.curves)
+        starts = np.array([curve.start for curve in loop.curves], float)
+        at_starts = thickness.at_points(starts).tolist()
         nodes: list[_Node] = []
         for ci, curve in enumerate(loop.curves):
             n_start = corner_n.get((li, ci), 2)
             n_end = corner_n.get((li, (ci + 1) % count), 2)
-            at_start, at_end = thickness.at(curve.start), thickness.at(curve.end)
+            at_start, at_end = at_starts[ci], at_starts[(ci + 1) % count]
             arms = (at_start if n_start == 1 else 0.0) + (at_end if n_end == 1 else 0.0)
             if curve.length < 1.75 * arms:
                 raise _Thin(f"curve {ci} of {loop.label} is shorter than 3.5 ring thicknesses")
             tangents = (_unit(loop.curves[ci - 1].end_tangent), _unit(curve.start_tangent))
             corner = (li, ci) in corner_n
-            nodes.append(_Node(li, ci, 0.0, curve.point(0.0), n_start, corner, *tangents))
+            nodes.append(_Node(li, ci, 0.0, starts[ci], n_start, corner, *tangents))
+            if curve.kind == "line" and curve.length <= piece and not arms:
+                continue  # a short segment has no node inside (the common polyline case)
             ts = _curve_params(
                 curve,
-                thickness=thickness.along(curve),
+                thickness=min(at_start, at_end) if curve.kind == "line" else thickness.along(curve),
                 piece=piece,
                 near_start=at_start if n_start == 1 else 0.0,
                 near_end=at_end if n_end == 1 else 0.0,
@@ -256,6 +269,7 @@ class _Builder:
         self.vertices: list[LayoutVertex] = []
         self.edges: list[LayoutEdge] = []
         self.edge_of: dict[tuple[int, int], int] = {}
+        self.next_on_boundary: dict[int, int] = {}  # a boundary vertex -> the next one
         self.blocks: list[Block] = []
 
     def vertex(self, point, kind: str = "interior", n: int = 0) -> int:
@@ -267,6 +281,8 @@ class _Builder:
             points = [self.vertices[a].point, self.vertices[b].point]
         self.edges.append(LayoutEdge(a, b, points, boundary, patch))
         self.edge_of[(a, b)] = len(self.edges) - 1
+        if boundary:
+            self.next_on_boundary[a] = b
         return len(self.edges) - 1
 
     def ref(self, a: int, b: int) -> Ref:
@@ -438,6 +454,9 @@ def _piece(domain: Domain, a: _Node, b: _Node, params: dict):
     """
     curve = domain.loops[a.loop].curves[a.curve]
     t1 = b.t if (b.curve == a.curve and b.t > a.t) else 1.0
+    if curve.kind == "line":
+        end = b.point if t1 < 1.0 else curve.end
+        return BoundaryPiece(a.loop, a.curve, a.t, t1), np.array([a.point, end], float)
     key = (a.loop, a.curve)
     if key not in params:
         params[key] = np.asarray(curve.sample_params(domain.tolerance.sample), float)
@@ -453,43 +472,186 @@ def _piece(domain: Domain, a: _Node, b: _Node, params: dict):
     return BoundaryPiece(a.loop, a.curve, a.t, t1), points[keep]
 
 
-def _ring_edges_and_blocks(build: _Builder, nodes: list[_Node], ring: _Ring, mid) -> None:
-    """Boundary pieces, rays and the ring's blocks of one loop (``mid`` splits ring edges)."""
+def _ring_edges_and_blocks(
+    build: _Builder, nodes: list[_Node], ring: _Ring, mid, *, posts: bool = True
+) -> None:
+    """Boundary pieces, rays and the ring's blocks of one loop (``mid`` splits ring edges).
+
+    The block between two rays is cut further by a ray to each vertex of its inner side (the
+    midpoints and the triangulation's splits), from the boundary point as far along the outer
+    side: the transfinite map makes every layout vertex a mesh node and spreads the others
+    evenly, so on a ring thinner than the pieces, an inner node out of step with the outer
+    ones slants the quads between (star+holes 200: 50 quads under SJ 0.3 in a ring 0.008 thick).
+    """
     domain = build.domain
     m = len(nodes)
     params: dict = {}
-    for j in range(m):
-        piece, points = _piece(domain, nodes[j], nodes[(j + 1) % m], params)
-        name = domain.loops[piece.loop].names[piece.curve]
-        build.edge(ring.boundary[j], ring.boundary[(j + 1) % m], points, (piece,), name)
-        for r in ring.rays[j]:
-            build.edge(ring.boundary[j], r)
+    pieces = [_piece(domain, nodes[j], nodes[(j + 1) % m], params) for j in range(m)]
+    lengths = np.array([np.hypot(*np.diff(pts, axis=0).T).sum() for _, pts in pieces])
     b = ring.boundary
+    cuts: dict[int, list[tuple[float, int]]] = {}  # piece -> (arc length in it, inner vertex)
+    cut_at: dict[int, list[tuple[int, float, int]]] = {}  # span start -> (piece, s, inner)
+    for j, k in _spans(nodes, ring):
+        back, fwd = ring.rays[k][-1], ring.rays[j][0]
+        inner = _chain_vertices(build, mid(back, fwd))[::-1]  # from fwd to back
+        cut_at[j] = _posts(build, inner, pieces, lengths, (j, k), b) if posts else []
+        for q, at, w in cut_at[j]:
+            if at > 0:
+                cuts.setdefault(q, []).append((at, w))
+            else:
+                build.edge(b[q], w)
+    outer_of: dict[tuple[int, int], int] = {}  # (piece, inner vertex) -> boundary vertex
+    for j in range(m):
+        _cut_piece(build, nodes, pieces, j, sorted(cuts.get(j, [])), outer_of, ring, params)
+        for r in ring.rays[j]:
+            build.edge(b[j], r)
     for j in range(m):
         k = (j + 1) % m
         if nodes[j].n == 1:
             before = (j - 1) % m
             p = ring.rays[k][0]
             build.block(
-                [build.ref(b[before], b[j])],
-                [build.ref(b[j], b[k])],
+                _path(build, b[before], b[j]),
+                _path(build, b[j], b[k]),
                 [build.ref(b[k], p)],
                 [build.ref(p, b[before])],
             )
             continue
         rays, fans = ring.rays[j], ring.fans[j]
-        if not rays:
-            continue  # on the outer side of the block of the ray before it
         for f in range(len(fans)):
             r0, r1, fm = rays[f], rays[f + 1], fans[f]
             build.block([build.ref(b[j], r0)], mid(r0, fm), mid(fm, r1), [build.ref(r1, b[j])])
+    for j, k in _spans(nodes, ring):
+        back, fwd = ring.rays[k][-1], ring.rays[j][0]
+        inner = _chain_vertices(build, mid(back, fwd))[::-1]
+        stops = [(b[j], 0)]
+        for q, at, w in cut_at[j]:
+            stops.append((outer_of[(q, w)] if at > 0 else b[q], inner.index(w)))
+        stops.append((b[k], len(inner) - 1))
+        for (o0, i0), (o1, i1) in itertools.pairwise(stops):
+            side = [build.ref(inner[x + 1], inner[x]) for x in range(i1 - 1, i0 - 1, -1)]
+            build.block(
+                _path(build, o0, o1), [build.ref(o1, inner[i1])], side, [build.ref(inner[i0], o0)]
+            )
+
+
+def _spans(nodes: list[_Node], ring: _Ring):
+    """``(j, k)``: each ray node ``j`` and the next ray node ``k`` when no one-element corner
+    lies between (the outer side of one ring block, before :func:`_posts` cuts it)."""
+    m = len(nodes)
+    for j in range(m):
+        if nodes[j].n == 1 or not ring.rays[j]:
+            continue
+        k = (j + 1) % m
         while not ring.rays[k] and nodes[k].n != 1:
             k = (k + 1) % m
-        if nodes[k].n == 1:
+        if nodes[k].n != 1:
+            yield j, k
+
+
+def _chain_vertices(build: _Builder, chain: list[Ref]) -> list[int]:
+    """The vertices of a side chain, from its start to its end."""
+    first = build.edges[chain[0].edge]
+    out = [first.start if chain[0].forward else first.end]
+    for ref in chain:
+        edge = build.edges[ref.edge]
+        out.append(edge.end if ref.forward else edge.start)
+    return out
+
+
+def _posts(build: _Builder, inner: list[int], pieces, lengths, span_ends, b) -> list:
+    """``(piece, arc length in it, inner vertex)`` of the rays cutting the span ``j -> k``.
+
+    Each inner vertex but the ends gets the outer point as far along the outer side as it is
+    along the inner side; one within 0.3 ring thickness of a boundary node takes that node
+    (arc length 0 in the node's piece), one that near an end of the span, or whose ray would
+    leave a block corner that is not convex, gets no ray.
+    """
+    j, k = span_ends
+    m = len(pieces)
+    pts = np.array([build.vertices[v].point for v in inner], float)
+    along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+    span = [(j + i) % m for i in range((k - j) % m or m)]
+    outer = np.concatenate([[0.0], np.cumsum(lengths[span])])
+    thick = min(
+        math.dist(build.vertices[b[j]].point, build.vertices[inner[0]].point),
+        math.dist(build.vertices[b[k]].point, build.vertices[inner[-1]].point),
+    )
+    near = SAGITTA_IN_THICKNESS * thick
+    out, last = [], 0.0
+    for x in range(1, len(inner) - 1):
+        target = along[x] / along[-1] * outer[-1]
+        if target - last < near or outer[-1] - target < near:
             continue
-        outer = [build.ref(b[i % m], b[(i + 1) % m]) for i in range(j, j + (k - j - 1) % m + 1)]
-        back, fwd = ring.rays[k][-1], rays[0]
-        build.block(outer, [build.ref(b[k], back)], mid(back, fwd), [build.ref(fwd, b[j])])
+        i = int(np.argmin(np.abs(outer - target)))
+        if abs(outer[i] - target) < near and 0 < i < len(span):
+            post = (span[i], 0.0, inner[x])
+        else:
+            q = min(int(np.searchsorted(outer, target, side="right")) - 1, len(span) - 1)
+            post = (span[q], float(target - outer[q]), inner[x])
+        if _post_is_convex(pieces[post[0]][1], post[1], pts[x - 1 : x + 2]):
+            out.append(post)
+            last = outer[i] if post[1] == 0.0 else target
+    return out
+
+
+def _post_is_convex(points: np.ndarray, at: float, inner: np.ndarray) -> bool:
+    """Whether a ray from the point ``at`` along the polyline ``points`` to ``inner[1]``
+    leaves the four block corners at its ends convex (``inner``: the inner side's vertices
+    before, at and after the ray's end, from the span's start)."""
+    step = np.diff(points, axis=0)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*step.T))])
+    seg = min(int(np.searchsorted(s, at, side="right")) - 1, len(step) - 1)
+    o = points[seg] + step[seg] * (at - s[seg]) / max(s[seg + 1] - s[seg], 1e-300)
+    back = step[seg - 1] if at == 0.0 and seg > 0 else step[seg]
+    ray = inner[1] - o
+
+    def left(u, v) -> bool:
+        return u[0] * v[1] - u[1] * v[0] > 0.05 * math.hypot(*u) * math.hypot(*v)
+
+    return (
+        left(back, ray)
+        and left(step[seg], ray)
+        and left(ray, inner[0] - inner[1])
+        and left(inner[1] - inner[2], -ray)
+    )
+
+
+def _cut_piece(build, nodes, pieces, j: int, cuts, outer_of, ring, params) -> None:
+    """The boundary edges of piece ``j`` (node ``j`` to the next), cut at the arc lengths of
+    ``cuts`` (new boundary vertices, each with its ray to its inner vertex)."""
+    domain = build.domain
+    m = len(nodes)
+    a = nodes[j]
+    curve = domain.loops[a.loop].curves[a.curve]
+    piece, points = pieces[j]
+    name = domain.loops[piece.loop].names[piece.curve]
+    chain = [(a, ring.boundary[j])]
+    if cuts:
+        s0 = float(curve.length_at(piece.t0))
+        step = np.hypot(*np.diff(points, axis=0).T)
+        scale = (float(curve.length_at(piece.t1)) - s0) / max(float(step.sum()), 1e-300)
+        for at, w in cuts:
+            t = float(np.asarray(curve.param_at_length(s0 + at * scale)).reshape(-1)[0])
+            point = curve.point(t)
+            v = build.vertex(point, "boundary", 2)
+            chain.append((replace(a, t=t, point=point, n=2, corner=False), v))
+            build.edge(v, w)
+            outer_of[(j, w)] = v
+    chain.append((nodes[(j + 1) % m], ring.boundary[(j + 1) % m]))
+    for (na, va), (nb, vb) in itertools.pairwise(chain):
+        bit, pts = _piece(domain, na, nb, params) if cuts else (piece, points)
+        build.edge(va, vb, pts, (bit,), name)
+
+
+def _path(build: _Builder, u: int, v: int) -> list[Ref]:
+    """The boundary edges from boundary vertex ``u`` to ``v``, in the loop's direction."""
+    out = []
+    while u != v:
+        nxt = build.next_on_boundary[u]
+        out.append(build.ref(u, nxt))
+        u = nxt
+    return out
 
 
 def _ring_polygons(build: _Builder, first_block: int) -> list[np.ndarray]:
@@ -629,7 +791,7 @@ def _delaunay(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray, spacing:
     interior = _near_ring(polygon, ring_ids, ring_pts, spacing)
     interior = np.concatenate([interior, _lattice(polygon, spacing, interior)])
     ring_pts = np.asarray(ring_pts, float)
-    found, original = None, len(ring_pts)
+    found, original, budget = None, len(ring_pts), 0
     for _ in range(REFINE_ROUNDS):
         pts = np.concatenate([ring_pts, interior])
         try:
@@ -640,15 +802,11 @@ def _delaunay(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray, spacing:
         tri = _ccw(pts, tri[shapely.contains_xy(polygon, cen[:, 0], cen[:, 1])])
         # A ring edge's midpoint and its ends can make a flat triangle along the ring.
         tri = tri[_signed_areas(pts, tri) > 1e-12 * spacing * spacing]
-        edges = {
-            (min(a, b), max(a, b)) for t in tri.tolist() for a, b in itertools.pairwise([*t, t[0]])
-        }
-        ring_edges = [
-            (min(a, b), max(a, b))
-            for ids in ring_ids
-            for a, b in itertools.pairwise([*ids, ids[0]])
-        ]
-        split = {e for e in ring_edges if e not in edges}
+        ring_edges = _ring_edges(ring_ids)
+        have = np.isin(
+            _edge_keys(ring_edges), _edge_keys(tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2))
+        )
+        split = {tuple(e) for e in ring_edges[~have].tolist()}
         if not split:
             areas = _signed_areas(pts, tri)
             ok = math.isclose(areas.sum(), polygon.area, rel_tol=1e-9)
@@ -656,6 +814,9 @@ def _delaunay(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray, spacing:
                 return found
             # The interior points come after every ring point (old and new) in ``pts``.
             found = pts, tri, [list(ids) for ids in ring_ids], len(ring_pts)
+            budget = budget or REFINE_GROWTH * len(pts)
+            if len(pts) > budget:
+                return found
             centres, split = _refinement(polygon, pts, tri, ring_edges, spacing)
             if not len(centres) and not split:
                 return found
@@ -679,6 +840,18 @@ def _even_splits(ring_ids, ring_pts: np.ndarray, original: int) -> None:
             if len(run) > 2:
                 f = np.linspace(0.0, 1.0, len(run))[1:-1, None]
                 ring_pts[run[1:-1]] = (1 - f) * ring_pts[run[0]] + f * ring_pts[run[-1]]
+
+
+def _ring_edges(ring_ids) -> np.ndarray:
+    """``(k, 2)`` int: every ring edge, its smaller vertex first."""
+    pairs = np.concatenate([np.column_stack([ids, np.roll(ids, -1)]) for ids in ring_ids])
+    return np.sort(pairs, axis=1)
+
+
+def _edge_keys(pairs: np.ndarray) -> np.ndarray:
+    """One int per undirected edge ``(k, 2)``, for set tests with :func:`numpy.isin`."""
+    pairs = np.sort(np.asarray(pairs, np.int64), axis=1)
+    return pairs[:, 0] * (1 << 32) + pairs[:, 1]
 
 
 def _split_ring(ring_ids, ring_pts, interior, split, spacing: float):
@@ -723,16 +896,11 @@ def _refinement(polygon, pts: np.ndarray, tri: np.ndarray, ring_edges, spacing: 
     # An angle over 90 deg has a large sine but is not the small one: compare cosines too.
     small = np.argmin(np.column_stack([la, lb, lc]), axis=1)
     worst = sines[np.arange(len(tri)), small]
-    ring = set(ring_edges)
+    ring = _edge_keys(ring_edges)
     vertex = tri[np.arange(len(tri)), small]
     others = tri[np.arange(len(tri))[:, None], (small[:, None] + [1, 2]) % 3]
-    own = np.array(
-        [
-            (min(v, p), max(v, p)) in ring and (min(v, q), max(v, q)) in ring
-            for v, (p, q) in zip(vertex.tolist(), others.tolist(), strict=True)
-        ],
-        bool,
-    )
+    own = np.isin(_edge_keys(np.column_stack([vertex, others[:, 0]])), ring)
+    own &= np.isin(_edge_keys(np.column_stack([vertex, others[:, 1]])), ring)
     fine = np.maximum(np.maximum(la, lb), lc) < REFINE_FINEST * spacing
     bad = np.flatnonzero((worst < math.sin(REFINE_ANGLE)) & ~own & ~fine)
     if not len(bad):
@@ -747,7 +915,7 @@ def _refinement(polygon, pts: np.ndarray, tri: np.ndarray, ring_edges, spacing: 
     inside = shapely.contains_xy(polygon, centres[:, 0], centres[:, 1])
     hit = encroach.any(axis=1) | ~inside
     first = np.where(encroach.any(axis=1), np.argmax(encroach, axis=1), 0)
-    split = {tuple(edges[near[k, first[k]]]) for k in np.flatnonzero(hit)}
+    split = {tuple(edges[near[k, first[k]]].tolist()) for k in np.flatnonzero(hit)}
     keep = np.flatnonzero(~hit)
     keep = keep[np.argsort(-radius[keep], kind="stable")]
     chosen: list[int] = []
@@ -998,34 +1166,44 @@ def fallback_layout(domain: Domain, size: float, *, method: str, reason: str = "
     from quadblock.layout.validate import validate_layout
 
     thickness, piece = _Thickness.of(domain, float(size)), PIECE_LENGTH_IN_H * float(size)
-    why = ""
+    why, built = "", None
     for _ in range(MAX_HALVINGS):
-        build = _Builder(domain)
-        try:
-            loops = _boundary_nodes(domain, thickness=thickness, piece=piece)
-            rings = [
-                _ring(build, nodes, thickness, _ray_nodes(nodes, thickness, piece))
-                for nodes in loops
-            ]
-            inner = _inner_polygon(build, rings)
-            pts, tri, vid, splits = _triangulated(build, inner, rings, piece)
-            mid = _midpoints(build)
-            chain = _ring_chains(mid, splits)
-            for nodes, ring in zip(loops, rings, strict=True):
-                _ring_edges_and_blocks(build, nodes, ring, chain)
-            _check_ring(build, inner)
-            triangles = _subdivide(build, pts, tri, vid, mid)
-        except _Thin as exc:
-            why = str(exc)
-            thickness = thickness.halved()
-            continue
-        thinnest = thickness.scale * float(thickness.local.min())
-        note = (
-            f"fallback decomposition used: a boundary ring at least {thinnest:.3g} thick and the "
-            f"midpoint subdivision of {triangles} triangles ({len(build.blocks)} blocks)"
-            + (f", because the {method} layouts failed: {reason}" if reason else "")
-        )
-        layout = _finished(build, f"{method}+fallback", [note])
-        validate_layout(layout)
-        return layout
-    raise AttemptError(f"fallback decomposition: no valid boundary ring ({why})")
+        # Rays to the inner sides' vertices (:func:`_posts`) first; where they leave a ring
+        # block that is not convex, the same thickness without them, before halving it.
+        for posts in (True, False):
+            try:
+                built = _attempt(domain, thickness, piece, posts=posts)
+                break
+            except _Thin as exc:
+                why = str(exc)
+        if built is not None:
+            break
+        thickness = thickness.halved()
+    else:
+        raise AttemptError(f"fallback decomposition: no valid boundary ring ({why})")
+    build, triangles = built
+    thinnest = thickness.scale * float(thickness.local.min())
+    note = (
+        f"fallback decomposition used: a boundary ring at least {thinnest:.3g} thick and the "
+        f"midpoint subdivision of {triangles} triangles ({len(build.blocks)} blocks)"
+        + (f", because the {method} layouts failed: {reason}" if reason else "")
+    )
+    layout = _finished(build, f"{method}+fallback", [note])
+    validate_layout(layout)
+    return layout
+
+
+def _attempt(domain: Domain, thickness: _Thickness, piece: float, *, posts: bool):
+    """``(builder, triangle count)`` of the ring at ``thickness`` and the subdivision of its
+    inner polygon; raises :class:`_Thin` where the ring is not valid."""
+    build = _Builder(domain)
+    loops = _boundary_nodes(domain, thickness=thickness, piece=piece)
+    rings = [_ring(build, nodes, thickness, _ray_nodes(nodes, thickness, piece)) for nodes in loops]
+    inner = _inner_polygon(build, rings)
+    pts, tri, vid, splits = _triangulated(build, inner, rings, piece)
+    mid = _midpoints(build)
+    chain = _ring_chains(mid, splits)
+    for nodes, ring in zip(loops, rings, strict=True):
+        _ring_edges_and_blocks(build, nodes, ring, chain, posts=posts)
+    _check_ring(build, inner)
+    return build, _subdivide(build, pts, tri, vid, mid)
