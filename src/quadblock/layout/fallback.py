@@ -163,6 +163,11 @@ class _Thickness:
             s_of.append(s)
             length_of.append(np.full(len(dense), total))
         points, loops, arc, length = (np.concatenate(x) for x in (pts, loop_of, s_of, length_of))
+        # One sample per h/8 of each loop: a polyline's every vertex (10,000 of them) would
+        # make millions of pairs within h / 0.3, and h/4 was the resolution asked above.
+        key = loops * (1 << 40) + np.floor(arc / (size / 8)).astype(np.int64)
+        keep = np.concatenate([[True], key[1:] != key[:-1]])
+        points, loops, arc, length = (x[keep] for x in (points, loops, arc, length))
         return cls(points, _clearance(points, loops, arc, length, size))
 
     @cached_property
