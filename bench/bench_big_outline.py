@@ -13,6 +13,10 @@ each in a fresh process (imports and a warm-up on a unit square outside the timi
   transfinite, smoothing and validation seconds.
 
 Issue 11's target: a 10,000-segment outline decomposes in under 5 s.
+
+``--forced`` instead forces the fallback on the generated seeds that need it
+(``tests/generated.py``; docs/benchmarks.md lists them) at h = diagonal / 30, and prints each
+mesh's blocks, quads, min scaled Jacobian, quads under 0.3 and share above 0.95.
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ ROOT = Path(__file__).resolve().parents[1]
 SEGMENTS = (1_000, 3_000, 10_000)
 MESH_STAGES = ("singularities", "partition", "intervals", "transfinite", "smoothing", "validation")
 FALLBACK_STAGES = ("layout", "intervals", "transfinite", "smoothing", "validation")
+FORCED = [("star+holes", s) for s in (39, 77, 104, 125, 163, 192, 200, 210)]
+FORCED += [("plate+circle", 94)]
 
 
 def wavy(segments: int, seed: int = 1) -> dict:
@@ -70,6 +76,29 @@ def _one(kind: str, segments: int) -> dict:
     return out
 
 
+def forced() -> None:
+    """The table of ``--forced``: the fallback forced on :data:`FORCED`."""
+    sys.path[:0] = [str(ROOT / "tests"), str(ROOT / "tests" / "corpus")]
+    import generated
+    from quadblock.layout import fallback_attempt
+    from quadblock.meshing.pipeline import mesh_layout
+    from quadblock.quality import scaled_jacobian
+    from quadblock.readers.json_format import domains_from_dict
+
+    print("| seed | blocks | quads | min SJ | SJ < 0.3 | SJ > 0.95 |\n|---|---|---|---|---|---|")
+    for family, seed in FORCED:
+        (domain,) = domains_from_dict(generated.shape(family, seed))
+        size = domain.tolerance.diagonal / 30
+        layout, intervals = fallback_attempt(domain, size, method="ma", reason="bench")
+        mesh = mesh_layout(layout, size, intervals=intervals).mesh
+        sj = scaled_jacobian(mesh.points, mesh.quads)
+        print(
+            f"| {family} {seed} | {len(layout.blocks)} | {mesh.n_quads} | {sj.min():.3g} |"
+            f" {int((sj < 0.3).sum())} | {100 * (sj > 0.95).mean():.0f} % |",
+            flush=True,
+        )
+
+
 def _measured(kind: str, segments: int, timeout: float) -> dict:
     command = [sys.executable, __file__, "--one", kind, str(segments)]
     try:
@@ -97,8 +126,12 @@ def main(argv=None) -> int:
     parser.add_argument("--segments", default=",".join(map(str, SEGMENTS)))
     parser.add_argument("--kinds", default="fallback,mesh")
     parser.add_argument("--timeout", type=float, default=600.0)
+    parser.add_argument("--forced", action="store_true", help="the fallback on FORCED seeds")
     parser.add_argument("--one", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.forced:
+        forced()
+        return 0
     if args.one:
         print(json.dumps(_one(args.one[0], int(args.one[1]))))
         return 0
