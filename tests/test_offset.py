@@ -12,6 +12,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from canonical import ANNULUS, BEZIER_TANGENT, DISC, L_SHAPE, PLATE_WITH_HOLE, SQUARE, circle
+from generated import shape as generated_shape
 from quadblock.geometry.curves import BezierCurve, CircularArc, EllipticalArc, LineSegment
 from quadblock.offset import biarcs, offset_curve, offset_singularities
 from quadblock.offset.curves import ARC, LINE, OffsetLoop, loops_of_domain, raw_offset
@@ -588,3 +589,20 @@ def test_the_two_crossings_of_a_thin_lens_go_to_the_corners_that_turn_their_way(
     for turn in (1.0, -1.0):
         want = left if turn_at(left) == turn else right
         assert np.allclose(_refine(rows, 0, 1, guess, 1.0, turn), want)
+
+
+def test_regression_a_line_trimmed_past_its_ends_next_to_an_arc_is_dropped():
+    # arc-star+holes 68: a line between a 27 deg convex corner (to a line) and a concave join
+    # to an arc shrinks to nothing within one step, which collapsed_edges (lines between
+    # lines) does not follow. Its offset came out reversed without crossing a neighbour, so
+    # no invalid loop cut it off; offset to the wrong side ever after, it made the region
+    # grow out of the domain until "still offsetting after 69 steps".
+    (domain,) = domains_from_dict(generated_shape("arc-star+holes", 68))
+    pattern = offset_singularities(domain, domain.tolerance.diagonal / 30)[1]
+    for step in pattern.steps[1:]:
+        for loop in step.loops:
+            line = ~loop.is_arc
+            advance = np.einsum("ij,ij->i", loop.end - loop.start, loop.start_tangent)
+            assert np.all(advance[line] > -1e-9), f"step {step.index}: a reversed line"
+    assert_steps_stay_in_the_domain(domain, pattern)
+    assert sum(c.delta for c in pattern.correspondences) == domain.n_r

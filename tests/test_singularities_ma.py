@@ -21,6 +21,7 @@ from canonical import (
     THIN_TRIANGLE,
     TRIANGLE,
 )
+from generated import shape as generated_shape
 from paper_shapes import (
     DOME,
     FIG8_CONVEX_ARC,
@@ -486,3 +487,25 @@ def test_stadium_caps_carry_two_negatives_each(length):
     assert xs[:2] == pytest.approx([0, 0], abs=result.size) and xs[2:] == pytest.approx(
         [length, length], abs=result.size
     )
+
+
+@pytest.mark.parametrize(
+    ("family", "seed", "corner"),
+    [("arc-star", 1, 7), ("arc-star", 6, 8), ("arc-star", 32, 4), ("arc-star+holes", 21, 7)],
+    ids=["134.6deg", "135.8deg", "45.9deg", "137.1deg-with-holes"],
+)
+def test_a_count_at_an_axis_end_near_a_critical_angle_is_placed_inside(family, seed, corner):
+    # A curved side bends the axis, so that the medial angle at the end's first sample rounds
+    # to another n than the corner (arc-star 1: 134.6 deg, n = 1): the axis end's vertex
+    # track counts +-1, and its vertex is the corner, on the boundary. It used to be placed
+    # there ("not inside the domain") and the region went to the fallback.
+    (domain,) = domains_from_dict(generated_shape(family, seed))
+    h = domain.tolerance.diagonal / 30
+    found = locate_singularities(domain, "ma", h)
+    tip = np.asarray(domain.corners[corner].point)
+    polygon = domain.polygon(domain.tolerance.sample)
+    near = [s for s in found if np.hypot(*(np.asarray(s.point) - tip)) < h]
+    assert near, "the corner's count was carried elsewhere"
+    for s in near:
+        assert polygon.contains(shapely.Point(s.point))
+        assert polygon.boundary.distance(shapely.Point(s.point)) > 0.05 * h

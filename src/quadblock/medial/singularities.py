@@ -43,6 +43,10 @@ Where a track's count is not zero, its singularities are placed (§5.1):
   and two thirds);
 * a vertex track: at the medial vertex; ``|N| >= 2`` spreads them along as many of the
   vertex's edges as possible, half-way to the first sample;
+* the vertex track of an axis end at a convex corner (its vertex is on the boundary): along its
+  edge, between the corner and the first sample (half-way for one). It counts where a curved
+  side bends the axis so that the medial angle at that sample rounds to another n than the
+  corner's angle (near 45° and 135°): the angle crosses the critical value in between;
 * a disc (the axis is one point, eq. 1 gives -4): four -1 singularities where an O-grid puts
   the corners of its inner square, at ``0.4 r`` from the centre at 45, 135, 225 and 315
   degrees. With the square's corners at 0.4 r its side is 0.57 r and the four outer blocks are
@@ -54,7 +58,7 @@ Sign convention: +1 is a valence-5 node, -1 a valence-3 node (``N_R = N5 - N3``)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -247,6 +251,70 @@ def _point(p) -> tuple[float, float]:
     return (float(p[0]), float(p[1]))
 
 
+def _along_edge(tracks: Tracks, slot: tuple[int, int], fraction: float) -> Singularity:
+    """A singularity (index left 0) ``fraction`` of the way from a vertex to the first sample
+    of its edge ``slot`` (``(sample, tau)``: tau < 0, the vertex is at the edge's start)."""
+    sample, tau = slot
+    axis = tracks.axis
+    e = int(tracks.samples.edge[sample])
+    s_sample = float(tracks.samples.s[sample])
+    length = float(axis.edge_length[e])
+    s = fraction * s_sample if tau < 0 else length - fraction * (length - s_sample)
+    point, _, _ = axis.locate([e], [s])
+    return Singularity(_point(point[0]), 0, "vertex", -1, _radii_at(tracks, e, s))
+
+
+def _on_boundary(tracks: Tracks, vertex: int) -> bool:
+    """Whether medial vertex ``vertex`` is an axis end on the boundary (a convex corner)."""
+    axis = tracks.axis
+    merge = axis.domain.tolerance.merge
+    return bool(axis.vertex_corner[vertex] >= 0 or axis.vertex_radius[vertex] <= merge)
+
+
+def _vertex_singularities(tracks: Tracks, t: int, sign: int, many: int) -> list[Singularity]:
+    """The ``many`` singularities of index ``sign`` of vertex track ``t`` (module docstring).
+
+    An axis end at a convex corner lies on the boundary, where no singularity may be: a count
+    there (the medial angle at its first sample rounds, by eq. 3, to another n than the
+    corner's own angle, as happens near 45° and 135° where a curved side bends the axis) is
+    spread along the end's edge, between the corner and that sample, where the angle crosses.
+    """
+    axis = tracks.axis
+    vertex = int(tracks.vertex[t])
+    centre = axis.vertex_points[vertex]
+    lo, hi = tracks.slot_offsets[t], tracks.slot_offsets[t + 1]
+    slots = list(
+        zip(tracks.slot_sample[lo:hi].tolist(), tracks.slot_tau[lo:hi].tolist(), strict=True)
+    )
+
+    def at_centre() -> Singularity:
+        return Singularity(_point(centre), sign, "vertex", vertex, _vertex_radii(tracks, vertex))
+
+    def along(slot, fraction: float) -> Singularity:
+        return replace(_along_edge(tracks, slot, fraction), index=sign, source_id=vertex)
+
+    if slots and _on_boundary(tracks, vertex):
+        return [along(slots[0], (j + 1) / (many + 1)) for j in range(many)]
+    if many == 1:
+        return [at_centre()]
+    if not slots:
+        # A disc: the corners of an O-grid's inner square.
+        r = O_GRID_RADIUS * float(axis.vertex_radius[vertex])
+        found = []
+        for j in range(many):
+            a = math.pi / 4 + 2 * math.pi * j / many
+            direction = (math.cos(a), math.sin(a))
+            p = centre + r * np.array(direction)
+            found.append(Singularity(_point(p), sign, "vertex", vertex, (direction,)))
+        return found
+    # Spread along the vertex's edges, half-way to their first samples; with fewer edges than
+    # singularities, along the first edge from the vertex on.
+    q = len(slots)
+    if q >= many:
+        return [along(slots[(j * q) // many], 0.5) for j in range(many)]
+    return [at_centre()] + [along(slots[0], 0.5 * j / (many - 1)) for j in range(1, many)]
+
+
 def place_singularities(tracks: Tracks, counts: np.ndarray) -> tuple[Singularity, ...]:
     """Singularities of the tracks with a non-zero count (placement: module docstring)."""
     axis = tracks.axis
@@ -256,63 +324,18 @@ def place_singularities(tracks: Tracks, counts: np.ndarray) -> tuple[Singularity
         sign = 1 if count > 0 else -1
         many = abs(count)
         edge = int(tracks.edge[t])
-        if edge >= 0:
-            lo, hi = float(tracks.s_lo[t]), float(tracks.s_hi[t])
-            length = float(axis.edge_length[edge])
-            if hi < lo:  # the track closing a loop without vertex
-                hi += length
-            for j in range(many):
-                s = (lo + (hi - lo) * (j + 1) / (many + 1)) % max(length, 1e-300)
-                point, _, _ = axis.locate([edge], [s])
-                found.append(
-                    Singularity(_point(point[0]), sign, "track", int(t), _radii_at(tracks, edge, s))
-                )
+        if edge < 0:
+            found.extend(_vertex_singularities(tracks, int(t), sign, many))
             continue
-        vertex = int(tracks.vertex[t])
-        centre = axis.vertex_points[vertex]
-        lo, hi = tracks.slot_offsets[t], tracks.slot_offsets[t + 1]
-        slots = list(
-            zip(tracks.slot_sample[lo:hi].tolist(), tracks.slot_tau[lo:hi].tolist(), strict=True)
-        )
-        if many == 1:
-            found.append(
-                Singularity(_point(centre), sign, "vertex", vertex, _vertex_radii(tracks, vertex))
-            )
-            continue
-        if not slots:
-            # A disc: the corners of an O-grid's inner square.
-            r = O_GRID_RADIUS * float(axis.vertex_radius[vertex])
-            for j in range(many):
-                a = math.pi / 4 + 2 * math.pi * j / many
-                direction = (math.cos(a), math.sin(a))
-                p = centre + r * np.array(direction)
-                found.append(Singularity(_point(p), sign, "vertex", vertex, (direction,)))
-            continue
-        # Spread along the vertex's edges, half-way to their first samples; with fewer edges
-        # than singularities, along the first edge from the vertex on.
-        q = len(slots)
+        lo, hi = float(tracks.s_lo[t]), float(tracks.s_hi[t])
+        length = float(axis.edge_length[edge])
+        if hi < lo:  # the track closing a loop without vertex
+            hi += length
         for j in range(many):
-            if q >= many:
-                sample, tau = slots[(j * q) // many]
-                fraction = 0.5
-            else:
-                sample, tau = slots[0]
-                fraction = 0.5 * j / (many - 1)
-            if fraction == 0.0:
-                found.append(
-                    Singularity(
-                        _point(centre), sign, "vertex", vertex, _vertex_radii(tracks, vertex)
-                    )
-                )
-                continue
-            e = int(tracks.samples.edge[sample])
-            s_sample = float(tracks.samples.s[sample])
-            length = float(axis.edge_length[e])
-            # tau < 0: the vertex is at the edge's start; tau > 0: at its end.
-            s = fraction * s_sample if tau < 0 else length - fraction * (length - s_sample)
-            point, _, _ = axis.locate([e], [s])
+            s = (lo + (hi - lo) * (j + 1) / (many + 1)) % max(length, 1e-300)
+            point, _, _ = axis.locate([edge], [s])
             found.append(
-                Singularity(_point(point[0]), sign, "vertex", vertex, _radii_at(tracks, e, s))
+                Singularity(_point(point[0]), sign, "track", int(t), _radii_at(tracks, edge, s))
             )
     return tuple(found)
 

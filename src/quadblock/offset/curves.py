@@ -801,13 +801,30 @@ def raw_offset(loop: OffsetLoop, distance: float, merge: float) -> RawLoop:
     merge : float
         Length under which two points are one and an offset arc has vanished.
     """
-    m = len(loop)
     is_arc = loop.is_arc
     rho_all = np.where(is_arc, loop.radius - distance * np.sign(loop.sweep), 0.0)
     keep = (~is_arc | (np.abs(rho_all) > merge)) & ~collapsed_edges(loop, distance)
+    # A straight row trimmed past its ends by joins at both ends (one concave, so that
+    # collapsed_edges, which follows lines between lines, did not see it go) comes out
+    # reversed. Between a line and an arc it need not cross its neighbours, and then no
+    # invalid loop cuts it off: kept, it is a row offset to the wrong side ever after, and the
+    # region grows out of the domain step after step (arc-star+holes 68). It has shrunk to
+    # nothing within the step: dropped, its neighbours are joined as at any vanished row.
+    for _ in range(len(loop)):
+        raw, reversed_rows = _raw_offset(loop, distance, merge, keep, rho_all)
+        if reversed_rows.size == 0:
+            return raw
+        keep[reversed_rows] = False
+    return raw
+
+
+def _raw_offset(loop: OffsetLoop, distance: float, merge: float, keep, rho_all):
+    """``(raw, reversed)``: :func:`raw_offset` of the rows ``keep`` of ``loop``, and the
+    (source) straight rows among them that come out reversed between two trimming joins."""
+    m = len(loop)
     idx = np.flatnonzero(keep)
     if idx.size == 0:
-        return _empty_raw(loop.hole)
+        return _empty_raw(loop.hole), idx
     count = idx.size
     kind = loop.kind[idx]
     t0, t1 = loop.start_tangent[idx], loop.end_tangent[idx]
@@ -918,9 +935,18 @@ def raw_offset(loop: OffsetLoop, distance: float, merge: float) -> RawLoop:
         de = wrap_angle(np.arctan2(ve[:, 1], ve[:, 0]) - (alpha_old[k_arc] + sweep0[k_arc]))
         alpha0[k_arc] = alpha_old[k_arc] + ds
         sweep[k_arc] = sweep0[k_arc] + de - ds
-    line_ok = np.einsum("ij,ij->i", end_pt - start_pt, t0) > 0
+    advance = np.einsum("ij,ij->i", end_pt - start_pt, t0)
+    line_ok = advance > 0
     arc_ok = (rho > 0) & (sweep * sweep0 > 0)
     proper = bool(not inserts and np.all(np.where(k_arc, arc_ok, line_ok)))
+    # Reversed straight rows whose two joins trim them (no row inserted at either end, no
+    # round join), once the loop keeps three rows without them.
+    trimmed = np.ones(count, bool)
+    trimmed[list(inserts)] = False
+    trimmed &= np.roll(trimmed, -1)
+    reversed_rows = idx[~k_arc & (advance < -merge) & trimmed]
+    if count - reversed_rows.size < 3:
+        reversed_rows = idx[:0]
     chains = _chains(idx, m)
     tangent = np.where(k_arc[:, None], 0.0, t0)
     # Rounded rows stay rounded (an offset of a round join is the round join of the offset).
@@ -942,7 +968,7 @@ def raw_offset(loop: OffsetLoop, distance: float, merge: float) -> RawLoop:
             proper,
             loop.hole,
             carried if carried.any() else None,
-        )
+        ), reversed_rows
     rows, row_chains, round_rows = [], [], []
     empty = np.empty(0, np.int64)
     for k in range(count):
@@ -986,4 +1012,4 @@ def raw_offset(loop: OffsetLoop, distance: float, merge: float) -> RawLoop:
         False,
         loop.hole,
         np.array(round_rows, bool) if any(round_rows) else None,
-    )
+    ), reversed_rows
