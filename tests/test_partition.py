@@ -11,12 +11,15 @@ import numpy as np
 import pytest
 
 from canonical import ANNULUS, DISC, L_SHAPE, PENTAGON, SQUARE, TRIANGLE
+from generated import shape as generated_shape
 from quadblock.errors import AttemptError
-from quadblock.layout import block_layout
+from quadblock.layout import LayoutAttempt, block_layout, layout_attempt
 from quadblock.layout.io import layout_to_dict
 from quadblock.layout.validate import validate_layout
 from quadblock.partition.crossfield import BoundaryIndex, fitted_cross_angle
 from quadblock.partition.trace import singularity_arms
+from quadblock.readers.json_format import domains_from_dict
+from quadblock.singularities import locate_singularities
 
 
 @dataclass(frozen=True)
@@ -125,3 +128,19 @@ def test_validation_rejects_missing_blocks():
     layout = block_layout(domain, [], size=0.1)
     with pytest.raises(AttemptError, match="the blocks cover"):
         validate_layout(replace(layout, blocks=layout.blocks[:-1]))
+
+
+@pytest.mark.parametrize(("seed", "corner"), [(0, 25), (12, 15)])
+def test_a_concave_corner_under_225_deg_between_arcs_is_no_reflex_block_corner(seed, corner):
+    # arc-star+holes 0: a 224.9 deg corner (n = 2: the middle of a block side) measured
+    # 228 deg on the face's chords a little way along its curved sides, past the 225 deg
+    # reflex limit: every layout attempt failed and the region went to the fallback.
+    (domain,) = domains_from_dict(generated_shape("arc-star+holes", seed))
+    assert 220 < domain.corners[corner].angle_deg < 225 and domain.corners[corner].n == 2
+    h = domain.tolerance.diagonal / 30
+    found = locate_singularities(domain, "ma", h)
+    layout, _ = layout_attempt(domain, found.singularities, h, "ma", LayoutAttempt())
+    point = np.asarray(domain.corners[corner].point)
+    for b in range(len(layout.blocks)):
+        corners = np.array([layout.side_points(b, k)[0] for k in range(4)])
+        assert np.hypot(*(corners - point).T).min() > domain.tolerance.merge

@@ -41,6 +41,9 @@ MIN_CORNER_TURN_DEG = 20.0
 MAX_SIDE_TURN_DEG = 60.0
 #: A face may bend backwards by at most this at a vertex (degrees).
 MAX_REFLEX_TURN_DEG = 45.0
+#: At a domain corner of n = 2 (under 225°) a face measured up to this much further past that
+#: limit is taken at the limit: the chords it is measured on bend off curved sides (degrees).
+CORNER_CHORD_SLACK_DEG = 15.0
 
 
 @dataclass
@@ -305,10 +308,17 @@ def _block_of_cycle(domain, vertices, edges, cycle, tail, angle) -> Block:
     turning = np.array(turning)
     # At a domain corner eq. (3) decides: a face angle wanting two elements there is the
     # middle of a block side, never a block corner (the corner node then has two quads).
+    # Nor is it past the reflex limit where eq. (3) gave the corner n = 2 (its angle is
+    # under 225°): the face's chords a little way along curved sides bend away from their
+    # tangents, by a few degrees (a 224.9° corner between arcs measured 228°).
+    reflex_limit = -math.radians(MAX_REFLEX_TURN_DEG)
     for k, h in enumerate(cycle):
         vertex = vertices[int(tail[h])]
         if vertex.kind == "corner" and elements_at_angle(math.pi - turning[k]) >= 2:
             turning[k] = min(turning[k], 0.0)
+        slack = reflex_limit - math.radians(CORNER_CHORD_SLACK_DEG)
+        if vertex.kind == "corner" and vertex.n == 2 and turning[k] >= slack:
+            turning[k] = max(turning[k], reflex_limit)
     # At a singularity every sector between two of its lines is one block corner, however
     # the lines bend near it (the 120 deg sectors of a valence-3 node turn only 60 deg).
     for k, h in enumerate(cycle):
