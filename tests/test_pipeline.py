@@ -327,3 +327,53 @@ def test_cancelled_pairs_are_kept_when_that_meshes_better():
     assert "the located +/- pairs are kept, they mesh better" in notes
     kinds = [v.kind for v in result.layout.vertices]
     assert kinds.count("singularity") == len(result.singularities.singularities)
+
+
+def _star(points: int, inner: float) -> dict:
+    corners = []
+    for i in range(2 * points):
+        r = 1.0 if i % 2 == 0 else inner
+        a = np.pi / 2 + np.pi * i / points
+        corners.append([r * np.cos(a), r * np.sin(a)])
+    return {"outer": corners}
+
+
+def test_a_pair_added_in_the_long_block_of_a_g_glyph_meshes_squarer():
+    """The paper's Fig. 31 remark: a +/- pair where a block is strongly distorted, kept by
+    the result. The 'G' has no singularity at all; its long curved stroke is one block 16
+    times longer than wide, meshed 65 % above SJ 0.95; with the pair, 89 %."""
+    from corpus.make_corpus import glyph_domains
+    from quadblock.readers.json_format import domains_from_dict
+
+    (domain,) = domains_from_dict(glyph_domains("G")[0])
+    plain = mesh(domain, method="ma", size=domain.tolerance.diagonal / 40)
+    notes = " | ".join(plain.layout.notes)
+    assert "a +/- pair is added in block" in notes
+    report = plain.report()
+    assert report["singularities"] == []  # the located set: N_R = 0, none
+    valences = sorted(node["valence"] for node in report["mesh_singular_nodes"])
+    assert valences == [3, 5]  # the mesh: the pair, and nothing else
+    assert report["quality"]["scaled_jacobian_pct_above_0.95"] > 80.0
+    assert report["quality"]["scaled_jacobian_min"] > 0.5
+
+
+def test_no_pair_is_tried_where_the_mesh_is_square_already():
+    from canonical import regular_polygon
+    from quadblock.readers.json_format import domains_from_dict
+
+    (octagon,) = domains_from_dict({"outer": regular_polygon(8)})
+    result = mesh(octagon, method="ma")
+    assert not any("+/- pair" in note for note in result.layout.notes)
+    assert len(result.singular_nodes()) == len(result.singularities.singularities) == 4
+
+
+def test_a_pair_that_meshes_no_better_is_not_kept():
+    # A six-point star: needle blocks 27 times longer than wide between its concave corners'
+    # lines, 65 % above SJ 0.95; neither way round the pair gives a better mesh.
+    from quadblock.readers.json_format import domains_from_dict
+
+    (star,) = domains_from_dict(_star(6, 0.5))
+    result = mesh(star, method="ma")
+    notes = " | ".join(result.layout.notes)
+    assert "meshes no better" in notes
+    assert len(result.singular_nodes()) == len(result.singularities.singularities)

@@ -7,8 +7,9 @@ run exactly the same code.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 
-from quadblock.errors import AttemptError, InternalError, OptionError
+from quadblock.errors import AttemptError, InternalError, OptionError, format_point
 from quadblock.frame import Frame
 from quadblock.geometry.domain import Domain
 from quadblock.layout.model import BlockLayout
@@ -49,8 +50,6 @@ def corner_notes(domain: Domain) -> list[str]:
     >>> corner_notes(tip)
     ['corner 1 at (0, 0) is 14.3 deg, under 45 deg: eq. (3) gives 0 elements, meshed as 1']
     """
-    from quadblock.errors import format_point
-
     return [
         f"corner {k} at {format_point(c.point)} is {c.angle_deg:.1f} deg, under 45 deg: "
         f"eq. (3) gives 0 elements, meshed as {c.n}"
@@ -268,6 +267,14 @@ def mesh(
             )
         # When the kept pairs won, their layout has slivers of its own.
         layout, result = _slivers_collapsed_if_better(layout, result, size=h, smooth=smooth)
+    if attempt is not None and attempt.field == "harmonic":
+        share = mesh_quality(result.mesh).summary()["scaled_jacobian_pct_above_0.95"]
+        target = _distorted_block(layout, result.intervals, share)
+        if target is not None:
+            with stage(progress, "meshing", "a +/- pair added"):
+                layout, result = _pair_added_if_better(
+                    layout, result, attempt, target, size=h, smooth=smooth
+                )
     t3 = time.perf_counter()
     with stage(progress, "quality", f"{result.mesh.n_quads} quads"):
         quality = mesh_quality(result.mesh)
@@ -534,3 +541,153 @@ def _slivers_collapsed_if_better(layout, result, *, size: float, smooth: str):
         f"{mine['scaled_jacobian_pct_above_0.95']:.1f} % with {len(layout.blocks)} blocks"
     )
     return replace(chosen, notes=(*chosen.notes, note)), mesh_result
+
+
+#: A block at least this much longer than wide (:class:`~quadblock.layout.measures.
+#: LayoutMeasures`), or round a singularity whose sectors depart from a regular mesh's angle by
+#: at least :data:`PAIR_DEVIATION_DEG`, is strongly distorted: a +/- pair added in it may hold
+#: its elements square (the paper's Fig. 31, after Armstrong et al. 2018).
+PAIR_ASPECT_RATIO = 6.0
+PAIR_DEVIATION_DEG = 30.0
+#: ... unless its mesh has this share (%) of elements above scaled Jacobian 0.95 already:
+#: there is little to win, and the two meshings more are not spent (the octagon, 97 %).
+PAIR_WORTH_BELOW = 90.0
+#: The added pair's two singularities lie this many block widths apart along its length.
+PAIR_SPACING = 1.0
+
+
+@dataclass(frozen=True)
+class DistortedBlock:
+    """The block a +/- pair may help: the curve along its middle, and why.
+
+    Attributes
+    ----------
+    block : int
+    middle : (k, 2) float
+        Points half-way between its two long sides, from one short side to the other.
+    width : float
+        Its mean width across (the mean length of its short sides).
+    reason : str
+    """
+
+    block: int
+    middle: object
+    width: float
+    reason: str
+
+    def points_along(self, half: float):
+        """The two points ``half`` either side of the middle of :attr:`middle`: ``(2, 2)``."""
+        import numpy as np
+
+        length = float(np.linalg.norm(np.diff(self.middle, axis=0), axis=1).sum())
+        offsets = np.clip(np.array([-half, half]) / max(length, 1e-300), -0.5, 0.5)
+        return _at_fractions(self.middle, 0.5 + offsets)
+
+
+def _distorted_block(layout: BlockLayout, intervals, share: float) -> DistortedBlock | None:
+    """The most distorted block of ``layout`` by its measures, or None when none is or when
+    its mesh has ``share`` % of its elements above scaled Jacobian 0.95 already
+    (:data:`PAIR_WORTH_BELOW`)."""
+    import numpy as np
+
+    from quadblock.layout.measures import layout_measures
+
+    if layout.method.endswith("+fallback") or not layout.blocks or share >= PAIR_WORTH_BELOW:
+        return None
+    measures = layout_measures(layout, intervals)
+    ratios = np.asarray(measures.block_aspect_ratios)
+    b = int(np.argmax(ratios))
+    reason = f"block {b} is {ratios[b]:.1f} times longer than wide"
+    if ratios[b] < PAIR_ASPECT_RATIO:
+        worst = max(measures.singularities, key=lambda a: a.deviation_deg, default=None)
+        if worst is None or worst.deviation_deg < PAIR_DEVIATION_DEG:
+            return None
+        b = _block_at(layout, worst.vertex, ratios)
+        reason = f"the sectors at {format_point(worst.point)} depart {worst.deviation_deg:.0f} deg"
+    sides = [layout.side_points(b, k) for k in range(4)]
+    lengths = [float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) for p in sides]
+    k = 0 if lengths[0] + lengths[2] >= lengths[1] + lengths[3] else 1
+    fractions = np.linspace(0.0, 1.0, 33)
+    middle = 0.5 * (_at_fractions(sides[k], fractions) + _at_fractions(sides[k + 2], 1 - fractions))
+    width = 0.5 * (lengths[k + 1] + lengths[(k + 3) % 4])
+    return DistortedBlock(b, middle, width, reason)
+
+
+def _at_fractions(points, fractions):
+    """Points at ``fractions`` of the arc length of a polyline ``(k, 2)``: ``(f, 2)``."""
+    import numpy as np
+
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(steps)])
+    at = np.asarray(fractions) * s[-1]
+    return np.column_stack([np.interp(at, s, points[:, j]) for j in (0, 1)])
+
+
+def _block_at(layout: BlockLayout, vertex: int, ratios) -> int:
+    """The longest (by ``ratios``) of the blocks with a side through layout vertex ``vertex``."""
+    touching = [
+        b
+        for b, block in enumerate(layout.blocks)
+        if any(
+            vertex in (layout.edges[r.edge].start, layout.edges[r.edge].end)
+            for side in block.sides
+            for r in side
+        )
+    ]
+    return max(touching, key=lambda b: ratios[b], default=int(ratios.argmax()))
+
+
+def _pair_added_if_better(layout, result, attempt, target: DistortedBlock, *, size, smooth):
+    """``(layout, result)``: as it came, or with a +/- pair added in the ``target`` block
+    (either way round along it: at most two more meshings), whichever meshes best by
+    :func:`better_method`'s rule (:func:`_mesh_rank`). The note says what was tried.
+    """
+    from dataclasses import replace
+
+    from quadblock.layout import layout_attempt
+    from quadblock.meshing.pipeline import mesh_layout
+    from quadblock.quality import mesh_quality
+    from quadblock.singularity_model import Singularity
+
+    domain = layout.domain
+    used = [
+        Singularity(v.point, v.index, "layout", k, ())
+        for k, v in enumerate(layout.vertices)
+        if v.kind == "singularity"
+    ]
+    ends = target.points_along(0.5 * max(PAIR_SPACING * target.width, size))
+    kept = replace(attempt, cancel_within=0.0)
+    mine = mesh_quality(result.mesh).summary()
+    best = (_mesh_rank(layout, mine), layout, result, mine)
+    tried = []
+    for sign in (1, -1):
+        plus, minus = ends if sign > 0 else ends[::-1]
+        pair = [
+            Singularity(tuple(map(float, plus)), 1, "pair", 0, ()),
+            Singularity(tuple(map(float, minus)), -1, "pair", 1, ()),
+        ]
+        try:
+            other, intervals = layout_attempt(domain, (*used, *pair), size, layout.method, kept)
+            other_result = mesh_layout(other, size, smooth=smooth, intervals=intervals)
+        except AttemptError as exc:
+            tried.append(f"no mesh ({exc})")
+            continue
+        theirs = mesh_quality(other_result.mesh).summary()
+        tried.append(
+            f"+1 at {format_point(plus)}, -1 at {format_point(minus)}: min scaled Jacobian "
+            f"{theirs['scaled_jacobian_min']:.3f} and "
+            f"{theirs['scaled_jacobian_pct_above_0.95']:.1f} % above 0.95"
+        )
+        rank = _mesh_rank(other, theirs)
+        if rank > best[0]:
+            best = (rank, other, other_result, theirs)
+    figures = (
+        f"against {mine['scaled_jacobian_min']:.3f} and "
+        f"{mine['scaled_jacobian_pct_above_0.95']:.1f} % without: " + "; ".join(tried)
+    )
+    _, chosen, chosen_result, _ = best
+    if chosen is layout:
+        note = f"a +/- pair in block {target.block} ({target.reason}) meshes no better, {figures}"
+        return replace(layout, notes=(*layout.notes, note)), result
+    note = f"a +/- pair is added in block {target.block} ({target.reason}): {figures}"
+    return replace(chosen, notes=(*layout.notes, note)), chosen_result
