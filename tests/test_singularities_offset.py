@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -574,3 +575,26 @@ def test_regression_the_end_of_the_q_tail_is_no_spike_across_the_ring():
     found = locate_singularities(domain, method="offset", size=by_diagonal(domain, 60.0))
     assert found.index_sum == domain.n_r == 0
     assert len(found) == len(locate_singularities(domain, method="ma", size=found.size)) == 0
+
+
+def test_a_topology_error_of_the_offset_union_is_retried_snapped_to_a_grid(monkeypatch):
+    # arc-star+holes 120: GEOS's floating-point overlay met a "side location conflict" in the
+    # union of the offset parts; the union is made again by snap-rounding, which cannot.
+    expected, _, _ = run(PLATE_WITH_HOLE.domain(), 10.0)
+    real = shapely.union_all
+    calls = []
+
+    def conflicting(geometries, grid_size=None, **kwargs):
+        # Only the union of the offset parts (the arrangement's own unions work as ever).
+        if sys._getframe(1).f_code.co_name == "_union":
+            calls.append(grid_size)
+            if grid_size is None:
+                raise shapely.errors.GEOSException("TopologyException: side location conflict")
+        return real(geometries, grid_size=grid_size, **kwargs)
+
+    monkeypatch.setattr(shapely, "union_all", conflicting)
+    found, _, _ = run(PLATE_WITH_HOLE.domain(), 10.0)
+    assert None in calls and any(g is not None for g in calls)
+    assert sorted(s.index for s in found) == sorted(s.index for s in expected)
+    got = np.array(sorted(s.point for s in found))
+    assert np.allclose(got, np.array(sorted(s.point for s in expected)), atol=1e-6)

@@ -495,7 +495,6 @@ class _Inside:
         self.polygon = None
 
     def _build(self) -> None:
-        import shapely
         from shapely.geometry import Polygon
 
         d, dev = self.distance, 1e-3 * self.distance
@@ -511,14 +510,7 @@ class _Inside:
             for comp in self.components or (tuple(range(len(self.after))),):
                 inner = [self.after[j].sample(dev) for j in comp]
                 parts.append(Polygon(inner[0], inner[1:]))
-            try:
-                # Offset loops can cross themselves a little (a TopologyException of GEOS):
-                # made valid first; what still fails is an attempt that did not work.
-                deep = shapely.union_all(shapely.make_valid(parts)).buffer(-0.5 * d)
-            except shapely.errors.GEOSException as exc:
-                raise AttemptError(
-                    f"offset: the offset region could not be formed ({exc})"
-                ) from exc
+            deep = _union(parts, 1e-3 * dev).buffer(-0.5 * d)
             if not deep.is_empty:
                 self.deep = deep
                 ring = self.target.difference(deep)
@@ -544,6 +536,29 @@ class _Inside:
             return point
         q = nearest_points(self.target if ring else self.shrunk, p)[0]
         return np.array([q.x, q.y])
+
+
+def _union(parts, grid: float):
+    """The union of the polygons ``parts``, robustly.
+
+    Offset loops can cross themselves a little: the parts are made valid first. GEOS's
+    floating-point overlay can still meet a topology conflict (arc-star+holes 120: "side
+    location conflict"); the union is then made again snapped to a ``grid`` far below the
+    sampling (snap-rounding, which does not fail that way). What still fails is an attempt
+    that did not work.
+    """
+    import shapely
+
+    valid = shapely.make_valid(parts)
+    try:
+        return shapely.union_all(valid)
+    except shapely.errors.GEOSException:
+        pass
+    try:
+        snapped = shapely.make_valid(shapely.set_precision(valid, grid))
+        return shapely.union_all(snapped, grid_size=grid)
+    except shapely.errors.GEOSException as exc:
+        raise AttemptError(f"offset: the offset region could not be formed ({exc})") from exc
 
 
 def _evaluate(group, before: _Rows, after: _Rows, step: int, distance: float, make, inside):
