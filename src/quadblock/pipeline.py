@@ -267,17 +267,19 @@ def mesh(
             )
         # When the kept pairs won, their layout has slivers of its own.
         layout, result = _slivers_collapsed_if_better(layout, result, size=h, smooth=smooth)
-    if attempt is not None and attempt.field == "harmonic":
-        share = mesh_quality(result.mesh).summary()["scaled_jacobian_pct_above_0.95"]
-        target = _distorted_block(layout, result.intervals, share)
-        if target is not None:
+    quality = None
+    target = _distorted_block(layout, result.intervals) if attempt is not None else None
+    if target is not None and attempt.field == "harmonic":
+        # The layout says a pair may help; the mesh says whether there is anything to win.
+        quality = mesh_quality(result.mesh)
+        if quality.summary()["scaled_jacobian_pct_above_0.95"] < PAIR_WORTH_BELOW:
             with stage(progress, "meshing", "a +/- pair added"):
-                layout, result = _pair_added_if_better(
-                    layout, result, attempt, target, size=h, smooth=smooth
+                layout, result, quality = _pair_added_if_better(
+                    layout, result, quality, attempt, target, size=h, smooth=smooth
                 )
     t3 = time.perf_counter()
     with stage(progress, "quality", f"{result.mesh.n_quads} quads"):
-        quality = mesh_quality(result.mesh)
+        quality = quality if quality is not None else mesh_quality(result.mesh)
     t4 = time.perf_counter()
     seconds = {
         "singularities": located,
@@ -584,15 +586,13 @@ class DistortedBlock:
         return _at_fractions(self.middle, 0.5 + offsets)
 
 
-def _distorted_block(layout: BlockLayout, intervals, share: float) -> DistortedBlock | None:
-    """The most distorted block of ``layout`` by its measures, or None when none is or when
-    its mesh has ``share`` % of its elements above scaled Jacobian 0.95 already
-    (:data:`PAIR_WORTH_BELOW`)."""
+def _distorted_block(layout: BlockLayout, intervals) -> DistortedBlock | None:
+    """The most distorted block of ``layout`` by its measures, or None when none is."""
     import numpy as np
 
     from quadblock.layout.measures import layout_measures
 
-    if layout.method.endswith("+fallback") or not layout.blocks or share >= PAIR_WORTH_BELOW:
+    if layout.method.endswith("+fallback") or not layout.blocks:
         return None
     measures = layout_measures(layout, intervals)
     ratios = np.asarray(measures.block_aspect_ratios)
@@ -637,9 +637,11 @@ def _block_at(layout: BlockLayout, vertex: int, ratios) -> int:
     return max(touching, key=lambda b: ratios[b], default=int(ratios.argmax()))
 
 
-def _pair_added_if_better(layout, result, attempt, target: DistortedBlock, *, size, smooth):
-    """``(layout, result)``: as it came, or with a +/- pair added in the ``target`` block
-    (either way round along it: at most two more meshings), whichever meshes best by
+def _pair_added_if_better(
+    layout, result, quality, attempt, target: DistortedBlock, *, size: float, smooth: str
+):
+    """``(layout, result, quality)``: as they came, or with a +/- pair added in the ``target``
+    block (either way round along it: at most two more meshings), whichever meshes best by
     :func:`better_method`'s rule (:func:`_mesh_rank`). The note says what was tried.
     """
     from dataclasses import replace
@@ -657,8 +659,8 @@ def _pair_added_if_better(layout, result, attempt, target: DistortedBlock, *, si
     ]
     ends = target.points_along(0.5 * max(PAIR_SPACING * target.width, size))
     kept = replace(attempt, cancel_within=0.0)
-    mine = mesh_quality(result.mesh).summary()
-    best = (_mesh_rank(layout, mine), layout, result, mine)
+    mine = quality.summary()
+    best = (_mesh_rank(layout, mine), layout, result, quality)
     tried = []
     for sign in (1, -1):
         plus, minus = ends if sign > 0 else ends[::-1]
@@ -672,7 +674,8 @@ def _pair_added_if_better(layout, result, attempt, target: DistortedBlock, *, si
         except AttemptError as exc:
             tried.append(f"no mesh ({exc})")
             continue
-        theirs = mesh_quality(other_result.mesh).summary()
+        other_quality = mesh_quality(other_result.mesh)
+        theirs = other_quality.summary()
         tried.append(
             f"+1 at {format_point(plus)}, -1 at {format_point(minus)}: min scaled Jacobian "
             f"{theirs['scaled_jacobian_min']:.3f} and "
@@ -680,14 +683,14 @@ def _pair_added_if_better(layout, result, attempt, target: DistortedBlock, *, si
         )
         rank = _mesh_rank(other, theirs)
         if rank > best[0]:
-            best = (rank, other, other_result, theirs)
+            best = (rank, other, other_result, other_quality)
     figures = (
         f"against {mine['scaled_jacobian_min']:.3f} and "
         f"{mine['scaled_jacobian_pct_above_0.95']:.1f} % without: " + "; ".join(tried)
     )
-    _, chosen, chosen_result, _ = best
+    _, chosen, chosen_result, chosen_quality = best
     if chosen is layout:
         note = f"a +/- pair in block {target.block} ({target.reason}) meshes no better, {figures}"
-        return replace(layout, notes=(*layout.notes, note)), result
-    note = f"a +/- pair is added in block {target.block} ({target.reason}): {figures}"
-    return replace(chosen, notes=(*layout.notes, note)), chosen_result
+    else:
+        note = f"a +/- pair is added in block {target.block} ({target.reason}): {figures}"
+    return replace(chosen, notes=(*layout.notes, note)), chosen_result, chosen_quality
