@@ -285,3 +285,37 @@ def test_compact_arc_flags_are_read(tmp_path):
     # "a1 1 0 00 2 0": flags written without separators, as minifiers do.
     path = _svg(tmp_path, '<path d="M0 0a1 1 0 00 2 0a1 1 0 00-2 0z"/>')
     assert _area(path) == pytest.approx(math.pi, rel=1e-9)
+
+
+def test_bspline_cut_by_a_crossing_keeps_exact_bspline_pieces():
+    # No SVG command draws a B-spline; the fill resolution is generic over curves, and a
+    # B-spline cut by a crossing must come back as B-spline pieces (knot insertion), not as
+    # the flattened polyline between the crossings.
+    from quadblock.geometry.curves import BSplineCurve, LineSegment
+    from quadblock.geometry.domain import Loop
+    from quadblock.readers.svg_fill import painted_loops
+    from quadblock.tolerance import Tolerance
+
+    # Both clockwise, so that under nonzero their overlap is painted and the region is the union.
+    arch = BSplineCurve(3, [0, 0, 0, 0, 0.5, 1, 1, 1, 1], [[0, 0], [0, 6], [4, 9], [8, 6], [8, 0]])
+    loops = [
+        Loop((arch, LineSegment((8, 0), (0, 0))), ("arch", "base")),
+        Loop(
+            tuple(
+                LineSegment(a, b)
+                for a, b in [
+                    ((2, -2), (2, 9)),
+                    ((2, 9), (6, 9)),
+                    ((6, 9), (6, -2)),
+                    ((6, -2), (2, -2)),
+                ]
+            ),
+            ("box",) * 4,
+        ),
+    ]
+    (loop,) = painted_loops(loops, "nonzero", Tolerance(12.0), "path")
+    kinds = [c.kind for c in loop.curves]
+    assert kinds.count("bspline") == 2 and kinds.count("line") == 8  # arch split at x=2, x=6
+    samples = arch.point(np.linspace(0, 1, 8001))
+    expected = shapely.Polygon(samples).union(shapely.box(2, -2, 6, 9)).area
+    assert abs(loop.signed_area) == pytest.approx(expected, rel=1e-3)

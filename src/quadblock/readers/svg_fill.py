@@ -11,14 +11,13 @@ This module turns one element's subpaths into the simple loops that bound that p
   tolerance), noded and polygonised with shapely, each face kept when the rule paints it, and
   the faces merged. On the loops that result, every original curve that survives whole (all
   its samples, in order, on one loop) is put back exactly: a Bézier stays a Bézier, an arc an
-  arc. Curves cut by a crossing stay as the flattened polyline between the crossing points
-  (within :data:`quadblock.tolerance.SAMPLE_RELATIVE` of the diagonal): splitting a curve at
-  the crossing's parameter is not done here.
+  arc. A curve cut by a crossing becomes its exact pieces between the crossing points (a
+  Bézier or B-spline split by :meth:`~quadblock.geometry.curves.BezierCurve.piece`), not a
+  flattened polyline.
 """
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -26,6 +25,7 @@ import numpy as np
 
 from quadblock.geometry.curves import (
     BezierCurve,
+    BSplineCurve,
     CircularArc,
     Curve,
     EllipticalArc,
@@ -248,11 +248,10 @@ def _intersection(samples: _Samples, chords):
     return {ca: float(s), cb: float(t)}, point
 
 
-def _piece(curve: Curve, p: float, q: float) -> Curve | None:
-    """The part of ``curve`` from parameter ``p`` to ``q`` (reversed when ``q < p``), exactly.
-
-    None for a B-spline, whose split (knot insertion) is not done here.
-    """
+def _piece(curve: Curve, p: float, q: float) -> Curve:
+    """The part of ``curve`` from parameter ``p`` to ``q`` (reversed when ``q < p``), exactly:
+    a line, arc, Bézier or B-spline stays one of its kind (:meth:`BezierCurve.piece`,
+    :meth:`BSplineCurve.piece`)."""
     if (p, q) == (0.0, 1.0):
         return curve
     if (p, q) == (1.0, 0.0):
@@ -271,22 +270,10 @@ def _piece(curve: Curve, p: float, q: float) -> Curve | None:
             curve.start_param + p * curve.sweep,
             (q - p) * curve.sweep,
         )
-    if isinstance(curve, BezierCurve):
-        lo, hi = min(p, q), max(p, q)
-        right = _split_bezier(curve.control_points, lo)[1]
-        middle = _split_bezier(right, (hi - lo) / (1.0 - lo) if lo < 1 else 0.0)[0]
-        return BezierCurve(middle if p < q else middle[::-1])
-    return None
-
-
-def _split_bezier(points: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
-    """de Casteljau: the control points of the parts before and after ``t``."""
-    left, right, level = [points[0]], [points[-1]], np.asarray(points, dtype=float)
-    while len(level) > 1:
-        level = (1.0 - t) * level[:-1] + t * level[1:]
-        left.append(level[0])
-        right.append(level[-1])
-    return np.array(left), np.array(right[::-1])
+    if isinstance(curve, BezierCurve | BSplineCurve):
+        piece = curve.piece(min(p, q), max(p, q))
+        return piece if p < q else piece.reversed()
+    raise TypeError(f"no exact piece of a {type(curve).__name__}")
 
 
 def _adjacent(samples: _Samples, c: int, p: float, q: float) -> bool:
@@ -328,13 +315,8 @@ def _restored(coords: np.ndarray, samples: _Samples, tree, points, tol: Toleranc
                 run = (c, j, p, member[order[j]][c])
         if run is not None:
             c, j, p, q = run
-            piece = _piece(samples.curves[c], p, q)
-            if piece is not None:
-                curves.append(piece)
-            else:
-                pts = exact[[order[i] for i in range(k, j + 1)]]
-                curves.extend(LineSegment(a, b) for a, b in itertools.pairwise(pts))
-            names.extend([samples.names[c]] * (len(curves) - len(names)))
+            curves.append(_piece(samples.curves[c], p, q))
+            names.append(samples.names[c])
             k = j
             continue
         curves.append(LineSegment(exact[here], exact[order[k + 1]]))
