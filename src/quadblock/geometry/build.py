@@ -94,7 +94,9 @@ def endpoints(curve: Curve) -> tuple[np.ndarray, np.ndarray]:
 def length_of(curve: Curve) -> float:
     """The curve's length; a line's in plain floats (numpy's overhead dominates for one)."""
     if isinstance(curve, LineSegment):
-        return math.hypot(curve.p1[0] - curve.p0[0], curve.p1[1] - curve.p0[1])
+        # Python floats: arithmetic on numpy scalars costs more than the hypot itself.
+        (x0, y0), (x1, y1) = curve.p0.tolist(), curve.p1.tolist()
+        return math.hypot(x1 - x0, y1 - y0)
     return curve.length
 
 
@@ -118,7 +120,7 @@ def check_curve(curve: Curve, where: str) -> None:
             f"{where}: a Bézier curve of degree {curve.degree} (at most {MAX_BEZIER_DEGREE})"
         )
     if isinstance(curve, LineSegment):
-        (x0, y0), (x1, y1) = curve.p0, curve.p1
+        (x0, y0), (x1, y1) = curve.p0.tolist(), curve.p1.tolist()
         largest = max(abs(x0), abs(y0), abs(x1), abs(y1))
         if math.isfinite(x0 + y0 + x1 + y1) and largest <= _HUGE:
             return  # the common case, without numpy's per-call overhead
@@ -158,17 +160,16 @@ def _cleaned(loop: Loop, tol: Tolerance) -> Loop:
     if not kept:
         raise InvalidGeometryError(f"{loop.label} has zero length")
     curves, names = zip(*kept, strict=True)
-    ends = [endpoints(c) for c in curves]
-    for i, curve in enumerate(curves):
-        following = curves[(i + 1) % len(curves)]
-        (_, end), (start, _) = ends[i], ends[(i + 1) % len(curves)]
-        gap = math.hypot(start[0] - end[0], start[1] - end[1])
-        if gap > tol.chain:
-            where = "the first curve" if i + 1 == len(curves) else f"curve {i + 2}"
-            raise InvalidGeometryError(
-                f"{loop.label} does not close: curve {i + 1} ends at {format_point(curve.end)}"
-                f" but {where} starts at {format_point(following.start)}"
-            )
+    ends = np.array([endpoints(c) for c in curves], dtype=float)
+    # The gap from each curve's end to the next one's start, for the whole loop at once.
+    gaps = np.hypot(*(np.roll(ends[:, 0], -1, axis=0) - ends[:, 1]).T)
+    for i in np.flatnonzero(gaps > tol.chain)[:1].tolist():
+        curve, following = curves[i], curves[(i + 1) % len(curves)]
+        where = "the first curve" if i + 1 == len(curves) else f"curve {i + 2}"
+        raise InvalidGeometryError(
+            f"{loop.label} does not close: curve {i + 1} ends at {format_point(curve.end)}"
+            f" but {where} starts at {format_point(following.start)}"
+        )
     return Loop(curves, names, loop.label)
 
 
@@ -183,9 +184,6 @@ def _where(reason: str, fallback) -> str:
 
 
 def _ring(loop: Loop, tol: Tolerance) -> np.ndarray:
-    if all(isinstance(c, LineSegment) for c in loop.curves):
-        # A polygon is its own sampling.
-        return np.array([c.p0 for c in loop.curves if isinstance(c, LineSegment)])
     with np.errstate(all="ignore"):
         return loop.sample(tol.sample)
 
@@ -652,7 +650,9 @@ def check_meshable(domain: Domain) -> None:
                 "no quad mesh fits a zero angle (round the tip or cut it off)"
             )
     loops = domain.loops
-    coarse = [shapely.LinearRing(loop.sample(tol.sample)) for loop in loops]
+    rings = [loop.sample(tol.sample) for loop in loops]
+    index = np.repeat(np.arange(len(rings)), [len(r) for r in rings])
+    coarse = shapely.linearrings(np.concatenate(rings), indices=index)
     tree = shapely.STRtree(coarse)
     near = 2.5 * tol.sample + tol.merge
     pairs = tree.query(coarse, predicate="dwithin", distance=near)

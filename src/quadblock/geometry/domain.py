@@ -21,7 +21,7 @@ from functools import cached_property
 
 import numpy as np
 
-from quadblock.geometry.curves import Curve
+from quadblock.geometry.curves import Curve, LineSegment
 from quadblock.tolerance import CRITICAL_ANGLE, Tolerance
 
 
@@ -112,6 +112,9 @@ class Loop:
 
     def sample(self, max_deviation: float) -> np.ndarray:
         """The loop as a closed polyline, first point not repeated: ``(m, 2)`` float."""
+        if all(isinstance(c, LineSegment) for c in self.curves):
+            # A polygon is its vertices (what sampling each line gives, without its overhead).
+            return np.array([c.p0 for c in self.curves if isinstance(c, LineSegment)])
         pieces = [c.sample(max_deviation)[:-1] for c in self.curves]
         return np.concatenate(pieces, axis=0)
 
@@ -191,6 +194,26 @@ def interior_angle(incoming: np.ndarray, outgoing: np.ndarray) -> float:
     return math.pi - turn
 
 
+def _tangents(curves: Sequence[Curve]) -> tuple[np.ndarray, np.ndarray]:
+    """Unit tangents leaving the start and arriving at the end of each curve: ``(m, 2)`` each.
+
+    A line's, for all lines at once, as :attr:`LineSegment.start_tangent` computes it.
+    """
+    starts = np.empty((len(curves), 2))
+    ends = np.empty((len(curves), 2))
+    lines = [(i, c) for i, c in enumerate(curves) if isinstance(c, LineSegment)]
+    if lines:
+        index = [i for i, _ in lines]
+        d = np.array([c.p1 for _, c in lines]) - np.array([c.p0 for _, c in lines])
+        length = np.hypot(d[:, 0], d[:, 1])
+        d = np.where(length[:, None] > 0, d / np.where(length > 0, length, 1.0)[:, None], d)
+        starts[index] = ends[index] = d
+    for i, curve in enumerate(curves):
+        if not isinstance(curve, LineSegment):
+            starts[i], ends[i] = curve.start_tangent, curve.end_tangent
+    return starts, ends
+
+
 @dataclass(frozen=True, eq=False)
 class Domain:
     """A planar region: an outer loop (CCW) and holes (CW). Build it with ``build_domain``.
@@ -232,19 +255,34 @@ class Domain:
 
     @cached_property
     def corners(self) -> tuple[Corner, ...]:
-        smooth = self.tolerance.smooth_angle
+        loops = self.loops
+        curves = [c for loop in loops for c in loop.curves]
+        sizes = np.array([len(loop.curves) for loop in loops])
+        first = np.cumsum(sizes) - sizes
+        loop_of = np.repeat(np.arange(len(loops)), sizes)
+        position = np.arange(len(curves)) - first[loop_of]
+        # Curve i's join is with the curve before it in its loop, cyclically.
+        previous = first[loop_of] + (position - 1) % sizes[loop_of]
+        # Tangents and eq. (3) for all joins at once: a drawing of 25,000 loops has 100,000
+        # joins, and per-join cached tangents and numpy calls took seconds.
+        starts, ends = _tangents(curves)
+        theta = np.array(
+            [interior_angle(a, b) for a, b in zip(ends[previous], starts, strict=True)]
+        )
+        # max(1, eq. 3): a sharp tip is the corner of one element (see Corner).
+        n = np.maximum(1, elements_at_angle(theta, snap=self.tolerance.critical_angle))
         found = []
-        for loop_index, loop in enumerate(self.loops):
-            count = len(loop.curves)
-            for i, curve in enumerate(loop.curves):
-                previous = loop.curves[i - 1] if count > 1 else curve
-                theta = interior_angle(previous.end_tangent, curve.start_tangent)
-                if abs(theta - math.pi) <= smooth:
-                    continue
-                p = curve.start
-                # max(1, eq. 3): a sharp tip is the corner of one element (see Corner).
-                n = max(1, elements_at_angle(theta, snap=self.tolerance.critical_angle))
-                found.append(Corner(loop_index, i, (float(p[0]), float(p[1])), theta, n))
+        for i in np.flatnonzero(np.abs(theta - math.pi) > self.tolerance.smooth_angle).tolist():
+            p = curves[i].start
+            found.append(
+                Corner(
+                    int(loop_of[i]),
+                    int(position[i]),
+                    (float(p[0]), float(p[1])),
+                    float(theta[i]),
+                    int(n[i]),
+                )
+            )
         return tuple(found)
 
     @property
