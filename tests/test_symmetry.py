@@ -55,7 +55,6 @@ ASYMMETRIC = {
     ("annulus", "ma"): "0.013: four blocks, the cuts not on the axes",
     ("annulus", "offset"): "0.0075: the same four blocks",
     ("disc", "offset"): "0.0088: the four -1 singularities off the axis",
-    ("hexagon", "offset"): "0.0054: the two +1 singularities placed unevenly",
     ("thin_triangle", "offset"): "0.012: the valence-3 node off the axis",
     ("triangle", "offset"): "0.0058: the three blocks meet off the axis",
 }

@@ -81,6 +81,11 @@ def arc_sagitta(length: float, radius: float) -> float:
     return radius * (1.0 - math.cos(0.5 * length / radius))
 
 
+#: A scaled Jacobian (dimensionless, at most 1) this little below another is equal to it: the
+#: rounding of its cross products. A 120-degree corner of a regular hexagon came out
+#: 0.8660254037844377 after smoothing against 0.866025403784438 before, on one side of the
+#: mirror only; the smoothing took that quad's moves back there and not on the other side.
+SCALED_JACOBIAN_ROUNDING = 1e-12
 #: Two loops closer than this fraction of the diagonal touch (tangent holes, a hole tangent
 #: to the outer loop): the gap is measured on loops sampled within the merge distance, and a
 #: region between touching loops has no quad mesh, so it is refused as input.

@@ -57,6 +57,7 @@ from quadblock.meshing.transfinite import coons_patch
 from quadblock.meshing.untangle import WinslowSettings, minimised_winslow
 from quadblock.quality import GOOD_SCALED_JACOBIAN, scaled_jacobian, signed_area
 from quadblock.sizing import SizeField
+from quadblock.tolerance import SCALED_JACOBIAN_ROUNDING
 
 SMOOTHING_METHODS = ("none", "laplace")
 #: L-BFGS iterations of the interior optimisation.
@@ -370,12 +371,13 @@ def _no_worse(
     """``after`` with the moves that made a quad too poor taken back, in halves.
 
     A quad is too poor when its scaled Jacobian is below both its own value in ``before`` and
-    the minimum of ``before`` (or 0), or, with ``size_kept``, when its area changed by more
-    than ``size_kept²`` either way. Its interior nodes go half of the way back to where
-    ``before`` has them, then half of that, and after :data:`_HALVINGS` halvings all the way;
-    its boundary nodes go back at once (a move along a curve is not a straight line). Moving
-    nodes back changes the quads around them, so the test runs again on those until none is
-    too poor; every round shortens a move, so this ends, at worst with ``before`` itself.
+    the minimum of ``before`` (or 0) by more than round-off, or, with ``size_kept``, when its
+    area changed by more than ``size_kept²`` either way. Its interior nodes go half of the way
+    back to where ``before`` has them, then half of that, and after :data:`_HALVINGS` halvings
+    all the way; its boundary nodes go back at once (a move along a curve is not a straight
+    line). Moving nodes back changes the quads around them, so the test runs again on those
+    until none is too poor; every round shortens a move, so this ends, at worst with
+    ``before`` itself.
 
     Returns
     -------
@@ -383,7 +385,9 @@ def _no_worse(
     sj : (m,) float
         Its scaled Jacobians.
     """
-    floor = np.minimum(sj_before, max(float(sj_before.min()), 0.0))
+    # Below the floor by round-off only is not too poor: which of two mirror-image quads at
+    # the floor falls below it is decided by rounding (SCALED_JACOBIAN_ROUNDING).
+    floor = np.minimum(sj_before, max(float(sj_before.min()), 0.0)) - SCALED_JACOBIAN_ROUNDING
     start, move = before.points, after.points - before.points
     curve, param = after.node_curve.copy(), after.node_param.copy()
     on_boundary = before.node_curve[:, 0] >= 0
