@@ -50,13 +50,11 @@ SYMMETRIC = {
 #: (shape, method) whose meshes are not mirror-symmetric today, with the error measured at
 #: 209f0c4 (h = diagonal / 40). Edited by hand.
 ASYMMETRIC = {
-    ("triangle", "ma"): "0.0058: the three blocks meet off the axis",
     ("hexagon", "ma"): "0.024: the two +1 singularities give two thin strips on one side",
     ("annulus", "ma"): "0.013: four blocks, the cuts not on the axes",
     ("annulus", "offset"): "0.0075: the same four blocks",
     ("disc", "offset"): "0.0088: the four -1 singularities off the axis",
     ("thin_triangle", "offset"): "0.012: the valence-3 node off the axis",
-    ("triangle", "offset"): "0.0058: the three blocks meet off the axis",
 }
 
 

@@ -189,10 +189,14 @@ def _triangulation(samples: _BoundarySamples, spacing: float):
     )
     x0, y0, x1, y1 = polygon.bounds
     row = spacing * math.sqrt(3) / 2
-    ys = np.arange(y0 + row / 2, y1, row)
-    xs = np.arange(x0 + spacing / 2, x1, spacing)
-    gx, gy = np.meshgrid(xs, ys)
-    gx = gx + (np.arange(len(ys))[:, None] % 2) * spacing / 2
+    # Centred on the bounding box, with a lattice point at its centre: a domain mirror-
+    # symmetric about either axis through that centre gets a mirror-symmetric lattice (one
+    # from the box's corner left the triangle's mesh 0.0058 of the diagonal off its mirror).
+    ni = math.ceil((x1 - x0) / (2 * spacing)) + 1
+    nj = math.ceil((y1 - y0) / (2 * row))
+    gi, gj = np.meshgrid(np.arange(-ni, ni + 1), np.arange(-nj, nj + 1))
+    gx = (x0 + x1) / 2 + (gi + (gj % 2) / 2) * spacing
+    gy = (y0 + y1) / 2 + gj * row
     lattice = np.column_stack([gx.ravel(), gy.ravel()])
     lattice = lattice[shapely.contains_xy(polygon, lattice[:, 0], lattice[:, 1])]
     gap, _ = cKDTree(samples.points).query(lattice)
