@@ -51,8 +51,6 @@ SYMMETRIC = {
 #: 209f0c4 (h = diagonal / 40). Edited by hand.
 ASYMMETRIC = {
     ("hexagon", "ma"): "0.024: the two +1 singularities give two thin strips on one side",
-    ("annulus", "ma"): "0.013: four blocks, the cuts not on the axes",
-    ("annulus", "offset"): "0.0075: the same four blocks",
     ("disc", "offset"): "0.0088: the four -1 singularities off the axis",
     ("thin_triangle", "offset"): "0.012: the valence-3 node off the axis",
 }

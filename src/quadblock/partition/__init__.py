@@ -131,22 +131,45 @@ def _cuts_for_free_loops(domain: Domain, lines, boundary: BoundaryIndex) -> list
         if li in touched:
             continue
         on_loop = np.flatnonzero(boundary.curve_of[:, 0] == li)
-        mids = boundary.segments[on_loop].mean(axis=1)
-        centre = mids.mean(axis=0)
+        centre = boundary.segments[on_loop].mean(axis=(0, 1))
         for k in range(CUTS_PER_FREE_HOLE):
             a = 2 * math.pi * k / CUTS_PER_FREE_HOLE
-            direction = np.array([math.cos(a), math.sin(a)])
-            seg = on_loop[int(np.argmax((mids - centre) @ direction))]
-            p0, p1 = boundary.segments[seg]
-            tangent = (p1 - p0) / np.hypot(*(p1 - p0))
-            inward = np.array([-tangent[1], tangent[0]])  # the domain is on the left
-            point = 0.5 * (p0 + p1)
+            seg, point, inward = _support(boundary.segments[on_loop], centre, a)
             cuts.append(
                 Source(
-                    SOURCE_BOUNDARY, int(seg), (float(point[0]), float(point[1])), (tuple(inward),)
+                    SOURCE_BOUNDARY,
+                    int(on_loop[seg]),
+                    (float(point[0]), float(point[1])),
+                    (tuple(inward),),
                 )
             )
     return cuts
+
+
+def _support(segments: np.ndarray, centre: np.ndarray, angle: float):
+    """The point of a closed chain of ``segments`` ((m, 2, 2), in order) farthest along ``angle``.
+
+    That is a vertex, or the midpoint of a segment facing that way: the same point as the
+    mirror image's, whatever the sampling (the midpoint of the farthest segment sat half a
+    segment off a circle's axis). Returns the segment it is on, the point and the inward
+    normal there (at a vertex, the mean of its two segments').
+    """
+    direction = np.array([math.cos(angle), math.sin(angle)])
+    starts = segments[:, 0]
+    reach = (starts - centre) @ direction
+    top = float(reach.max())
+    # Round-off apart is a tie: the segment between two such vertices faces the direction.
+    tied = reach >= top - 1e-9 * max(float(np.ptp(reach)), 1e-300)
+    k = int(np.argmax(reach))
+    tangents = segments[:, 1] - segments[:, 0]
+    tangents = tangents / np.hypot(tangents[:, 0], tangents[:, 1])[:, None]
+    inwards = np.column_stack([-tangents[:, 1], tangents[:, 0]])  # the domain is on the left
+    m = len(segments)
+    if tied[(k + 1) % m] or tied[k - 1]:
+        seg = k if tied[(k + 1) % m] else (k - 1) % m
+        return seg, segments[seg].mean(axis=0), inwards[seg]
+    inward = inwards[k] + inwards[k - 1]
+    return k, starts[k], inward / np.hypot(*inward)
 
 
 def partition_lines(
