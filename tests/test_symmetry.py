@@ -50,8 +50,12 @@ SYMMETRIC = {
 #: (shape, method) whose meshes are not mirror-symmetric today, with the error measured at
 #: 209f0c4 (h = diagonal / 40). Edited by hand.
 ASYMMETRIC = {
-    ("hexagon", "ma"): "0.024: the two +1 singularities give two thin strips on one side",
-    ("disc", "offset"): "0.0088: the four -1 singularities off the axis",
+    ("disc", "ma"): "0.0085: as by offset (0.0009 at 209f0c4, by luck)",
+    ("disc", "offset"): (
+        "0.0081: layout and unsmoothed mesh symmetric within 2e-14; the interior optimisation "
+        "(60 L-BFGS iterations) is chaotic: 1e-10 of the diagonal at its start moves its result "
+        "by 1.8e-3, and the quads taken back then differ on the two sides"
+    ),
     ("thin_triangle", "offset"): "0.012: the valence-3 node off the axis",
 }
 

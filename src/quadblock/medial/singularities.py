@@ -309,10 +309,41 @@ def _vertex_singularities(tracks: Tracks, t: int, sign: int, many: int) -> list[
         return found
     # Spread along the vertex's edges, half-way to their first samples; with fewer edges than
     # singularities, along the first edge from the vertex on.
+    slots = _frame_ordered(axis, tracks, centre, slots, many)
     q = len(slots)
     if q >= many:
         return [along(slots[(j * q) // many], 0.5) for j in range(many)]
     return [at_centre()] + [along(slots[0], 0.5 * j / (many - 1)) for j in range(1, many)]
+
+
+def _frame_ordered(axis, tracks: Tracks, centre, slots: list, many: int) -> list:
+    """A vertex's ``slots`` (sample, tau) in the order its ``many`` singularities take them.
+
+    Every ``q / many``-th slot from the first gets one. The slots go by the angle of their
+    sample round the vertex, starting where the taken ones lie closest to the axes of the
+    coordinate frame (the least sum of angles to the nearest axis): a rule that commutes with
+    the mirrors in those axes, where the axis's own edge order did not (a regular hexagon's
+    two +1 went along its 30-degree diagonal, off both of its mirrors in the frame's axes).
+    """
+    q = len(slots)
+    if q < 2 or q < many:
+        return slots
+    samples = np.array([sample for sample, _ in slots])
+    points, _, _ = axis.locate(
+        tracks.samples.edge[samples].tolist(), tracks.samples.s[samples].tolist()
+    )
+    d = np.asarray(points, dtype=float) - centre
+    angle = np.arctan2(d[:, 1], d[:, 0])
+    order = np.argsort(angle, kind="stable")
+    angle = angle[order]
+    quarter = math.pi / 2
+    off_axes = np.abs(np.mod(angle + quarter / 2, quarter) - quarter / 2)
+    taken = [(j * q) // many for j in range(many)]
+    cost = [float(off_axes[[(k + r) % q for k in taken]].sum()) for r in range(q)]
+    # Equal within round-off is equal: the first such start wins.
+    best = min(cost)
+    start = next(r for r, c in enumerate(cost) if c <= best + 1e-9)
+    return [slots[int(order[(k + start) % q])] for k in range(q)]
 
 
 def place_singularities(tracks: Tracks, counts: np.ndarray) -> tuple[Singularity, ...]:
