@@ -47,11 +47,12 @@ class _BoundarySamples:
     loop: np.ndarray  # (m,) loop index
     quarter_turns: np.ndarray  # (m,) 2 - n at a corner sample, else 0
     loop_slices: tuple[slice, ...]
+    corner: np.ndarray  # (m,) bool: a corner sample
 
 
 def _sample_boundary(domain: Domain, spacing: float) -> _BoundarySamples:
     corners = {(c.loop, c.curve): c for c in domain.corners}
-    pts, ang, owner, turn, slices = [], [], [], [], []
+    pts, ang, owner, turn, slices, at_corner = [], [], [], [], [], []
     start = 0
     for li, loop in enumerate(domain.loops):
         count = 0
@@ -72,6 +73,7 @@ def _sample_boundary(domain: Domain, spacing: float) -> _BoundarySamples:
             if corner is not None:
                 quarter_turns[0] = 2 - corner.n
             turn.append(quarter_turns)
+            at_corner.append((np.arange(len(p)) == 0) & (corner is not None))
             count += len(p)
         slices.append(slice(start, start + count))
         start += count
@@ -81,6 +83,7 @@ def _sample_boundary(domain: Domain, spacing: float) -> _BoundarySamples:
         np.concatenate(owner),
         np.concatenate(turn),
         tuple(slices),
+        np.concatenate(at_corner),
     )
 
 
@@ -120,6 +123,22 @@ def _singular_part(points: np.ndarray, centres: np.ndarray, coeff: np.ndarray) -
     return (np.arctan2(rel[..., 1], rel[..., 0]) * coeff[None, :]).sum(axis=1)
 
 
+def _cross_turns(samples: _BoundarySamples, sl: slice) -> tuple[np.ndarray, float]:
+    """The boundary cross's turn from each sample of a loop to the next, and its first shift.
+
+    A corner sample takes the mean of the crosses on its two sides, not the outgoing one's:
+    half of the step into it moves to the step out of it, so that a mirror image (which
+    swaps the two sides) gets the mirror field. The float is what the loop's first sample,
+    when it is a corner, takes off its outgoing side's cross.
+    """
+    turn = np.angle(
+        np.exp(1j * (np.roll(samples.tangent_angle[sl], -1) - samples.tangent_angle[sl]))
+    )
+    turn -= np.roll(samples.quarter_turns[sl], -1) * QUARTER
+    half = np.where(np.roll(samples.corner[sl], -1), 0.5 * turn, 0.0)
+    return turn - half + np.roll(half, 1), float(half[-1])
+
+
 def _boundary_values(samples: _BoundarySamples, sing_points, sing_coeff, holes):
     """The hole windings and the boundary values of ``u``, checked to close up (eq. 1).
 
@@ -135,10 +154,7 @@ def _boundary_values(samples: _BoundarySamples, sing_points, sing_coeff, holes):
     def steps(sl, centres, coeff):
         p = samples.points[sl]
         q = np.roll(p, -1, axis=0)
-        turn = np.angle(
-            np.exp(1j * (np.roll(samples.tangent_angle[sl], -1) - samples.tangent_angle[sl]))
-        )
-        turn -= np.roll(samples.quarter_turns[sl], -1) * QUARTER
+        turn = _cross_turns(samples, sl)[0]
         if len(centres):
             a = p[:, None, :] - centres[None, :, :]
             b = q[:, None, :] - centres[None, :, :]
@@ -167,6 +183,7 @@ def _boundary_values(samples: _BoundarySamples, sing_points, sing_coeff, holes):
         start_value = (
             samples.tangent_angle[first]
             - _singular_part(samples.points[first : first + 1], centres, coeff)[0]
+            - _cross_turns(samples, sl)[1]
         )
         values[sl] = start_value + np.concatenate([[0.0], np.cumsum(increments[:-1])])
     return centres, coeff, values
