@@ -486,7 +486,11 @@ def build_tracks(axis: MedialAxis, size: float | None = None) -> Tracks:
     cl = np.full(ev.shape, -1, dtype=np.int64)
     cl[~vertexless] = label[ev[~vertexless]]
     closed = vertexless | (cl[:, 0] == cl[:, 1])
-    k = np.maximum(np.ceil(lengths / size).astype(np.int64), 1)
+    # An even count: no sample at an edge's midpoint. On an edge symmetric about its middle
+    # the medial angle there is often exactly critical, and a sample on it gave its count
+    # to the track on one side or the other by rounding (the diamond-hole plate's +1 went
+    # half a track off its mirror line).
+    k = 2 * np.maximum(np.ceil(lengths / (2 * size)).astype(np.int64), 1)
     k = np.where(closed & ~vertexless, np.maximum(k, 2), k)
     k = np.where(vertexless, np.maximum(k, 3), k)
     k = np.where(tree, 0, k)
