@@ -11,6 +11,9 @@ fails here until it is taken out), so that the list shows what is left to do.
 
 from __future__ import annotations
 
+import math
+import warnings
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -29,10 +32,42 @@ from canonical import (
     THIN_TRIANGLE,
     TRIANGLE,
 )
+from quadblock.errors import QuadblockWarning
+from quadblock.readers.json_format import domains_from_dict
+from quadblock.writers.json_format import domains_to_dict
 
 EXAMPLES = Path(__file__).parent.parent / "examples"
 #: Largest distance, over the nodes, from a mirrored node to the nearest node (/ diagonal).
 TOLERANCE = 1e-3
+
+
+def _plate(*holes: dict) -> dict:
+    return {"outer": [[0, 0], [4, 0], [4, 2], [0, 2]], "holes": list(holes)}
+
+
+#: The issue's two mirror-symmetric plates whose layouts were not symmetric: a diamond hole
+#: (a square turned 45 deg) and two equal holes side by side.
+DIAMOND_HOLE_PLATE = _plate([[2, 0.5], [1.5, 1], [2, 1.5], [2.5, 1]])
+TWO_HOLES_PLATE = _plate(
+    {"curves": [{"type": "circle", "center": [1.2, 1.0], "radius": 0.4, "ccw": False}]},
+    {"curves": [{"type": "circle", "center": [2.8, 1.0], "radius": 0.4, "ccw": False}]},
+)
+
+
+def _from_dict(data: dict):
+    (domain,) = domains_from_dict(data)
+    return domain
+
+
+def _example(name: str):
+    def read():
+        with warnings.catch_warnings():
+            # The SVG plate's outlines have a stroke: a warning of the reader, not of this test.
+            warnings.simplefilter("ignore", QuadblockWarning)
+            return quadblock.read(EXAMPLES / name)[0]
+
+    return read
+
 
 #: (shape, axis through the bounding-box centre as a direction).
 SYMMETRIC = {
@@ -45,7 +80,9 @@ SYMMETRIC = {
     "plate_with_hole": (PLATE_WITH_HOLE.domain, (0.0, 1.0)),
     "hexagon": (HEXAGON.domain, (0.0, 1.0)),
     "annulus": (ANNULUS.domain, (1.0, 0.0)),
-    "fig27_plate": (lambda: quadblock.read(EXAMPLES / "fig27_plate_with_hole.json")[0], (0.0, 1.0)),
+    "fig27_plate": (_example("fig27_plate_with_hole.json"), (0.0, 1.0)),
+    "diamond_hole_plate": (lambda: _from_dict(DIAMOND_HOLE_PLATE), (0.0, 1.0)),
+    "two_holes_plate": (lambda: _from_dict(TWO_HOLES_PLATE), (0.0, 1.0)),
 }
 #: (shape, method) whose meshes are not mirror-symmetric today, with the error measured at
 #: 209f0c4 (h = diagonal / 40). Edited by hand.
@@ -81,3 +118,151 @@ def test_symmetric_input_gives_a_symmetric_mesh(name, method):
         assert error > TOLERANCE, f"{name} by {method} is symmetric now: take it out of ASYMMETRIC"
     else:
         assert error <= TOLERANCE, f"{name} by {method}: mirror error {error:.3g} of the diagonal"
+
+
+#: Every mirror-symmetric example (``quadblock.read`` of ``examples/``) and the issue's two
+#: plates, with the axes (through the bounding-box centre) each is symmetric about.
+MIRRORED = {
+    "fig27_plate": (_example("fig27_plate_with_hole.json"), ("vertical", "horizontal")),
+    "plate_with_hole_svg": (_example("plate_with_hole.svg"), ("vertical", "horizontal")),
+    "naca0012_channel": (_example("naca0012_channel.json"), ("horizontal",)),
+    "naca0012_dat": (_example("naca0012.dat"), ("horizontal",)),
+    "diamond_hole_plate": (lambda: _from_dict(DIAMOND_HOLE_PLATE), ("vertical", "horizontal")),
+    "two_holes_plate": (lambda: _from_dict(TWO_HOLES_PLATE), ("vertical", "horizontal")),
+}
+_CHAOS = "the smoothing (layouts within 1e-12 h)"
+#: (shape, axis, method) whose mirrored input does not give the mirrored mesh, with what was
+#: measured at 336a2dd (h = diagonal / 40). Edited by hand, as ASYMMETRIC. Where the layouts
+#: agree, the interior optimisation's 60 L-BFGS iterations tell the two apart: it is chaotic
+#: (see ASYMMETRIC's disc), so nodes differ by a few hundredths of h and the minimum scaled
+#: Jacobian, at one quad, by up to 0.03.
+MIRROR_ASYMMETRIC = {
+    ("naca0012_dat", "horizontal", "ma"): f"min SJ 0.8996 / 0.8975, nodes 0.019 h: {_CHAOS}",
+    ("naca0012_dat", "horizontal", "offset"): (
+        f"99.08 % / 98.77 % above 0.95, nodes 0.057 h: {_CHAOS}"
+    ),
+    ("diamond_hole_plate", "vertical", "ma"): f"min SJ 0.825 / 0.850, nodes 0.024 h: {_CHAOS}",
+    ("diamond_hole_plate", "horizontal", "ma"): f"min SJ 0.825 / 0.861, nodes 0.022 h: {_CHAOS}",
+    ("diamond_hole_plate", "vertical", "offset"): (
+        f"min SJ 0.845 / 0.825, nodes 0.034 h: {_CHAOS}"
+    ),
+    ("diamond_hole_plate", "horizontal", "offset"): (
+        "nodes 0.79 h: the two type-3 +1 of the offsets sit at y = 1 +- 0.0234 by the loop "
+        "order, not on the mirror line y = 1"
+    ),
+}
+#: Mirrored nodes of the one mesh within this fraction of h of the other mesh's nodes.
+NODE_TOLERANCE = 0.04
+#: Equal block areas, as fractions of the domain's area. The blocks are measured on the mesh
+#: (its quads' areas summed per block), whose nodes differ by the smoothing's 1e-4 h or so
+#: where the layouts agree to round-off: the plate's blocks then differ by 2e-6 of its area.
+AREA_TOLERANCE = 1e-4
+#: Equal quality: the minimum scaled Jacobians this close, the shares above 0.95 within one
+#: element in a thousand.
+MIN_SJ_TOLERANCE = 1e-3
+SHARE_TOLERANCE = 1e-3
+
+
+def _mirror_point(p, axis: str, centre) -> list[float]:
+    x, y = p
+    return [2 * centre[0] - x, y] if axis == "vertical" else [x, 2 * centre[1] - y]
+
+
+def _mirror_curve(curve: dict, axis: str, centre) -> dict:
+    """A curve of the JSON schema reflected in the axis (the reader orients the loops)."""
+    out = dict(curve)
+    if "points" in curve:
+        out["points"] = [_mirror_point(p, axis, centre) for p in curve["points"]]
+    if "center" in curve:
+        out["center"] = _mirror_point(curve["center"], axis, centre)
+    for key in ("start_deg", "end_deg"):
+        if key in curve:
+            a = curve[key]
+            out[key] = 180.0 - a if axis == "vertical" else -a
+    if "sweep_deg" in curve:
+        out["sweep_deg"] = -curve["sweep_deg"]
+    if "ccw" in curve:
+        out["ccw"] = not curve["ccw"]
+    known = {"type", "name", "points", "center", "radius", "start_deg", "end_deg", "ccw"}
+    known |= {"sweep_deg", "degree", "knots", "weights"}
+    assert set(curve) <= known, f"no mirror for {curve['type']}: {sorted(set(curve) - known)}"
+    return out
+
+
+def mirrored(domain, axis: str):
+    """``domain`` reflected in the ``"vertical"`` or ``"horizontal"`` line through its centre."""
+    data = domains_to_dict([domain])
+    centre = domain.center.tolist()
+    for entry in data["domains"]:
+        for key in ("outer", "holes"):
+            loops = [entry[key]] if key == "outer" else entry.get(key, [])
+            for loop in loops:
+                loop["curves"] = [_mirror_curve(c, axis, centre) for c in loop["curves"]]
+    return _from_dict(data)
+
+
+@cache
+def _meshed(name: str, axis: str | None, method: str):
+    domain = MIRRORED[name][0]()
+    if axis is not None:
+        domain = mirrored(domain, axis)
+    return domain, quadblock.mesh(domain, method=method, size=domain.tolerance.diagonal / 40)
+
+
+def _blocks(result) -> np.ndarray:
+    """``(area, centroid x, centroid y)`` of every block, from its mesh's quads."""
+    p = result.points[result.quads]
+    x, y = p[..., 0], p[..., 1]
+    xn, yn = np.roll(x, -1, axis=1), np.roll(y, -1, axis=1)
+    cross = x * yn - xn * y
+    area = 0.5 * cross.sum(axis=1)
+    cx, cy = ((x + xn) * cross).sum(axis=1) / 6, ((y + yn) * cross).sum(axis=1) / 6
+    ids = result.block_ids
+    total = np.bincount(ids, area)
+    return np.column_stack([total, np.bincount(ids, cx) / total, np.bincount(ids, cy) / total])
+
+
+def _share(result) -> float:
+    return float(np.mean(result.quality.scaled_jacobian > 0.95))
+
+
+MIRROR_CASES = [(name, axis) for name, (_, axes) in MIRRORED.items() for axis in axes]
+
+
+@pytest.mark.parametrize("method", ["ma", "offset"])
+@pytest.mark.parametrize(("name", "axis"), MIRROR_CASES)
+def test_mirrored_input_gives_the_mirrored_mesh(name, axis, method):
+    domain, result = _meshed(name, None, method)
+    _, image = _meshed(name, axis, method)
+    h = domain.tolerance.diagonal / 40
+    centre = domain.center
+    blocks, image_blocks = _blocks(result), _blocks(image)
+    blocks[:, 1:] = [_mirror_point(c, axis, centre) for c in blocks[:, 1:]]
+    gap, match = cKDTree(image_blocks[:, 1:]).query(blocks[:, 1:])
+    area_error = float(np.abs(blocks[:, 0] - image_blocks[match, 0]).max()) / domain.area
+    points = np.array([_mirror_point(p, axis, centre) for p in result.points])
+    node_error = float(cKDTree(image.points).query(points)[0].max()) / h
+    mirror = (
+        len(blocks) == len(image_blocks)
+        and len(set(match.tolist())) == len(blocks)
+        and float(gap.max()) <= NODE_TOLERANCE * h
+        and area_error <= AREA_TOLERANCE
+        and len(points) == len(image.points)
+        and node_error <= NODE_TOLERANCE
+        and abs(_share(result) - _share(image)) <= SHARE_TOLERANCE
+        and math.isclose(
+            result.quality.scaled_jacobian.min(),
+            image.quality.scaled_jacobian.min(),
+            abs_tol=MIN_SJ_TOLERANCE,
+        )
+    )
+    what = (
+        f"{name} in the {axis} axis by {method}: {len(blocks)} / {len(image_blocks)} blocks, "
+        f"block areas off by {area_error:.2g} of the area, nodes by {node_error:.3g} h, "
+        f"share above 0.95 {_share(result):.4f} / {_share(image):.4f}, min SJ "
+        f"{result.quality.scaled_jacobian.min():.4f} / {image.quality.scaled_jacobian.min():.4f}"
+    )
+    if (name, axis, method) in MIRROR_ASYMMETRIC:
+        assert not mirror, f"{what}: it is mirrored now, take it out of MIRROR_ASYMMETRIC"
+    else:
+        assert mirror, what
