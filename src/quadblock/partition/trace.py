@@ -384,29 +384,6 @@ def _bend_onto(points: list, target: np.ndarray, span: float) -> None:
         points.append(np.asarray(target, dtype=float))
 
 
-def _from_both_ends(forward, backward) -> np.ndarray:
-    """One path from the trace ``forward`` (a -> b) and the trace ``backward`` (b -> a).
-
-    Both are taken at the same fractions of their arc lengths and blended by the smoothstep
-    ``w = 3 s^2 - 2 s^3`` of that fraction ``s``: the path leaves each end along that end's
-    own trace (``w`` is flat at both ends), and swapping the two traces gives the same path
-    backwards.
-    """
-    a = np.asarray(forward, dtype=float)
-    b = np.asarray(backward, dtype=float)[::-1]
-
-    def fractions(p):
-        cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
-        return cum / max(cum[-1], 1e-300)
-
-    sa, sb = fractions(a), fractions(b)
-    s = np.union1d(sa, sb)
-    at_a = np.column_stack([np.interp(s, sa, a[:, 0]), np.interp(s, sa, a[:, 1])])
-    at_b = np.column_stack([np.interp(s, sb, b[:, 0]), np.interp(s, sb, b[:, 1])])
-    w = (s * s * (3.0 - 2.0 * s))[:, None]
-    return (1.0 - w) * at_a + w * at_b
-
-
 #: A line may end at another source only along one of that source's arms, within 50 degrees.
 _ARRIVAL_COS = math.cos(math.radians(50))
 
@@ -646,11 +623,6 @@ def trace_partition_lines(
         j = index_of.get((t.end_source, t.end_arm))
         if j is not None and j != i:
             dropped.add(j)
-            back = raw[j]
-            if (back.end_source, back.end_arm) == (t.source, t.arm):
-                # Traced from both ends: each end keeps its own trace, so that the path
-                # does not depend on which source comes first (a mirror image's order).
-                t.points = list(_from_both_ends(t.points, back.points))
     kept = [t for i, t in enumerate(raw) if i not in dropped]
     arrays = [np.asarray(t.points, dtype=float) for t in kept]
     complete = [t.end_source is not None for t in kept]
