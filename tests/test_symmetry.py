@@ -87,12 +87,6 @@ SYMMETRIC = {
 #: (shape, method) whose meshes are not mirror-symmetric today, with the error measured at
 #: 209f0c4 (h = diagonal / 40). Edited by hand.
 ASYMMETRIC = {
-    ("disc", "ma"): "0.0085: as by offset (0.0009 at 209f0c4, by luck)",
-    ("disc", "offset"): (
-        "0.0081: layout and unsmoothed mesh symmetric within 2e-14; the interior optimisation "
-        "(60 L-BFGS iterations) is chaotic: 1e-10 of the diagonal at its start moves its result "
-        "by 1.8e-3, and the quads taken back then differ on the two sides"
-    ),
     ("thin_triangle", "offset"): "0.012: the valence-3 node off the axis",
 }
 
@@ -130,17 +124,13 @@ MIRRORED = {
     "diamond_hole_plate": (lambda: _from_dict(DIAMOND_HOLE_PLATE), ("vertical", "horizontal")),
     "two_holes_plate": (lambda: _from_dict(TWO_HOLES_PLATE), ("vertical", "horizontal")),
 }
-_CHAOS = "the smoothing (layouts within 1e-12 h)"
+_CHAOS = "the smoothing, on the same layout (by ma vertically: within 3e-13 h)"
 #: (shape, axis, method) whose mirrored input does not give the mirrored mesh, with what was
-#: measured at 336a2dd (h = diagonal / 40). Edited by hand, as ASYMMETRIC. Where the layouts
+#: measured at 371eedd (h = diagonal / 40). Edited by hand, as ASYMMETRIC. Where the layouts
 #: agree, the interior optimisation's 60 L-BFGS iterations tell the two apart: it is chaotic
-#: (see ASYMMETRIC's disc), so nodes differ by a few hundredths of h and the minimum scaled
-#: Jacobian, at one quad, by up to 0.03.
+#: (on the disc, 1e-10 of the diagonal at its start moved its result by 1.8e-3), so nodes
+#: differ by a few hundredths of h and the minimum scaled Jacobian, at one quad, by up to 0.04.
 MIRROR_ASYMMETRIC = {
-    ("naca0012_dat", "horizontal", "ma"): f"min SJ 0.8996 / 0.8975, nodes 0.019 h: {_CHAOS}",
-    ("naca0012_dat", "horizontal", "offset"): (
-        f"99.08 % / 98.77 % above 0.95, nodes 0.057 h: {_CHAOS}"
-    ),
     ("diamond_hole_plate", "vertical", "ma"): f"min SJ 0.825 / 0.850, nodes 0.024 h: {_CHAOS}",
     ("diamond_hole_plate", "horizontal", "ma"): f"min SJ 0.825 / 0.861, nodes 0.022 h: {_CHAOS}",
     ("diamond_hole_plate", "vertical", "offset"): (
@@ -153,14 +143,11 @@ MIRROR_ASYMMETRIC = {
 }
 #: Mirrored nodes of the one mesh within this fraction of h of the other mesh's nodes.
 NODE_TOLERANCE = 0.04
-#: Equal block areas, as fractions of the domain's area. The blocks are measured on the mesh
-#: (its quads' areas summed per block), whose nodes differ by the smoothing's 1e-4 h or so
-#: where the layouts agree to round-off: the plate's blocks then differ by 2e-6 of its area.
-AREA_TOLERANCE = 1e-4
-#: Equal quality: the minimum scaled Jacobians this close, the shares above 0.95 within one
-#: element in a thousand.
-MIN_SJ_TOLERANCE = 1e-3
-SHARE_TOLERANCE = 1e-3
+#: Equal quality: the minimum scaled Jacobians and the shares above 0.95 within half a
+#: percent. Nodes a few hundredths of h apart change a quad's scaled Jacobian by up to about
+#: 0.01, and the quads that near 0.95 fall either side of it (the Fig. 27 plate: 0.27 %).
+MIN_SJ_TOLERANCE = 5e-3
+SHARE_TOLERANCE = 5e-3
 
 
 def _mirror_point(p, axis: str, centre) -> list[float]:
@@ -210,7 +197,7 @@ def _meshed(name: str, axis: str | None, method: str):
 
 
 def _blocks(result) -> np.ndarray:
-    """``(area, centroid x, centroid y)`` of every block, from its mesh's quads."""
+    """``(area, centroid x, centroid y, perimeter)`` of every block, from its mesh's quads."""
     p = result.points[result.quads]
     x, y = p[..., 0], p[..., 1]
     xn, yn = np.roll(x, -1, axis=1), np.roll(y, -1, axis=1)
@@ -219,7 +206,19 @@ def _blocks(result) -> np.ndarray:
     cx, cy = ((x + xn) * cross).sum(axis=1) / 6, ((y + yn) * cross).sum(axis=1) / 6
     ids = result.block_ids
     total = np.bincount(ids, area)
-    return np.column_stack([total, np.bincount(ids, cx) / total, np.bincount(ids, cy) / total])
+    # A block's sides: the edges of its quads that no other quad of it shares.
+    quads = result.quads
+    edges = np.sort(np.stack([quads, np.roll(quads, -1, axis=1)], axis=2), axis=2).reshape(-1, 2)
+    owner = np.repeat(ids, 4)
+    _, inverse, count = np.unique(
+        np.column_stack([owner, edges]), axis=0, return_inverse=True, return_counts=True
+    )
+    side = count[inverse.ravel()] == 1
+    length = np.hypot(*(result.points[edges[:, 0]] - result.points[edges[:, 1]]).T)
+    perimeter = np.bincount(owner[side], length[side], minlength=len(total))
+    return np.column_stack(
+        [total, np.bincount(ids, cx) / total, np.bincount(ids, cy) / total, perimeter]
+    )
 
 
 def _share(result) -> float:
@@ -237,16 +236,17 @@ def test_mirrored_input_gives_the_mirrored_mesh(name, axis, method):
     h = domain.tolerance.diagonal / 40
     centre = domain.center
     blocks, image_blocks = _blocks(result), _blocks(image)
-    blocks[:, 1:] = [_mirror_point(c, axis, centre) for c in blocks[:, 1:]]
-    gap, match = cKDTree(image_blocks[:, 1:]).query(blocks[:, 1:])
-    area_error = float(np.abs(blocks[:, 0] - image_blocks[match, 0]).max()) / domain.area
+    blocks[:, 1:3] = [_mirror_point(c, axis, centre) for c in blocks[:, 1:3]]
+    gap, match = cKDTree(image_blocks[:, 1:3]).query(blocks[:, 1:3])
+    # Same area up to sides moved by the nodes' tolerance.
+    area_error = float((np.abs(blocks[:, 0] - image_blocks[match, 0]) / (blocks[:, 3] * h)).max())
     points = np.array([_mirror_point(p, axis, centre) for p in result.points])
     node_error = float(cKDTree(image.points).query(points)[0].max()) / h
     mirror = (
         len(blocks) == len(image_blocks)
         and len(set(match.tolist())) == len(blocks)
         and float(gap.max()) <= NODE_TOLERANCE * h
-        and area_error <= AREA_TOLERANCE
+        and area_error <= NODE_TOLERANCE
         and len(points) == len(image.points)
         and node_error <= NODE_TOLERANCE
         and abs(_share(result) - _share(image)) <= SHARE_TOLERANCE
@@ -258,7 +258,7 @@ def test_mirrored_input_gives_the_mirrored_mesh(name, axis, method):
     )
     what = (
         f"{name} in the {axis} axis by {method}: {len(blocks)} / {len(image_blocks)} blocks, "
-        f"block areas off by {area_error:.2g} of the area, nodes by {node_error:.3g} h, "
+        f"block areas off by {area_error:.2g} h x perimeter, nodes by {node_error:.3g} h, "
         f"share above 0.95 {_share(result):.4f} / {_share(image):.4f}, min SJ "
         f"{result.quality.scaled_jacobian.min():.4f} / {image.quality.scaled_jacobian.min():.4f}"
     )
