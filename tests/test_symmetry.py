@@ -85,9 +85,14 @@ SYMMETRIC = {
     "two_holes_plate": (lambda: _from_dict(TWO_HOLES_PLATE), (0.0, 1.0)),
 }
 #: (shape, method) whose meshes are not mirror-symmetric today, with the error measured at
-#: 209f0c4 (h = diagonal / 40). Edited by hand.
+#: 0ca7b2e (h = diagonal / 40). Edited by hand.
 ASYMMETRIC = {
-    ("thin_triangle", "offset"): "0.012: the valence-3 node off the axis",
+    ("thin_triangle", "offset"): (
+        "0.013: the -1 sits on the axis, but the harmonic field's separatrices there leave "
+        "2.4 deg off it (near the 20-deg tip its triangulation has boundary samples only), so "
+        "its line to the base lands 0.0093 of the diagonal off the axis and the tip block gets "
+        "6 x 7 intervals"
+    ),
 }
 
 
