@@ -142,8 +142,9 @@ MIRROR_ASYMMETRIC = {
         f"min SJ 0.845 / 0.825, nodes 0.034 h: {_CHAOS}"
     ),
     ("diamond_hole_plate", "horizontal", "offset"): (
-        "nodes 0.79 h: the two type-3 +1 of the offsets sit at y = 1 +- 0.0234 by the loop "
-        "order, not on the mirror line y = 1"
+        "nodes 0.79 h: the centroid of the corners of each type-3 +1 (step 12, by the "
+        "diamond's left and right corners) is on the mirror line y = 1 but outside the step's "
+        "ring, and of the ring's two nearest points, mirror images, rounding takes y = 1.0234"
     ),
 }
 #: Mirrored nodes of the one mesh within this fraction of h of the other mesh's nodes.
