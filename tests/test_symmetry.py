@@ -91,7 +91,8 @@ ASYMMETRIC = {
         "0.013: the -1 sits on the axis, but the harmonic field's separatrices there leave "
         "2.4 deg off it (near the 20-deg tip its triangulation has boundary samples only), so "
         "its line to the base lands 0.0093 of the diagonal off the axis and the tip block gets "
-        "6 x 7 intervals"
+        "6 x 7 intervals. Lattice points kept 0.3 spacings off the samples (not 0.6) put them "
+        "on the axis (error 1e-13), but then the triangle and the disc by ma lose theirs"
     ),
 }
 
