@@ -43,13 +43,10 @@ METHODS = ("ma", "offset")
 #: Edited by hand. Pairs whose pipeline takes more than about 3 s on a 2-core machine are in
 #: SLOW.
 NEEDS_FALLBACK: dict[tuple[str, str], str] = {
-    ("part_keyhole_plate.dxf", "ma"): (
-        "layout: interval assignment is infeasible: the side equalities of blocks 8, 9, 10, 11 ..."
-    ),
+    # ("part_keyhole_plate.dxf", "ma") meshes by its own layout since near-miss separatrices
+    # are joined (tests/test_layout_repair.py): it was "interval assignment is infeasible".
 }
-SLOW: set[tuple[str, str]] = {
-    ("part_keyhole_plate.dxf", "ma"),
-}
+SLOW: set[tuple[str, str]] = set()
 
 
 def _cases() -> list[tuple[str, int, str]]:

@@ -31,7 +31,8 @@ METHODS = ("ma", "offset")
 #: Cases (``family-seed-method``) that only the fallback decomposition meshes today, with why
 #: the method's own layouts fail. Edited by hand.
 NEEDS_FALLBACK: dict[str, str] = {
-    "plate+circle-01-offset": "interval assignment is infeasible: the side equalities of blocks",
+    # plate+circle-01-offset meshes by its own layout since near-miss separatrices are joined
+    # (tests/test_layout_repair.py): it was "interval assignment is infeasible".
 }
 
 SHAPES = [(f"{family}-{seed:02d}", data) for family in FAMILIES for seed, data in shapes(family, N)]

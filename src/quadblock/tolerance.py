@@ -86,6 +86,20 @@ def arc_sagitta(length: float, radius: float) -> float:
 #: 0.8660254037844377 after smoothing against 0.866025403784438 before, on one side of the
 #: mirror only; the smoothing took that quad's moves back there and not on the other side.
 SCALED_JACOBIAN_ROUNDING = 1e-12
+#: Two partition lines that each pass the other's source, along its arm, within this fraction
+#: of the distance between the two sources and within :data:`NEAR_MISS_SIZES` element sizes
+#: are one separatrix traced twice, and are joined into one line from source to source
+#: (:func:`quadblock.partition.trace.trace_partition_lines`). Streamlines of the two arms never
+#: meet exactly: on the plate+circle seeds of issue 11 they missed by 0.12-0.41 of the distance
+#: (0.7-1.8 h), each ending as a T-junction beside the other's source, and the strip between
+#: them made a ring chord that does not close. Lines meant to run apart pass a source by at
+#: least half the distance to it.
+NEAR_MISS_RELATIVE = 0.5
+#: ... and by at most this many h: lines that far apart bound blocks of their own (star+holes
+#: seed 6: two lines 3.7 h apart across a face 8.7 wide are two sides of its blocks, not one).
+NEAR_MISS_SIZES = 2.0
+
+
 #: Two loops closer than this fraction of the diagonal touch (tangent holes, a hole tangent
 #: to the outer loop): the gap is measured on loops sampled within the merge distance, and a
 #: region between touching loops has no quad mesh, so it is refused as input.

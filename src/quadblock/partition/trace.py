@@ -36,6 +36,7 @@ from quadblock.partition.crossfield import (
     closest_cross_direction,
     fitted_cross_angle,
 )
+from quadblock.tolerance import NEAR_MISS_RELATIVE, NEAR_MISS_SIZES
 
 #: Kinds of line end.
 SOURCE_SINGULARITY = "singularity"
@@ -420,17 +421,100 @@ def _direct_connections(sources: Sequence[Source], polygon) -> list[tuple[int, i
     for _, _, i, a, j, b in pairs:
         if (i, a) in used or (j, b) in used:
             continue
-        if not _inside(polygon, sources[i].point, sources[j].point):
+        if not _inside(polygon, [sources[i].point, sources[j].point]):
             continue
         used |= {(i, a), (j, b)}
         chosen.append((i, a, j, b))
     return chosen
 
 
-def _inside(domain_polygon, a, b) -> bool:
+def _closest_pass(points: np.ndarray, target: np.ndarray) -> tuple[int, float, np.ndarray]:
+    """``(index, distance, heading)`` of the polyline's vertex closest to ``target``."""
+    gaps = np.hypot(*(points - target).T)
+    # Not the first vertex: that is the line's own source.
+    k = int(np.argmin(gaps[1:])) + 1 if len(points) > 1 else 0
+    d = points[k] - points[k - 1] if k > 0 else np.zeros(2)
+    return k, float(gaps[k]), d / max(float(np.hypot(*d)), 1e-300)
+
+
+def _blended(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A polyline from ``a[0]`` to ``b[-1]`` that leaves along ``a`` and arrives along ``b``.
+
+    Both are resampled at the same arc-length fractions and mixed with a smoothstep weight
+    (0 at the start, 1 at the end, flat at both), so the line keeps each source's arm.
+    """
+
+    def at(points, fractions):
+        cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+        s = fractions * cum[-1]
+        return np.column_stack([np.interp(s, cum, points[:, 0]), np.interp(s, cum, points[:, 1])])
+
+    t = np.linspace(0.0, 1.0, max(len(a), len(b), 2))
+    w = (t * t * (3.0 - 2.0 * t))[:, None]
+    return (1.0 - w) * at(a, t) + w * at(b, t)
+
+
+def _join_near_misses(
+    traced: dict, sources: Sequence[Source], polygon, claimed: set, size: float
+) -> dict:
+    """Join pairs of unfinished lines that each pass the other's source along its arm.
+
+    Two arms of two sources that face each other are one separatrix; traced from both ends,
+    the two streamlines run side by side and each misses the other's source by a fraction of
+    the distance (:data:`~quadblock.tolerance.NEAR_MISS_RELATIVE`, at most
+    :data:`~quadblock.tolerance.NEAR_MISS_SIZES` ``size``), ending as T-junctions
+    beside it: the strip between them is a sliver and the ring it belongs to has a chord
+    that does not close (issue 11). One line, the two blended, replaces them: it leaves the
+    first source along its arm and arrives at the second along the other arm, so both
+    valences stay. Pairs are taken closest first; arms already claimed are left alone.
+    """
+    free = [
+        key
+        for key, t in traced.items()
+        if t.end_source is None and key not in claimed and sources[key[0]].kind != SOURCE_BOUNDARY
+    ]
+    pairs = []
+    for x, ka in enumerate(free):
+        for kb in free[x + 1 :]:
+            if ka[0] == kb[0]:
+                continue
+            sa, sb = (np.asarray(sources[k[0]].point, float) for k in (ka, kb))
+            separation = float(np.hypot(*(sb - sa)))
+            pa, pb = (np.asarray(traced[k].points, float) for k in (ka, kb))
+            ia, da, ha = _closest_pass(pa, sb)
+            ib, db, hb = _closest_pass(pb, sa)
+            arm_a, arm_b = sources[ka[0]].directions[ka[1]], sources[kb[0]].directions[kb[1]]
+            if (
+                separation > 0
+                and max(da, db) <= min(NEAR_MISS_RELATIVE * separation, NEAR_MISS_SIZES * size)
+                and -float(np.dot(ha, arm_b)) > _ARRIVAL_COS
+                and -float(np.dot(hb, arm_a)) > _ARRIVAL_COS
+            ):
+                pairs.append(((da + db) / separation, ka, kb, ia, ib))
+    pairs.sort()
+    used = set()
+    for _, ka, kb, ia, ib in pairs:
+        if ka in used or kb in used:
+            continue
+        a, b = np.asarray(traced[ka].points, float), np.asarray(traced[kb].points, float)
+        line = _blended(a[: ia + 1], b[: ib + 1][::-1])
+        line[0], line[-1] = a[0], b[0]
+        if not _inside(polygon, line):
+            continue
+        used |= {ka, kb}
+        src = sources[kb[0]]
+        t = traced[ka]
+        t.points = list(line)
+        t.end = Endpoint(src.kind, src.ref, tuple(map(float, src.point)))
+        t.end_source, t.end_arm = kb
+        del traced[kb]
+    return traced
+
+
+def _inside(domain_polygon, points) -> bool:
     from shapely.geometry import LineString
 
-    return domain_polygon.buffer(1e-9 * domain_polygon.length).covers(LineString([a, b]))
+    return domain_polygon.buffer(1e-9 * domain_polygon.length).covers(LineString(points))
 
 
 def _motorcycle(
@@ -611,6 +695,8 @@ def trace_partition_lines(
         if not retrace:
             break
         traced.update(trace(retrace, excluded))
+    claimed = {(t.end_source, t.end_arm) for t in traced.values() if t.end_source is not None}
+    traced = _join_near_misses(traced, sources, polygon, claimed | joined, size)
     raw.extend(traced.values())
     # A line that ran into another source consumes the arm it arrived along; the
     # trajectory of that arm is the same path backwards and is dropped.

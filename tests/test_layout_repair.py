@@ -1,0 +1,54 @@
+"""The methods' own layouts where they used to fail, so that the fallback is not needed (issue 11).
+
+Each root cause has a generated shape of its kind (tests/generated.py seeds): the first layout
+attempt must be valid and feasible, and :func:`quadblock.mesh` must give a valid mesh without
+the fallback decomposition.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+import quadblock
+from generated import check_mesh, shape
+from quadblock.layout import LAYOUT_ATTEMPTS, layout_attempt
+from quadblock.readers.json_format import domains_from_dict
+from quadblock.singularities import locate_singularities
+
+#: Element size = diagonal / DIVISOR, as in tests/test_generated.py and the benchmark.
+DIVISOR = 30.0
+
+
+def _domain(family: str, seed: int):
+    (domain,) = domains_from_dict(shape(family, seed))
+    return domain
+
+
+def _first_attempt(domain, method: str):
+    size = domain.tolerance.diagonal / DIVISOR
+    found = locate_singularities(domain, method=method, size=size)
+    return layout_attempt(domain, found.singularities, size, method, LAYOUT_ATTEMPTS[0])
+
+
+def _assert_meshes_without_fallback(domain, method: str) -> None:
+    result = quadblock.mesh(domain, size=domain.tolerance.diagonal / DIVISOR, method=method)
+    check_mesh(domain, result)
+    assert result.report()["fallback"] is False, result.layout.notes
+
+
+# Two arms facing each other across a ring round the circle, traced from both ends, missed
+# each other's singularity by 0.7-1.8 h and ended as T-junctions beside it: the ring's chord
+# did not close (`interval assignment is infeasible`) in every attempt.
+NEAR_MISSES = [("plate+circle", 69, "ma"), ("plate+circle", 113, "offset")]
+
+
+@pytest.mark.parametrize(("family", "seed", "method"), NEAR_MISSES)
+def test_near_miss_separatrices_give_a_valid_first_attempt(family, seed, method):
+    # It raised AttemptError (a chord that does not close) before the two were joined.
+    layout, intervals = _first_attempt(_domain(family, seed), method)
+    assert len(layout.blocks) > 0 and int(intervals.min()) >= 1
+
+
+@pytest.mark.parametrize(("family", "seed", "method"), NEAR_MISSES)
+def test_near_miss_shapes_mesh_without_the_fallback(family, seed, method):
+    _assert_meshes_without_fallback(_domain(family, seed), method)
