@@ -52,3 +52,22 @@ def test_near_miss_separatrices_give_a_valid_first_attempt(family, seed, method)
 @pytest.mark.parametrize(("family", "seed", "method"), NEAR_MISSES)
 def test_near_miss_shapes_mesh_without_the_fallback(family, seed, method):
     _assert_meshes_without_fallback(_domain(family, seed), method)
+
+
+# A short hole edge between two concave corners (n = 3 each), 0.003-0.07 h long: the arm of one
+# ended on the other's arm at once, a sliver triangle ("the face ... has 3 corners") in every
+# attempt. The line is left out of the layout and the corner keeps its elements as the middle
+# of a block side.
+SHORT_EDGES = [("star+holes", 163, "ma"), ("star+holes", 200, "offset")]
+
+
+@pytest.mark.parametrize(("family", "seed", "method"), SHORT_EDGES)
+def test_three_cornered_face_is_repaired_in_the_first_attempt(family, seed, method):
+    layout, intervals = _first_attempt(_domain(family, seed), method)
+    assert any("left out" in note for note in layout.notes), layout.notes
+    assert int(intervals.min()) >= 1
+
+
+@pytest.mark.parametrize(("family", "seed", "method"), SHORT_EDGES)
+def test_short_edge_shapes_mesh_without_the_fallback(family, seed, method):
+    _assert_meshes_without_fallback(_domain(family, seed), method)

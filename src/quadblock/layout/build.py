@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -141,7 +141,13 @@ def build_layout(
     boundary: BoundaryIndex | None = None,
     notes: Sequence[str] = (),
 ) -> BlockLayout:
-    """The block layout of ``domain`` cut by ``lines``.
+    """The block layout of ``domain`` cut by ``lines``, its three-cornered faces repaired.
+
+    A face with three corners, two of them concave domain corners a short boundary edge apart
+    whose arms converge, is a sliver triangle: the arm of one ends on the other's (a T-junction)
+    before the two can run apart. Such a line is left out (:func:`_repairable`): the triangle
+    joins the face beyond it, and its corner, whose angle there then asks two elements, keeps
+    the n elements of eq. (3) as the middle of a block side.
 
     Parameters
     ----------
@@ -154,10 +160,64 @@ def build_layout(
 
     Raises
     ------
-    InternalError
-        When a face does not have four corners; the message says where.
+    AttemptError
+        When a face does not have four corners and no line can be left out to repair it; the
+        message says where.
     """
     boundary = boundary or BoundaryIndex.of(domain)
+    left_out: set[int] = set()
+    while True:
+        try:
+            layout = _build(domain, lines, singularity_index, method, boundary, left_out)
+        except _FaceError as exc:
+            line = _repairable(exc, lines, left_out)
+            if line is None:
+                raise
+            left_out.add(line)
+            continue
+        if left_out:
+            note = f"{len(left_out)} line(s) ending beside a short edge's corners left out"
+            notes = (*notes, note)
+        return replace(layout, notes=tuple(notes))
+
+
+class _FaceError(AttemptError):
+    """A face without four corners: ``corners`` of them, bounded by pieces of ``lines``."""
+
+    def __init__(self, message: str, corners: int):
+        super().__init__(message)
+        self.corners = corners
+        #: The partition lines of the face's edges, and what its vertices are (domain
+        #: corners, lines' T-junction ends), filled in by :func:`_faces_to_blocks`.
+        self.lines: frozenset = frozenset()
+        self.tips: frozenset = frozenset()
+
+
+def _repairable(exc: _FaceError, lines: Sequence[PartitionLine], left_out: set) -> int | None:
+    """The line to leave out of a three-cornered face, or None.
+
+    It bounds the face, starts at a domain corner of the face and ends on another line at a
+    vertex of the face, and no line ends on it (leaving it out then changes nothing else).
+    """
+    if exc.corners != 3:
+        return None
+    ended_on = {line.end.ref for line in lines if line.end.kind == END_JUNCTION}
+    for k in sorted(exc.lines):
+        line = lines[k]
+        if (
+            k not in left_out
+            and k not in ended_on
+            and line.start.kind == SOURCE_CORNER
+            and line.end.kind == END_JUNCTION
+            and ("corner", line.start.ref) in exc.tips
+            and ("junction", k) in exc.tips
+        ):
+            return k
+    return None
+
+
+def _build(domain, lines, singularity_index, method, boundary, left_out) -> BlockLayout:
+    """The layout of ``lines`` less those in ``left_out``; :class:`_FaceError` on a bad face."""
     tol = domain.tolerance
     vertices = _Vertices(10 * tol.chain)
     stops: list[_BoundaryStop] = []
@@ -201,19 +261,24 @@ def build_layout(
             return v
         return None  # a junction: resolved below
 
-    starts, ends = [], []
-    for k, line in enumerate(lines):
-        starts.append(endpoint_vertex(line.start, k, True))
-        ends.append(endpoint_vertex(line.end, k, False))
+    kept = [k for k in range(len(lines)) if k not in left_out]
+    starts, ends = [None] * len(lines), [None] * len(lines)
+    for k in kept:
+        starts[k] = endpoint_vertex(lines[k].start, k, True)
+        ends[k] = endpoint_vertex(lines[k].end, k, False)
     # Junctions: a line ending on another splits that other line.
     splits: dict[int, list[tuple[float, int]]] = {k: [] for k in range(len(lines))}
-    for k, line in enumerate(lines):
-        if line.end.kind == END_JUNCTION:
+    # What each vertex is to the repair of a face (build_layout): a corner, a line's end.
+    tips: dict[int, set] = {v: {("corner", ci)} for ci, v in corner_vertex.items()}
+    for k in kept:
+        if lines[k].end.kind == END_JUNCTION:
             v = vertices.add(line_points[k][-1], "junction", n=2)
             ends[k] = v
-            splits[line.end.ref].append((line.end.at, v))
+            splits[lines[k].end.ref].append((lines[k].end.at, v))
+            tips.setdefault(v, set()).add(("junction", k))
     edges: list[LayoutEdge] = []
-    for k in range(len(lines)):
+    edge_line: list[int] = []
+    for k in kept:
         pts = line_points[k]
         cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
         cuts = sorted(splits[k])
@@ -224,12 +289,13 @@ def build_layout(
                 piece[0] = vertices.items[previous_vertex].point
                 piece[-1] = vertices.items[v].point
                 edges.append(LayoutEdge(previous_vertex, v, piece))
+                edge_line.append(k)
             previous_vertex, previous_at = v, at
-    edges = _boundary_edges(domain, stops, vertices, tol.sample) + edges
-    blocks = _faces_to_blocks(domain, vertices.items, edges)
-    return BlockLayout(
-        domain, tuple(vertices.items), tuple(edges), tuple(blocks), method, tuple(notes)
-    )
+    outline = _boundary_edges(domain, stops, vertices, tol.sample)
+    edges = outline + edges
+    edge_line = [-1] * len(outline) + edge_line
+    blocks = _faces_to_blocks(domain, vertices.items, edges, (edge_line, tips))
+    return BlockLayout(domain, tuple(vertices.items), tuple(edges), tuple(blocks), method, ())
 
 
 def _polyline_between(points, cum, a: float, b: float) -> np.ndarray:
@@ -239,8 +305,13 @@ def _polyline_between(points, cum, a: float, b: float) -> np.ndarray:
     return np.vstack([pa, inner, pb])
 
 
-def _faces_to_blocks(domain: Domain, vertices, edges) -> list[Block]:
-    """Trace the faces of the half-edge structure and cut each into its four sides."""
+def _faces_to_blocks(domain: Domain, vertices, edges, origins=None) -> list[Block]:
+    """Trace the faces of the half-edge structure and cut each into its four sides.
+
+    ``origins`` is ``(edge_line, tips)``: the partition line of each edge (-1 on the boundary)
+    and what each vertex is (see :func:`_build`), for the message of a face without four
+    corners (:class:`_FaceError`).
+    """
     count = len(edges)
     # Half-edge 2e runs along edge e, 2e + 1 against it.
     tail = np.empty(2 * count, int)
@@ -276,7 +347,15 @@ def _faces_to_blocks(domain: Domain, vertices, edges) -> list[Block]:
             h = int(nxt[h])
         if any(x in exterior for x in cycle):
             raise AttemptError("block layout: a face runs outside the domain (crossing lines)")
-        blocks.append(_block_of_cycle(domain, vertices, edges, cycle, tail, angle))
+        try:
+            blocks.append(_block_of_cycle(domain, vertices, edges, cycle, tail, angle))
+        except _FaceError as exc:
+            if origins is None:
+                raise
+            edge_line, tips = origins
+            exc.lines = frozenset(edge_line[h >> 1] for h in cycle) - {-1}
+            exc.tips = frozenset().union(*(tips.get(int(tail[h]), ()) for h in cycle))
+            raise
     return blocks
 
 
@@ -339,8 +418,8 @@ def _block_of_cycle(domain, vertices, edges, cycle, tail, angle) -> Block:
         or (len(cycle) > 4 and turning[order[4]] > math.radians(MAX_SIDE_TURN_DEG))
     ):
         count = max(strong, int(np.sum(turning > math.radians(MAX_SIDE_TURN_DEG))))
-        raise AttemptError(
-            f"block layout: the face near {where} has {count} corners (a block needs 4)"
+        raise _FaceError(
+            f"block layout: the face near {where} has {count} corners (a block needs 4)", count
         )
     corners = sorted(int(k) for k in order[:4])
     sides = []
