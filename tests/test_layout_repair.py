@@ -71,3 +71,21 @@ def test_three_cornered_face_is_repaired_in_the_first_attempt(family, seed, meth
 @pytest.mark.parametrize(("family", "seed", "method"), SHORT_EDGES)
 def test_short_edge_shapes_mesh_without_the_fallback(family, seed, method):
     _assert_meshes_without_fallback(_domain(family, seed), method)
+
+
+# A -1 singularity whose third arm was cut off by a line passing just beside it: the face
+# round it had five corners (its 230 deg sector one of them) in every attempt. The face is
+# split by a line from that corner along its bisector to the far side.
+FIVE_CORNERS = [("star+holes", 217, "offset"), ("star+holes", 133, "offset")]
+
+
+@pytest.mark.parametrize(("family", "seed", "method"), FIVE_CORNERS)
+def test_five_cornered_face_is_split_in_the_first_attempt(family, seed, method):
+    layout, intervals = _first_attempt(_domain(family, seed), method)
+    assert any("split from a corner" in note for note in layout.notes), layout.notes
+    assert int(intervals.min()) >= 1
+
+
+@pytest.mark.parametrize(("family", "seed", "method"), FIVE_CORNERS)
+def test_five_corner_shapes_mesh_without_the_fallback(family, seed, method):
+    _assert_meshes_without_fallback(_domain(family, seed), method)

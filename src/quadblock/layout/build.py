@@ -32,6 +32,7 @@ from quadblock.partition.trace import (
     END_JUNCTION,
     SOURCE_CORNER,
     SOURCE_SINGULARITY,
+    Endpoint,
     PartitionLine,
 )
 
@@ -44,6 +45,11 @@ MAX_REFLEX_TURN_DEG = 45.0
 #: At a domain corner of n = 2 (under 225°) a face measured up to this much further past that
 #: limit is taken at the limit: the chords it is measured on bend off curved sides (degrees).
 CORNER_CHORD_SLACK_DEG = 15.0
+#: A face of five or more corners is split from a corner this wide or wider (degrees): each
+#: part then keeps a corner of at least half of it.
+MIN_SPLIT_ANGLE_DEG = 150.0
+#: Faces repaired (a line left out or added) before the attempt is given up.
+MAX_REPAIRS = 8
 
 
 @dataclass
@@ -166,19 +172,29 @@ def build_layout(
     """
     boundary = boundary or BoundaryIndex.of(domain)
     left_out: set[int] = set()
-    while True:
+    added: list[PartitionLine] = []
+    for _ in range(MAX_REPAIRS):
+        every = [*lines, *added]
         try:
-            layout = _build(domain, lines, singularity_index, method, boundary, left_out)
+            layout = _build(domain, every, singularity_index, method, boundary, left_out)
         except _FaceError as exc:
-            line = _repairable(exc, lines, left_out)
-            if line is None:
+            error = exc
+            line = _repairable(exc, every, left_out)
+            if line is not None:
+                left_out.add(line)
+                continue
+            split = _splitting_line(exc, every, left_out, domain=domain, boundary=boundary)
+            if split is None:
                 raise
-            left_out.add(line)
+            added.append(split)
             continue
         if left_out:
             note = f"{len(left_out)} line(s) ending beside a short edge's corners left out"
             notes = (*notes, note)
+        if added:
+            notes = (*notes, f"{len(added)} face(s) of five or more corners split from a corner")
         return replace(layout, notes=tuple(notes))
+    raise error
 
 
 class _FaceError(AttemptError):
@@ -191,6 +207,9 @@ class _FaceError(AttemptError):
         #: corners, lines' T-junction ends), filled in by :func:`_faces_to_blocks`.
         self.lines: frozenset = frozenset()
         self.tips: frozenset = frozenset()
+        #: ``(vertex, point, interior angle, bisector)`` of the face's vertices, widest first.
+        self.openings: list = []
+        self.vertex_tips: dict = {}
 
 
 def _repairable(exc: _FaceError, lines: Sequence[PartitionLine], left_out: set) -> int | None:
@@ -214,6 +233,63 @@ def _repairable(exc: _FaceError, lines: Sequence[PartitionLine], left_out: set) 
         ):
             return k
     return None
+
+
+def _splitting_line(exc: _FaceError, lines, left_out, *, domain, boundary) -> PartitionLine | None:
+    """A straight line that splits a face of five or more corners, or None.
+
+    It leaves the face's widest corner (:data:`MIN_SPLIT_ANGLE_DEG` or more) along the
+    bisector of its angle and ends where it first meets another line or the boundary: the
+    corner on the far side of a five-cornered face, so that both parts have four. Only a
+    singularity or a domain corner can send it (a T-junction or a landing has its count);
+    validation then checks that the vertex wanted the element it gains (a singularity short
+    of one arm, as when a line meant for it was cut off on its way).
+    """
+    if exc.corners < 5:
+        return None
+    for vertex, point, interior, bisector in exc.openings:
+        if interior < math.radians(MIN_SPLIT_ANGLE_DEG):
+            return None
+        start = _source_end(exc.vertex_tips.get(vertex, ()), point)
+        end = start and _ray_end(point, bisector, lines, left_out, domain=domain, boundary=boundary)
+        if end is not None:
+            return PartitionLine(np.array([point, end.point], dtype=float), start, end)
+    return None
+
+
+def _source_end(tips, point) -> Endpoint | None:
+    for kind, ref in sorted(tips):
+        if kind in (SOURCE_SINGULARITY, SOURCE_CORNER):
+            return Endpoint(kind, ref, (float(point[0]), float(point[1])))
+    return None
+
+
+def _ray_end(point, direction, lines, left_out, *, domain, boundary) -> Endpoint | None:
+    """Where the ray from ``point`` along ``direction`` first meets a line or the boundary."""
+    import shapely
+    from shapely.geometry import LineString, Point
+
+    origin = np.asarray(point, dtype=float)
+    ray = LineString([origin, origin + 2 * domain.tolerance.diagonal * np.asarray(direction)])
+    near = 1e-6 * domain.tolerance.diagonal
+    best = None
+    targets = [(k, LineString(line.points)) for k, line in enumerate(lines) if k not in left_out]
+    for k, target in [*targets, (None, domain.polygon().boundary)]:
+        for hit in shapely.get_coordinates(target.intersection(ray)):
+            gap = float(np.hypot(*(hit - origin)))
+            if gap > near and (best is None or gap < best[0]):
+                best = (gap, k, hit, target)
+    if best is None:
+        return None
+    _, k, hit, target = best
+    spot = (float(hit[0]), float(hit[1]))
+    if k is not None:
+        return Endpoint(END_JUNCTION, k, spot, float(target.project(Point(hit))))
+    a, b = boundary.segments[:, 0], boundary.segments[:, 1]
+    ab = b - a
+    f = np.clip(((hit - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-300), 0.0, 1.0)
+    segment = int(np.argmin(np.hypot(*(a + f[:, None] * ab - hit).T)))
+    return Endpoint(END_BOUNDARY, segment, spot)
 
 
 def _build(domain, lines, singularity_index, method, boundary, left_out) -> BlockLayout:
@@ -271,6 +347,9 @@ def _build(domain, lines, singularity_index, method, boundary, left_out) -> Bloc
     # What each vertex is to the repair of a face (build_layout): a corner, a line's end.
     tips: dict[int, set] = {v: {("corner", ci)} for ci, v in corner_vertex.items()}
     for k in kept:
+        for end, v in ((lines[k].start, starts[k]), (lines[k].end, ends[k])):
+            if end.kind == SOURCE_SINGULARITY:
+                tips.setdefault(v, set()).add(("singularity", end.ref))
         if lines[k].end.kind == END_JUNCTION:
             v = vertices.add(line_points[k][-1], "junction", n=2)
             ends[k] = v
@@ -355,6 +434,7 @@ def _faces_to_blocks(domain: Domain, vertices, edges, origins=None) -> list[Bloc
             edge_line, tips = origins
             exc.lines = frozenset(edge_line[h >> 1] for h in cycle) - {-1}
             exc.tips = frozenset().union(*(tips.get(int(tail[h]), ()) for h in cycle))
+            exc.vertex_tips = {int(tail[h]): tips.get(int(tail[h]), set()) for h in cycle}
             raise
     return blocks
 
@@ -385,6 +465,7 @@ def _block_of_cycle(domain, vertices, edges, cycle, tail, angle) -> Block:
         outgoing = np.array([math.cos(angle[h]), math.sin(angle[h])])
         turning.append(math.pi - interior_angle(incoming, outgoing))
     turning = np.array(turning)
+    raw = turning.copy()
     # At a domain corner eq. (3) decides: a face angle wanting two elements there is the
     # middle of a block side, never a block corner (the corner node then has two quads).
     # Nor is it past the reflex limit where eq. (3) gave the corner n = 2 (its angle is
@@ -418,9 +499,17 @@ def _block_of_cycle(domain, vertices, edges, cycle, tail, angle) -> Block:
         or (len(cycle) > 4 and turning[order[4]] > math.radians(MAX_SIDE_TURN_DEG))
     ):
         count = max(strong, int(np.sum(turning > math.radians(MAX_SIDE_TURN_DEG))))
-        raise _FaceError(
+        exc = _FaceError(
             f"block layout: the face near {where} has {count} corners (a block needs 4)", count
         )
+        # Its widest corners first, each with the bisector of its angle (into the face).
+        for k in np.argsort(raw, kind="stable"):
+            h = cycle[int(k)]
+            a = angle[h] + 0.5 * (math.pi - raw[k])
+            bisector = (math.cos(a), math.sin(a))
+            vertex = int(tail[h])
+            exc.openings.append((vertex, vertices[vertex].point, float(math.pi - raw[k]), bisector))
+        raise exc
     corners = sorted(int(k) for k in order[:4])
     sides = []
     for s in range(4):
