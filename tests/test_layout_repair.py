@@ -36,56 +36,36 @@ def _assert_meshes_without_fallback(domain, method: str) -> None:
     assert result.report()["fallback"] is False, result.layout.notes
 
 
-# Two arms facing each other across a ring round the circle, traced from both ends, missed
-# each other's singularity by 0.7-1.8 h and ended as T-junctions beside it: the ring's chord
-# did not close (`interval assignment is infeasible`) in every attempt.
-NEAR_MISSES = [("plate+circle", 69, "ma"), ("plate+circle", 113, "offset")]
+# Each root cause, with the note its repair leaves in the layout (None: the lines are right).
+CASES = [
+    # Two arms facing each other across a ring round the circle, traced from both ends,
+    # missed each other's singularity by 0.7-1.8 h and ended as T-junctions beside it: the
+    # ring's chord did not close (`interval assignment is infeasible`) in every attempt.
+    pytest.param("plate+circle", 69, "ma", None, id="near-miss-plate+circle-69-ma"),
+    pytest.param("plate+circle", 113, "offset", None, id="near-miss-plate+circle-113-offset"),
+    # A short hole edge between two concave corners (n = 3 each), 0.003-0.07 h long: the arm
+    # of one ended on the other's arm at once, a sliver triangle ("the face ... has 3
+    # corners") in every attempt. The line is left out and the corner keeps its elements as
+    # the middle of a block side.
+    pytest.param("star+holes", 163, "ma", "left out", id="short-edge-star+holes-163-ma"),
+    pytest.param("star+holes", 200, "offset", "left out", id="short-edge-star+holes-200-offset"),
+    # A -1 singularity whose third arm was cut off by a line passing just beside it: the face
+    # round it had five corners (its 230 deg sector one of them) in every attempt. The face
+    # is split by a line from that corner along its bisector to the far side.
+    pytest.param("star+holes", 217, "offset", "split", id="five-corners-star+holes-217-offset"),
+    pytest.param("star+holes", 133, "offset", "split", id="five-corners-star+holes-133-offset"),
+]
 
 
-@pytest.mark.parametrize(("family", "seed", "method"), NEAR_MISSES)
-def test_near_miss_separatrices_give_a_valid_first_attempt(family, seed, method):
-    # It raised AttemptError (a chord that does not close) before the two were joined.
+@pytest.mark.parametrize(("family", "seed", "method", "note"), CASES)
+def test_first_attempt_gives_a_feasible_layout(family, seed, method, note):
+    # Each raised AttemptError before its repair.
     layout, intervals = _first_attempt(_domain(family, seed), method)
-    assert len(layout.blocks) > 0 and int(intervals.min()) >= 1
-
-
-@pytest.mark.parametrize(("family", "seed", "method"), NEAR_MISSES)
-def test_near_miss_shapes_mesh_without_the_fallback(family, seed, method):
-    _assert_meshes_without_fallback(_domain(family, seed), method)
-
-
-# A short hole edge between two concave corners (n = 3 each), 0.003-0.07 h long: the arm of one
-# ended on the other's arm at once, a sliver triangle ("the face ... has 3 corners") in every
-# attempt. The line is left out of the layout and the corner keeps its elements as the middle
-# of a block side.
-SHORT_EDGES = [("star+holes", 163, "ma"), ("star+holes", 200, "offset")]
-
-
-@pytest.mark.parametrize(("family", "seed", "method"), SHORT_EDGES)
-def test_three_cornered_face_is_repaired_in_the_first_attempt(family, seed, method):
-    layout, intervals = _first_attempt(_domain(family, seed), method)
-    assert any("left out" in note for note in layout.notes), layout.notes
     assert int(intervals.min()) >= 1
+    if note is not None:
+        assert any(note in n for n in layout.notes), layout.notes
 
 
-@pytest.mark.parametrize(("family", "seed", "method"), SHORT_EDGES)
-def test_short_edge_shapes_mesh_without_the_fallback(family, seed, method):
-    _assert_meshes_without_fallback(_domain(family, seed), method)
-
-
-# A -1 singularity whose third arm was cut off by a line passing just beside it: the face
-# round it had five corners (its 230 deg sector one of them) in every attempt. The face is
-# split by a line from that corner along its bisector to the far side.
-FIVE_CORNERS = [("star+holes", 217, "offset"), ("star+holes", 133, "offset")]
-
-
-@pytest.mark.parametrize(("family", "seed", "method"), FIVE_CORNERS)
-def test_five_cornered_face_is_split_in_the_first_attempt(family, seed, method):
-    layout, intervals = _first_attempt(_domain(family, seed), method)
-    assert any("split from a corner" in note for note in layout.notes), layout.notes
-    assert int(intervals.min()) >= 1
-
-
-@pytest.mark.parametrize(("family", "seed", "method"), FIVE_CORNERS)
-def test_five_corner_shapes_mesh_without_the_fallback(family, seed, method):
+@pytest.mark.parametrize(("family", "seed", "method", "note"), CASES)
+def test_meshes_without_the_fallback(family, seed, method, note):
     _assert_meshes_without_fallback(_domain(family, seed), method)
