@@ -12,6 +12,7 @@ import pytest
 import quadblock
 from generated import check_mesh, shape
 from quadblock.layout import LAYOUT_ATTEMPTS, layout_attempt
+from quadblock.partition import trace
 from quadblock.readers.json_format import domains_from_dict
 from quadblock.singularities import locate_singularities
 
@@ -49,11 +50,12 @@ CASES = [
     # the middle of a block side.
     pytest.param("star+holes", 163, "ma", "left out", id="short-edge-star+holes-163-ma"),
     pytest.param("star+holes", 200, "offset", "left out", id="short-edge-star+holes-200-offset"),
-    # A -1 singularity whose third arm was cut off by a line passing just beside it: the face
-    # round it had five corners (its 230 deg sector one of them) in every attempt. The face
-    # is split by a line from that corner along its bisector to the far side.
-    pytest.param("star+holes", 217, "offset", "split", id="five-corners-star+holes-217-offset"),
-    pytest.param("star+holes", 133, "offset", "split", id="five-corners-star+holes-133-offset"),
+    # A -1 singularity whose third arm a line from a concave corner had taken, and that line
+    # cut off on its way by a line crossing it (two separatrices that cross: the later one
+    # stops): the face round the singularity had five corners (its 230 deg sector one of
+    # them) in every attempt. The singularity's own trajectory along that arm now comes back.
+    pytest.param("star+holes", 217, "offset", None, id="cut-off-arm-star+holes-217-offset"),
+    pytest.param("star+holes", 133, "offset", None, id="cut-off-arm-star+holes-133-offset"),
 ]
 
 
@@ -69,3 +71,13 @@ def test_first_attempt_gives_a_feasible_layout(family, seed, method, note):
 @pytest.mark.parametrize(("family", "seed", "method", "note"), CASES)
 def test_meshes_without_the_fallback(family, seed, method, note):
     _assert_meshes_without_fallback(_domain(family, seed), method)
+
+
+def test_five_cornered_face_is_split_from_its_widest_corner(monkeypatch):
+    # The tracing as it was, the cut-off arm not given back: the layout build's own repair
+    # splits the face from the singularity's 230 deg corner along its bisector.
+    graph = trace._graph
+    monkeypatch.setattr(trace, "_graph", lambda kept, back, *args: graph(kept, {}, *args))
+    layout, intervals = _first_attempt(_domain("star+holes", 217), "offset")
+    assert any("split from a corner" in n for n in layout.notes), layout.notes
+    assert int(intervals.min()) >= 1

@@ -587,6 +587,41 @@ def _motorcycle(
     return cut, crash, cum
 
 
+def _graph(kept: list, back: dict, merge_tol: float, near_source: float):
+    """The motorcycle graph of ``kept``, no source left an arm short.
+
+    A line from source to source that another such line cuts off (two separatrices that
+    cross: the later one stops) no longer reaches its target, whose arm it had taken: the
+    target's own trajectory along that arm (``back``, keyed by the line's ``id``; it was
+    dropped as the same path backwards) comes back, and the graph is made again with the
+    cut line ending where it was cut (star+holes seed 217, an arc-star's -1 singularity left
+    with two lines).
+
+    Returns ``(kept, arrays, cut, crash, cum)``: the lines, with those that came back at the
+    end, and :func:`_motorcycle`'s answer for them.
+    """
+    arrays = [np.asarray(t.points, dtype=float) for t in kept]
+    complete = [t.end_source is not None for t in kept]
+    cut, crash, cum = _motorcycle(arrays, merge_tol, near_source, complete)
+    fixed = {
+        k: crash[k]
+        for k, t in enumerate(kept)
+        if complete[k] and crash[k] is not None and id(t) in back
+    }
+    if not fixed:
+        return kept, arrays, cut, crash, cum
+    for k in fixed:
+        arrays[k] = _truncate(arrays[k], cum[k], cut[k])
+    restored = [back[id(kept[k])] for k in fixed]
+    kept = [*kept, *restored]
+    arrays += [np.asarray(t.points, dtype=float) for t in restored]
+    complete += [False] * len(restored)
+    cut, crash, cum = _motorcycle(arrays, merge_tol, near_source, complete)
+    for k, c in fixed.items():
+        crash[k], cut[k] = c, cum[k][-1]
+    return kept, arrays, cut, crash, cum
+
+
 def _truncate(points: np.ndarray, cum: np.ndarray, length: float) -> np.ndarray:
     k = int(np.searchsorted(cum, length, side="right"))
     k = min(max(k, 1), len(points) - 1)
@@ -701,18 +736,17 @@ def trace_partition_lines(
     # A line that ran into another source consumes the arm it arrived along; the
     # trajectory of that arm is the same path backwards and is dropped.
     index_of = {(t.source, t.arm): i for i, t in enumerate(raw)}
-    dropped = set()
+    dropped = {}
     for i, t in enumerate(raw):
         # Direct joins consumed both arms already.
         if i in dropped or t.end_source is None or i < len(connections):
             continue
         j = index_of.get((t.end_source, t.end_arm))
         if j is not None and j != i:
-            dropped.add(j)
+            dropped[j] = i
     kept = [t for i, t in enumerate(raw) if i not in dropped]
-    arrays = [np.asarray(t.points, dtype=float) for t in kept]
-    complete = [t.end_source is not None for t in kept]
-    cut, crash, cum = _motorcycle(arrays, 1e-9 * diag, snap, complete)
+    back = {id(raw[i]): raw[j] for j, i in dropped.items() if raw[j].end_source is None}
+    kept, arrays, cut, crash, cum = _graph(kept, back, 1e-9 * diag, snap)
     lines = []
     for k, t in enumerate(kept):
         src = sources[t.source]
