@@ -128,6 +128,7 @@ def layout_attempt(
         attempt.snap,
         attempt.field,
         attempt.corner_snap,
+        join_near_misses=attempt.join_near_misses,
     )
     layout = build_layout(domain, lines, [s.index for s in used], method, boundary, notes)
     validate_layout(layout, used)
@@ -177,6 +178,9 @@ class LayoutAttempt:
         A line passing within this fraction of a singularity's radius ends there.
     corner_snap : float
         A line passing within this many h of a concave corner, along its arm, ends there.
+    join_near_misses : bool
+        Two lines that each pass the other's source (one separatrix traced from both ends)
+        are joined into one line (:data:`quadblock.tolerance.NEAR_MISS_RELATIVE`).
     """
 
     field: str = "harmonic"
@@ -184,20 +188,25 @@ class LayoutAttempt:
     cancel_within: float = 0.75
     snap: float = 0.0
     corner_snap: float = 0.0
+    join_near_misses: bool = True
 
     def __str__(self) -> str:
         return (
             f"{self.field} cross field, tracing step x{self.trace_size}, +/- pairs cancelled "
             f"within {self.cancel_within} radius, snapping within {self.snap} radius and "
             f"{self.corner_snap} h of concave corners"
+            + ("" if self.join_near_misses else ", near misses not joined")
         )
 
 
 #: The tracing choices tried in turn until a layout is valid. The smooth field comes first;
 #: the nearest-boundary cross is the last resort before the fallback decomposition (it gave the
-#: first layouts, on fewer domains).
+#: first layouts, on fewer domains). The second is the first without joining near misses: a
+#: pair of lines that pass each other's sources is one separatrix more often than not (issue
+#: 11's plate+circle seeds), but not always (part_bracket.dxf by the offsets).
 LAYOUT_ATTEMPTS = (
     LayoutAttempt(),
+    LayoutAttempt(join_near_misses=False),
     LayoutAttempt(snap=0.4),
     LayoutAttempt(corner_snap=1.5),
     LayoutAttempt(trace_size=0.5),

@@ -181,6 +181,8 @@ def partition_lines(
     snap_relative: float = 0.0,
     field: str = "harmonic",
     corner_snap: float = 0.0,
+    *,
+    join_near_misses: bool = True,
 ):
     """Trace the partition lines of ``singularities`` and of the concave corners (§5.2).
 
@@ -203,6 +205,9 @@ def partition_lines(
     corner_snap : float
         Lines end at a concave corner they pass within this many h along its arm (Fig. 29c:
         two corners' arms that would run side by side become one line).
+    join_near_misses : bool
+        Two lines that each pass the other's source, a separatrix traced from both ends, are
+        joined into one (:func:`quadblock.partition.trace.trace_partition_lines`).
 
     Returns
     -------
@@ -226,8 +231,11 @@ def partition_lines(
     elif field != "nearest":
         raise ValueError(f"unknown cross field {field!r}")
     sources = _sources(domain, singularities, boundary, cross)
+    options = {"join_near_misses": join_near_misses}
     lines = (
-        trace_partition_lines(domain, sources, size, boundary, snap_relative, cross, corner_snap)
+        trace_partition_lines(
+            domain, sources, size, boundary, snap_relative, cross, corner_snap, **options
+        )
         if sources
         else []
     )
@@ -236,6 +244,6 @@ def partition_lines(
         notes.append(f"{len(cuts)} cuts added from holes no partition line reached")
         sources = sources + cuts
         lines = trace_partition_lines(
-            domain, sources, size, boundary, snap_relative, cross, corner_snap
+            domain, sources, size, boundary, snap_relative, cross, corner_snap, **options
         )
     return lines, singularities, notes

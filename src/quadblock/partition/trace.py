@@ -484,8 +484,12 @@ def _join_near_misses(
             ia, da, ha = _closest_pass(pa, sb)
             ib, db, hb = _closest_pass(pb, sa)
             arm_a, arm_b = sources[ka[0]].directions[ka[1]], sources[kb[0]].directions[kb[1]]
+            # Each must pass the other source and go on: a line that lands on the boundary
+            # short of a source was not meant for it (part_bracket.dxf).
             if (
                 separation > 0
+                and ia < len(pa) - 1
+                and ib < len(pb) - 1
                 and max(da, db) <= min(NEAR_MISS_RELATIVE * separation, NEAR_MISS_SIZES * size)
                 and -float(np.dot(ha, arm_b)) > _ARRIVAL_COS
                 and -float(np.dot(hb, arm_a)) > _ARRIVAL_COS
@@ -639,6 +643,8 @@ def trace_partition_lines(
     snap_relative: float = 0.0,
     field=None,
     corner_snap: float = 0.0,
+    *,
+    join_near_misses: bool = True,
 ) -> list[PartitionLine]:
     """Trace every arm of every source and cut the lines into a motorcycle graph.
 
@@ -658,6 +664,9 @@ def trace_partition_lines(
     corner_snap : float
         A line also ends at a concave corner it passes within this many h along one of the
         corner's arms.
+    join_near_misses : bool
+        Two lines that each pass the other's source are joined into one
+        (:func:`_join_near_misses`).
 
     Returns
     -------
@@ -731,7 +740,8 @@ def trace_partition_lines(
             break
         traced.update(trace(retrace, excluded))
     claimed = {(t.end_source, t.end_arm) for t in traced.values() if t.end_source is not None}
-    traced = _join_near_misses(traced, sources, polygon, claimed | joined, size)
+    if join_near_misses:
+        traced = _join_near_misses(traced, sources, polygon, claimed | joined, size)
     raw.extend(traced.values())
     # A line that ran into another source consumes the arm it arrived along; the
     # trajectory of that arm is the same path backwards and is dropped.
