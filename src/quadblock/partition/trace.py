@@ -457,7 +457,7 @@ def _blended(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _join_near_misses(
     traced: dict, sources: Sequence[Source], polygon, claimed: set, size: float
 ) -> dict:
-    """Join pairs of unfinished lines that each pass the other's source along its arm.
+    """Join pairs of unfinished lines that each pass the other's singularity along its arm.
 
     Two arms of two sources that face each other are one separatrix; traced from both ends,
     the two streamlines run side by side and each misses the other's source by a fraction of
@@ -471,7 +471,12 @@ def _join_near_misses(
     free = [
         key
         for key, t in traced.items()
-        if t.end_source is None and key not in claimed and sources[key[0]].kind != SOURCE_BOUNDARY
+        # Only singularities: a concave corner's arms run straight along its edges, and two
+        # that pass each other's corners bound a block (rectilinear seed 9, blended: min SJ
+        # 1.0 -> 0.757).
+        if t.end_source is None
+        and key not in claimed
+        and sources[key[0]].kind == SOURCE_SINGULARITY
     ]
     pairs = []
     for x, ka in enumerate(free):
