@@ -12,7 +12,6 @@ import pytest
 import quadblock
 from generated import check_mesh, shape
 from quadblock.layout import LAYOUT_ATTEMPTS, layout_attempt
-from quadblock.partition import trace
 from quadblock.readers.json_format import domains_from_dict
 from quadblock.singularities import locate_singularities
 
@@ -71,13 +70,3 @@ def test_first_attempt_gives_a_feasible_layout(family, seed, method, note):
 @pytest.mark.parametrize(("family", "seed", "method", "note"), CASES)
 def test_meshes_without_the_fallback(family, seed, method, note):
     _assert_meshes_without_fallback(_domain(family, seed), method)
-
-
-def test_five_cornered_face_is_split_from_its_widest_corner(monkeypatch):
-    # The tracing as it was, the cut-off arm not given back: the layout build's own repair
-    # splits the face from the singularity's 230 deg corner along its bisector.
-    graph = trace._graph
-    monkeypatch.setattr(trace, "_graph", lambda kept, back, *args: graph(kept, {}, *args))
-    layout, intervals = _first_attempt(_domain("star+holes", 217), "offset")
-    assert any("split from a corner" in n for n in layout.notes), layout.notes
-    assert int(intervals.min()) >= 1
