@@ -289,3 +289,17 @@ def test_simplefoam_runs_on_the_graded_airfoil_case_as_written(tmp_path):
     assert log.rstrip().endswith("End") and log.count("Solving for Ux") == 20
     first, last = (float(x) for x in re.findall(r"Ux, Initial residual = ([\d.e-]+)", log)[::19])
     assert last < first  # the flow converges
+
+
+def test_vtu_and_plot3d_carry_the_patch_types(channel, tmp_path):
+    from quadblock.writers.vtk import PATCH_TYPE_CODES
+
+    quadblock.write(tmp_path / "c.vtu", channel.mesh)
+    read = meshio.read(tmp_path / "c.vtu")
+    codes = np.asarray(read.field_data["patch_types"]).ravel()
+    assert [str(PATCH_TYPE_CODES[c]) for c in codes] == [
+        channel.report()["patch_types"][n] for n in channel.mesh.patch_names
+    ]
+    quadblock.write(tmp_path / "c.p3d", channel.mesh)
+    document = json.loads((tmp_path / "c.p3d.patches.json").read_text())
+    assert document["patch_types"] == channel.report()["patch_types"]

@@ -17,7 +17,7 @@ Plot3D has no place for names, so the boundary patches (and the block-to-block i
 go in a companion JSON file next to the grid, ``<grid>.patches.json``::
 
     {"format": "quadblock-plot3d-patches", "version": 1, "grid": "wing.p3d",
-     "blocks": [[ni, nj], ...],
+     "blocks": [[ni, nj], ...], "patch_types": {"wall": "wall", ...},
      "patches": [{"name": "wall", "block": 1, "face": "jmin", "range": [[1, 9], [1, 1]]}, ...],
      "interfaces": [{"block": 1, "face": "imax", "range": ..., "donor": 2,
                      "donor_face": "imin", "donor_range": ...}, ...]}
@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from quadblock.patches import patch_type_table
 from quadblock.writers import atomic_path, table
 from quadblock.writers.structured import face_range, face_runs
 from quadblock.writers.transaction import write_text
@@ -101,6 +102,7 @@ def patches_document(mesh, grid_name: str = "") -> dict:
         "grid": grid_name,
         "blocks": [[int(g.shape[1]), int(g.shape[0])] for g in mesh.block_nodes],
         "patch_names": list(mesh.patch_names),
+        "patch_types": patch_type_table(mesh),
         "patches": patches,
         "interfaces": interfaces,
     }

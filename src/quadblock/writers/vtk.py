@@ -11,7 +11,9 @@ meshio read.
     quality measures of :mod:`quadblock.quality` (``scaled_jacobian``, ``min_angle``,
     ``aspect_ratio``, ``signed_area``). The boundary patches are field data:
     ``boundary_edges`` ((k, 2) node indices, 0-based), ``boundary_patches`` ((k,) patch
-    index), and one array ``patch:<name>`` per patch holding its index. (A ``String`` array
+    index), one array ``patch:<name>`` per patch holding its index, and ``patch_types``, each
+    patch's type as its index in :data:`PATCH_TYPE_CODES` (wall, patch, symmetryPlane, inlet,
+    outlet). (A ``String`` array
     of names is what VTK itself would write, but meshio cannot read that type.)
 ``.vtm``
     A ``vtkMultiBlockDataSet`` with two children: ``blocks``, one ``StructuredGrid`` (``.vts``)
@@ -36,11 +38,14 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from quadblock.errors import InternalError
+from quadblock.patches import PatchType, patch_types_of
 from quadblock.writers import atomic_path, distinct_names
 from quadblock.writers.transaction import write_text
 
 VTK_LINE = 3
 VTK_QUAD = 9
+#: The patch types in the order of the ``patch_types`` field data's codes.
+PATCH_TYPE_CODES = tuple(PatchType)
 VTK_HEXAHEDRON = 12
 #: Uncompressed bytes per zlib block (VTK's own default is 32 KiB; larger blocks compress as
 #: well and keep the header short).
@@ -151,6 +156,9 @@ def vtu_text(mesh, quality=None) -> str:
     }
     for k, name in enumerate(vtk_names(mesh.patch_names)):
         field[f"patch:{name}"] = np.array([k], dtype=np.int64)
+    # Each patch's type as its index in PATCH_TYPE_CODES (field data holds numbers only).
+    codes = [PATCH_TYPE_CODES.index(kind) for kind in patch_types_of(mesh)]
+    field["patch_types"] = np.array(codes, dtype=np.int64)
     cells = np.asarray(mesh.quads).reshape(-1, 4)
     return _unstructured(mesh.points, cells, VTK_QUAD, _cell_arrays(mesh, quality), field)
 
