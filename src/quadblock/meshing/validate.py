@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -57,6 +58,19 @@ def _fail(check: str, detail: str) -> MeshCheckError:
 def mesh_area(mesh: QuadMesh) -> float:
     """Sum of the signed areas of the quads of ``mesh``."""
     return float(signed_area(mesh.points, mesh.quads).sum())
+
+
+def _curve_groups(loops: np.ndarray, curves: np.ndarray):
+    """The ``(loop, curve, indices)`` of each distinct pair in ``loops``, ``curves`` (``(k,)``
+    int arrays), by one sort: a mask over all ``k`` per pair would be quadratic in the
+    number of curves (a 10,000-segment outline)."""
+    if not loops.size:
+        return
+    key = loops.astype(np.int64) * (int(curves.max()) + 1) + curves
+    order = np.argsort(key, kind="stable")
+    cuts = np.flatnonzero(np.diff(key[order])) + 1
+    for sel in np.split(order, cuts):
+        yield int(loops[sel[0]]), int(curves[sel[0]]), sel
 
 
 def _where_quad(mesh: QuadMesh, q: int) -> str:
@@ -254,8 +268,8 @@ def _check_geometry(mesh: QuadMesh, domain: Domain, nodes: np.ndarray) -> None:
             f"boundary {_where_node(mesh, v)} has no valid curve and parameter: "
             f"{curve[v].tolist()}, t = {param[v]}",
         )
-    for loop, c in np.unique(keys, axis=0):
-        sel = nodes[(keys[:, 0] == loop) & (keys[:, 1] == c)]
+    for loop, c, at in _curve_groups(keys[:, 0], keys[:, 1]):
+        sel = nodes[at]
         target = loops[loop].curves[c].point(param[sel])
         dist = np.linalg.norm(mesh.points[sel] - target, axis=1)
         if dist.max() > tol:
@@ -268,22 +282,27 @@ def _check_geometry(mesh: QuadMesh, domain: Domain, nodes: np.ndarray) -> None:
 
 
 def _check_corners(mesh: QuadMesh, domain: Domain, nodes: np.ndarray, valence) -> None:
+    from scipy.spatial import cKDTree
+
+    corners = domain.corners
+    if not corners:
+        return
     tol = domain.tolerance.merge
-    pts = mesh.points[nodes]
-    for corner in domain.corners:
-        d = np.linalg.norm(pts - np.asarray(corner.point), axis=1)
-        k = int(np.argmin(d))
+    # One k-d tree query for all corners: a distance pass over every boundary node per corner
+    # is quadratic in the number of segments.
+    d, near = cKDTree(mesh.points[nodes]).query(np.array([c.point for c in corners], float))
+    for corner, dk, k in zip(corners, d, near, strict=True):
+        count = int(valence[nodes[k]]) if dk <= tol else -1
+        if count == corner.n:
+            continue
         where = f"corner at {format_point(corner.point)} ({corner.angle_deg:.1f}°)"
-        if d[k] > tol:
+        if dk > tol:
             raise _fail("eq. (3)", f"the {where} is not a mesh node")
-        count = int(valence[nodes[k]])
-        if count != corner.n:
-            raised = " (0 under 45°, raised to 1)" if corner.sharp else ""
-            raise _fail(
-                "eq. (3)",
-                f"the {where}, node {nodes[k]}, has {count} elements; eq. (3) asks "
-                f"{corner.n}{raised}",
-            )
+        raised = " (0 under 45°, raised to 1)" if corner.sharp else ""
+        raise _fail(
+            "eq. (3)",
+            f"the {where}, node {nodes[k]}, has {count} elements; eq. (3) asks {corner.n}{raised}",
+        )
 
 
 def _check_net_singularity(mesh: QuadMesh, domain: Domain, interior, valence) -> None:
@@ -361,6 +380,42 @@ def _walk(curves, c: int, t0: float, c_end: int, t_end: float):
         c, t = (c + 1) % len(curves), 0.0
 
 
+@dataclass(frozen=True)
+class _Pieces:
+    """The curve pieces under the boundary edges, in edge order: ``edge``, ``loop``,
+    ``curve``, ``t0``, ``t1`` are ``(p,)`` arrays; ``first`` marks each edge's first piece."""
+
+    edge: np.ndarray
+    loop: np.ndarray
+    curve: np.ndarray
+    t0: np.ndarray
+    t1: np.ndarray
+    first: np.ndarray
+
+
+def _edge_pieces(mesh: QuadMesh, domain: Domain) -> _Pieces:
+    """The pieces of :func:`_walk` for every boundary edge: one for an edge within a curve,
+    walked in Python only for the edges that pass curve joins."""
+    edges = mesh.boundary_edges
+    node_curve, node_param = mesh.curve_places()
+    loop_a, curve_a = node_curve[edges[:, 0]].T
+    curve_b = node_curve[edges[:, 1], 1]
+    ta, tb = node_param[edges[:, 0]], node_param[edges[:, 1]]
+    simple = (curve_a == curve_b) & (tb >= ta)
+    rows = [np.column_stack([np.flatnonzero(simple), curve_a[simple], ta[simple], tb[simple]])]
+    for k in np.flatnonzero(~simple):
+        curves = domain.loops[int(loop_a[k])].curves
+        walked = _walk(curves, int(curve_a[k]), float(ta[k]), int(curve_b[k]), float(tb[k]))
+        rows.append(np.array([(k, c, t0, t1) for c, t0, t1 in walked], dtype=float))
+    table = np.concatenate(rows)
+    table = table[np.argsort(table[:, 0], kind="stable")]
+    edge = table[:, 0].astype(np.int64)
+    first = np.concatenate([[True], edge[1:] != edge[:-1]])
+    return _Pieces(
+        edge, loop_a[edge], table[:, 1].astype(np.int64), table[:, 2], table[:, 3], first
+    )
+
+
 def boundary_segment_area(mesh: QuadMesh, domain: Domain) -> float:
     """Area between the boundary edges of ``mesh`` and the true curves (paper §7, §8 area).
 
@@ -370,21 +425,13 @@ def boundary_segment_area(mesh: QuadMesh, domain: Domain) -> float:
     edges = mesh.boundary_edges
     if not len(edges):
         return 0.0
-    node_curve, node_param = mesh.curve_places()
-    loop_a, curve_a = node_curve[edges[:, 0]].T
-    curve_b = node_curve[edges[:, 1], 1]
-    ta, tb = node_param[edges[:, 0]], node_param[edges[:, 1]]
     pa, pb = mesh.points[edges[:, 0]], mesh.points[edges[:, 1]]
     chords = 0.5 * (pa[:, 0] * pb[:, 1] - pb[:, 0] * pa[:, 1])
     total = -float(chords.sum())
-    simple = (curve_a == curve_b) & (tb >= ta)
-    for loop, c in {(int(x), int(y)) for x, y in zip(loop_a[simple], curve_a[simple], strict=True)}:
-        sel = simple & (loop_a == loop) & (curve_a == c)
-        total += float(_piece_area(domain.loops[loop].curves[c], ta[sel], tb[sel]).sum())
-    for k in np.flatnonzero(~simple):
-        curves = domain.loops[int(loop_a[k])].curves
-        for c, t0, t1 in _walk(curves, int(curve_a[k]), float(ta[k]), int(curve_b[k]), tb[k]):
-            total += float(_piece_area(curves[c], np.array([t0]), np.array([t1]))[0])
+    pieces = _edge_pieces(mesh, domain)
+    for loop, c, sel in _curve_groups(pieces.loop, pieces.curve):
+        curve = domain.loops[loop].curves[c]
+        total += float(_piece_area(curve, pieces.t0[sel], pieces.t1[sel]).sum())
     return total
 
 
@@ -408,28 +455,27 @@ def _midpoint_offsets(mesh: QuadMesh, domain: Domain):
     smallest radius of curvature of that piece's curves, and the tangent jumps at the smooth
     joins it passes: three ``(k,)`` float arrays."""
     edges = mesh.boundary_edges
-    node_curve, node_param = mesh.curve_places()
-    loop_a, curve_a = node_curve[edges[:, 0]].T
-    curve_b = node_curve[edges[:, 1], 1]
-    ta, tb = node_param[edges[:, 0]], node_param[edges[:, 1]]
     mid = 0.5 * (mesh.points[edges[:, 0]] + mesh.points[edges[:, 1]])
-    dist, radius, turn = np.empty(len(edges)), np.empty(len(edges)), np.zeros(len(edges))
+    pieces = _edge_pieces(mesh, domain)
+    near, small, jump = (np.empty(len(pieces.edge)) for _ in range(3))
     s = np.linspace(0.0, 1.0, _PIECE_SAMPLES + 1)
-    simple = (curve_a == curve_b) & (tb >= ta)
-    for loop, c in {(int(x), int(y)) for x, y in zip(loop_a[simple], curve_a[simple], strict=True)}:
-        sel = np.flatnonzero(simple & (loop_a == loop) & (curve_a == c))
-        curve = domain.loops[loop].curves[c]
-        ts = ta[sel, None] + (tb - ta)[sel, None] * s[None, :]
-        dist[sel] = _distance_to_polylines(mid[sel], curve.point(ts.ravel()).reshape(*ts.shape, 2))
-        radius[sel] = curve.min_radius
-    for k in np.flatnonzero(~simple):
-        curves = domain.loops[int(loop_a[k])].curves
-        pieces = list(_walk(curves, int(curve_a[k]), float(ta[k]), int(curve_b[k]), tb[k]))
-        line = np.concatenate([curves[c].point(t0 + (t1 - t0) * s) for c, t0, t1 in pieces])
-        dist[k] = _distance_to_polylines(mid[k : k + 1], line[None])[0]
-        radius[k] = min(curves[c].min_radius for c, _, _ in pieces)
-        # The joins passed: an edge that ends at a join (a corner) does not pass it.
-        turn[k] = sum(_join_turn(curves, c) for c, t0, t1 in pieces[1:] if t1 > t0)
+    # The joins passed: an edge that ends at a join (a corner) does not pass it.
+    passes = ~pieces.first & (pieces.t1 > pieces.t0)
+    for loop, c, sel in _curve_groups(pieces.loop, pieces.curve):
+        curves = domain.loops[loop].curves
+        t0, t1 = pieces.t0[sel, None], pieces.t1[sel, None]
+        line = curves[c].point((t0 + (t1 - t0) * s).ravel()).reshape(len(sel), -1, 2)
+        near[sel] = _distance_to_polylines(mid[pieces.edge[sel]], line)
+        small[sel] = curves[c].min_radius
+        jump[sel] = np.where(passes[sel], _join_turn(curves, c) if passes[sel].any() else 0, 0)
+    dist, radius, turn = (
+        np.full(len(edges), np.inf),
+        np.full(len(edges), np.inf),
+        np.zeros(len(edges)),
+    )
+    np.minimum.at(dist, pieces.edge, near)
+    np.minimum.at(radius, pieces.edge, small)
+    np.add.at(turn, pieces.edge, jump)
     return dist, radius, turn
 
 
