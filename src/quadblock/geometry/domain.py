@@ -137,7 +137,15 @@ class Loop:
     def signed_area(self) -> float:
         """Area enclosed, positive when counter-clockwise, from the true curves."""
         origin = self.curves[0].start
-        return float(sum(c.area_about(origin) for c in self.curves))
+        # A straight side's integral is its chord's cross product, exactly: one array pass
+        # over the lines instead of a quadrature per side (10,000 sides: 3.6 s).
+        lines = [c for c in self.curves if isinstance(c, LineSegment)]
+        other = sum(c.area_about(origin) for c in self.curves if not isinstance(c, LineSegment))
+        if not lines:
+            return float(other)
+        a = np.array([c.p0 for c in lines]) - origin
+        b = np.array([c.p1 for c in lines]) - origin
+        return float(other + 0.5 * (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]).sum())
 
     def translated(self, shift) -> Loop:
         """The loop moved by ``shift`` ((2,) float)."""
@@ -345,3 +353,16 @@ class Domain:
 
     def curve_count(self) -> int:
         return sum(len(loop) for loop in self.loops)
+
+
+def curve_groups(loops: np.ndarray, curves: np.ndarray):
+    """The ``(loop, curve, indices)`` of each distinct pair in ``loops``, ``curves`` (``(k,)``
+    int arrays), by one sort: a mask over all ``k`` per pair would be quadratic in the
+    number of curves (a 10,000-segment outline)."""
+    if not loops.size:
+        return
+    key = loops.astype(np.int64) * (int(curves.max()) + 1) + curves
+    order = np.argsort(key, kind="stable")
+    cuts = np.flatnonzero(np.diff(key[order])) + 1
+    for sel in np.split(order, cuts):
+        yield int(loops[sel[0]]), int(curves[sel[0]]), sel

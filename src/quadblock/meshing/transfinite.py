@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from quadblock.errors import InternalError
-from quadblock.geometry.domain import Domain
+from quadblock.geometry.domain import Domain, curve_groups
 from quadblock.layout.model import BlockLayout, LayoutEdge
 from quadblock.meshing.model import QuadMesh
 from quadblock.patches import edge_patch_name
@@ -125,9 +125,8 @@ def boundary_edge_nodes(domain: Domain, edge: LayoutEdge, count: int, fractions=
         curve_ids[at_end] = (curve_ids[at_end] + 1) % n_curves
         params[at_end] = 0.0
     params[params <= _END_PARAM] = 0.0
-    for loop, c in {(int(a), int(b)) for a, b in zip(loop_ids, curve_ids, strict=True)}:
-        mask = (loop_ids == loop) & (curve_ids == c)
-        points[mask] = domain.loops[loop].curves[c].point(params[mask])
+    for loop, c, sel in curve_groups(loop_ids, curve_ids):
+        points[sel] = domain.loops[loop].curves[c].point(params[sel])
     return points, np.stack([loop_ids, curve_ids], axis=1), params
 
 
@@ -151,10 +150,12 @@ def boundary_params(domain: Domain, edge: LayoutEdge, fractions) -> tuple[np.nda
     loop_ids = np.empty(s.size, dtype=np.int64)
     curve_ids = np.empty(s.size, dtype=np.int64)
     params = np.empty(s.size)
-    for k, (piece, curve) in enumerate(zip(pieces, curves, strict=True)):
-        mask = which == k
-        if not mask.any():
-            continue
+    # The points grouped by piece with one sort: a mask per piece would be quadratic on an
+    # edge along thousands of segments.
+    order = np.argsort(which, kind="stable")
+    for mask in np.split(order, np.flatnonzero(np.diff(which[order])) + 1) if s.size else ():
+        k = int(which[mask[0]])
+        piece, curve = pieces[k], curves[k]
         local = s[mask] - cumulative[k]
         sign = 1.0 if piece.t1 >= piece.t0 else -1.0
         params[mask] = np.atleast_1d(curve.param_at_length(base[k] + sign * local))

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadblock.errors import MeshCheckError, format_point
-from quadblock.geometry.domain import Domain
+from quadblock.geometry.domain import Domain, curve_groups
 from quadblock.meshing.model import QuadMesh
 from quadblock.quality import corner_jacobians, signed_area
 
@@ -58,19 +58,6 @@ def _fail(check: str, detail: str) -> MeshCheckError:
 def mesh_area(mesh: QuadMesh) -> float:
     """Sum of the signed areas of the quads of ``mesh``."""
     return float(signed_area(mesh.points, mesh.quads).sum())
-
-
-def _curve_groups(loops: np.ndarray, curves: np.ndarray):
-    """The ``(loop, curve, indices)`` of each distinct pair in ``loops``, ``curves`` (``(k,)``
-    int arrays), by one sort: a mask over all ``k`` per pair would be quadratic in the
-    number of curves (a 10,000-segment outline)."""
-    if not loops.size:
-        return
-    key = loops.astype(np.int64) * (int(curves.max()) + 1) + curves
-    order = np.argsort(key, kind="stable")
-    cuts = np.flatnonzero(np.diff(key[order])) + 1
-    for sel in np.split(order, cuts):
-        yield int(loops[sel[0]]), int(curves[sel[0]]), sel
 
 
 def _where_quad(mesh: QuadMesh, q: int) -> str:
@@ -268,7 +255,7 @@ def _check_geometry(mesh: QuadMesh, domain: Domain, nodes: np.ndarray) -> None:
             f"boundary {_where_node(mesh, v)} has no valid curve and parameter: "
             f"{curve[v].tolist()}, t = {param[v]}",
         )
-    for loop, c, at in _curve_groups(keys[:, 0], keys[:, 1]):
+    for loop, c, at in curve_groups(keys[:, 0], keys[:, 1]):
         sel = nodes[at]
         target = loops[loop].curves[c].point(param[sel])
         dist = np.linalg.norm(mesh.points[sel] - target, axis=1)
@@ -429,7 +416,7 @@ def boundary_segment_area(mesh: QuadMesh, domain: Domain) -> float:
     chords = 0.5 * (pa[:, 0] * pb[:, 1] - pb[:, 0] * pa[:, 1])
     total = -float(chords.sum())
     pieces = _edge_pieces(mesh, domain)
-    for loop, c, sel in _curve_groups(pieces.loop, pieces.curve):
+    for loop, c, sel in curve_groups(pieces.loop, pieces.curve):
         curve = domain.loops[loop].curves[c]
         total += float(_piece_area(curve, pieces.t0[sel], pieces.t1[sel]).sum())
     return total
@@ -461,7 +448,7 @@ def _midpoint_offsets(mesh: QuadMesh, domain: Domain):
     s = np.linspace(0.0, 1.0, _PIECE_SAMPLES + 1)
     # The joins passed: an edge that ends at a join (a corner) does not pass it.
     passes = ~pieces.first & (pieces.t1 > pieces.t0)
-    for loop, c, sel in _curve_groups(pieces.loop, pieces.curve):
+    for loop, c, sel in curve_groups(pieces.loop, pieces.curve):
         curves = domain.loops[loop].curves
         t0, t1 = pieces.t0[sel, None], pieces.t1[sel, None]
         line = curves[c].point((t0 + (t1 - t0) * s).ravel()).reshape(len(sel), -1, 2)
