@@ -119,9 +119,9 @@ def boundary_edge_nodes(domain: Domain, edge: LayoutEdge, count: int, fractions=
     loop_ids[0], loop_ids[-1] = pieces[0].loop, pieces[-1].loop
     params = np.clip(params, 0.0, 1.0)
     points = np.empty((count + 1, 2))
-    for loop in np.unique(loop_ids):
-        n_curves = len(domain.loops[loop].curves)
-        at_end = (loop_ids == loop) & (params >= 1.0 - _END_PARAM)
+    at_end = params >= 1.0 - _END_PARAM
+    if at_end.any():
+        n_curves = np.array([len(domain.loops[loop].curves) for loop in loop_ids[at_end]])
         curve_ids[at_end] = (curve_ids[at_end] + 1) % n_curves
         params[at_end] = 0.0
     params[params <= _END_PARAM] = 0.0
@@ -152,9 +152,15 @@ def boundary_params(domain: Domain, edge: LayoutEdge, fractions) -> tuple[np.nda
     params = np.empty(s.size)
     # The points grouped by piece with one sort: a mask per piece would be quadratic on an
     # edge along thousands of segments.
-    order = np.argsort(which, kind="stable")
-    for mask in np.split(order, np.flatnonzero(np.diff(which[order])) + 1) if s.size else ():
-        k = int(which[mask[0]])
+    order = np.argsort(which, kind="stable") if len(pieces) > 1 else None
+    if not s.size:
+        runs = []
+    elif order is None:
+        runs = [slice(None)]
+    else:
+        runs = np.split(order, np.flatnonzero(np.diff(which[order])) + 1)
+    for mask in runs:
+        k = int(which[mask][0])
         piece, curve = pieces[k], curves[k]
         local = s[mask] - cumulative[k]
         sign = 1.0 if piece.t1 >= piece.t0 else -1.0
