@@ -149,6 +149,12 @@ def winslow(
     gradient : (n, 2) float
         ``dF / dpoints``.
     """
+    value, gradient, _ = _winslow_terms(points, quads, delta, orthogonality)
+    return value, gradient
+
+
+def _winslow_terms(points, quads, delta: float, orthogonality: float):
+    """:func:`winslow`'s value and gradient, and the corner Jacobians ``(m, 4)`` it used."""
     ex, ey = edge_vectors(points, quads)
     jac = corner_cross(ex, ey)
     delta2 = delta * delta
@@ -187,7 +193,7 @@ def winslow(
     for axis, g in enumerate((gx, gy)):
         per_node = g[:, PREVIOUS_CORNER] - g
         gradient[:, axis] = np.bincount(flat, weights=per_node.ravel(), minlength=n)
-    return value, gradient
+    return value, gradient, jac
 
 
 @dataclass(frozen=True)
@@ -259,18 +265,25 @@ def minimised_winslow(
         from threadpoolctl import threadpool_limits
 
         best = [z]
+        # The worst corner of the last point evaluated: L-BFGS-B's new iterate is that point
+        # as a rule, and its test in ``callback`` then costs no second pass over the corners.
+        last = [None, 0.0]
 
         def fun(z):
             work[free] = z.reshape(-1, 2)
-            value, gradient = winslow(work, quads, delta, budget.orthogonality)
+            value, gradient, jac = _winslow_terms(work, quads, delta, budget.orthogonality)
+            last[:] = z.copy(), float(jac.min())
             if not np.isfinite(value):
                 # The barrier's inverted side: a value L-BFGS-B's line search backs off from.
                 return 1e300, np.zeros_like(z)
             return value, gradient[free].ravel()
 
         def callback(intermediate_result):
-            best[0] = intermediate_result.x
-            if stop_when_untangled and worst(best[0]) > 0:
+            best[0] = x = intermediate_result.x
+            if not stop_when_untangled:
+                return
+            low = last[1] if np.array_equal(x, last[0]) else worst(x)
+            if low > 0:
                 raise StopIteration
 
         # One BLAS thread: L-BFGS-B's many tiny BLAS calls are several times slower threaded.
