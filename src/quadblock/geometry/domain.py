@@ -362,6 +362,14 @@ def curve_groups(loops: np.ndarray, curves: np.ndarray):
     if not loops.size:
         return
     key = loops.astype(np.int64) * (int(curves.max()) + 1) + curves
+    if key.size <= 64:
+        # The few nodes of most layout edges: a dict is several times cheaper than a sort.
+        groups: dict[int, list[int]] = {}
+        for i, k in enumerate(key.tolist()):
+            groups.setdefault(k, []).append(i)
+        for sel in groups.values():
+            yield int(loops[sel[0]]), int(curves[sel[0]]), np.array(sel)
+        return
     order = np.argsort(key, kind="stable")
     cuts = np.flatnonzero(np.diff(key[order])) + 1
     for sel in np.split(order, cuts):
