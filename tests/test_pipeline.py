@@ -367,13 +367,27 @@ def test_no_pair_is_tried_where_the_mesh_is_square_already():
     assert len(result.singular_nodes()) == len(result.singularities.singularities) == 4
 
 
-def test_a_pair_that_meshes_no_better_is_not_kept():
-    # A six-point star: needle blocks 27 times longer than wide between its concave corners'
-    # lines, 65 % above SJ 0.95; neither way round the pair gives a better mesh.
+def test_a_pair_that_meshes_no_better_is_not_kept(monkeypatch):
+    # A six-point star: needle blocks many times longer than wide between its concave
+    # corners' lines. Since the five-corner split its pair meshes better, so the rank is made
+    # to prefer the layout without it: the pair must then be left out, the note saying so.
+    import quadblock.pipeline as pipeline
     from quadblock.readers.json_format import domains_from_dict
 
+    real_add, real_rank = pipeline._pair_added_if_better, pipeline._mesh_rank
+    seen = {}
+
+    def add(layout, *args, **kwargs):
+        seen["without"] = layout
+        return real_add(layout, *args, **kwargs)
+
+    def rank(layout, summary):
+        return (layout is seen.get("without"), *real_rank(layout, summary))
+
+    monkeypatch.setattr(pipeline, "_pair_added_if_better", add)
+    monkeypatch.setattr(pipeline, "_mesh_rank", rank)
     (star,) = domains_from_dict(_star(6, 0.5))
     result = mesh(star, method="ma")
     notes = " | ".join(result.layout.notes)
-    assert "meshes no better" in notes
+    assert "without" in seen and "meshes no better" in notes
     assert len(result.singular_nodes()) == len(result.singularities.singularities)

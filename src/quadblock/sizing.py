@@ -28,13 +28,16 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from quadblock.errors import OptionError
 from quadblock.geometry.domain import Domain
 from quadblock.patches import domain_patch_names, loop_patch_name
+
+if TYPE_CHECKING:  # scipy.spatial takes seconds to import: only where a size is given
+    from scipy.spatial import cKDTree
 
 #: The default growth limit: the size of neighbouring elements differs by at most 20 %.
 DEFAULT_GROWTH = 1.2
@@ -138,6 +141,8 @@ class SizeField:
         for name, value in sizes.items():
             if float(value) < h:
                 points = _patch_points(domain, name, float(value) / SAMPLES_PER_SIZE)
+                from scipy.spatial import cKDTree
+
                 sources.append(PatchSource(name, float(value), cKDTree(points)))
         return cls(h, float(growth), tuple(sources))
 

@@ -367,8 +367,8 @@ def curve_groups(loops: np.ndarray, curves: np.ndarray):
         groups: dict[int, list[int]] = {}
         for i, k in enumerate(key.tolist()):
             groups.setdefault(k, []).append(i)
-        for sel in groups.values():
-            yield int(loops[sel[0]]), int(curves[sel[0]]), np.array(sel)
+        for members in groups.values():
+            yield int(loops[members[0]]), int(curves[members[0]]), np.array(members)
         return
     order = np.argsort(key, kind="stable")
     cuts = np.flatnonzero(np.diff(key[order])) + 1

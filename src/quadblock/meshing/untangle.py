@@ -267,12 +267,13 @@ def minimised_winslow(
         best = [z]
         # The worst corner of the last point evaluated: L-BFGS-B's new iterate is that point
         # as a rule, and its test in ``callback`` then costs no second pass over the corners.
-        last = [None, 0.0]
+        last_point: list[np.ndarray | None] = [None]
+        last_worst = [0.0]
 
         def fun(z):
             work[free] = z.reshape(-1, 2)
             value, gradient, jac = _winslow_terms(work, quads, delta, budget.orthogonality)
-            last[:] = z.copy(), float(jac.min())
+            last_point[0], last_worst[0] = z.copy(), float(jac.min())
             if not np.isfinite(value):
                 # The barrier's inverted side: a value L-BFGS-B's line search backs off from.
                 return 1e300, np.zeros_like(z)
@@ -282,7 +283,8 @@ def minimised_winslow(
             best[0] = x = intermediate_result.x
             if not stop_when_untangled:
                 return
-            low = last[1] if np.array_equal(x, last[0]) else worst(x)
+            seen = last_point[0]
+            low = last_worst[0] if seen is not None and np.array_equal(x, seen) else worst(x)
             if low > 0:
                 raise StopIteration
 
