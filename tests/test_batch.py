@@ -250,17 +250,17 @@ def test_a_worker_killed_mid_case_is_replaced_and_the_case_retried_once(client, 
 
 
 def test_a_case_past_the_timeout_is_cancelled_and_reported(client, tmp_path):
-    hang = tmp_path / "plate.json"  # at this size a run takes minutes
+    hang = tmp_path / "plate.json"  # at its size a run takes minutes
     hang.write_text(json.dumps(PLATE_WITH_HOLE.data))
     quick = _rectangle(tmp_path / "quick.json", 1)
-    cases = [Case("hang", hang, "ma", 0.004), Case("quick", quick, "ma", SIZE)]
+    cases = [Case("hang", hang, "ma", 0.002), Case("quick", quick, "ma", SIZE)]
     t0 = time.monotonic()
-    # 20 s: far below the hung case's minutes, far above the quick one's second even on a
-    # loaded machine (at 5 s, a load of 20 timed the quick case out too).
-    table = batch(cases, outdir=tmp_path / "out", timeout=20, client=client)
+    # 15 s: far below the hung case's minutes (2 million quads), far above the quick one's
+    # second even on a loaded machine (at 5 s, a load of 20 timed the quick case out too).
+    table = batch(cases, outdir=tmp_path / "out", timeout=15, client=client)
     assert time.monotonic() - t0 < 150
     assert list(table.status) == ["timeout", "ok"]
-    assert "timeout of 20 s" in table.error[0]
+    assert "timeout of 15 s" in table.error[0]
     assert not (tmp_path / "out" / "hang.vtu").exists()
     # Its worker was restarted: the process running the hung case is gone.
     assert table.worker[0] not in client.scheduler_info()["workers"]

@@ -223,9 +223,10 @@ REMAINING = {
     ),
     ("bracket", "offset"): (11, "as by ma"),
     ("two_close_holes", "ma"): (
-        8,
-        "the ring round each hole ends on the singularities between "
-        "the holes; collapsing the outer rings inverts a block",
+        12,
+        "the ring round each hole ends on the singularities between the holes; collapsing "
+        "the outer rings inverts a block, and since the layout and symmetry fixes (17 "
+        "December) the layout collapsed to 16 blocks meshes no better, so all 12 stay",
     ),
     ("two_close_holes", "offset"): (
         6,
@@ -233,8 +234,9 @@ REMAINING = {
         "between them; collapsing the others leaves a 32 deg angle and meshes worse",
     ),
     ("diamond_hole", "ma"): (
-        4,
-        "the strips end on the singularities between the diamond's tips and the walls",
+        6,
+        "the strips end on the singularities between the diamond's tips and the walls; "
+        "since the layout and symmetry fixes (17 December) 20 blocks collapse to 16, not 14",
     ),
     ("diamond_hole", "offset"): (6, "as by ma"),
     ("heptagon", "ma"): (
@@ -277,7 +279,7 @@ def test_the_mesh_decides_whether_a_collapse_is_kept(meshed):
     # the collapse without the angle limit removes slivers, and it meshes worse.
     kept = meshed("diamond_hole", "ma").layout.notes
     assert any(n.startswith("sliver sheets collapsed, they mesh better") for n in kept)
-    assert any(n.startswith("sliver sheets collapsed: 20 blocks -> 14") for n in kept)
+    assert any(n.startswith("sliver sheets collapsed: 20 blocks -> 16") for n in kept)
     refused = meshed("heptagon", "ma").layout.notes
     assert any(n.startswith("sliver sheets kept: [7] blocks") for n in refused)
 
