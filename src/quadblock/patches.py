@@ -190,17 +190,12 @@ def patch_type_table(mesh) -> dict[str, str]:
 
 
 def layout_patch_types(layout, patch_types: Mapping[str, str] | None = None) -> dict[str, str]:
-    """``{patch name: type}`` of a layout's boundary edges: by convention, then
-    ``patch_types`` (as a mesh's :func:`patch_type_table` gives them)."""
-    on_hole: dict[str, bool] = {}
-    for edge in layout.edges:
-        if edge.on_boundary:
-            name = edge_patch_name(layout.domain, edge)
-            on_hole[name] = on_hole.get(name, False) or edge.boundary[0].loop > 0
+    """``{patch name: type}`` of a layout's patches (its domain's, :func:`domain_patch_types`),
+    with ``patch_types`` (as a mesh's :func:`patch_type_table` gives them) over the convention."""
     given = dict(patch_types or {})
     return {
-        name: str(given.get(name) or conventional_type(name, on_hole=hole))
-        for name, hole in on_hole.items()
+        name: str(given.get(name) or kind)
+        for name, kind in domain_patch_types(layout.domain).items()
     }
 
 
