@@ -291,7 +291,7 @@ def test_simplefoam_runs_on_the_graded_airfoil_case_as_written(tmp_path):
     assert last < first  # the flow converges
 
 
-def test_vtu_and_plot3d_carry_the_patch_types(channel, tmp_path):
+def test_vtu_vtm_and_plot3d_carry_the_patch_types(channel, tmp_path):
     from quadblock.writers.vtk import PATCH_TYPE_CODES
 
     quadblock.write(tmp_path / "c.vtu", channel.mesh)
@@ -300,6 +300,11 @@ def test_vtu_and_plot3d_carry_the_patch_types(channel, tmp_path):
     assert [str(PATCH_TYPE_CODES[c]) for c in codes] == [
         channel.report()["patch_types"][n] for n in channel.mesh.patch_names
     ]
+    quadblock.write(tmp_path / "c.vtm", channel.mesh)
+    for k, name in enumerate(channel.mesh.patch_names):
+        piece = meshio.read(tmp_path / "c" / f"c_{channel.mesh.n_blocks + k}.vtu")
+        code = int(np.asarray(piece.field_data["patch_type"]).ravel()[0])
+        assert str(PATCH_TYPE_CODES[code]) == channel.report()["patch_types"][name]
     quadblock.write(tmp_path / "c.p3d", channel.mesh)
     document = json.loads((tmp_path / "c.p3d.patches.json").read_text())
     assert document["patch_types"] == channel.report()["patch_types"]

@@ -239,10 +239,13 @@ def vts_text(mesh, b: int, arrays: dict[str, np.ndarray]) -> str:
 
 
 def patch_text(mesh, k: int) -> str:
-    """The ``.vtu`` text of the boundary lines of patch ``k`` (its own points)."""
+    """The ``.vtu`` text of the boundary lines of patch ``k`` (its own points), with its type
+    as field data ``patch_type`` (its index in :data:`PATCH_TYPE_CODES`)."""
     lines = np.asarray(mesh.boundary_edges)[np.asarray(mesh.boundary_patches) == k]
     used, inverse = np.unique(lines, return_inverse=True)
-    return _unstructured(mesh.points[used], inverse.reshape(-1, 2), VTK_LINE, {}, {})
+    code = PATCH_TYPE_CODES.index(patch_types_of(mesh)[k])
+    field = {"patch_type": np.array([code], dtype=np.int64)}
+    return _unstructured(mesh.points[used], inverse.reshape(-1, 2), VTK_LINE, {}, field)
 
 
 def vtm_text(stem: str, n_blocks: int, patch_names) -> str:
