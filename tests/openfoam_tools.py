@@ -68,6 +68,15 @@ def run_foam(app: str, case: Path, env: dict) -> str:
     return output
 
 
+def rebuilt_by_blockmesh(case: Path, env: dict) -> tuple[Path, str]:
+    """A copy of ``case`` beside it (``rebuilt``) whose polyMesh ``blockMesh`` made from the
+    case's blockMeshDict; the copy and blockMesh's output."""
+    rebuilt = case.parent / "rebuilt"
+    shutil.copytree(case, rebuilt)
+    shutil.rmtree(rebuilt / "constant" / "polyMesh")
+    return rebuilt, run_foam("blockMesh", rebuilt, env)
+
+
 def foam_patches(boundary_file: Path) -> dict[str, tuple[str, int]]:
     """``name -> (type, nFaces)`` from ``constant/polyMesh/boundary``."""
     text = boundary_file.read_text()

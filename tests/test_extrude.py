@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import quadblock
-from openfoam_tools import foam_environment, foam_patches, run_foam
+from openfoam_tools import foam_environment, foam_patches, rebuilt_by_blockmesh, run_foam
 from quadblock.cli.main import main
 from quadblock.errors import OptionError
 from quadblock.meshing.extrude import Extrusion, Wedge, extruded
@@ -176,10 +176,7 @@ def test_checkmesh_passes_the_extruded_case_and_blockmesh_rebuilds_it(plate, tmp
     env = foam_environment()
     direct = tmp_path / "direct"
     quadblock.write(direct / "case.foam", plate, extrusion=EXTRUSION)
-    rebuilt = tmp_path / "rebuilt"
-    shutil.copytree(direct, rebuilt)
-    shutil.rmtree(rebuilt / "constant" / "polyMesh")
-    run_foam("blockMesh", rebuilt, env)
+    rebuilt, _ = rebuilt_by_blockmesh(direct, env)
     for case in (direct, rebuilt):
         report = run_foam("checkMesh", case, env)
         assert "Mesh OK." in report
@@ -320,10 +317,7 @@ def test_checkmesh_passes_the_wedge_and_blockmesh_rebuilds_it_and_simplefoam_run
     env = foam_environment()
     direct = tmp_path / "direct"
     quadblock.write(direct / "case.foam", nozzle, extrusion=Wedge(5))
-    rebuilt = tmp_path / "rebuilt"
-    shutil.copytree(direct, rebuilt)
-    shutil.rmtree(rebuilt / "constant" / "polyMesh")
-    log = run_foam("blockMesh", rebuilt, env)
+    rebuilt, log = rebuilt_by_blockmesh(direct, env)
     assert "Warning" not in log
     for case in (direct, rebuilt):
         report = run_foam("checkMesh", case, env)

@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import dataclasses
 import re
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import quadblock
-from openfoam_tools import foam_environment, foam_patches, run_foam
+from openfoam_tools import foam_environment, foam_patches, rebuilt_by_blockmesh, run_foam
 from quadblock.cli.main import main
 from quadblock.errors import InputError
 from quadblock.writers.openfoam import EMPTY_PATCH
@@ -163,10 +162,7 @@ def test_checkmesh_passes_the_polymesh_and_blockmesh_rebuilds_the_same_case(
     counts = _check_mesh_ok(direct, foam_env)
     assert counts["cells"] == mesh.n_quads and counts["points"] == 2 * mesh.n_points
 
-    rebuilt = tmp_path / "rebuilt"
-    shutil.copytree(direct, rebuilt)
-    shutil.rmtree(rebuilt / "constant" / "polyMesh")
-    run_foam("blockMesh", rebuilt, foam_env)
+    rebuilt, _ = rebuilt_by_blockmesh(direct, foam_env)
     assert _check_mesh_ok(rebuilt, foam_env) == counts
     boundary = "constant/polyMesh/boundary"
     assert foam_patches(rebuilt / boundary) == foam_patches(direct / boundary)

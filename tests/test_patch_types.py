@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
 from pathlib import Path
 
 import meshio
@@ -13,7 +12,7 @@ import numpy as np
 import pytest
 
 import quadblock
-from openfoam_tools import foam_environment, foam_patches, run_foam
+from openfoam_tools import foam_environment, foam_patches, rebuilt_by_blockmesh, run_foam
 from quadblock.cli.main import main
 from quadblock.errors import OptionError
 from quadblock.patches import PatchType, conventional_type, patch_types_of
@@ -240,10 +239,7 @@ def test_blockmesh_and_checkmesh_take_the_typed_patches(channel, tmp_path):
     env = foam_environment()
     direct = tmp_path / "direct"
     quadblock.write(direct / "case.foam", channel)
-    rebuilt = tmp_path / "rebuilt"
-    shutil.copytree(direct, rebuilt)
-    shutil.rmtree(rebuilt / "constant" / "polyMesh")
-    run_foam("blockMesh", rebuilt, env)
+    rebuilt, _ = rebuilt_by_blockmesh(direct, env)
     for case in (direct, rebuilt):
         report = run_foam("checkMesh", case, env)
         assert "Mesh OK." in report

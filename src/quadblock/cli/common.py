@@ -84,26 +84,25 @@ def patch_type_item(text: str) -> tuple[str, str]:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
-def region_number(text: str) -> int:
-    """argparse type: a region number, 1 or more."""
+def _from_one(text: str, what: str) -> int:
+    """A whole number of 1 or more, or argparse's error naming ``what`` it must be."""
     try:
         value = int(text)
     except ValueError:
         value = 0
     if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a region number from 1, not {text!r}")
+        raise argparse.ArgumentTypeError(f"must be {what} from 1, not {text!r}")
     return value
+
+
+def region_number(text: str) -> int:
+    """argparse type: a region number, 1 or more."""
+    return _from_one(text, "a region number")
 
 
 def whole_number(text: str) -> int:
     """argparse type: a whole number, 1 or more."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a whole number from 1, not {text!r}")
-    return value
+    return _from_one(text, "a whole number")
 
 
 def add_input_arguments(parser: argparse.ArgumentParser) -> None:
