@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import json
+import logging
 import os
 import signal
 import sys
@@ -223,6 +224,18 @@ def test_a_cluster_without_workers_fails_its_cases_instead_of_waiting(tmp_path, 
     assert table.error[0] == "no worker in the cluster for 1 s"
 
 
+def _distributed_log_level() -> int:
+    return logging.getLogger("distributed").getEffectiveLevel()
+
+
+def test_dask_logs_nothing_below_critical_in_the_workers_and_the_scheduler(client):
+    # A heartbeat that races the scheduler's close logs an ERROR with a traceback: that is
+    # not the user's, so not even ERROR reaches stderr.
+    levels = client.run(_distributed_log_level)
+    assert set(levels.values()) == {logging.CRITICAL}
+    assert client.run_on_scheduler(_distributed_log_level) == logging.CRITICAL  # here
+
+
 def test_a_worker_killed_mid_case_is_replaced_and_the_case_retried_once(client, tmp_path):
     plate = tmp_path / "plate.json"
     plate.write_text(json.dumps(PLATE_WITH_HOLE.data))
@@ -247,6 +260,8 @@ def test_a_worker_killed_mid_case_is_replaced_and_the_case_retried_once(client, 
     assert table.status[0] == "ok" and table.attempts[0] == 2
     assert table.worker[0] != killed[0]
     client.wait_for_workers(2, timeout=60)  # the nanny started a new one
+    # ... with the set-up of the others (quiet logs), as a registered plugin gives it
+    assert set(client.run(_distributed_log_level).values()) == {logging.CRITICAL}
 
 
 def test_a_case_past_the_timeout_is_cancelled_and_reported(client, tmp_path):

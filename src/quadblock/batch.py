@@ -612,29 +612,23 @@ def open_client(*, workers: int | None = None, scheduler: str | None = None) -> 
         return
     if workers is not None and (isinstance(workers, bool) or workers < 1):
         raise OptionError(f"workers must be a whole number from 1, not {workers!r}")
+    from quadblock.batch_worker import LocalWorkerSetup, quiet_dask_logs
+
     config = {"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}
-    with dask.config.set(config), warnings.catch_warnings():
-        # "Port 8787 is already in use": another one is taken, and dashboard_of tells which.
-        warnings.filterwarnings("ignore", "Port .* is already in use", UserWarning)
-        cluster = LocalCluster(
-            n_workers=workers or os.cpu_count() or 1,
-            threads_per_worker=1,  # quadblock's stages hold the GIL: processes, not threads
-            processes=True,
-            host="127.0.0.1",
-            silence_logs=logging.ERROR,
-        )
-    with cluster, Client(cluster) as client:
-        client.run(_warm_up)  # the imports of a first mesh (2 s) are not one case's time
-        yield client
-
-
-def _warm_up() -> None:
-    """Mesh a square coarsely: the imports a first case would pay (scipy alone is 1-2 s)."""
-    from quadblock.pipeline import mesh
-    from quadblock.readers.json_format import domains_from_dict
-
-    (square,) = domains_from_dict({"outer": [[0, 0], [1, 0], [1, 1], [0, 1]]})
-    mesh(square, method="ma", size=0.5)
+    with quiet_dask_logs():  # the scheduler runs in this process
+        with dask.config.set(config), warnings.catch_warnings():
+            # "Port 8787 is already in use": another one is taken, and dashboard_of tells which.
+            warnings.filterwarnings("ignore", "Port .* is already in use", UserWarning)
+            cluster = LocalCluster(
+                n_workers=workers or os.cpu_count() or 1,
+                threads_per_worker=1,  # quadblock's stages hold the GIL: processes, not threads
+                processes=True,
+                host="127.0.0.1",
+                silence_logs=logging.CRITICAL,
+            )
+        with cluster, Client(cluster) as client:
+            client.register_plugin(LocalWorkerSetup())  # on replaced workers too
+            yield client
 
 
 def dashboard_of(client) -> str | None:
