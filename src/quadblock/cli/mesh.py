@@ -48,6 +48,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="mesh file to write, format by extension (repeat for several formats; "
         "default: FILE's name with .vtu, next to FILE)",
     )
+    _add_sizing_arguments(parser)
+    _add_mesh_arguments(parser)
+    _add_extrusion_arguments(parser)
+    parser.add_argument(
+        "--max-elements",
+        type=positive_number,
+        default=MAX_ELEMENTS,
+        metavar="N",
+        help="refuse, before any work, a size that would make more quads than N "
+        "(default: %(default)g)",
+    )
+    _add_report_arguments(parser)
+
+
+def _add_sizing_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--size-on",
         action="append",
@@ -65,6 +80,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="how fast the size grows away from a --size-on patch: neighbouring elements "
         "differ by this factor at most (default: %(default)g)",
     )
+
+
+def _add_mesh_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--smooth",
         choices=SMOOTHING_METHODS,
@@ -82,6 +100,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "inflow, outlet or outflow, wall, symmetry or the word sym say their type, other "
         "holes are walls, the rest are patches)",
     )
+
+
+def _add_extrusion_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--extrude",
         type=positive_number,
@@ -105,14 +126,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "domain drawn in y >= 0, the axis along y = 0; blockMeshDict and .foam cases only; "
         "default: none)",
     )
-    parser.add_argument(
-        "--max-elements",
-        type=positive_number,
-        default=MAX_ELEMENTS,
-        metavar="N",
-        help="refuse, before any work, a size that would make more quads than N "
-        "(default: %(default)g)",
-    )
+
+
+def _add_report_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--report",
         metavar="REPORT",
@@ -146,13 +162,32 @@ def patch_size(text: str) -> tuple[str, float]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from quadblock.cli.outputs import check_several_regions, name_mapping, plan_outputs, writing
-    from quadblock.options import check_options
-    from quadblock.pipeline import mesh
     from quadblock.regions import regions_of
-    from quadblock.writers.registry import write_mesh
 
     sizes = dict(args.size_on) or None
+    plan, extrusion = _checked_outputs(args, sizes)
+    with StageBar(STAGES, quiet=args.quiet, verbose=args.verbose) as bar:
+        result, kept = _meshed(args, bar, sizes=sizes, plan=plan, extrusion=extrusion)
+        regions = regions_of(result)
+        warned = _write_outputs(
+            args, bar, result, plan=plan, extrusion=extrusion, one_region=len(regions) == 1
+        )
+    for line in [*kept, *warned]:
+        print(f"warning: {line}", file=sys.stderr)
+    if args.verbose:
+        parts = ("intervals", "transfinite", "smoothing", "validation")
+        inside = ", ".join(f"{k} {result.seconds[k]:.3f} s" for k in parts)
+        print(f"  meshing: {inside}", file=sys.stderr)
+    if not args.quiet:
+        _print_summary(args, result, regions)
+    return 0
+
+
+def _checked_outputs(args: argparse.Namespace, sizes: dict | None):
+    """The options and every output checked before any work: ``(plan, extrusion)``."""
+    from quadblock.cli.outputs import plan_outputs
+    from quadblock.options import check_options
+
     check_options(
         method=args.method, size=args.size, smooth=args.smooth, sizes=sizes, growth=args.growth
     )
@@ -161,63 +196,71 @@ def run(args: argparse.Namespace) -> int:
         args.output = [str(args.file.with_suffix(".vtu"))]
     if args.report:
         report_format(args.report)
-    plan = plan_outputs(args)  # every output is checked before any work
-    extrusion = _extrusion(args, plan)
-    with StageBar(STAGES, quiet=args.quiet, verbose=args.verbose) as bar:
-        domains = read_domains(args, bar)
-        if isinstance(extrusion, Wedge):  # before any work: the whole domain on one side
-            for domain in domains:
-                x0, y0, x1, y1 = domain.bounds
-                extrusion.on_axis(np.array([[x0, y0], [x1, y1]]))
-        kept = []
-        if len(domains) > 1:
-            kept = check_several_regions(plan, f"{args.file.name} holds {len(domains)} regions")
-        result = mesh(
-            domains,
-            method=args.method,
-            size=args.size,
-            smooth=args.smooth,
-            sizes=sizes,
-            growth=args.growth,
-            max_elements=args.max_elements,
-            patch_types=dict(args.patch_type),
-            progress=bar,
-        )
-        regions = regions_of(result)
-        # A blockMeshDict (alone or in a case) is one region's layout: several have none.
-        layout, intervals = (result.layout, result.intervals) if len(regions) == 1 else (None, None)
-        with stage(bar, "writing", f"{len(args.output)} file(s)"), writing() as warned:
-            for out, fmt in plan.meshes:
-                write_mesh(
-                    out,
-                    result.mesh,
-                    layout=layout,
-                    quality=result.quality,
-                    file_format=fmt,
-                    intervals=intervals,
-                    extrusion=extrusion,
+    plan = plan_outputs(args)
+    return plan, _extrusion(args, plan)
+
+
+def _meshed(args: argparse.Namespace, bar: StageBar, *, sizes, plan, extrusion):
+    """``(result, kept)``: the mesh of the input's domains, and the warnings of the outputs
+    that keep one region of several."""
+    from quadblock.cli.outputs import check_several_regions
+    from quadblock.pipeline import mesh
+
+    domains = read_domains(args, bar)
+    if isinstance(extrusion, Wedge):  # before any work: the whole domain on one side
+        for domain in domains:
+            x0, y0, x1, y1 = domain.bounds
+            extrusion.on_axis(np.array([[x0, y0], [x1, y1]]))
+    kept = []
+    if len(domains) > 1:
+        kept = check_several_regions(plan, f"{args.file.name} holds {len(domains)} regions")
+    result = mesh(
+        domains,
+        method=args.method,
+        size=args.size,
+        smooth=args.smooth,
+        sizes=sizes,
+        growth=args.growth,
+        max_elements=args.max_elements,
+        patch_types=dict(args.patch_type),
+        progress=bar,
+    )
+    return result, kept
+
+
+def _write_outputs(
+    args: argparse.Namespace, bar: StageBar, result, *, plan, extrusion, one_region: bool
+) -> list[str]:
+    """Write every output of ``plan``, all or none; the warnings raised while writing."""
+    from quadblock.cli.outputs import name_mapping, writing
+    from quadblock.writers.registry import write_mesh
+
+    # A blockMeshDict (alone or in a case) is one region's layout: several have none.
+    layout, intervals = (result.layout, result.intervals) if one_region else (None, None)
+    with stage(bar, "writing", f"{len(args.output)} file(s)"), writing() as warned:
+        for out, fmt in plan.meshes:
+            write_mesh(
+                out,
+                result.mesh,
+                layout=layout,
+                quality=result.quality,
+                file_format=fmt,
+                intervals=intervals,
+                extrusion=extrusion,
+            )
+        if args.report:
+            names = name_mapping(plan, result.mesh, layout, extrusion)
+            extra = {"outputs": names, "warnings": args.read_warnings}
+            write_report(args.report, result, title=args.file.name, extra=extra)
+        for kind in PICTURES:
+            if getattr(args, kind):
+                draw_picture(
+                    kind, getattr(args, kind), result, title=args.file.name, window=args.plot_window
                 )
-            if args.report:
-                names = name_mapping(plan, result.mesh, layout, extrusion)
-                extra = {"outputs": names, "warnings": args.read_warnings}
-                write_report(args.report, result, title=args.file.name, extra=extra)
-            for kind in PICTURES:
-                if getattr(args, kind):
-                    draw_picture(
-                        kind,
-                        getattr(args, kind),
-                        result,
-                        title=args.file.name,
-                        window=args.plot_window,
-                    )
-    for line in [*kept, *warned]:
-        print(f"warning: {line}", file=sys.stderr)
-    if args.verbose:
-        parts = ("intervals", "transfinite", "smoothing", "validation")
-        inside = ", ".join(f"{k} {result.seconds[k]:.3f} s" for k in parts)
-        print(f"  meshing: {inside}", file=sys.stderr)
-    if args.quiet:
-        return 0
+    return warned
+
+
+def _print_summary(args: argparse.Namespace, result, regions) -> None:
     s = result.quality.summary()
     several = f", {len(regions)} regions" if len(regions) > 1 else ""
     print(
@@ -238,7 +281,6 @@ def run(args: argparse.Namespace) -> int:
             print(f"  note: {note}")
     for out in [*args.output, *([args.report] if args.report else [])]:
         print(f"  wrote {out}")
-    return 0
 
 
 def _extrusion(args: argparse.Namespace, plan):

@@ -328,92 +328,111 @@ def foam_blocks(layout, intervals, extrusion=None, *, fractions=None) -> FoamBlo
     sides = _sides(layout, counts)
     cuts = _split(layout, sides, counts)
     grids = [_block_grid(sides[b], nodes) for b in range(len(layout.blocks))]
-    keys: dict[tuple, int] = {}
-    coords: list[np.ndarray] = []
+    made = _FoamBuilder(layout, sides, spread, nodes, grids, foam_patch_names(layout, extrusion))
+    for b, (icuts, jcuts) in enumerate(cuts):
+        for j0, j1 in itertools.pairwise(jcuts):
+            for i0, i1 in itertools.pairwise(icuts):
+                made.add_hex(b, (i0, j0, i1, j1), (icuts[-1], jcuts[-1]))
+    return FoamBlocks(
+        np.array(made.coords).reshape(-1, 2), made.hexes, made.edges, made.patches, made.gradings
+    )
 
-    def vertex(key: tuple, point_of) -> int:
-        if key not in keys:
-            keys[key] = len(coords)
-            coords.append(np.asarray(point_of(), dtype=float))
-        return keys[key]
 
-    def side_key(b: int, side: int, p: int) -> tuple:
-        e, local, n = _locate(sides[b][side], p)
-        edge = layout.edges[e]
+class _FoamBuilder:
+    """The hexes of :func:`foam_blocks` as they are made, with their vertices numbered.
+
+    A vertex is keyed by what it is -- a layout vertex ``("v", vertex)``, a node inside a
+    layout edge ``("e", edge, local)``, or a grid point inside a split block ``("b", block,
+    i, j)`` -- so that the hexes on either side of a cut share it.
+    """
+
+    def __init__(self, layout, sides, spread, nodes, grids, foam: dict[str, str]):
+        self.layout, self.sides, self.spread = layout, sides, spread
+        self.nodes, self.grids, self.foam = nodes, grids, foam
+        self.keys: dict[tuple, int] = {}
+        self.coords: list[np.ndarray] = []
+        self.hexes: list = []
+        self.gradings: list = []
+        self.edges: dict = {}
+        self.patches: dict = {foam[n]: [] for n in foam}
+
+    def _vertex(self, key: tuple, point_of) -> int:
+        if key not in self.keys:
+            self.keys[key] = len(self.coords)
+            self.coords.append(np.asarray(point_of(), dtype=float))
+        return self.keys[key]
+
+    def _side_key(self, b: int, side: int, p: int) -> tuple:
+        e, local, n = _locate(self.sides[b][side], p)
+        edge = self.layout.edges[e]
         if local == 0:
             return ("v", edge.start)
         if local == n:
             return ("v", edge.end)
         return ("e", e, local)
 
-    def key_point(key: tuple) -> np.ndarray:
+    def _key_point(self, key: tuple) -> np.ndarray:
         if key[0] == "v":
-            return np.asarray(layout.vertices[key[1]].point, dtype=float)
+            return np.asarray(self.layout.vertices[key[1]].point, dtype=float)
         _, e, local = key
-        return nodes[e][local]
+        return self.nodes[e][local]
 
-    def boundary_key(b: int, i: int, j: int, ni: int, nj: int) -> tuple | None:
+    def _boundary_key(self, b: int, i: int, j: int, ni: int, nj: int) -> tuple | None:
         if j == 0:
-            return side_key(b, 0, i)
+            return self._side_key(b, 0, i)
         if i == ni:
-            return side_key(b, 1, j)
+            return self._side_key(b, 1, j)
         if j == nj:
-            return side_key(b, 2, ni - i)
+            return self._side_key(b, 2, ni - i)
         if i == 0:
-            return side_key(b, 3, nj - j)
+            return self._side_key(b, 3, nj - j)
         return None
 
-    def grid_vertex(b: int, i: int, j: int, ni: int, nj: int) -> int:
-        key = boundary_key(b, i, j, ni, nj)
+    def _grid_vertex(self, b: int, i: int, j: int, size: tuple[int, int]) -> int:
+        key = self._boundary_key(b, i, j, *size)
         if key is None:
-            return vertex(("b", b, i, j), lambda: grids[b][j, i])
-        return vertex(key, lambda: key_point(key))
+            return self._vertex(("b", b, i, j), lambda: self.grids[b][j, i])
+        return self._vertex(key, lambda: self._key_point(key))
 
-    foam = foam_patch_names(layout, extrusion)
-    unique = list(foam)
-    hexes: list = []
-    gradings: list = []
-    edges: dict = {}
-    patches: dict = {foam[n]: [] for n in unique}
+    def add_hex(self, b: int, box: tuple[int, int, int, int], size: tuple[int, int]) -> None:
+        """The hex of block ``b`` over grid cells ``box = (i0, j0, i1, j1)`` of ``size``
+        ``(ni, nj)``: its vertices, curved edges, boundary faces and grading."""
+        i0, j0, i1, j1 = box
+        corners = [(i0, j0), (i1, j0), (i1, j1), (i0, j1)]
+        ids = [self._grid_vertex(b, i, j, size) for i, j in corners]
+        self.hexes.append((ids, (i1 - i0, j1 - j0), b))
+        steps = [
+            self._hex_side(b, corners[k], corners[(k + 1) % 4], (ids[k], ids[(k + 1) % 4]), size)
+            for k in range(4)
+        ]
+        # blockMesh grades x1 edges 0 -> 1 and 3 -> 2, x2 edges 0 -> 3 and 1 -> 2.
+        self.gradings.append((steps[0], steps[1], steps[2][::-1], steps[3][::-1]))
 
-    for b, (icuts, jcuts) in enumerate(cuts):
-        ni, nj = icuts[-1], jcuts[-1]
-        grid = grids[b]
-        for j0, j1 in itertools.pairwise(jcuts):
-            for i0, i1 in itertools.pairwise(icuts):
-                corners = [(i0, j0), (i1, j0), (i1, j1), (i0, j1)]
-                ids = [grid_vertex(b, i, j, ni, nj) for i, j in corners]
-                hexes.append((ids, (i1 - i0, j1 - j0), b))
-                steps = []
-                for k in range(4):
-                    (ia, ja), (ib, jb) = corners[k], corners[(k + 1) % 4]
-                    a, c = ids[k], ids[(k + 1) % 4]
-                    on = _on_side(ia, ja, ib, jb, ni, nj)
-                    if on is None:
-                        line = np.array([grid[j, i] for i, j in _grid_line(ia, ja, ib, jb)])
-                        steps.append(np.linalg.norm(np.diff(line, axis=0), axis=1))
-                        if (a, c) not in edges and (c, a) not in edges:
-                            shape = _interior_shape(line)
-                            if shape is not None:
-                                edges[(a, c)] = shape
-                        continue
-                    side, pa, pb = on
-                    e, la, lb = _same_edge(sides[b][side], pa, pb)
-                    # Along a layout edge blockMesh spreads by arc length, as the fractions are.
-                    lo, hi = min(la, lb), max(la, lb)
-                    part = np.diff(spread[e][lo : hi + 1])
-                    steps.append(part if lb > la else part[::-1])
-                    if (a, c) not in edges and (c, a) not in edges:
-                        f0, f1 = spread[e][la], spread[e][lb]
-                        shape = _edge_shape(layout, e, f0, f1, abs(lb - la))
-                        if shape is not None:
-                            edges[(a, c)] = shape
-                    edge = layout.edges[e]
-                    if edge.on_boundary:
-                        patches[foam[edge_patch_name(layout.domain, edge)]].append((a, c))
-                # blockMesh grades x1 edges 0 -> 1 and 3 -> 2, x2 edges 0 -> 3 and 1 -> 2.
-                gradings.append((steps[0], steps[1], steps[2][::-1], steps[3][::-1]))
-    return FoamBlocks(np.array(coords).reshape(-1, 2), hexes, edges, patches, gradings)
+    def _hex_side(self, b: int, first, second, ends: tuple[int, int], size) -> np.ndarray:
+        """The cell lengths along one side of a hex, its shape and patch recorded."""
+        (ia, ja), (ib, jb) = first, second
+        a, c = ends
+        new = (a, c) not in self.edges and (c, a) not in self.edges
+        on = _on_side(ia, ja, ib, jb, *size)
+        if on is None:
+            grid = self.grids[b]
+            line = np.array([grid[j, i] for i, j in _grid_line(ia, ja, ib, jb)])
+            if new and (shape := _interior_shape(line)) is not None:
+                self.edges[(a, c)] = shape
+            return np.linalg.norm(np.diff(line, axis=0), axis=1)
+        side, pa, pb = on
+        e, la, lb = _same_edge(self.sides[b][side], pa, pb)
+        spread = self.spread[e]
+        if new:
+            shape = _edge_shape(self.layout, e, spread[la], spread[lb], abs(lb - la))
+            if shape is not None:
+                self.edges[(a, c)] = shape
+        edge = self.layout.edges[e]
+        if edge.on_boundary:
+            self.patches[self.foam[edge_patch_name(self.layout.domain, edge)]].append((a, c))
+        # Along a layout edge blockMesh spreads by arc length, as the fractions are.
+        part = np.diff(spread[min(la, lb) : max(la, lb) + 1])
+        return part if lb > la else part[::-1]
 
 
 def _check_fractions(counts: list[int], fractions) -> list[np.ndarray]:
