@@ -253,40 +253,75 @@ def minimised_winslow(
     scale = float(np.sqrt(np.median(np.abs(corner_jacobians(points, quads)))))
     if not np.isfinite(scale) or scale <= 0:
         return None
-    work = (points - centre) / scale
-    z = work[free].ravel()
+    problem = _FreeNodes((points - centre) / scale, quads, free, budget)
+    z = problem.work[free].ravel()
+    for _ in range(budget.rounds):
+        low = problem.worst(z)
+        if low > 0:
+            break
+        z = problem.minimised(z, float(np.sqrt(_EPS * (_EPS - low))), stop_when_untangled=True)
+    if problem.worst(z) <= 0:
+        return None
+    # Untangled: the barrier round settles it towards the Winslow mesh and cannot fold it.
+    polished = problem.minimised(z, _BARRIER, stop_when_untangled=False)
+    if problem.worst(polished) > 0:
+        z = polished
+    problem.work[free] = z.reshape(-1, 2)
+    out = problem.work * scale + centre
+    # The fixed nodes exactly as they were (the round trip through the units may round them).
+    out[~free] = points[~free]
+    return out
 
-    def worst(z: np.ndarray) -> float:
-        work[free] = z.reshape(-1, 2)
-        return float(corner_jacobians(work, quads).min())
 
-    def run(z: np.ndarray, delta: float, stop_when_untangled: bool) -> np.ndarray:
+class _FreeNodes:
+    """The Winslow functional of a mesh as a function of its free nodes' coordinates ``z``.
+
+    ``work`` (n, 2) holds the mesh in working units; each evaluation writes ``z`` into it.
+    """
+
+    def __init__(
+        self, work: np.ndarray, quads: np.ndarray, free: np.ndarray, budget: WinslowSettings
+    ):
+        self.work, self.quads, self.free, self.budget = work, quads, free, budget
+        # The worst corner of the last point evaluated: L-BFGS-B's new iterate is that point
+        # as a rule, and its stop test then costs no second pass over the corners.
+        self._last_point: np.ndarray | None = None
+        self._last_worst = 0.0
+
+    def worst(self, z: np.ndarray) -> float:
+        """The smallest corner Jacobian with the free nodes at ``z``."""
+        self.work[self.free] = z.reshape(-1, 2)
+        return float(corner_jacobians(self.work, self.quads).min())
+
+    def _value(self, z: np.ndarray, delta: float):
+        self.work[self.free] = z.reshape(-1, 2)
+        orthogonality = self.budget.orthogonality
+        value, gradient, jac = _winslow_terms(self.work, self.quads, delta, orthogonality)
+        self._last_point, self._last_worst = z.copy(), float(jac.min())
+        if not np.isfinite(value):
+            # The barrier's inverted side: a value L-BFGS-B's line search backs off from.
+            return 1e300, np.zeros_like(z)
+        return value, gradient[self.free].ravel()
+
+    def minimised(self, z: np.ndarray, delta: float, *, stop_when_untangled: bool) -> np.ndarray:
+        """One round of L-BFGS-B from ``z`` on the functional regularised by ``delta``."""
         from scipy.optimize import minimize
         from threadpoolctl import threadpool_limits
 
         best = [z]
-        # The worst corner of the last point evaluated: L-BFGS-B's new iterate is that point
-        # as a rule, and its test in ``callback`` then costs no second pass over the corners.
-        last_point: list[np.ndarray | None] = [None]
-        last_worst = [0.0]
-
-        def fun(z):
-            work[free] = z.reshape(-1, 2)
-            value, gradient, jac = _winslow_terms(work, quads, delta, budget.orthogonality)
-            last_point[0], last_worst[0] = z.copy(), float(jac.min())
-            if not np.isfinite(value):
-                # The barrier's inverted side: a value L-BFGS-B's line search backs off from.
-                return 1e300, np.zeros_like(z)
-            return value, gradient[free].ravel()
+        self._last_point, self._last_worst = None, 0.0
 
         def callback(intermediate_result):
             best[0] = x = intermediate_result.x
             if not stop_when_untangled:
                 return
-            seen = last_point[0]
-            low = last_worst[0] if seen is not None and np.array_equal(x, seen) else worst(x)
-            if low > 0:
+            seen = self._last_point
+            cached = seen is not None and np.array_equal(x, seen)
+            if (self._last_worst if cached else self.worst(x)) > 0:
                 raise StopIteration
+
+        def fun(z):
+            return self._value(z, delta)
 
         # One BLAS thread: L-BFGS-B's many tiny BLAS calls are several times slower threaded.
         with threadpool_limits(limits=1, user_api="blas"):
@@ -296,26 +331,9 @@ def minimised_winslow(
                 jac=True,
                 method="L-BFGS-B",
                 callback=callback,
-                options={"maxiter": budget.iterations},
+                options={"maxiter": self.budget.iterations},
             )
         return result.x if fun(result.x)[0] < 1e300 else best[0]
-
-    for _ in range(budget.rounds):
-        low = worst(z)
-        if low > 0:
-            break
-        z = run(z, float(np.sqrt(_EPS * (_EPS - low))), True)
-    if worst(z) <= 0:
-        return None
-    # Untangled: the barrier round settles it towards the Winslow mesh and cannot fold it.
-    polished = run(z, _BARRIER, False)
-    if worst(polished) > 0:
-        z = polished
-    work[free] = z.reshape(-1, 2)
-    out = work * scale + centre
-    # The fixed nodes exactly as they were (the round trip through the units may round them).
-    out[~free] = points[~free]
-    return out
 
 
 def untangle_grid(

@@ -12,11 +12,21 @@ Crosses are stored as one angle ``phi`` modulo pi/2.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
 from quadblock.geometry.domain import Corner, Domain
+
+
+class CrossField(Protocol):
+    """A cross field the partition lines follow: the nearest-boundary cross
+    (:class:`BoundaryIndex`) or the smooth one (:class:`~.harmonic.HarmonicCrossField`)."""
+
+    def cross_angle(self, points) -> np.ndarray:
+        """The cross at ``points`` ((k, 2) float): angles modulo pi/2, ``(k,)``."""
+        ...
 
 
 def fitted_cross_angle(domain: Domain, corner: Corner) -> float:
@@ -53,6 +63,8 @@ class BoundaryIndex:
     params: np.ndarray
     concave_points: np.ndarray
     concave_angles: np.ndarray
+    #: The segments' shapely STRtree (shapely has no type information).
+    _tree: Any = field(init=False, repr=False, compare=False)
 
     @classmethod
     def of(cls, domain: Domain, max_deviation: float | None = None) -> BoundaryIndex:

@@ -33,6 +33,7 @@ from quadblock.errors import AttemptError, format_point
 from quadblock.geometry.domain import Domain
 from quadblock.partition.crossfield import (
     BoundaryIndex,
+    CrossField,
     closest_cross_direction,
     fitted_cross_angle,
 )
@@ -173,16 +174,17 @@ def singularity_arms(
         if worst < best - 1e-12:
             best, best_rotation = worst, rotation
     ideal = [best_rotation + k * sector for k in range(count)]
-    candidates = []
+    found: list[float] = []
     for a in radius_angles:
-        candidates.extend([a, a + math.pi / 2, a - math.pi / 2])
+        found.extend([a, a + math.pi / 2, a - math.pi / 2])
     for i in range(len(radius_angles)):
         for j in range(i + 1, len(radius_angles)):
             mid = _angle(radii[i] + radii[j]) if np.hypot(*(radii[i] + radii[j])) > 1e-9 else None
             if mid is not None:
-                candidates.extend([mid, mid + math.pi])
-    candidates = np.array(candidates)
-    arms, taken = [], []
+                found.extend([mid, mid + math.pi])
+    candidates = np.array(found)
+    arms: list[np.ndarray] = []
+    taken: list[float] = []
     # Assign each ideal arm its closest free candidate, best matches first.
     pairs = sorted(
         (abs(_wrap(c - a)), k, m) for k, a in enumerate(ideal) for m, c in enumerate(candidates)
@@ -243,6 +245,13 @@ class _Trajectory:
     end_arm: int | None = None
     offset: float = 0.0
 
+    @property
+    def arrival(self) -> tuple[int, int] | None:
+        """``(source, arm)`` where the line ended, None when it did not end on an arm."""
+        if self.end_source is None or self.end_arm is None:
+            return None
+        return self.end_source, self.end_arm
+
 
 def _closest_cross_directions(phi: np.ndarray, headings: np.ndarray) -> np.ndarray:
     """Per row, the direction ``phi + k pi/2`` closest to ``headings`` (unit, ``(k, 2)``)."""
@@ -251,15 +260,224 @@ def _closest_cross_directions(phi: np.ndarray, headings: np.ndarray) -> np.ndarr
     return np.column_stack([np.cos(a), np.sin(a)])
 
 
+@dataclass(frozen=True, eq=False)
+class _Tracing:
+    """How :func:`_trace_many` traces the lines of :func:`trace_partition_lines`.
+
+    Attributes
+    ----------
+    boundary : BoundaryIndex
+    field : object with ``cross_angle(points)``
+        The cross field the lines follow.
+    step : float
+        The tracing step.
+    snap : float
+        A line ends at a source it passes this close to, along one of the source's arms...
+    snap_radius : (n_sources,) float
+        ...or within this source's own radius, where it is larger.
+    max_length : float
+        A line still running after this length is left unfinished.
+    """
+
+    boundary: BoundaryIndex
+    field: CrossField
+    step: float
+    snap: float
+    snap_radius: np.ndarray
+    max_length: float
+
+
+def _tracing(
+    domain: Domain,
+    sources: Sequence[Source],
+    size: float,
+    *,
+    boundary: BoundaryIndex,
+    field: CrossField,
+    snap_relative: float,
+    corner_snap: float,
+) -> _Tracing:
+    """The :class:`_Tracing` of :func:`trace_partition_lines`' options."""
+    diag = domain.tolerance.diagonal
+    # The field is resolved to about diag / 250 (harmonic.FIELD_SPACING_MIN): a step much
+    # finer than that costs time and gains nothing, however small h is.
+    step = max(min(size / 4, diag / 150), diag / 500)
+    snap = max(1.5 * step, 0.2 * size)
+    # A line passing a source within a fair fraction of that source's distance to the
+    # boundary is meant to reach it: the streamlines of two arms never meet exactly.
+    snap_radius = snap_relative * boundary.distance([s.point for s in sources])
+    # Two concave corners whose arms head for each other are one line: traced, the arms run
+    # side by side and bound a sliver no interval count fits (Fig. 29c; the mouth of a 'Q'
+    # tail). A line passing such a corner within ``corner_snap`` h, along its arm, ends there.
+    snap_radius = np.where(
+        [s.kind == SOURCE_CORNER for s in sources],
+        np.maximum(snap_radius, corner_snap * size),
+        snap_radius,
+    )
+    return _Tracing(boundary, field, step, snap, snap_radius, 2 * diag)
+
+
+@dataclass(frozen=True, eq=False)
+class _Targets:
+    """The sources a line may end at -- every one but boundary cuts -- arms padded to one count.
+
+    Attributes
+    ----------
+    index : (t,) int
+        The source of each target.
+    points : (t, 2) float
+    arms : (t, m, 2) float
+        The arm directions, zero past a target's own count.
+    has : (t, m) bool
+        Which of ``arms`` the target has.
+    reach : (t,) float
+        How close a line must pass to end there.
+    """
+
+    index: np.ndarray
+    points: np.ndarray
+    arms: np.ndarray
+    has: np.ndarray
+    reach: np.ndarray
+
+    @classmethod
+    def of(cls, sources: Sequence[Source], tracing: _Tracing) -> _Targets:
+        targets = np.array([i for i, o in enumerate(sources) if o.kind != SOURCE_BOUNDARY], int)
+        points = np.array([sources[i].point for i in targets], dtype=float).reshape(-1, 2)
+        arms = max([len(sources[i].directions) for i in targets], default=0)
+        t_arms = np.zeros((len(targets), arms, 2))
+        t_has = np.zeros((len(targets), arms), bool)
+        for j, i in enumerate(targets):
+            d = np.asarray(sources[i].directions, float).reshape(-1, 2)
+            t_arms[j, : len(d)], t_has[j, : len(d)] = d, True
+        if len(targets):
+            reach = np.maximum(tracing.snap, tracing.snap_radius[targets])
+        else:
+            reach = np.zeros(0)
+        return cls(targets, points, t_arms, t_has, reach)
+
+    def blocked(self, keys: Sequence[tuple[int, int]], excluded: dict) -> np.ndarray:
+        """``(n_keys, t, m)`` bool: the target arms each line may not end on (its own source's,
+        and those ``excluded`` for it)."""
+        arms = self.arms.shape[1]
+        blocked = np.zeros((len(keys), len(self.index), arms), bool)
+        column = {int(i): j for j, i in enumerate(self.index)}
+        for row, key in enumerate(keys):
+            for k, m in excluded.get(key, ()):
+                if k in column and m < arms:
+                    blocked[row, column[k], m] = True
+            if key[0] in column:
+                blocked[row, column[key[0]], :] = True
+        return blocked
+
+
+class _Tracer:
+    """The lines of :func:`_trace_many` as they grow: their trajectories, which still run."""
+
+    def __init__(
+        self,
+        keys: Sequence[tuple[int, int]],
+        sources: Sequence[Source],
+        tracing: _Tracing,
+        excluded: dict,
+    ):
+        n = len(keys)
+        self.sources, self.tracing = sources, tracing
+        self.traj = [_Trajectory(k, arm, [np.array(sources[k].point, float)]) for k, arm in keys]
+        self.p = np.array([sources[k].point for k, _ in keys], dtype=float).reshape(n, 2)
+        self.heading = np.array(
+            [sources[k].directions[arm] for k, arm in keys], dtype=float
+        ).reshape(n, 2)
+        self.targets = _Targets.of(sources, tracing)
+        self.blocked = self.targets.blocked(keys, excluded)
+        kinds = (SOURCE_CORNER, SOURCE_BOUNDARY)
+        self.skip_start = np.array([sources[k].kind in kinds for k, _ in keys])
+        self.running = np.ones(n, bool)
+        self.travelled = 0.0
+        self.direction = self.heading.copy()
+
+    def step(self) -> None:
+        """Move every running line one step (the midpoint rule), ending those that arrive."""
+        step, field = self.tracing.step, self.tracing.field
+        rows = np.flatnonzero(self.running)
+        pr = self.p[rows]
+        if self.travelled > 0:
+            d = _closest_cross_directions(field.cross_angle(pr), self.heading[rows])
+            mid = pr + 0.5 * step * d
+            self.direction[rows] = _closest_cross_directions(field.cross_angle(mid), d)
+        dr = self.direction[rows]
+        q = pr + step * dr
+        if len(self.targets.index):
+            self._arrive(rows, pr, dr)
+        self._cross_boundary(rows, pr, q)
+        for r in np.flatnonzero(self.running[rows]):
+            self.traj[rows[r]].points.append(q[r])
+        moved = rows[self.running[rows]]
+        self.heading[moved] = self.direction[moved]
+        self.p[moved] = q[self.running[rows]]
+        self.travelled += step
+
+    def _arrive(self, rows: np.ndarray, pr: np.ndarray, dr: np.ndarray) -> None:
+        """End the lines with another source straight ahead, along one of its free arms."""
+        tg, step = self.targets, self.tracing.step
+        rel = tg.points[None, :, :] - pr[:, None, :]
+        along = np.einsum("rtd,rd->rt", rel, dr)
+        off = np.abs(rel[..., 0] * dr[:, None, 1] - rel[..., 1] * dr[:, None, 0])
+        fits = np.where(tg.has[None], -np.einsum("tmd,rd->rtm", tg.arms, dr), -np.inf)
+        best = np.argmax(fits, axis=2)
+        fit = np.take_along_axis(fits, best[..., None], axis=2)[..., 0]
+        free = ~np.take_along_axis(self.blocked[rows], best[..., None], axis=2)[..., 0]
+        hit = (
+            (along >= 0)
+            & (along <= step + tg.reach[None])
+            & (off <= tg.reach[None])
+            & (np.hypot(rel[..., 0], rel[..., 1]) <= step + tg.reach[None])
+            & (fit > _ARRIVAL_COS)
+            & free
+        )
+        for r in np.flatnonzero(hit.any(axis=1)):
+            j = int(np.argmax(hit[r]))
+            row, k, m = rows[r], int(tg.index[j]), int(best[r, j])
+            o = tg.points[j]
+            t = self.traj[row]
+            _bend_onto(t.points, o, 3 * tg.reach[j])
+            src = self.sources[k]
+            t.end = Endpoint(src.kind, src.ref, (float(o[0]), float(o[1])))
+            t.end_source, t.end_arm = k, m
+            # How badly it misses the arm: sideways (in reaches) and in direction.
+            t.offset = off[r, j] / max(tg.reach[j], 1e-300) + 2.0 * (1.0 - fit[r, j])
+            self.running[row] = False
+
+    def _cross_boundary(self, rows: np.ndarray, pr: np.ndarray, q: np.ndarray) -> None:
+        """End the lines that cross the boundary this step, at their first crossing."""
+        boundary = self.tracing.boundary
+        segs = boundary.segments
+        near = self.running[rows] & (boundary.distance(pr) <= 2 * self.tracing.step)
+        if not near.any():
+            return
+        idx = np.flatnonzero(near)
+        which, seg = boundary.meeting(pr[idx], q[idx])
+        first: dict[int, tuple[float, int]] = {}
+        for w, g in zip(which, seg, strict=True):
+            r = idx[w]
+            sv, _, ok = _segment_hits(pr[r], q[r], segs[g : g + 1, 0], segs[g : g + 1, 1])
+            at_start = self.travelled == 0 and self.skip_start[rows[r]] and sv[0] <= 1e-6
+            if not ok[0] or at_start:
+                continue
+            if r not in first or sv[0] < first[r][0]:
+                first[r] = (float(sv[0]), int(g))
+        for r, (sv, g) in first.items():
+            row = rows[r]
+            spot = pr[r] + sv * (q[r] - pr[r])
+            self.traj[row].points.append(spot)
+            self.traj[row].end = Endpoint(END_BOUNDARY, g, (float(spot[0]), float(spot[1])))
+            self.running[row] = False
+
+
 def _trace_many(
     keys: Sequence[tuple[int, int]],
     sources: Sequence[Source],
-    boundary: BoundaryIndex,
-    step: float,
-    snap: float,
-    snap_radius: np.ndarray,
-    max_length: float,
-    field,
+    tracing: _Tracing,
     excluded: dict | None = None,
 ) -> dict[tuple[int, int], _Trajectory]:
     """Trace the arms ``keys`` (``(source, arm)``) together, one step of all at a time.
@@ -271,100 +489,10 @@ def _trace_many(
     then cut it on another line). The field and the boundary are queried for every running
     line at once, so the cost is a few vectorised calls per step.
     """
-
-    excluded = excluded or {}
-    n = len(keys)
-    traj = [_Trajectory(k, arm, [np.array(sources[k].point, float)]) for k, arm in keys]
-    p = np.array([sources[k].point for k, _ in keys], dtype=float).reshape(n, 2)
-    heading = np.array([sources[k].directions[arm] for k, arm in keys], dtype=float).reshape(n, 2)
-    own = np.array([k for k, _ in keys], dtype=int)
-    # Targets: every source but boundary cuts, with its arms padded to a common count.
-    targets = np.array([i for i, o in enumerate(sources) if o.kind != SOURCE_BOUNDARY], int)
-    t_point = np.array([sources[i].point for i in targets], dtype=float).reshape(-1, 2)
-    arms = max([len(sources[i].directions) for i in targets], default=0)
-    t_arms = np.zeros((len(targets), arms, 2))
-    t_has = np.zeros((len(targets), arms), bool)
-    for j, i in enumerate(targets):
-        d = np.asarray(sources[i].directions, float).reshape(-1, 2)
-        t_arms[j, : len(d)], t_has[j, : len(d)] = d, True
-    t_reach = np.maximum(snap, snap_radius[targets]) if len(targets) else np.zeros(0)
-    blocked = np.zeros((n, len(targets), arms), bool)
-    column = {int(i): j for j, i in enumerate(targets)}
-    for row, key in enumerate(keys):
-        for k, m in excluded.get(key, ()):
-            if k in column and m < arms:
-                blocked[row, column[k], m] = True
-        if own[row] in column:
-            blocked[row, column[own[row]], :] = True
-    skip_start = np.array([sources[k].kind in (SOURCE_CORNER, SOURCE_BOUNDARY) for k in own])
-    segs = boundary.segments
-    running = np.ones(n, bool)
-    travelled = 0.0
-    direction = heading.copy()
-    while travelled < max_length and running.any():
-        rows = np.flatnonzero(running)
-        pr = p[rows]
-        if travelled > 0:
-            d = _closest_cross_directions(field.cross_angle(pr), heading[rows])
-            mid = pr + 0.5 * step * d
-            direction[rows] = _closest_cross_directions(field.cross_angle(mid), d)
-        dr = direction[rows]
-        q = pr + step * dr
-        # Another source straight ahead, along one of its free arms: end there.
-        if len(targets):
-            rel = t_point[None, :, :] - pr[:, None, :]
-            along = np.einsum("rtd,rd->rt", rel, dr)
-            off = np.abs(rel[..., 0] * dr[:, None, 1] - rel[..., 1] * dr[:, None, 0])
-            fits = np.where(t_has[None], -np.einsum("tmd,rd->rtm", t_arms, dr), -np.inf)
-            best = np.argmax(fits, axis=2)
-            fit = np.take_along_axis(fits, best[..., None], axis=2)[..., 0]
-            free = ~np.take_along_axis(blocked[rows], best[..., None], axis=2)[..., 0]
-            hit = (
-                (along >= 0)
-                & (along <= step + t_reach[None])
-                & (off <= t_reach[None])
-                & (np.hypot(rel[..., 0], rel[..., 1]) <= step + t_reach[None])
-                & (fit > _ARRIVAL_COS)
-                & free
-            )
-            for r in np.flatnonzero(hit.any(axis=1)):
-                j = int(np.argmax(hit[r]))
-                row, k, m = rows[r], int(targets[j]), int(best[r, j])
-                o = t_point[j]
-                t = traj[row]
-                _bend_onto(t.points, o, 3 * t_reach[j])
-                t.end = Endpoint(sources[k].kind, sources[k].ref, (float(o[0]), float(o[1])))
-                t.end_source, t.end_arm = k, m
-                # How badly it misses the arm: sideways (in reaches) and in direction.
-                t.offset = off[r, j] / max(t_reach[j], 1e-300) + 2.0 * (1.0 - fit[r, j])
-                running[row] = False
-        # The boundary: the first crossing of this step.
-        live = running[rows]
-        near = live & (boundary.distance(pr) <= 2 * step)
-        if near.any():
-            idx = np.flatnonzero(near)
-            which, seg = boundary.meeting(pr[idx], q[idx])
-            first: dict[int, tuple[float, int]] = {}
-            for w, g in zip(which, seg, strict=True):
-                r = idx[w]
-                sv, _, ok = _segment_hits(pr[r], q[r], segs[g : g + 1, 0], segs[g : g + 1, 1])
-                if not ok[0] or (travelled == 0 and skip_start[rows[r]] and sv[0] <= 1e-6):
-                    continue
-                if r not in first or sv[0] < first[r][0]:
-                    first[r] = (float(sv[0]), int(g))
-            for r, (sv, g) in first.items():
-                row = rows[r]
-                spot = pr[r] + sv * (q[r] - pr[r])
-                traj[row].points.append(spot)
-                traj[row].end = Endpoint(END_BOUNDARY, g, (float(spot[0]), float(spot[1])))
-                running[row] = False
-        for r in np.flatnonzero(running[rows]):
-            traj[rows[r]].points.append(q[r])
-        moved = rows[running[rows]]
-        heading[moved] = direction[moved]
-        p[moved] = q[running[rows]]
-        travelled += step
-    return dict(zip(keys, traj, strict=True))
+    tracer = _Tracer(keys, sources, tracing, excluded or {})
+    while tracer.travelled < tracing.max_length and tracer.running.any():
+        tracer.step()
+    return dict(zip(keys, tracer.traj, strict=True))
 
 
 def _bend_onto(points: list, target: np.ndarray, span: float) -> None:
@@ -514,7 +642,7 @@ def _join_near_misses(
         src = sources[kb[0]]
         t = traced[ka]
         t.points = list(line)
-        t.end = Endpoint(src.kind, src.ref, tuple(map(float, src.point)))
+        t.end = Endpoint(src.kind, src.ref, (float(src.point[0]), float(src.point[1])))
         t.end_source, t.end_arm = kb
         del traced[kb]
     return traced
@@ -596,7 +724,32 @@ def _motorcycle(
     return cut, crash, cum
 
 
-def _graph(kept: list, back: dict, merge_tol: float, near_source: float):
+@dataclass(frozen=True, eq=False)
+class _Graph:
+    """The motorcycle graph of :func:`_graph`.
+
+    Attributes
+    ----------
+    kept : list of _Trajectory
+        The lines.
+    arrays : list of (k, 2) float
+        Their points.
+    cut : list of float
+        The length at which each line stops.
+    crash : list of (int, float) or None
+        Per line cut on another, ``(other, length along the other)``.
+    cum : list of (k,) float
+        The arc length at each point of each line.
+    """
+
+    kept: list
+    arrays: list
+    cut: list
+    crash: list
+    cum: list
+
+
+def _graph(kept: list, back: dict, merge_tol: float, near_source: float) -> _Graph:
     """The motorcycle graph of ``kept``, no source left an arm short.
 
     A line from source to source that another such line cuts off (two separatrices that
@@ -606,8 +759,8 @@ def _graph(kept: list, back: dict, merge_tol: float, near_source: float):
     cut line ending where it was cut (star+holes seed 217, an arc-star's -1 singularity left
     with two lines).
 
-    Returns ``(kept, arrays, cut, crash, cum)``: the lines, with those that came back at the
-    end, and :func:`_motorcycle`'s answer for them.
+    Returns the lines, with those that came back at the end, and :func:`_motorcycle`'s answer
+    for them.
     """
     arrays = [np.asarray(t.points, dtype=float) for t in kept]
     complete = [t.end_source is not None for t in kept]
@@ -618,7 +771,7 @@ def _graph(kept: list, back: dict, merge_tol: float, near_source: float):
         if complete[k] and crash[k] is not None and id(t) in back
     }
     if not fixed:
-        return kept, arrays, cut, crash, cum
+        return _Graph(kept, arrays, cut, crash, cum)
     for k in fixed:
         arrays[k] = _truncate(arrays[k], cum[k], cut[k])
     restored = [back[id(kept[k])] for k in fixed]
@@ -628,7 +781,7 @@ def _graph(kept: list, back: dict, merge_tol: float, near_source: float):
     cut, crash, cum = _motorcycle(arrays, merge_tol, near_source, complete)
     for k, c in fixed.items():
         crash[k], cut[k] = c, cum[k][-1]
-    return kept, arrays, cut, crash, cum
+    return _Graph(kept, arrays, cut, crash, cum)
 
 
 def _truncate(points: np.ndarray, cum: np.ndarray, length: float) -> np.ndarray:
@@ -646,7 +799,7 @@ def trace_partition_lines(
     size: float,
     boundary: BoundaryIndex | None = None,
     snap_relative: float = 0.0,
-    field=None,
+    field: CrossField | None = None,
     corner_snap: float = 0.0,
     *,
     join_near_misses: bool = True,
@@ -679,60 +832,61 @@ def trace_partition_lines(
     """
     boundary = boundary or BoundaryIndex.of(domain)
     field = field or boundary
-    diag = domain.tolerance.diagonal
-    # The field is resolved to about diag / 250 (harmonic.FIELD_SPACING_MIN): a step much
-    # finer than that costs time and gains nothing, however small h is.
-    step = max(min(size / 4, diag / 150), diag / 500)
-    snap = max(1.5 * step, 0.2 * size)
-    # A line passing a source within a fair fraction of that source's distance to the
-    # boundary is meant to reach it: the streamlines of two arms never meet exactly.
-    snap_radius = snap_relative * boundary.distance([s.point for s in sources])
-    # Two concave corners whose arms head for each other are one line: traced, the arms run
-    # side by side and bound a sliver no interval count fits (Fig. 29c; the mouth of a 'Q'
-    # tail). A line passing such a corner within ``corner_snap`` h, along its arm, ends there.
-    snap_radius = np.where(
-        [s.kind == SOURCE_CORNER for s in sources],
-        np.maximum(snap_radius, corner_snap * size),
-        snap_radius,
+    tracing = _tracing(
+        domain,
+        sources,
+        size,
+        boundary=boundary,
+        field=field,
+        snap_relative=snap_relative,
+        corner_snap=corner_snap,
     )
-    max_length = 2 * diag
     polygon = domain.polygon()
-    raw = []
-    joined = set()
     # The nearest-boundary cross jumps across the medial axis, so a line meant to follow the
     # axis to the next singularity must be drawn straight; the smooth field carries it.
     connections = _direct_connections(sources, polygon) if field is boundary else []
-    for i, a, j, b in connections:
-        joined |= {(i, a), (j, b)}
-        ends = [np.asarray(sources[i].point, float), np.asarray(sources[j].point, float)]
-        end = Endpoint(sources[j].kind, sources[j].ref, sources[j].point)
-        raw.append(_Trajectory(i, a, ends, end, j))
+    raw = [_direct_trajectory(sources, *c) for c in connections]
+    joined = {arm for i, a, j, b in connections for arm in ((i, a), (j, b))}
+    traced = _traced_arms(sources, tracing, joined)
+    claimed = {t.arrival for t in traced.values() if t.arrival is not None}
+    if join_near_misses:
+        traced = _join_near_misses(traced, sources, polygon, claimed | joined, size)
+    raw.extend(traced.values())
+    kept, back = _without_reversed(raw, direct=len(connections))
+    graph = _graph(kept, back, 1e-9 * domain.tolerance.diagonal, tracing.snap)
+    return [_partition_line(sources, k, graph, tracing.max_length) for k in range(len(graph.kept))]
 
-    def trace(keys, excluded=None):
-        return _trace_many(
-            keys, sources, boundary, step, snap, snap_radius, max_length, field, excluded
-        )
 
-    traced = trace(
-        [
-            (k, arm)
-            for k, src in enumerate(sources)
-            for arm in range(len(src.directions))
-            if (k, arm) not in joined
-        ]
-    )
-    # Each arm of a source takes at most one arriving line: the closest pass keeps it and
-    # the others are traced again past it. Direct joins hold their arms already.
+def _direct_trajectory(sources: Sequence[Source], i: int, a: int, j: int, b: int) -> _Trajectory:
+    """The straight line from arm ``a`` of source ``i`` to arm ``b`` of source ``j``."""
+    ends = [np.asarray(sources[i].point, float), np.asarray(sources[j].point, float)]
+    end = Endpoint(sources[j].kind, sources[j].ref, sources[j].point)
+    return _Trajectory(i, a, ends, end, j)
+
+
+def _traced_arms(
+    sources: Sequence[Source], tracing: _Tracing, joined: set
+) -> dict[tuple[int, int], _Trajectory]:
+    """The trajectory of every arm not ``joined`` directly, each arm of a source taking at
+    most one arriving line: the closest pass keeps it and the others are traced again past it.
+    Direct joins hold their arms already."""
+    keys = [
+        (k, arm)
+        for k, src in enumerate(sources)
+        for arm in range(len(src.directions))
+        if (k, arm) not in joined
+    ]
+    traced = _trace_many(keys, sources, tracing)
     excluded = {key: set(joined) for key in traced}
     for _ in range(len(traced)):
         claims: dict[tuple[int, int], list] = {}
         for key, t in traced.items():
-            if t.end_source is not None:
-                target = (t.end_source, t.end_arm)
+            target = t.arrival
+            if target is not None:
                 # A line and the one traced back along it claim each other's arms: they
                 # are one path, and it comes first.
                 back = traced.get(target)
-                mutual = back is not None and (back.end_source, back.end_arm) == key
+                mutual = back is not None and back.arrival == key
                 claims.setdefault(target, []).append((not mutual, t.offset, key))
         retrace = []
         for arm_key, claimants in claims.items():
@@ -743,39 +897,48 @@ def trace_partition_lines(
                 retrace.append(key)
         if not retrace:
             break
-        traced.update(trace(retrace, excluded))
-    claimed = {(t.end_source, t.end_arm) for t in traced.values() if t.end_source is not None}
-    if join_near_misses:
-        traced = _join_near_misses(traced, sources, polygon, claimed | joined, size)
-    raw.extend(traced.values())
-    # A line that ran into another source consumes the arm it arrived along; the
-    # trajectory of that arm is the same path backwards and is dropped.
+        traced.update(_trace_many(retrace, sources, tracing, excluded))
+    return traced
+
+
+def _without_reversed(raw: list[_Trajectory], *, direct: int):
+    """``(kept, back)``: the lines of ``raw`` but those that are another one backwards, and
+    for :func:`_graph` the dropped unfinished ones keyed by the ``id`` of the line kept.
+
+    A line that ran into another source consumes the arm it arrived along; the trajectory of
+    that arm is the same path backwards and is dropped. The first ``direct`` lines are
+    direct joins, which consumed both arms already.
+    """
     index_of = {(t.source, t.arm): i for i, t in enumerate(raw)}
-    dropped = {}
+    dropped: dict[int, int] = {}
     for i, t in enumerate(raw):
-        # Direct joins consumed both arms already.
-        if i in dropped or t.end_source is None or i < len(connections):
+        arrival = t.arrival
+        if i in dropped or arrival is None or i < direct:
             continue
-        j = index_of.get((t.end_source, t.end_arm))
+        j = index_of.get(arrival)
         if j is not None and j != i:
             dropped[j] = i
     kept = [t for i, t in enumerate(raw) if i not in dropped]
     back = {id(raw[i]): raw[j] for j, i in dropped.items() if raw[j].end_source is None}
-    kept, arrays, cut, crash, cum = _graph(kept, back, 1e-9 * diag, snap)
-    lines = []
-    for k, t in enumerate(kept):
-        src = sources[t.source]
-        start = Endpoint(src.kind, src.ref, src.point)
-        pts = arrays[k]
-        end = t.end
-        if crash[k] is not None:
-            other, at = crash[k]
-            pts = _truncate(pts, cum[k], cut[k])
-            end = Endpoint(END_JUNCTION, other, (float(pts[-1][0]), float(pts[-1][1])), at)
-        elif end is None:
-            raise AttemptError(
-                f"a partition line from {src.kind} at {format_point(src.point)} reached "
-                f"neither the boundary nor another line within {max_length:.4g}"
-            )
-        lines.append(PartitionLine(pts, start, end))
-    return lines
+    return kept, back
+
+
+def _partition_line(
+    sources: Sequence[Source], k: int, graph: _Graph, max_length: float
+) -> PartitionLine:
+    """Line ``k`` of the motorcycle ``graph``, cut where it crashed."""
+    t = graph.kept[k]
+    src = sources[t.source]
+    start = Endpoint(src.kind, src.ref, src.point)
+    pts = graph.arrays[k]
+    end = t.end
+    if graph.crash[k] is not None:
+        other, at = graph.crash[k]
+        pts = _truncate(pts, graph.cum[k], graph.cut[k])
+        end = Endpoint(END_JUNCTION, other, (float(pts[-1][0]), float(pts[-1][1])), at)
+    elif end is None:
+        raise AttemptError(
+            f"a partition line from {src.kind} at {format_point(src.point)} reached "
+            f"neither the boundary nor another line within {max_length:.4g}"
+        )
+    return PartitionLine(pts, start, end)

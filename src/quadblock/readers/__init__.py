@@ -118,6 +118,14 @@ def read(
         (GeoJSON coordinates that look like longitude and latitude).
     """
     path = Path(path)
+    suffix = _checked_suffix(path)
+    limits = Limits(max_loops, max_segments, max_expansion, max_depth)
+    options = {"layers": layers, "snap": snap, "face": face, "farfield": farfield}
+    return _call_reader(path, suffix, _reader_options(path, suffix, options, limits))
+
+
+def _checked_suffix(path: Path) -> str:
+    """The reader's extension of ``path``, once it is known to be a readable file."""
     suffix = reader_suffix(path)
     if suffix not in READERS:
         known = ", ".join(sorted([*READERS, ".geo.json"]))
@@ -128,20 +136,28 @@ def read(
         raise ReadError(f"{path}: no such file")
     if path.stat().st_size == 0:
         raise ReadError(f"{path}: the file is empty")
-    options = {"layers": layers, "snap": snap, "face": face, "farfield": farfield}
+    return suffix
+
+
+def _reader_options(path: Path, suffix: str, options: dict, limits: Limits) -> dict:
+    """The keyword arguments of the reader: the ``options`` given, checked, and ``limits``."""
     for option, value in options.items():
         if value is not None and suffix not in _FORMAT_OPTIONS[option]:
             kinds = " ".join(_FORMAT_OPTIONS[option][:1])
             raise OptionError(f"{option}= applies to {kinds} files only, not to {path.name}")
-    limits = Limits(max_loops, max_segments, max_expansion, max_depth)
     for name in ("max_loops", "max_segments", "max_expansion", "max_depth"):
         if not getattr(limits, name) >= 1:
             raise OptionError(f"{name}={getattr(limits, name)}: must be at least 1")
+    snap = options["snap"]
     if snap is not None and not 0 <= snap < 1:
         raise OptionError(f"snap={snap}: must be a fraction of the diagonal in [0, 1)")
     given = {k: v for k, v in options.items() if v is not None}
     if suffix not in _WITHOUT_LIMITS:
         given["limits"] = limits
+    return given
+
+
+def _call_reader(path: Path, suffix: str, given: dict) -> list[Domain]:
     module, function = READERS[suffix]
     try:
         # Numbers such as 1e308 overflow in numpy before a reader refuses them: the refusal

@@ -237,17 +237,29 @@ def write_mesh(
         When the file cannot be written (permissions, a folder in the way, a full disk),
         naming ``path``; nothing is left behind.
     """
-    if file_format is None:
-        fmt = format_of(path)
-    elif file_format in FORMATS:
-        fmt = file_format
-    else:
-        raise OptionError(f"unknown mesh format {file_format!r} (known: {', '.join(FORMATS)})")
+    fmt = _format(path, file_format)
     require(fmt)
     check_extrusion(fmt, extrusion, path)
     check_mesh(mesh)
     if fmt in STRUCTURED and mesh.n_blocks == 0:
         raise InputError(f"{path}: the {fmt} format writes blocks, and the mesh has no block_nodes")
+    if fmt == "blockmesh":
+        _write_blockmeshdict(path, mesh, layout, intervals=intervals, extrusion=extrusion)
+    else:
+        _write_format(fmt, path, mesh, layout=layout, quality=quality, extrusion=extrusion)
+
+
+def _format(path: str | os.PathLike, file_format: str | None) -> str:
+    """``file_format`` checked, or the format ``path`` names when it is None."""
+    if file_format is None:
+        return format_of(path)
+    if file_format in FORMATS:
+        return file_format
+    raise OptionError(f"unknown mesh format {file_format!r} (known: {', '.join(FORMATS)})")
+
+
+def _write_format(fmt: str, path, mesh, *, layout, quality, extrusion) -> None:
+    """Write ``mesh`` with the writer of ``fmt``, any format but ``blockmesh``."""
     if fmt == "vtu":
         from quadblock.writers.vtk import write_vtu
 
@@ -276,23 +288,25 @@ def write_mesh(
         from quadblock.writers.su2 import write_su2
 
         write_su2(path, mesh)
-    elif fmt == "openfoam":
+    else:
         from quadblock.writers.openfoam_case import write_case
 
         write_case(path, mesh, layout, extrusion=extrusion)
-    else:
-        if layout is None:
-            raise InputError(f"{path}: a blockMeshDict is written from the block layout; pass it")
-        from quadblock.patches import patch_type_table
-        from quadblock.writers.openfoam import (
-            fractions_from_mesh,
-            intervals_from_mesh,
-            write_blockmeshdict,
-        )
 
-        if intervals is None:
-            intervals = intervals_from_mesh(layout, mesh)
-        types = patch_type_table(mesh)
-        # The mesh's own spacing along every edge (graded, or evened by the smoothing).
-        graded = {"patch_types": types, "fractions": fractions_from_mesh(layout, mesh, intervals)}
-        write_blockmeshdict(path, layout, intervals, extrusion=extrusion, **graded)
+
+def _write_blockmeshdict(path, mesh, layout, *, intervals, extrusion) -> None:
+    if layout is None:
+        raise InputError(f"{path}: a blockMeshDict is written from the block layout; pass it")
+    from quadblock.patches import patch_type_table
+    from quadblock.writers.openfoam import (
+        fractions_from_mesh,
+        intervals_from_mesh,
+        write_blockmeshdict,
+    )
+
+    if intervals is None:
+        intervals = intervals_from_mesh(layout, mesh)
+    types = patch_type_table(mesh)
+    # The mesh's own spacing along every edge (graded, or evened by the smoothing).
+    graded = {"patch_types": types, "fractions": fractions_from_mesh(layout, mesh, intervals)}
+    write_blockmeshdict(path, layout, intervals, extrusion=extrusion, **graded)
