@@ -52,6 +52,7 @@ def _one(kind: str, segments: int) -> dict:
     """One measurement, in this process."""
     import quadblock
     from quadblock.layout import fallback_attempt
+    from quadblock.meshing.intervals import assign_intervals
     from quadblock.meshing.pipeline import mesh_layout
     from quadblock.pipeline import resolve_size
     from quadblock.readers.json_format import domains_from_dict
@@ -67,7 +68,9 @@ def _one(kind: str, segments: int) -> dict:
         out["fallback"] = bool(result.report()["fallback"])
     else:
         t1 = time.perf_counter()
-        layout, intervals = fallback_attempt(domain, size, method="ma", reason="bench")
+        layout, intervals = fallback_attempt(
+            domain, size, method="ma", reason="bench", assign=assign_intervals
+        )
         out["layout"] = time.perf_counter() - t1
         timings = mesh_layout(layout, size, intervals=intervals).timings
         out |= {k: getattr(timings, k) for k in FALLBACK_STAGES[2:]}
@@ -81,6 +84,7 @@ def forced() -> None:
     sys.path[:0] = [str(ROOT / "tests"), str(ROOT / "tests" / "corpus")]
     import generated
     from quadblock.layout import fallback_attempt
+    from quadblock.meshing.intervals import assign_intervals
     from quadblock.meshing.pipeline import mesh_layout
     from quadblock.quality import scaled_jacobian
     from quadblock.readers.json_format import domains_from_dict
@@ -89,7 +93,9 @@ def forced() -> None:
     for family, seed in FORCED:
         (domain,) = domains_from_dict(generated.shape(family, seed))
         size = domain.tolerance.diagonal / 30
-        layout, intervals = fallback_attempt(domain, size, method="ma", reason="bench")
+        layout, intervals = fallback_attempt(
+            domain, size, method="ma", reason="bench", assign=assign_intervals
+        )
         mesh = mesh_layout(layout, size, intervals=intervals).mesh
         sj = scaled_jacobian(mesh.points, mesh.quads)
         print(

@@ -28,6 +28,7 @@ def main(argv=None) -> int:
     from bench_big_outline import wavy
 
     from quadblock.layout import fallback_attempt
+    from quadblock.meshing.intervals import assign_intervals
     from quadblock.meshing.pipeline import layout_singularities
     from quadblock.meshing.transfinite import transfinite_mesh
     from quadblock.meshing.validate import validate_mesh
@@ -42,7 +43,9 @@ def main(argv=None) -> int:
     _, area = _cpu(lambda: fresh.area)
     (domain,) = domains_from_dict(outline)
     size = resolve_size(domain, None)
-    layout, intervals = fallback_attempt(domain, size, method="ma", reason="bench")
+    layout, intervals = fallback_attempt(
+        domain, size, method="ma", reason="bench", assign=assign_intervals
+    )
     mesh, tfi = _cpu(lambda: transfinite_mesh(layout, intervals))
     singular = layout_singularities(layout, mesh)
     _, check = _cpu(lambda: validate_mesh(mesh, domain, singular, size=size))

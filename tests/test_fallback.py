@@ -21,6 +21,7 @@ from paper_shapes import PAPER_SHAPES
 from quadblock.errors import AttemptError, InvalidGeometryError
 from quadblock.layout import fallback_attempt
 from quadblock.layout.fallback import fallback_layout
+from quadblock.meshing.intervals import assign_intervals
 from quadblock.meshing.pipeline import mesh_layout
 from quadblock.readers.json_format import domains_from_dict
 
@@ -29,7 +30,9 @@ REAL = ["glyph_Q.json", "glyph_ampersand.json", "part_gear.dxf", "naca4415_chann
 
 
 def _check(domain, size):
-    layout, intervals = fallback_attempt(domain, size, method="ma", reason="testing")
+    layout, intervals = fallback_attempt(
+        domain, size, method="ma", reason="testing", assign=assign_intervals
+    )
     result = mesh_layout(layout, size, intervals=intervals)  # validates the mesh
     assert layout.method == "ma+fallback"
     assert layout.notes[0].startswith("fallback decomposition used")

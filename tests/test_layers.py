@@ -52,9 +52,7 @@ LAYERS: dict[str, int] = {
 }
 
 #: (importer, imported) pairs that go up a layer today, with why. Edited by hand.
-KNOWN_UPWARD: dict[tuple[str, str], str] = {
-    ("layout", "meshing.intervals"): "interval feasibility proves a layout (pass it in instead)",
-}
+KNOWN_UPWARD: dict[tuple[str, str], str] = {}
 
 
 def _module_name(path: Path) -> str:

@@ -12,6 +12,7 @@ import pytest
 import quadblock
 from generated import check_mesh, shape
 from quadblock.layout import LAYOUT_ATTEMPTS, layout_attempt
+from quadblock.meshing.intervals import assign_intervals
 from quadblock.readers.json_format import domains_from_dict
 from quadblock.singularities import locate_singularities
 
@@ -27,7 +28,9 @@ def _domain(family: str, seed: int):
 def _first_attempt(domain, method: str):
     size = domain.tolerance.diagonal / DIVISOR
     found = locate_singularities(domain, method=method, size=size)
-    return layout_attempt(domain, found.singularities, size, method, LAYOUT_ATTEMPTS[0])
+    return layout_attempt(
+        domain, found.singularities, size, method, LAYOUT_ATTEMPTS[0], assign=assign_intervals
+    )
 
 
 def _assert_meshes_without_fallback(domain, method: str) -> None:

@@ -16,6 +16,7 @@ from quadblock.errors import AttemptError
 from quadblock.layout import LayoutAttempt, block_layout, layout_attempt
 from quadblock.layout.io import layout_to_dict
 from quadblock.layout.validate import validate_layout
+from quadblock.meshing.intervals import assign_intervals
 from quadblock.partition.crossfield import BoundaryIndex, fitted_cross_angle
 from quadblock.partition.trace import singularity_arms
 from quadblock.readers.json_format import domains_from_dict
@@ -68,7 +69,9 @@ def test_valid_layout_from_given_singularities(case):
     shape, make, blocks = CASES[case]
     domain = shape.domain()
     singularities = make(domain)
-    layout = block_layout(domain, singularities, size=domain.tolerance.diagonal / 20)
+    layout = block_layout(
+        domain, singularities, size=domain.tolerance.diagonal / 20, assign=assign_intervals
+    )
     assert len(layout.blocks) == blocks
     validate_layout(layout, singularities)
     data = layout_to_dict(layout)
@@ -81,7 +84,12 @@ def test_block_count_does_not_grow_with_a_finer_size(case):
     shape, make, blocks = CASES[case]
     domain = shape.domain()
     for divisor in (10, 40, 120):
-        layout = block_layout(domain, make(domain), size=domain.tolerance.diagonal / divisor)
+        layout = block_layout(
+            domain,
+            make(domain),
+            size=domain.tolerance.diagonal / divisor,
+            assign=assign_intervals,
+        )
         assert len(layout.blocks) == blocks
 
 
@@ -107,7 +115,7 @@ def test_concave_corner_cross_fits_its_edges():
 def test_validation_rejects_a_missing_singularity():
     domain = TRIANGLE.domain()
     singularities = [with_radii(domain, (0, 0), -1)]
-    layout = block_layout(domain, singularities, size=0.1)
+    layout = block_layout(domain, singularities, size=0.1, assign=assign_intervals)
     stray = Given((0.3, -0.2), 1, ())
     with pytest.raises(AttemptError, match=r"singularity at \(0.3, -0.2\) is not a block corner"):
         validate_layout(layout, [*singularities, stray])
@@ -115,7 +123,9 @@ def test_validation_rejects_a_missing_singularity():
 
 def test_validation_rejects_a_wrong_singularity_valence():
     domain = TRIANGLE.domain()
-    layout = block_layout(domain, [with_radii(domain, (0, 0), -1)], size=0.1)
+    layout = block_layout(
+        domain, [with_radii(domain, (0, 0), -1)], size=0.1, assign=assign_intervals
+    )
     vertices = list(layout.vertices)
     k = next(i for i, v in enumerate(vertices) if v.kind == "singularity")
     vertices[k] = replace(vertices[k], index=1)
@@ -125,7 +135,7 @@ def test_validation_rejects_a_wrong_singularity_valence():
 
 def test_validation_rejects_missing_blocks():
     domain = L_SHAPE.domain()
-    layout = block_layout(domain, [], size=0.1)
+    layout = block_layout(domain, [], size=0.1, assign=assign_intervals)
     with pytest.raises(AttemptError, match="the blocks cover"):
         validate_layout(replace(layout, blocks=layout.blocks[:-1]))
 
@@ -139,7 +149,9 @@ def test_a_concave_corner_under_225_deg_between_arcs_is_no_reflex_block_corner(s
     assert 220 < domain.corners[corner].angle_deg < 225 and domain.corners[corner].n == 2
     h = domain.tolerance.diagonal / 30
     found = locate_singularities(domain, "ma", h)
-    layout, _ = layout_attempt(domain, found.singularities, h, "ma", LayoutAttempt())
+    layout, _ = layout_attempt(
+        domain, found.singularities, h, "ma", LayoutAttempt(), assign=assign_intervals
+    )
     point = np.asarray(domain.corners[corner].point)
     for b in range(len(layout.blocks)):
         corners = np.array([layout.side_points(b, k)[0] for k in range(4)])

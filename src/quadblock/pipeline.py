@@ -86,6 +86,7 @@ def decompose(
     3
     """
     from quadblock.layout import block_layout
+    from quadblock.meshing.intervals import assign_intervals
     from quadblock.singularities import locate_singularities
 
     check_options(method=method, size=size)
@@ -97,7 +98,10 @@ def decompose(
     with stage(progress, "singularities"):
         found = locate_singularities(domain, method=method, size=h)
     with stage(progress, "partition"):
-        return _noted(block_layout(domain, found.singularities, h, method=method))
+        layout = block_layout(
+            domain, found.singularities, h, method=method, assign=assign_intervals
+        )
+        return _noted(layout)
 
 
 def mesh(
@@ -360,6 +364,7 @@ def _attempts(domain: Domain, size: float, method: str, progress):
     set is then empty, and the note says why.
     """
     from quadblock.layout import block_layouts, fallback_attempt
+    from quadblock.meshing.intervals import assign_intervals
     from quadblock.singularities import SingularitySet, locate_singularities
 
     try:
@@ -368,9 +373,14 @@ def _attempts(domain: Domain, size: float, method: str, progress):
     except AttemptError as exc:
         reason = f"the singularities could not be located: {exc}"
         empty = SingularitySet(domain, method, size, ())
-        fallback = fallback_attempt(domain, size, method=method, reason=reason)
+        fallback = fallback_attempt(
+            domain, size, method=method, reason=reason, assign=assign_intervals
+        )
         return empty, iter([(*fallback, None)])
-    return found, block_layouts(domain, found.singularities, size, method=method)
+    layouts = block_layouts(
+        domain, found.singularities, size, method=method, assign=assign_intervals
+    )
+    return found, layouts
 
 
 def _mesh_attempt(layout: BlockLayout, field: SizeField, *, smooth: str, intervals, progress=None):
@@ -466,13 +476,19 @@ def _pairs_kept_if_better(found, layout, result, attempt, *, field: SizeField, s
     from dataclasses import replace
 
     from quadblock.layout import layout_attempt
+    from quadblock.meshing.intervals import assign_intervals
     from quadblock.meshing.pipeline import mesh_layout
 
     kept = replace(attempt, cancel_within=0.0)
     size = field.size
     try:
         other, intervals = layout_attempt(
-            found.domain, found.singularities, size, layout.method, kept
+            found.domain,
+            found.singularities,
+            size,
+            layout.method,
+            kept,
+            assign=assign_intervals,
         )
         other = _noted(other)
         other_result = mesh_layout(other, size, smooth=smooth, intervals=intervals, field=field)
@@ -647,6 +663,7 @@ def _pair_added_if_better(
     from dataclasses import replace
 
     from quadblock.layout import layout_attempt
+    from quadblock.meshing.intervals import assign_intervals
     from quadblock.meshing.pipeline import mesh_layout
     from quadblock.quality import mesh_quality
     from quadblock.singularity_model import Singularity
@@ -669,7 +686,9 @@ def _pair_added_if_better(
             Singularity(tuple(map(float, minus)), -1, "pair", 1, ()),
         ]
         try:
-            other, intervals = layout_attempt(domain, (*used, *pair), size, layout.method, kept)
+            other, intervals = layout_attempt(
+                domain, (*used, *pair), size, layout.method, kept, assign=assign_intervals
+            )
             other_result = mesh_layout(other, size, smooth=smooth, intervals=intervals)
         except AttemptError as exc:
             tried.append(f"no mesh ({exc})")

@@ -881,6 +881,7 @@ def run_case(domain, divisor: float, method: str = "ma") -> dict:
 
     from quadblock.errors import QuadblockError
     from quadblock.layout import block_layout
+    from quadblock.meshing.intervals import assign_intervals
     from quadblock.pipeline import mesh
     from quadblock.singularities import locate_singularities
 
@@ -892,7 +893,9 @@ def run_case(domain, divisor: float, method: str = "ma") -> dict:
         found = locate_singularities(domain, method=method, size=h)
         out["singularities"] = len(found)
         stage = "layout"
-        layout = block_layout(domain, found.singularities, h, method=method)
+        layout = block_layout(
+            domain, found.singularities, h, method=method, assign=assign_intervals
+        )
         out["blocks"] = len(layout.blocks)
         stage = "mesh"
         # The public pipeline again (it repeats the two stages above, which are cheap): what

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
+
+import numpy as np
 
 from quadblock.layout.model import (
     Block,
@@ -18,6 +21,7 @@ __all__ = [
     "Block",
     "BlockLayout",
     "BoundaryPiece",
+    "IntervalAssignment",
     "LayoutAttempt",
     "LayoutEdge",
     "LayoutVertex",
@@ -28,8 +32,21 @@ __all__ = [
     "layout_attempt",
 ]
 
+#: How the edges of a layout get their interval counts, ``(layout, size) -> (n_edges,) int``,
+#: raising AttemptError when the side equalities admit none: the proof that a layout is a
+#: block decomposition. The meshing's :func:`~quadblock.meshing.intervals.assign_intervals`,
+#: passed in by the pipeline above (the layout is below the meshing and does not import it).
+IntervalAssignment = Callable[[BlockLayout, float], np.ndarray]
 
-def block_layout(domain, singularities, size: float, method: str = "ma") -> BlockLayout:
+
+def block_layout(
+    domain,
+    singularities,
+    size: float,
+    method: str = "ma",
+    *,
+    assign: IntervalAssignment,
+) -> BlockLayout:
     """The validated block layout of ``domain`` cut by the partition lines of ``singularities``.
 
     Parameters
@@ -41,13 +58,15 @@ def block_layout(domain, singularities, size: float, method: str = "ma") -> Bloc
         Target element size h.
     method : str
         Recorded in the layout (``"ma"``, ``"offset"``).
+    assign : IntervalAssignment
+        The interval assignment that proves a layout feasible.
 
     Raises
     ------
     InternalError
         When not even the fallback decomposition is valid (a bug).
     """
-    for layout, *_ in block_layouts(domain, singularities, size, method):
+    for layout, *_ in block_layouts(domain, singularities, size, method, assign=assign):
         return layout
     raise AssertionError("block_layouts ends with an error, never empty")  # pragma: no cover
 
@@ -58,15 +77,17 @@ def block_layouts(
     size: float,
     method: str = "ma",
     *,
+    assign: IntervalAssignment,
     fallback: bool = True,
 ):
     """Every valid layout of :data:`LAYOUT_ATTEMPTS`, in turn (a generator).
 
-    Yields ``(layout, intervals, attempt)``: the interval counts are the assignment that
-    proved the layout feasible, for the mesh to use, and ``attempt`` the
-    :class:`LayoutAttempt` that made it (None for the fallback). :func:`quadblock.mesh` takes
-    the next one when the mesh of a layout fails (a block whose transfinite map folds beyond
-    repair). Each layout's notes say which attempt it is and why the first one failed.
+    Yields ``(layout, intervals, attempt)``: the interval counts are the assignment (by
+    ``assign``, an :data:`IntervalAssignment`) that proved the layout feasible, for the mesh
+    to use, and ``attempt`` the :class:`LayoutAttempt` that made it (None for the fallback).
+    :func:`quadblock.mesh` takes the next one when the mesh of a layout fails (a block whose
+    transfinite map folds beyond repair). Each layout's notes say which attempt it is and why
+    the first one failed.
 
     After the last attempt comes the fallback decomposition
     (:mod:`quadblock.layout.fallback`), unless ``fallback`` is False.
@@ -86,7 +107,13 @@ def block_layouts(
     for number, attempt in enumerate(LAYOUT_ATTEMPTS, 1):
         try:
             layout, intervals = layout_attempt(
-                domain, singularities, size, method, attempt, boundary=boundary
+                domain,
+                singularities,
+                size,
+                method,
+                attempt,
+                assign=assign,
+                boundary=boundary,
             )
         except AttemptError as exc:
             first_error = first_error or str(exc)
@@ -98,13 +125,23 @@ def block_layouts(
         yield layout, intervals, attempt
     if not fallback:
         raise AttemptError(first_error)
-    yield (*fallback_attempt(domain, size, method=method, reason=first_error), None)
+    fallback_of = fallback_attempt(domain, size, method=method, reason=first_error, assign=assign)
+    yield (*fallback_of, None)
 
 
 def layout_attempt(
-    domain, singularities, size: float, method: str, attempt: LayoutAttempt, *, boundary=None
+    domain,
+    singularities,
+    size: float,
+    method: str,
+    attempt: LayoutAttempt,
+    *,
+    assign: IntervalAssignment,
+    boundary=None,
 ):
     """``(layout, intervals)`` of one set of tracing choices, validated and feasible.
+
+    ``intervals`` are ``assign(layout, size)``.
 
     Raises
     ------
@@ -114,7 +151,6 @@ def layout_attempt(
     """
     from quadblock.layout.build import build_layout
     from quadblock.layout.validate import validate_layout
-    from quadblock.meshing.intervals import assign_intervals
     from quadblock.partition import partition_lines
     from quadblock.partition.crossfield import BoundaryIndex
 
@@ -134,11 +170,12 @@ def layout_attempt(
     validate_layout(layout, used)
     # A layout whose sides admit no interval assignment (a chord that closes with a twist) is
     # no block decomposition either: the caller tries the next choices.
-    return layout, assign_intervals(layout, size)
+    return layout, assign(layout, size)
 
 
-def fallback_attempt(domain, size: float, *, method: str, reason: str):
-    """``(layout, intervals)`` of :func:`~quadblock.layout.fallback.fallback_layout`.
+def fallback_attempt(domain, size: float, *, method: str, reason: str, assign: IntervalAssignment):
+    """``(layout, intervals)`` of :func:`~quadblock.layout.fallback.fallback_layout`, the
+    intervals by ``assign``.
 
     The decomposition that cannot fail: when it does, that is a bug.
 
@@ -149,11 +186,10 @@ def fallback_attempt(domain, size: float, *, method: str, reason: str):
     """
     from quadblock.errors import AttemptError, InternalError
     from quadblock.layout.fallback import fallback_layout
-    from quadblock.meshing.intervals import assign_intervals
 
     try:
         layout = fallback_layout(domain, size, method=method, reason=reason)
-        return layout, assign_intervals(layout, size)
+        return layout, assign(layout, size)
     except AttemptError as exc:
         raise InternalError(f"the fallback decomposition failed: {exc}") from exc
 
