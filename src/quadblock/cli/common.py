@@ -206,6 +206,18 @@ def emit_region_summaries(args: argparse.Namespace, summaries: list[dict]) -> No
     emit_json(data)
 
 
+def emit_regions(
+    args: argparse.Namespace, items: Sequence, *, summary: Callable, table: Callable
+) -> None:
+    """Print each region's item: ``summary(item)`` as JSON with ``--json``
+    (:func:`emit_region_summaries`), else ``table(item, title)`` per region."""
+    if args.json:
+        emit_region_summaries(args, [summary(item) for item in items])
+    else:
+        for k, item in enumerate(items, 1):
+            print(table(item, region_title(args, k, len(items))))
+
+
 def add_output_arguments(parser: argparse.ArgumentParser, *, json_help: str, drawing: str) -> None:
     """``--json``, ``--plot PNG`` and ``--plot-window``, as ``info``, ``singularities`` and
     ``blocks`` have them; ``drawing`` says what ``--plot`` draws."""

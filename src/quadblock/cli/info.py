@@ -10,10 +10,9 @@ import argparse
 from quadblock.cli.common import (
     add_input_arguments,
     add_output_arguments,
-    emit_region_summaries,
+    emit_regions,
     plot_regions,
     read_domains,
-    region_title,
 )
 from quadblock.cli.progress import StageBar
 from quadblock.geometry.domain import Domain
@@ -110,9 +109,5 @@ def run(args: argparse.Namespace) -> int:
         from quadblock.plotting.domain import plot_domain
 
         plot_regions(args, domains, plot_domain)
-    if args.json:
-        emit_region_summaries(args, [domain_summary(d) for d in domains])
-    else:
-        for k, d in enumerate(domains, 1):
-            print(_table(d, region_title(args, k, len(domains))))
+    emit_regions(args, domains, summary=domain_summary, table=_table)
     return 0

@@ -13,10 +13,9 @@ from quadblock.cli.common import (
     add_input_arguments,
     add_method_arguments,
     add_output_arguments,
-    emit_region_summaries,
+    emit_regions,
     plot_regions,
     read_domains,
-    region_title,
 )
 from quadblock.cli.progress import StageBar
 from quadblock.progress import stage
@@ -97,11 +96,7 @@ def run(args: argparse.Namespace) -> int:
                 results.append(locate_singularities(d, method=args.method, size=args.size))
     if args.plot:
         plot_regions(args, results, _plot)
-    if args.json:
-        emit_region_summaries(args, [singularity_summary(f) for f in results])
-    else:
-        for k, found in enumerate(results, 1):
-            print(_table(found, region_title(args, k, len(results))))
+    emit_regions(args, results, summary=singularity_summary, table=_table)
     return 0
 
 
