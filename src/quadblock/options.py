@@ -55,15 +55,15 @@ def check_options(
     ):
         if value not in choices:
             raise OptionError(f"{name} must be one of {', '.join(choices)}, not {value!r}")
-    for name, value in (("size", size), ("max_elements", max_elements)):
-        if value is None:
+    for name, given in (("size", size), ("max_elements", max_elements)):
+        if given is None:
             continue
         try:
-            number = float(value)
+            number = float(given)
         except (TypeError, ValueError):
             number = math.nan
-        if isinstance(value, bool) or not math.isfinite(number) or number <= 0:
-            raise OptionError(f"{name} must be a positive number, not {value!r}")
+        if isinstance(given, bool) or not math.isfinite(number) or number <= 0:
+            raise OptionError(f"{name} must be a positive number, not {given!r}")
     check_sizes(sizes, growth)
     try:
         if region is None or operator.index(region) >= 1:

@@ -64,16 +64,19 @@ def combined_mesh(meshes: Sequence[QuadMesh]) -> QuadMesh:
     block_offsets = np.cumsum([0] + [m.n_blocks for m in meshes])
     patch_offsets = np.cumsum([0] + [len(m.patch_names) for m in meshes])
     curves = None
-    if all(m.node_curve is not None and m.node_param is not None for m in meshes):
+    places = [
+        (m.node_curve, m.node_param)
+        for m in meshes
+        if m.node_curve is not None and m.node_param is not None
+    ]
+    if len(places) == len(meshes):
         # Each region's loops follow the previous region's; interior nodes stay (-1, -1).
-        loop_offsets = np.cumsum(
-            [0] + [int(m.node_curve[:, 0].max(initial=-1)) + 1 for m in meshes]
-        )
+        loop_offsets = np.cumsum([0] + [int(c[:, 0].max(initial=-1)) + 1 for c, _ in places])
         shifted = [
-            np.where(m.node_curve[:, :1] >= 0, m.node_curve + np.array([off, 0]), m.node_curve)
-            for m, off in zip(meshes, loop_offsets, strict=False)
+            np.where(c[:, :1] >= 0, c + np.array([off, 0]), c)
+            for (c, _), off in zip(places, loop_offsets, strict=False)
         ]
-        curves = np.concatenate(shifted), np.concatenate([m.node_param for m in meshes])
+        curves = np.concatenate(shifted), np.concatenate([p for _, p in places])
     return QuadMesh(
         points=np.concatenate([m.points for m in meshes]),
         quads=np.concatenate([m.quads + off for m, off in zip(meshes, node_offsets, strict=False)]),

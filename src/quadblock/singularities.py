@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from quadblock.errors import OptionError
 from quadblock.geometry.domain import Domain
-from quadblock.singularity_model import METHODS, Singularity, SingularitySet
+from quadblock.singularity_model import METHODS, Method, Singularity, SingularitySet
 
 __all__ = ["METHODS", "Singularity", "SingularitySet", "locate_singularities"]
 
@@ -65,10 +65,10 @@ def locate_singularities(
         from quadblock.offset import offset_singularities
 
         found, pattern = offset_singularities(domain, h)
-        return SingularitySet(domain, method, h, tuple(found), details=pattern).check()
+        return SingularitySet(domain, Method.OFFSET, h, tuple(found), details=pattern).check()
     from quadblock.medial.axis import medial_axis
     from quadblock.medial.singularities import medial_singularities
     from quadblock.medial.tracks import build_tracks
 
     result = medial_singularities(build_tracks(medial_axis(domain), h))
-    return SingularitySet(domain, method, h, result.singularities, details=result).check()
+    return SingularitySet(domain, Method.MA, h, result.singularities, details=result).check()

@@ -148,6 +148,27 @@ def compare(
     """
     from quadblock.pipeline import resolve_size
 
+    _check_options(peers, smooth=smooth, tolerance=tolerance, max_tries=max_tries)
+    domain, name = _domain_of(source, region)
+    h = resolve_size(domain, size)
+    _warm_up(smooth)
+    results = [_ours(domain, "ma", h, smooth), _ours(domain, "offset", h, smooth)]
+    target = results[0].elements if results[0].ok else None
+    version = _gmsh_version()
+    if version is None:
+        results += [MethodResult(p, f"unavailable: {PEERS_HINT}") for p in peers]
+    else:
+        for peer in peers:
+            match = match_count(
+                domain, peer, h, target, tolerance=tolerance, max_tries=max_tries, timeout=timeout
+            )
+            results.append(match)
+    machine = machine_info()
+    machine["gmsh"] = version
+    return Comparison(domain, h, tuple(results), machine, name)
+
+
+def _check_options(peers: Sequence[str], *, smooth: str, tolerance: float, max_tries: int) -> None:
     unknown = [p for p in peers if p not in PEERS]
     if unknown:
         raise OptionError(f"unknown peer {unknown[0]!r} (choose from: {', '.join(PEERS)})")
@@ -155,33 +176,14 @@ def compare(
         raise OptionError(f"unknown smoothing {smooth!r} (choose from: none, laplace)")
     if not 0 < tolerance < 1 or max_tries < 1:
         raise OptionError("the count tolerance must be in (0, 1) and max_tries at least 1")
-    domain, name = _domain_of(source, region)
-    h = resolve_size(domain, size)
-    _warm_up(smooth)
-    results = [_ours(domain, "ma", h, smooth), _ours(domain, "offset", h, smooth)]
-    target = results[0].elements if results[0].ok else None
-    version = None
+
+
+def _gmsh_version() -> str | None:
+    """The version of gmsh for the peers, None when it is not installed."""
     try:
-        gmsh = import_peer_gmsh()
+        return import_peer_gmsh().__version__
     except MissingDependencyError:
-        results += [MethodResult(p, f"unavailable: {PEERS_HINT}") for p in peers]
-    else:
-        version = gmsh.__version__
-        for peer in peers:
-            results.append(
-                match_count(
-                    domain,
-                    peer,
-                    h,
-                    target,
-                    tolerance=tolerance,
-                    max_tries=max_tries,
-                    timeout=timeout,
-                )
-            )
-    machine = machine_info()
-    machine["gmsh"] = version
-    return Comparison(domain, h, tuple(results), machine, name)
+        return None
 
 
 def _domain_of(source, region: int) -> tuple[Domain, str]:

@@ -123,11 +123,11 @@ def infeasible_blocks(layout: BlockLayout) -> list[int]:
     block_edges.data[:] = 1.0
     adjacency = block_edges @ block_edges.T
     _, labels = sparse.csgraph.connected_components(adjacency, directed=False)
-    candidates = None
+    candidates: list[int] | None = None
     for label in np.unique(labels):
         members = np.flatnonzero(labels == label)
         if not _lp_feasible(a[_block_rows(members)]):
-            candidates = list(members)
+            candidates = [int(m) for m in members]
             break
     if candidates is None:  # only the whole layout together is infeasible (cannot happen)
         candidates = list(range(n_blocks))

@@ -125,11 +125,12 @@ def mesh_layout(
     """
     check_method(smooth)
     t0 = time.perf_counter()
-    graded = field is not None and not field.uniform
-    if graded:
+    # The field when it grades the mesh, else None.
+    graded = field if field is not None and not field.uniform else None
+    if graded is not None:
         # Counts proved for a uniform size do not fit the field; the equalities are the same.
-        targets = field_targets(layout, field)
-        fewest = field_minimum(layout, field, targets)
+        targets = field_targets(layout, graded)
+        fewest = field_minimum(layout, graded, targets)
         counts = assign_intervals(layout, size, targets=targets, fewest=fewest)
     else:
         counts = assign_intervals(layout, size) if intervals is None else intervals
@@ -137,12 +138,12 @@ def mesh_layout(
     # A block whose transfinite interpolation folds gets the Winslow grid of its sides instead:
     # the smoothing never lowers the worst quad, so it would not unfold it. Part of the
     # transfinite stage (the block meshes); folded blocks are rare, the check is one pass.
-    mesh = untangled(transfinite_mesh(layout, counts, field=field if graded else None))
+    mesh = untangled(transfinite_mesh(layout, counts, field=graded))
     t2 = time.perf_counter()
     # The smoothing spreads the boundary by the field and keeps each quad's size near the
     # graded patch's.
-    spacing = field_spacing(layout.domain, field) if graded else uniform_spacing
-    kept = GRADED_SIZE_KEPT if graded else None
+    spacing = field_spacing(layout.domain, graded) if graded is not None else uniform_spacing
+    kept = GRADED_SIZE_KEPT if graded is not None else None
     with stage(progress, "smoothing", f"{mesh.n_quads} quads"):
         mesh = smoothed(
             mesh,

@@ -166,6 +166,7 @@ def boundary_targets(
         target (unwrapped: increasing along the loop from its first fixed node).
     """
     edges = mesh.boundary_edges
+    node_curve, node_param = mesh.curve_places()
     following = np.full(mesh.n_points, -1, dtype=np.int64)
     following[edges[:, 0]] = edges[:, 1]
     corner_curves = {(c.loop, c.curve) for c in domain.corners}
@@ -186,9 +187,9 @@ def boundary_targets(
             done[v] = True
             v = int(following[v])
         nodes = np.array(cycle, dtype=np.int64)
-        loop = int(mesh.node_curve[nodes[0], 0])
-        curve = mesh.node_curve[nodes, 1]
-        t = mesh.node_param[nodes]
+        loop = int(node_curve[nodes[0], 0])
+        curve = node_curve[nodes, 1]
+        t = node_param[nodes]
         count = len(domain.loops[loop].curves)
         fixed = (t == 0.0) & (
             (count > 1) | np.array([(loop, int(c)) in corner_curves for c in curve])
@@ -328,7 +329,7 @@ def _optimised(mesh: QuadMesh, budget: WinslowSettings, sj: np.ndarray) -> QuadM
         if grown == count:
             break
         count = grown
-    free = near & (mesh.node_curve[:, 0] < 0)
+    free = near & (mesh.curve_places()[0][:, 0] < 0)
     if not free.any():
         return mesh
     sub = quads[free[quads].any(axis=1)]
@@ -344,7 +345,7 @@ def _optimised(mesh: QuadMesh, budget: WinslowSettings, sj: np.ndarray) -> QuadM
 def _evened_boundary(mesh: QuadMesh, domain: Domain, spacing: Spacing) -> QuadMesh:
     """``mesh`` with its boundary nodes at their targets and the blocks they touch re-mapped."""
     points = mesh.points.copy()
-    curve, param = mesh.node_curve.copy(), mesh.node_param.copy()
+    curve, param = (a.copy() for a in mesh.curve_places())
     moved = np.zeros(mesh.n_points, dtype=bool)
     for track in boundary_targets(mesh, domain, spacing):
         if track.nodes.size == 0:
@@ -389,8 +390,9 @@ def _no_worse(
     # the floor falls below it is decided by rounding (SCALED_JACOBIAN_ROUNDING).
     floor = np.minimum(sj_before, max(float(sj_before.min()), 0.0)) - SCALED_JACOBIAN_ROUNDING
     start, move = before.points, after.points - before.points
-    curve, param = after.node_curve.copy(), after.node_param.copy()
-    on_boundary = before.node_curve[:, 0] >= 0
+    curve, param = (a.copy() for a in after.curve_places())
+    curve_before, param_before = before.curve_places()
+    on_boundary = curve_before[:, 0] >= 0
     share = np.ones(before.n_points)
     points = after.points.copy()
     sj = sj_before.copy()
@@ -402,7 +404,7 @@ def _no_worse(
     while check.size:
         sj[changed[check]] = scaled_jacobian(points, quads[check])
         too_poor = sj[changed[check]] < floor[changed[check]]
-        if area_before is not None:
+        if area_before is not None and size_kept is not None:
             ratio = signed_area(points, quads[check]) / area_before[check]
             # (a quad inverted before has no size to keep: the scaled Jacobian rules it)
             too_poor |= (area_before[check] > 0) & (
@@ -419,7 +421,7 @@ def _no_worse(
         points[nodes] = start[nodes] + share[nodes, None] * move[nodes]
         back = nodes[share[nodes] == 0]
         points[back] = start[back]
-        curve[back], param[back] = before.node_curve[back], before.node_param[back]
+        curve[back], param[back] = curve_before[back], param_before[back]
         touched = np.zeros(before.n_points, dtype=bool)
         touched[nodes] = True
         check = np.flatnonzero(touched[quads].any(axis=1))

@@ -153,6 +153,7 @@ def boundary_params(domain: Domain, edge: LayoutEdge, fractions) -> tuple[np.nda
     # The points grouped by piece with one sort: a mask per piece would be quadratic on an
     # edge along thousands of segments.
     order = np.argsort(which, kind="stable") if len(pieces) > 1 else None
+    runs: list[slice] | list[np.ndarray]
     if not s.size:
         runs = []
     elif order is None:
@@ -291,7 +292,7 @@ def transfinite_mesh(layout: BlockLayout, intervals, *, field: SizeField | None 
         edge_ids.append(ids)
 
     def side_ids(b: int, k: int) -> np.ndarray:
-        chain = []
+        chain: list[np.ndarray] = []
         for ref in layout.blocks[b].sides[k]:
             ids = edge_ids[ref.edge] if ref.forward else edge_ids[ref.edge][::-1]
             chain.append(ids if not chain else ids[1:])
