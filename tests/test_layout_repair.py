@@ -7,6 +7,8 @@ the fallback decomposition.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 import quadblock
@@ -70,3 +72,14 @@ def test_first_attempt_gives_a_feasible_layout(family, seed, method, note):
 @pytest.mark.parametrize(("family", "seed", "method", "note"), CASES)
 def test_meshes_without_the_fallback(family, seed, method, note):
     _assert_meshes_without_fallback(_domain(family, seed), method)
+
+
+def test_an_orbit_takes_the_arm_it_passes():
+    # part_keyhole_plate.dxf by ma: the east arm of the +1 beside each small hole circled
+    # the hole, passing the +1 above it 1 h off along an arm that a line from a third +1
+    # held, and ended as a T-junction on that +1's radial line to the hole: the ring's chord
+    # did not close ("interval assignment is infeasible: ... blocks 8, 9, 10, 11") in every
+    # attempt, and the fallback meshed it.
+    (domain,) = quadblock.read(Path(__file__).parent / "corpus" / "part_keyhole_plate.dxf")
+    _, intervals = _first_attempt(domain, "ma")
+    assert int(intervals.min()) >= 1
