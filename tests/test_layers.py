@@ -27,6 +27,7 @@ LAYERS: dict[str, int] = {
     "readers": 2,
     "singularity_model": 2,
     "sizing": 2,
+    "layers": 2,
     "medial": 3,
     "offset": 3,
     "singularities": 4,

@@ -29,6 +29,7 @@ from quadblock.geometry.curves import (
 )
 from quadblock.geometry.domain import Corner, Domain, Loop
 from quadblock.io import write
+from quadblock.layers import LayerSpec
 from quadblock.meshing.extrude import Extrusion, Wedge
 from quadblock.options import MAX_ELEMENTS
 from quadblock.pipeline import MeshedDomain, decompose, mesh
@@ -48,6 +49,7 @@ __all__ = [
     "Domain",
     "EllipticalArc",
     "Extrusion",
+    "LayerSpec",
     "LineSegment",
     "Loop",
     "MeshedDomain",

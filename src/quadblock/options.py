@@ -13,6 +13,7 @@ import numpy as np
 
 from quadblock.errors import OptionError
 from quadblock.geometry.domain import Domain
+from quadblock.layers import check_layers
 from quadblock.sizing import DEFAULT_GROWTH, SizeField, check_sizes
 
 #: The default of ``max_elements``: past a few million quads a run takes minutes and its files
@@ -29,6 +30,7 @@ def check_options(
     region: int | None = None,
     sizes=None,
     growth: float = DEFAULT_GROWTH,
+    layers=None,
 ) -> None:
     """Refuse a bad option before any work, naming the parameter.
 
@@ -65,6 +67,7 @@ def check_options(
         if isinstance(value, bool) or not math.isfinite(number) or number <= 0:
             raise OptionError(f"{name} must be a positive number, not {value!r}")
     check_sizes(sizes, growth)
+    check_layers(layers)  # the patch names are checked once the domain is read
     try:
         if region is None or operator.index(region) >= 1:
             return

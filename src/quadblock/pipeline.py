@@ -12,6 +12,8 @@ from dataclasses import dataclass
 from quadblock.errors import AttemptError, InternalError, OptionError, format_point
 from quadblock.frame import Frame
 from quadblock.geometry.domain import Domain
+from quadblock.layers import check_layers
+from quadblock.layout.band import banded_domain
 from quadblock.layout.model import BlockLayout
 from quadblock.options import MAX_ELEMENTS, check_element_count, check_options, check_region
 from quadblock.patches import check_patch_names, check_patch_types, domain_patch_names
@@ -71,12 +73,14 @@ def decompose(
     method: str = "ma",
     size: float | None = None,
     *,
+    layers=None,
     progress: ProgressCallback | None = None,
 ) -> BlockLayout:
     """The validated multiblock decomposition of ``domain`` by ``method`` ("ma" or "offset").
 
     ``progress`` is told when the "singularities" and "partition" stages start and end
-    (:mod:`quadblock.progress`).
+    (:mod:`quadblock.progress`). ``layers`` are bands of boundary layers, as :func:`mesh`
+    takes them: the rest of the domain is decomposed and the bands are put back round it.
 
     Examples
     --------
@@ -88,12 +92,18 @@ def decompose(
     from quadblock.layout import block_layout
     from quadblock.singularities import locate_singularities
 
-    check_options(method=method, size=size)
+    check_options(method=method, size=size, layers=layers)
     h = resolve_size(domain, size)
     frame = Frame.of(domain)
     if not frame.is_identity:  # far from the origin: decompose it centred, move it back
         with frame.active():
-            return frame.layout(decompose(frame.local, method, h, progress=progress))
+            local = decompose(frame.local, method, h, layers=layers, progress=progress)
+            return frame.layout(local)
+    specs = check_layers(layers)
+    if specs:
+        _check_layer_patches(specs, [domain])
+        band = banded_domain(domain, specs)
+        return _noted(band.layout(decompose(band.rest, method, h, progress=progress)))
     with stage(progress, "singularities"):
         found = locate_singularities(domain, method=method, size=h)
     with stage(progress, "partition"):
@@ -111,6 +121,7 @@ def mesh(
     growth: float = DEFAULT_GROWTH,
     max_elements: int | None = MAX_ELEMENTS,
     patch_types: Mapping[str, str] | None = None,
+    layers=None,
     progress: ProgressCallback | None = None,
 ) -> MeshedDomain | MeshedRegions:
     """Mesh a domain or a geometry file end to end and return the validated result.
@@ -149,6 +160,12 @@ def mesh(
         The type of named patches, ``{"hole1": "wall", "left": "inlet"}``: one of wall,
         patch, symmetryPlane, inlet, outlet. The others get theirs by convention
         (:mod:`quadblock.patches`: holes are walls); the writers carry them.
+    layers : sequence of LayerSpec, or mapping of str to LayerSpec or dict, optional
+        Bands of wall-normal boundary layers on patches (:class:`~quadblock.layers.
+        LayerSpec`: first cell, growth ratio, count or thickness), ``{"airfoil": {"first":
+        1e-5, "ratio": 1.15, "count": 30}}``: a patch that is a whole loop gets a ring of
+        blocks (:mod:`quadblock.layout.band`), the rest of the domain is decomposed by
+        ``method``, and the report measures the first cell and growth along the wall.
     progress : callable, optional
         Told when each stage starts and ends (:class:`~quadblock.progress.StageEvent`):
         "reading", "singularities", "partition", "meshing", "quality".
@@ -180,13 +197,17 @@ def mesh(
         region=region,
         sizes=sizes,
         growth=growth,
+        layers=layers,
     )
     types = check_patch_types(patch_types)
+    specs = check_layers(layers)
     domains = _regions(source, region, progress)
+    if specs:
+        _check_layer_patches(specs, domains)
     if types:  # the names are checked before any work, then every patch gets its type
         check_patch_names(types, _known_patches(domains), where="the domain")
         options = dict(method=method, size=size, smooth=smooth, max_elements=max_elements)
-        options.update(sizes=sizes, growth=growth)
+        options.update(sizes=sizes, growth=growth, layers=specs or None)
         return mesh(domains, **options, progress=progress).with_patch_types(types)
     if len(domains) > 1:
         fields = _fields(domains, size, sizes, growth)
@@ -201,6 +222,7 @@ def mesh(
                     **options,
                     sizes=_own_sizes(each, sizes, k, domains),
                     growth=growth,
+                    layers=_own_layers(each, specs, k, domains),
                     progress=region_progress(progress, k, len(domains)),
                 )
                 for k, each in enumerate(domains, 1)
@@ -210,6 +232,7 @@ def mesh(
     (field,) = _fields(domains, size, sizes, growth)
     if method == "auto":
         options = {"size": size, "smooth": smooth, "max_elements": max_elements}
+        options["layers"] = specs or None
         return _auto(domain, progress=progress, sizes=sizes, growth=growth, **options)
     h = field.size
     check_element_count(domain, h, max_elements, field)
@@ -224,11 +247,15 @@ def mesh(
                 sizes=sizes,
                 growth=growth,
                 max_elements=None,
+                layers=specs or None,
                 progress=progress,
             )
         return frame.meshed(local)
+    # With layers, the rest of the domain is decomposed, and each of its layouts meshed with
+    # the bands round it (quadblock.layout.band).
+    band = banded_domain(domain, specs) if specs else None
     t0 = time.perf_counter()
-    found, layouts = _attempts(domain, h, method, progress)
+    found, layouts = _attempts(domain if band is None else band.rest, h, method, progress)
     located = time.perf_counter() - t0
     # A layout whose mesh fails (a block folds beyond untangling) gives way to the next
     # valid layout, and at last to the fallback decomposition, which cannot fail.
@@ -238,6 +265,8 @@ def mesh(
         t1 = time.perf_counter()
         with stage(progress, "partition"):
             layout, intervals, attempt = next(layouts)
+            if band is not None:  # its counts are assigned anew; no later repair of the rest
+                layout, intervals, attempt = band.layout(layout), None, None
         layout = _noted(layout)
         partition_seconds += time.perf_counter() - t1
         try:
@@ -291,6 +320,37 @@ def mesh(
         "quality": t4 - t3,
     }
     return MeshedDomain(domain, found, layout, result.mesh, result.intervals, quality, seconds)
+
+
+def _check_layer_patches(specs, domains: list[Domain]) -> None:
+    """Refuse, before any work, a layered patch that no region has, or one the band cannot
+    be built on (:func:`~quadblock.layout.band.banded_domain` checks it on each region)."""
+    known = _known_patches(domains)
+    for spec in specs:
+        if spec.patch not in known:
+            where = "of any region" if len(domains) > 1 else f"of {domains[0].name or 'the domain'}"
+            raise OptionError(
+                f"layers: {spec.patch!r} is not a patch {where}; the patches are {', '.join(known)}"
+            )
+    for k, each in enumerate(domains, 1):
+        own = _own_layers(each, specs, k, domains)
+        if own:
+            banded_domain(each, own)
+
+
+def _own_layers(domain: Domain, specs, k: int, domains: list[Domain]) -> tuple:
+    """The layer specs of region ``k`` (``domain``), by its own patch names (as
+    :func:`_own_sizes` takes the sizes)."""
+    from dataclasses import replace
+
+    own = []
+    for spec in specs or ():
+        for name in domain_patch_names(domain):
+            if spec.patch == name or (
+                len(domains) > 1 and spec.patch == region_patch_name(k, name)
+            ):
+                own.append(replace(spec, patch=name))
+    return tuple(own)
 
 
 def _known_patches(domains: list[Domain]) -> list[str]:

@@ -90,11 +90,22 @@ class MeshedDomain:
 
         return replace(self, mesh=with_patch_types(self.mesh, patch_types))
 
+    def layer_measures(self) -> tuple:
+        """The first-cell heights and growth ratios along every layered wall
+        (:func:`quadblock.layers.layer_measures`); empty without layers."""
+        from quadblock.layers import layer_measures
+
+        return layer_measures(self.mesh, self.layout)
+
     def zone_aspect_ratios(self) -> list[dict]:
         """Per block (a zone of the structured formats): its quads' largest and mean aspect
-        ratio (Verdict's), so that a graded zone's stretched cells are read as its design.
+        ratio (Verdict's), so that a graded zone's stretched cells are read as its design;
+        a block of a band of boundary layers says so (``"layers": true``): its cells are
+        stretched on purpose.
         """
         import numpy as np
+
+        banded = {b for band in self.layout.layers for b in band.blocks}
 
         blocks, ratio = self.mesh.block_ids, self.quality.aspect_ratio
         count = np.bincount(blocks, minlength=self.mesh.n_blocks)
@@ -102,7 +113,12 @@ class MeshedDomain:
         largest = np.full(self.mesh.n_blocks, np.nan)
         np.fmax.at(largest, blocks, ratio)
         return [
-            {"block": b, "max": float(largest[b]), "mean": float(total[b] / count[b])}
+            {
+                "block": b,
+                "max": float(largest[b]),
+                "mean": float(total[b] / count[b]),
+                **({"layers": True} if b in banded else {}),
+            }
             for b in range(self.mesh.n_blocks)
             if count[b]
         ]
@@ -131,6 +147,11 @@ class MeshedDomain:
             "patch_types": patch_type_table(self.mesh),
             "quality": self.quality.summary(),
             "aspect_ratio_per_zone": self.zone_aspect_ratios(),
+            **(
+                {"layers": [m.to_dict() for m in self.layer_measures()]}
+                if self.layout.layers
+                else {}
+            ),
             "seconds": dict(self.seconds),
             "notes": list(self.layout.notes),
             **({"method_choice": self.method_choice} if self.method_choice else {}),

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -29,6 +30,7 @@ from quadblock.cli.common import (
 )
 from quadblock.cli.progress import StageBar
 from quadblock.cli.report import PICTURES, draw_picture, report_format, write_report
+from quadblock.errors import OptionError
 from quadblock.meshing.extrude import Extrusion, Wedge
 from quadblock.meshing.smooth import SMOOTHING_METHODS
 from quadblock.options import MAX_ELEMENTS
@@ -64,6 +66,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="G",
         help="how fast the size grows away from a --size-on patch: neighbouring elements "
         "differ by this factor at most (default: %(default)g)",
+    )
+    parser.add_argument(
+        "--layers",
+        action="append",
+        dest="boundary_layers",  # ``layers`` is the DXF reader's --layer
+        default=[],
+        metavar="NAME:first=F,ratio=R,count=N",
+        help="a band of wall-normal boundary layers on patch NAME: first cell F at the wall, "
+        "each next cell R times thicker, N cells (or thickness=T instead of count); repeat "
+        "for several patches (default: none)",
     )
     parser.add_argument(
         "--smooth",
@@ -145,6 +157,27 @@ def patch_size(text: str) -> tuple[str, float]:
         raise argparse.ArgumentTypeError(f"{name}: size {exc}") from exc
 
 
+def _layer_specs(texts: list[str]):
+    """The ``--layers`` values as specs, checked before any work (exit 2 naming the value)."""
+    from quadblock.layers import check_layers
+
+    with _layers_flagged():
+        return check_layers(texts) or None
+
+
+@contextmanager
+def _layers_flagged():
+    """The library's ``layers: ...`` errors named by this command's flag, ``--layers``: the
+    common flag table gives ``layers`` to the DXF reader's ``--layer``."""
+    try:
+        yield
+    except OptionError as exc:
+        text = str(exc)
+        if text.startswith("layers"):
+            raise OptionError("--layers" + text[len("layers") :]) from None
+        raise
+
+
 def run(args: argparse.Namespace) -> int:
     from quadblock.cli.outputs import check_several_regions, name_mapping, plan_outputs, writing
     from quadblock.options import check_options
@@ -153,6 +186,7 @@ def run(args: argparse.Namespace) -> int:
     from quadblock.writers.registry import write_mesh
 
     sizes = dict(args.size_on) or None
+    layers = _layer_specs(args.boundary_layers)
     check_options(
         method=args.method, size=args.size, smooth=args.smooth, sizes=sizes, growth=args.growth
     )
@@ -172,17 +206,19 @@ def run(args: argparse.Namespace) -> int:
         kept = []
         if len(domains) > 1:
             kept = check_several_regions(plan, f"{args.file.name} holds {len(domains)} regions")
-        result = mesh(
-            domains,
-            method=args.method,
-            size=args.size,
-            smooth=args.smooth,
-            sizes=sizes,
-            growth=args.growth,
-            max_elements=args.max_elements,
-            patch_types=dict(args.patch_type),
-            progress=bar,
-        )
+        with _layers_flagged():
+            result = mesh(
+                domains,
+                method=args.method,
+                size=args.size,
+                smooth=args.smooth,
+                sizes=sizes,
+                growth=args.growth,
+                max_elements=args.max_elements,
+                patch_types=dict(args.patch_type),
+                layers=layers,
+                progress=bar,
+            )
         regions = regions_of(result)
         # A blockMeshDict (alone or in a case) is one region's layout: several have none.
         layout, intervals = (result.layout, result.intervals) if len(regions) == 1 else (None, None)
@@ -234,6 +270,8 @@ def run(args: argparse.Namespace) -> int:
         if len(regions) > 1:
             blocks = f"{part.mesh.n_blocks} block" + ("s" if part.mesh.n_blocks != 1 else "")
             print(f"  region {k}: {part.mesh.n_quads} quads, {blocks}")
+        for measure in part.layer_measures():
+            print(f"  {measure.summary()}")
         for note in part.layout.notes:
             print(f"  note: {note}")
     for out in [*args.output, *([args.report] if args.report else [])]:

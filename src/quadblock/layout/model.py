@@ -130,6 +130,38 @@ class Block:
         object.__setattr__(self, "sides", sides)
 
 
+@dataclass(frozen=True)
+class WallLayers:
+    """The band of wall-normal layers on one patch, as its layout holds it.
+
+    Attributes
+    ----------
+    patch : str
+        The wall's patch.
+    first, ratio : float
+        The first cell at the wall and the growth ratio asked (:class:`quadblock.layers.
+        LayerSpec`).
+    count : int
+        The cells across the band: every edge of :attr:`normal_edges` has exactly this many.
+    normal_edges : tuple of int
+        The band's wall-normal edges, each from the wall (its start) outward; their nodes are
+        graded from the wall, the first step ``first``.
+    blocks : tuple of int
+        Every block of the band; the smoothing does not move their nodes.
+    wall_blocks : tuple of int
+        The band's blocks along the wall (not the fans of its corners): side 0 on the wall,
+        so that their grid columns are the wall-normal grid lines.
+    """
+
+    patch: str
+    first: float
+    ratio: float
+    count: int
+    normal_edges: tuple[int, ...]
+    blocks: tuple[int, ...]
+    wall_blocks: tuple[int, ...]
+
+
 @dataclass(frozen=True, eq=False)
 class BlockLayout:
     """The multiblock decomposition of ``domain``.
@@ -144,6 +176,9 @@ class BlockLayout:
         ``"ma"``, ``"offset"``, or ``"manual"`` for a layout made by hand.
     notes : tuple of str
         What the construction had to do on this domain (merged degenerate blocks, ...).
+    layers : tuple of WallLayers
+        The bands of boundary layers in the layout (:mod:`quadblock.layout.band`); none for
+        a layout without them.
     """
 
     domain: Domain
@@ -152,9 +187,10 @@ class BlockLayout:
     blocks: tuple[Block, ...]
     method: str = "manual"
     notes: tuple[str, ...] = field(default=())
+    layers: tuple[WallLayers, ...] = field(default=())
 
     def __post_init__(self):
-        for name in ("vertices", "edges", "blocks", "notes"):
+        for name in ("vertices", "edges", "blocks", "notes", "layers"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
 
     def side_vertices(self, block: int, side: int) -> list[int]:

@@ -190,12 +190,25 @@ def field_minimum(layout: BlockLayout, field: SizeField, targets: np.ndarray) ->
     return least
 
 
+def layer_counts(layout: BlockLayout) -> np.ndarray:
+    """The fixed count of each edge across a band of layers, 0 elsewhere: ``(n_edges,)`` int.
+
+    Every wall-normal edge of a band (:attr:`~quadblock.layout.model.BlockLayout.layers`) has
+    its band's count of layers exactly: the side equalities carry it through the band's chord.
+    """
+    exact = np.zeros(len(layout.edges), dtype=np.int64)
+    for band in layout.layers:
+        exact[list(band.normal_edges)] = band.count
+    return exact
+
+
 def assign_intervals(
     layout: BlockLayout,
     size: float,
     *,
     targets: np.ndarray | None = None,
     fewest: np.ndarray | None = None,
+    exact: np.ndarray | None = None,
 ) -> np.ndarray:
     """Integer interval counts for the edges of ``layout`` (paper §7; Mitchell 1997).
 
@@ -213,6 +226,9 @@ def assign_intervals(
         The count each edge should have, from a size field (:func:`field_targets`).
     fewest : (n_edges,) int, optional
         Lower bounds on the counts beside :func:`boundary_minimum` (:func:`field_minimum`).
+    exact : (n_edges,) int, optional
+        Counts that are fixed where positive (the layers across a band of boundary layers,
+        :func:`layer_counts`); 0 leaves an edge free.
 
     Returns
     -------
@@ -256,7 +272,14 @@ def assign_intervals(
     least = boundary_minimum(layout, h)
     if fewest is not None:
         least = np.maximum(least, np.asarray(fewest, dtype=np.int64))
-    bounds = Bounds(np.concatenate([least, np.zeros(n)]), np.inf)
+    most = np.full(n, np.inf)
+    if exact is not None:
+        exact = np.asarray(exact, dtype=np.int64)
+        least = np.where(exact > 0, exact, least)
+        most = np.where(exact > 0, exact, most)
+    bounds = Bounds(
+        np.concatenate([least, np.zeros(n)]), np.concatenate([most, np.full(n, np.inf)])
+    )
     res = milp(cost, constraints=constraints, integrality=integrality, bounds=bounds)
     if res.status == 2 or res.x is None:
         blocks = infeasible_blocks(layout)

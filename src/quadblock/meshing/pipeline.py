@@ -13,7 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadblock.layout.model import BlockLayout
-from quadblock.meshing.intervals import assign_intervals, field_minimum, field_targets
+from quadblock.meshing.intervals import (
+    assign_intervals,
+    field_minimum,
+    field_targets,
+    layer_counts,
+)
 from quadblock.meshing.model import QuadMesh
 from quadblock.meshing.smooth import (
     DEFAULT_ITERATIONS,
@@ -76,6 +81,17 @@ def layout_singularities(layout: BlockLayout, mesh: QuadMesh) -> list[tuple[floa
     return out
 
 
+def _band_nodes(layout: BlockLayout, mesh: QuadMesh) -> np.ndarray | None:
+    """The nodes of the bands of boundary layers, which the smoothing keeps: ``(n,)`` bool."""
+    if not layout.layers:
+        return None
+    held = np.zeros(mesh.n_points, dtype=bool)
+    for band in layout.layers:
+        for b in band.blocks:
+            held[mesh.block_nodes[b]] = True
+    return held
+
+
 def mesh_layout(
     layout: BlockLayout,
     size: float,
@@ -130,7 +146,10 @@ def mesh_layout(
         # Counts proved for a uniform size do not fit the field; the equalities are the same.
         targets = field_targets(layout, field)
         fewest = field_minimum(layout, field, targets)
-        counts = assign_intervals(layout, size, targets=targets, fewest=fewest)
+        exact = layer_counts(layout) if layout.layers else None
+        counts = assign_intervals(layout, size, targets=targets, fewest=fewest, exact=exact)
+    elif layout.layers:  # the counts across the bands are fixed: the rest's do not fit them
+        counts = assign_intervals(layout, size, exact=layer_counts(layout))
     else:
         counts = assign_intervals(layout, size) if intervals is None else intervals
     t1 = time.perf_counter()
@@ -151,6 +170,7 @@ def mesh_layout(
             method=smooth,
             spacing=spacing,
             size_kept=kept,
+            held=_band_nodes(layout, mesh),
         )
     t3 = time.perf_counter()
     if validate:

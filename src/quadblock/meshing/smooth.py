@@ -151,13 +151,16 @@ def _curve_at(domain: Domain, loop: int, s: np.ndarray):
 
 
 def boundary_targets(
-    mesh: QuadMesh, domain: Domain, spacing: Spacing = uniform_spacing
+    mesh: QuadMesh,
+    domain: Domain,
+    spacing: Spacing = uniform_spacing,
+    held: np.ndarray | None = None,
 ) -> list[_LoopTrack]:
     """Arc-length targets for the boundary nodes of every loop (paper §7).
 
-    Corners and nodes exactly at a join of two curves stay; between two of them the nodes are
-    spread by ``spacing`` (evenly by default). A loop without a fixed node keeps its mean
-    position (evenly spaced).
+    Corners, nodes exactly at a join of two curves and the ``held`` nodes ((n,) bool: a band
+    of boundary layers) stay; between two of them the nodes are spread by ``spacing`` (evenly
+    by default). A loop without a fixed node keeps its mean position (evenly spaced).
 
     Returns
     -------
@@ -193,6 +196,8 @@ def boundary_targets(
         fixed = (t == 0.0) & (
             (count > 1) | np.array([(loop, int(c)) in corner_curves for c in curve])
         )
+        if held is not None:
+            fixed |= held[nodes]
         total = domain.loops[loop].length
         s = _arc_position(domain, loop, curve, t)
         if fixed.any():
@@ -232,6 +237,7 @@ def smoothed(
     *,
     spacing: Spacing = uniform_spacing,
     size_kept: float | None = None,
+    held: np.ndarray | None = None,
 ) -> QuadMesh:
     """A copy of ``mesh`` after the smoothing of paper §7 (see the module's docstring).
 
@@ -254,6 +260,8 @@ def smoothed(
         (:data:`GRADED_SIZE_KEPT` for a graded mesh): moves past it are taken back as those
         that make a quad too poor are, so that the interior optimisation, which evens sizes
         out, keeps the grading. Default: no limit.
+    held : (n,) bool, optional
+        Nodes that do not move (a band of boundary layers: its first cell is kept exactly).
 
     Returns
     -------
@@ -283,12 +291,12 @@ def smoothed(
     # The evened boundary needs the whole interior to follow it: it is tried only on a mesh
     # whose whole interior the optimisation moves (see _optimised).
     whole = mesh.n_quads <= _ACTIVE_QUADS
-    evened = _evened_boundary(mesh, domain, spacing) if whole else mesh
+    evened = _evened_boundary(mesh, domain, spacing, held) if whole else mesh
     # The evened start first: on a tie (same share above 0.95, same minimum) it is kept.
     starts = (mesh,) if evened is mesh else (evened, mesh)
     for start in starts:
         start_sj = sj if start is mesh else scaled_jacobian(start.points, start.quads)
-        candidate = _optimised(start, budget, start_sj)
+        candidate = _optimised(start, budget, start_sj, held)
         candidate, after = _no_worse(mesh, candidate, sj, size_kept=size_kept)
         if _better(after, best[1]):
             best = (candidate, after)
@@ -301,7 +309,9 @@ def _better(sj: np.ndarray, than: np.ndarray) -> bool:
     return share > other or (share == other and float(sj.min()) > float(than.min()))
 
 
-def _optimised(mesh: QuadMesh, budget: WinslowSettings, sj: np.ndarray) -> QuadMesh:
+def _optimised(
+    mesh: QuadMesh, budget: WinslowSettings, sj: np.ndarray, held: np.ndarray | None = None
+) -> QuadMesh:
     """``mesh`` with the interior nodes near its poor quads moved by :func:`minimised_winslow`.
 
     ``sj`` ((m,) float) are the scaled Jacobians of ``mesh``. The region that moves grows
@@ -329,6 +339,8 @@ def _optimised(mesh: QuadMesh, budget: WinslowSettings, sj: np.ndarray) -> QuadM
             break
         count = grown
     free = near & (mesh.node_curve[:, 0] < 0)
+    if held is not None:
+        free &= ~held
     if not free.any():
         return mesh
     sub = quads[free[quads].any(axis=1)]
@@ -341,12 +353,15 @@ def _optimised(mesh: QuadMesh, budget: WinslowSettings, sj: np.ndarray) -> QuadM
     return mesh.with_points(points)
 
 
-def _evened_boundary(mesh: QuadMesh, domain: Domain, spacing: Spacing) -> QuadMesh:
-    """``mesh`` with its boundary nodes at their targets and the blocks they touch re-mapped."""
+def _evened_boundary(
+    mesh: QuadMesh, domain: Domain, spacing: Spacing, held: np.ndarray | None = None
+) -> QuadMesh:
+    """``mesh`` with its boundary nodes at their targets and the blocks they touch re-mapped;
+    the ``held`` nodes ((n,) bool) stay."""
     points = mesh.points.copy()
     curve, param = mesh.node_curve.copy(), mesh.node_param.copy()
     moved = np.zeros(mesh.n_points, dtype=bool)
-    for track in boundary_targets(mesh, domain, spacing):
+    for track in boundary_targets(mesh, domain, spacing, held):
         if track.nodes.size == 0:
             continue
         which, t, pts = _curve_at(domain, track.loop, track.target)

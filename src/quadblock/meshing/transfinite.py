@@ -26,6 +26,7 @@ import numpy as np
 
 from quadblock.errors import InternalError
 from quadblock.geometry.domain import Domain, curve_groups
+from quadblock.layers import geometric_fractions
 from quadblock.layout.model import BlockLayout, LayoutEdge
 from quadblock.meshing.model import QuadMesh
 from quadblock.patches import edge_patch_name
@@ -187,6 +188,23 @@ def _interior_edge_nodes(edge: LayoutEdge, count: int, fractions=None) -> np.nda
     return np.stack([np.interp(s, cumulative, pts[:, 0]), np.interp(s, cumulative, pts[:, 1])], 1)
 
 
+def _layer_columns(points: np.ndarray, grid: np.ndarray, first: float) -> np.ndarray:
+    """The nodes of a band block whose side 0 is the wall: each column ``i`` straight from its
+    wall node to its node on side 2, graded from the wall by ``first``: ``(nj + 1, ni + 1, 2)``.
+
+    The Coons patch of a curved band bends its columns, and its first cells along a circle
+    of a sixth of a turn came out 3 % thinner than asked.
+    """
+    nj = grid.shape[0] - 1
+    wall, top = points[grid[0]], points[grid[nj]]
+    out = np.empty((nj + 1, grid.shape[1], 2))
+    for i in range(grid.shape[1]):
+        length = float(np.hypot(*(top[i] - wall[i])))
+        f = geometric_fractions(length, first, nj)
+        out[:, i] = wall[i] + f[:, None] * (top[i] - wall[i])
+    return out
+
+
 def vertex_nodes(layout: BlockLayout) -> np.ndarray:
     """The mesh node of each layout vertex in :func:`transfinite_mesh`'s numbering.
 
@@ -263,6 +281,8 @@ def transfinite_mesh(layout: BlockLayout, intervals, *, field: SizeField | None 
 
     # Edge nodes, once per edge; boundary vertices take their place on the true curve.
     edge_ids: list[np.ndarray] = []
+    # The wall-normal edges of a band of layers grow from the wall by its first cell.
+    normal = {e: band.first for band in layout.layers for e in band.normal_edges}
     cursor = len(used)
     placed = set()
     for e, edge in enumerate(layout.edges):
@@ -272,6 +292,8 @@ def transfinite_mesh(layout: BlockLayout, intervals, *, field: SizeField | None 
         ids[1:-1] = np.arange(cursor, cursor + m - 1)
         cursor += m - 1
         fractions = None if field is None or field.uniform else field.fractions(edge.points, m)
+        if e in normal:
+            fractions = geometric_fractions(edge.length, normal[e], m)
         if edge.on_boundary:
             pts, curve, param = boundary_edge_nodes(domain, edge, m, fractions)
             inner = slice(1, -1)
@@ -298,6 +320,8 @@ def transfinite_mesh(layout: BlockLayout, intervals, *, field: SizeField | None 
         return np.concatenate(chain)
 
     block_nodes = []
+    # A band's blocks along the wall have straight wall-normal grid lines, graded from it.
+    wall_first = {b: band.first for band in layout.layers for b in band.wall_blocks}
     n_quads = sum(ni * nj for ni, nj in block_sizes)
     quads = np.empty((n_quads, 4), dtype=np.int64)
     block_ids = np.empty(n_quads, dtype=np.int64)
@@ -316,6 +340,8 @@ def transfinite_mesh(layout: BlockLayout, intervals, *, field: SizeField | None 
                 points[grid[0, :]], points[grid[:, ni]], points[grid[nj, :]], points[grid[:, 0]]
             )
             points[cursor : cursor + inside] = patch[1:nj, 1:ni].reshape(-1, 2)
+            if b in wall_first:
+                points[grid[1:nj, 1:ni]] = _layer_columns(points, grid, wall_first[b])[1:nj, 1:ni]
             cursor += inside
         block_nodes.append(grid)
         rows = slice(first, first + ni * nj)

@@ -1,0 +1,280 @@
+"""Bands of wall-normal boundary layers on named patches (issue 14 part 2).
+
+A ring of blocks round a circular hole and round an airfoil (sharp and blunt trailing edges):
+the first cell and the growth ratio as asked along the whole wall, the mesh check passed, the
+options checked before any work, and blockMesh rebuilding the layered points.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from quadblock import LayerSpec
+from quadblock.cli.main import main
+from quadblock.errors import OptionError
+from quadblock.layers import check_layers, geometric_fractions, layer_measures
+from quadblock.meshing.validate import validate_mesh
+from quadblock.pipeline import decompose, mesh
+from quadblock.readers import read
+from quadblock.readers.json_format import domains_from_dict
+
+EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "examples")
+CHANNEL = os.path.join(EXAMPLES, "naca0012_channel.json")
+FIRST, RATIO, COUNT = 1e-4, 1.2, 8
+AIRFOIL_LAYERS = {"airfoil": {"first": FIRST, "ratio": RATIO, "count": COUNT}}
+
+
+def _circle_hole():
+    (domain,) = domains_from_dict(
+        {
+            "outer": [[-2, -2], [2, -2], [2, 2], [-2, 2]],
+            "holes": [{"curves": [{"type": "circle", "center": [0, 0], "radius": 0.5}]}],
+        }
+    )
+    return domain
+
+
+def _naca_points(*, blunt: bool, n: int = 61) -> np.ndarray:
+    """NACA 0012 in Selig order; the 4-digit formula's own open trailing edge when blunt."""
+    beta = np.linspace(0.0, math.pi, n)
+    x = 0.5 * (1 - np.cos(beta))
+    last = -0.1015 if blunt else -0.1036
+    y = 0.6 * (0.2969 * np.sqrt(x) - 0.126 * x - 0.3516 * x**2 + 0.2843 * x**3 + last * x**4)
+    upper = np.column_stack([x, y])[::-1]
+    lower = np.column_stack([x, -y])[1:]
+    return np.concatenate([upper, lower])
+
+
+@pytest.fixture(scope="module")
+def ring():
+    layers = {"hole1": {"first": 0.002, "ratio": 1.2, "count": 8}}
+    return mesh(_circle_hole(), method="ma", size=0.4, layers=layers)
+
+
+@pytest.fixture(scope="module")
+def c_wall():
+    (domain,) = read(CHANNEL)
+    layers = {"bottom": {"first": 1e-3, "ratio": 1.2, "count": 8}}
+    return mesh(domain, method="ma", size=0.3, sizes={"airfoil": 0.1}, layers=layers)
+
+
+@pytest.fixture(scope="module")
+def sharp():
+    (domain,) = read(CHANNEL)
+    return mesh(domain, method="ma", size=0.3, sizes={"airfoil": 0.05}, layers=AIRFOIL_LAYERS)
+
+
+@pytest.fixture(scope="module")
+def blunt(tmp_path_factory):
+    path = tmp_path_factory.mktemp("blunt") / "naca0012_blunt.dat"
+    rows = "\n".join(f"{x:.6f} {y:.6f}" for x, y in _naca_points(blunt=True))
+    path.write_text("NACA 0012 blunt\n" + rows + "\n")
+    (domain,) = read(path)
+    return mesh(domain, method="ma", size=0.4, sizes={"airfoil": 0.05}, layers=AIRFOIL_LAYERS)
+
+
+CASES = ("ring", "sharp", "blunt", "c_wall")
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_first_cell_height_within_5_percent_along_the_whole_wall(case, request):
+    result = request.getfixturevalue(case)
+    (measure,) = layer_measures(result.mesh, result.layout)
+    assert measure.first_deviation < 0.05, measure.summary()
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_growth_ratio_within_5_percent(case, request):
+    result = request.getfixturevalue(case)
+    (measure,) = layer_measures(result.mesh, result.layout)
+    assert measure.ratio_deviation < 0.05, measure.summary()
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_no_inverted_element_and_the_mesh_check_passes(case, request):
+    result = request.getfixturevalue(case)
+    from quadblock.meshing.pipeline import layout_singularities
+
+    assert result.quality.summary()["inverted"] == 0
+    singular = layout_singularities(result.layout, result.mesh)
+    validate_mesh(result.mesh, result.domain, singular, size=0.3)
+
+
+def test_every_wall_node_is_on_a_layered_block(sharp):
+    # The band covers the whole wall: every boundary edge of the airfoil is a band block's.
+    m = sharp.mesh
+    on_wall = m.boundary_edges[m.boundary_patches == m.patch_names.index("airfoil")]
+    banded = np.zeros(m.n_points, dtype=bool)
+    for band in sharp.layout.layers:
+        for b in band.wall_blocks:
+            banded[m.block_nodes[b][0]] = True
+    assert banded[on_wall].all()
+
+
+def test_a_sharp_trailing_edge_gets_two_fan_blocks(sharp):
+    (band,) = sharp.layout.layers
+    assert len(band.blocks) - len(band.wall_blocks) == 2
+
+
+def test_a_blunt_trailing_edge_gets_one_fan_block_per_corner(blunt):
+    (band,) = blunt.layout.layers
+    corners = [c for c in blunt.domain.corners if c.loop == 1]
+    assert [c.n for c in corners] == [3, 3]
+    assert len(band.blocks) - len(band.wall_blocks) == 2
+
+
+def test_a_c_on_a_channel_wall_ends_on_its_neighbours(c_wall):
+    (band,) = c_wall.layout.layers
+    assert band.blocks == band.wall_blocks
+    ends = [c_wall.layout.edges[e] for e in band.normal_edges if c_wall.layout.edges[e].boundary]
+    assert sorted(edge.patch for edge in ends) == ["inlet", "outlet"]
+    # the end edges run up the inlet and the outlet, the band's thickness long
+    spec = LayerSpec.of("bottom", first=1e-3, ratio=1.2, count=8)
+    assert [edge.length for edge in ends] == pytest.approx([spec.thickness] * 2)
+
+
+def test_a_ring_on_a_circle_hole_has_no_fan(ring):
+    (band,) = ring.layout.layers
+    assert band.blocks == band.wall_blocks and len(band.blocks) >= 4
+
+
+def test_the_wall_normal_counts_are_the_layers(ring):
+    (band,) = ring.layout.layers
+    assert {int(ring.intervals[e]) for e in band.normal_edges} == {band.count}
+
+
+def test_the_report_gives_the_layers_and_flags_their_zones(ring):
+    report = ring.report()
+    (layers,) = report["layers"]
+    assert layers["patch"] == "hole1" and layers["first_deviation"] < 0.05
+    (band,) = ring.layout.layers
+    flagged = {z["block"] for z in report["aspect_ratio_per_zone"] if z.get("layers")}
+    assert flagged == set(band.blocks)
+    json.dumps(report)
+
+
+def test_decompose_puts_the_band_round_the_rest():
+    layers = [LayerSpec.of("hole1", first=0.002, ratio=1.2, count=8)]
+    layout = decompose(_circle_hole(), "ma", 0.4, layers=layers)
+    (band,) = layout.layers
+    assert len(layout.blocks) > len(band.blocks)
+
+
+def test_count_and_thickness_are_one_fact():
+    spec = LayerSpec.of("w", first=1e-5, ratio=1.15, count=30)
+    assert LayerSpec.of("w", first=1e-5, ratio=1.15, thickness=spec.thickness) == spec
+    assert spec.thickness == pytest.approx(1e-5 * (1.15**30 - 1) / 0.15)
+
+
+def test_geometric_fractions_keep_the_first_cell_on_a_longer_edge():
+    f = geometric_fractions(2.0, 0.01, 20) * 2.0
+    steps = np.diff(f)
+    assert steps[0] == pytest.approx(0.01) and np.allclose(
+        steps[1:] / steps[:-1], steps[1] / steps[0]
+    )
+
+
+@pytest.mark.parametrize(
+    "layers, words",
+    [
+        ({"w": {"first": 0, "ratio": 1.2, "count": 3}}, "first must be a positive number"),
+        ({"w": {"first": 1e-3, "ratio": 0.9, "count": 3}}, "ratio must be a number of at least 1"),
+        ({"w": {"first": 1e-3, "ratio": 1.2}}, "one of count and thickness"),
+        ({"w": {"first": 1e-3, "ratio": 1.2, "count": 3, "thickness": 1}}, "one of count"),
+        ({"w": {"first": 1e-3, "ratio": 1.2, "count": 2.5}}, "count must be a whole number"),
+        (["w:first=1e-3,ratio=1.2,layers=3"], "is not one of"),
+    ],
+)
+def test_a_bad_spec_is_refused_naming_it(layers, words):
+    with pytest.raises(OptionError, match=words):
+        check_layers(layers)
+
+
+def test_an_unknown_patch_is_refused_before_any_work():
+    with pytest.raises(OptionError, match="'wing' is not a patch"):
+        mesh(_circle_hole(), layers={"wing": {"first": 1e-3, "ratio": 1.2, "count": 3}})
+
+
+def test_a_c_between_lines_not_at_right_angles_is_refused_naming_the_neighbour():
+    (trapezium,) = domains_from_dict(
+        {
+            "outer": {
+                "curves": [
+                    {"type": "line", "points": [[0, 0], [3, 0]], "name": "bottom"},
+                    {"type": "line", "points": [[3, 0], [2, 1]], "name": "right"},
+                    {"type": "line", "points": [[2, 1], [0, 1]], "name": "top"},
+                    {"type": "line", "points": [[0, 1], [0, 0]], "name": "left"},
+                ]
+            }
+        }
+    )
+    with pytest.raises(OptionError, match=r"right angles to the patch; line 2"):
+        mesh(trapezium, layers={"bottom": {"first": 1e-3, "ratio": 1.2, "count": 3}})
+
+
+def test_a_band_thicker_than_half_the_clearance_is_refused_naming_it():
+    # The circle is 1.5 from the square: a band of 1 leaves no room.
+    with pytest.raises(OptionError, match=r"clearance 1\.5"):
+        mesh(_circle_hole(), layers={"hole1": {"first": 0.5, "ratio": 1.0, "count": 2}})
+
+
+@pytest.mark.parametrize(
+    "value",
+    [
+        "hole1:first=-1,ratio=1.2,count=3",
+        "hole1:first=1e-3,ratio=1.2",
+        "wing:first=1e-3,ratio=1.2,count=3",
+        "hole1first=1e-3",
+    ],
+)
+def test_cli_bad_layers_are_exit_2_one_line_and_no_file(value, tmp_path, capsys):
+    source = tmp_path / "plate.json"
+    source.write_text(
+        json.dumps(
+            {
+                "outer": [[-2, -2], [2, -2], [2, 2], [-2, 2]],
+                "holes": [{"curves": [{"type": "circle", "center": [0, 0], "radius": 0.5}]}],
+            }
+        )
+    )
+    out = tmp_path / "out.vtu"
+    code = main(["mesh", str(source), "--layers", value, "-o", str(out), "-q"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "--layers" in err[0], err
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_blockmesh_rebuilds_the_layered_points(tmp_path):
+    from scipy.spatial import cKDTree
+
+    from openfoam_tools import foam_environment, rebuilt_by_blockmesh
+    from quadblock.writers.registry import write_mesh
+    from test_openfoam import _points
+
+    env = foam_environment()
+    layers = {"hole1": {"first": 0.002, "ratio": 1.2, "count": 8}}
+    result = mesh(_circle_hole(), method="ma", size=0.4, layers=layers, smooth="none")
+    direct = tmp_path / "direct"
+    write_mesh(direct / "case.foam", result.mesh, layout=result.layout, intervals=result.intervals)
+    rebuilt, _ = rebuilt_by_blockmesh(direct, env)
+    points = _points(rebuilt / "constant" / "polyMesh" / "points")
+    bottom = points[np.isclose(points[:, 2], 0.0)][:, :2]
+    assert len(bottom) == result.mesh.n_points
+    distance, _ = cKDTree(bottom).query(result.mesh.points)
+    (band,) = result.layout.layers
+    # On the band's block edges blockMesh grades as the mesh does: within a hundredth of the
+    # first cell. Inside a curved block it blends its own way, not along straight columns:
+    # within 15 % of the wall-normal cell there (as the graded blocks of test_sizing).
+    for b in band.blocks:
+        grid = result.mesh.block_nodes[b]
+        sides = np.concatenate([grid[0], grid[-1], grid[:, 0], grid[:, -1]])
+        assert np.max(distance[sides]) < 0.01 * band.first
+        points = result.mesh.points[grid]
+        step = np.linalg.norm(np.diff(points, axis=0), axis=2)[:-1, 1:-1]
+        assert np.max(distance[grid[1:-1, 1:-1]] / step) < 0.15
