@@ -35,6 +35,10 @@ demo: $(STAMP)
 	$(BIN)/quadblock mesh $(EXAMPLE) --method ma --size 0.1 --size-on hole=0.015 --growth 1.15 \
 		-o $(OUT)/plate_with_hole_sized.vtu -o $(OUT)/plate_with_hole_sized_case/case.foam \
 		--report $(OUT)/plate_with_hole_sized.report.json --plot $(OUT)/plate_with_hole_sized.mesh.png
+	$(BIN)/quadblock mesh examples/naca0012_channel.json --method ma --size 0.1 --size-on airfoil=0.01 \
+		--layers airfoil:first=1e-5,ratio=1.15,count=30 -o $(OUT)/naca0012_layers.vtu \
+		-o $(OUT)/naca0012_layers_case/case.foam --report $(OUT)/naca0012_layers.report.json \
+		--plot $(OUT)/naca0012_layers.te.png --plot-window 0.985,-0.015,1.015,0.015
 	$(BIN)/quadblock singularities $(EXAMPLE) --method offset --plot $(OUT)/plate_with_hole.offset-singularities.png
 	$(BIN)/quadblock mesh $(EXAMPLE) --method offset -o $(OUT)/plate_with_hole.offset.vtu \
 		--report $(OUT)/plate_with_hole.offset.report.json --plot $(OUT)/plate_with_hole.offset.mesh.png
