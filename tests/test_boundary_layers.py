@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 
 import numpy as np
 import pytest
@@ -29,13 +30,14 @@ FIRST, RATIO, COUNT = 1e-4, 1.2, 8
 AIRFOIL_LAYERS = {"airfoil": {"first": FIRST, "ratio": RATIO, "count": COUNT}}
 
 
+_CIRCLE_HOLE = {
+    "outer": [[-2, -2], [2, -2], [2, 2], [-2, 2]],
+    "holes": [{"curves": [{"type": "circle", "center": [0, 0], "radius": 0.5}]}],
+}
+
+
 def _circle_hole():
-    (domain,) = domains_from_dict(
-        {
-            "outer": [[-2, -2], [2, -2], [2, 2], [-2, 2]],
-            "holes": [{"curves": [{"type": "circle", "center": [0, 0], "radius": 0.5}]}],
-        }
-    )
+    (domain,) = domains_from_dict(_CIRCLE_HOLE)
     return domain
 
 
@@ -217,10 +219,35 @@ def test_a_c_between_lines_not_at_right_angles_is_refused_naming_the_neighbour()
         mesh(trapezium, layers={"bottom": {"first": 1e-3, "ratio": 1.2, "count": 3}})
 
 
-def test_a_band_thicker_than_half_the_clearance_is_refused_naming_it():
-    # The circle is 1.5 from the square: a band of 1 leaves no room.
-    with pytest.raises(OptionError, match=r"clearance 1\.5"):
-        mesh(_circle_hole(), layers={"hole1": {"first": 0.5, "ratio": 1.0, "count": 2}})
+def test_a_band_with_no_room_for_one_layer_is_refused_naming_the_clearance():
+    # The circle is 1.5 from the square: a first cell of 1 leaves no room.
+    with pytest.raises(OptionError, match=r"clearance 1\.5 to the nearest other wall near"):
+        mesh(_circle_hole(), layers={"hole1": {"first": 1.0, "ratio": 1.0, "count": 2}})
+
+
+def test_a_band_thicker_than_half_the_clearance_loses_layers_with_a_warning():
+    from quadblock.errors import QuadblockWarning
+    from quadblock.layout.band import banded_domain
+
+    # 0.1 + 0.2 + 0.4 + 0.8: half the clearance of 1.5 holds three of the four layers.
+    spec = LayerSpec.of("hole1", first=0.1, ratio=2.0, count=4)
+    with pytest.warns(QuadblockWarning, match=r"room for 3 of the 4 layers asked \(0\.7 thick"):
+        (ring,) = banded_domain(_circle_hole(), [spec]).rings
+    assert ring.spec.count == 3
+
+
+def test_cli_prints_the_warning_of_a_band_that_lost_layers(tmp_path, capsys):
+    source = tmp_path / "plate.json"
+    source.write_text(json.dumps(_CIRCLE_HOLE))
+    out = tmp_path / "out.vtu"
+    args = ["mesh", str(source), "--method", "ma", "--size", "0.5", "-o", str(out), "-q"]
+    code = main([*args, "--layers", "hole1:first=0.1,ratio=2,count=4"])
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert code == 0 and re.fullmatch(
+        r"warning: layers on hole1: the clearance 1\.5 to the nearest other wall near \(0\.5, "
+        r"[^)]+\) leaves room for 3 of the 4 layers asked \(0\.7 thick, not 1\.5\)",
+        line,
+    ), line
 
 
 @pytest.mark.parametrize(
@@ -234,14 +261,7 @@ def test_a_band_thicker_than_half_the_clearance_is_refused_naming_it():
 )
 def test_cli_bad_layers_are_exit_2_one_line_and_no_file(value, tmp_path, capsys):
     source = tmp_path / "plate.json"
-    source.write_text(
-        json.dumps(
-            {
-                "outer": [[-2, -2], [2, -2], [2, 2], [-2, 2]],
-                "holes": [{"curves": [{"type": "circle", "center": [0, 0], "radius": 0.5}]}],
-            }
-        )
-    )
+    source.write_text(json.dumps(_CIRCLE_HOLE))
     out = tmp_path / "out.vtu"
     code = main(["mesh", str(source), "--layers", value, "-o", str(out), "-q"])
     err = capsys.readouterr().err.strip().splitlines()

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from contextlib import contextmanager
 
 import numpy as np
@@ -30,7 +31,7 @@ from quadblock.cli.common import (
 )
 from quadblock.cli.progress import StageBar
 from quadblock.cli.report import PICTURES, draw_picture, report_format, write_report
-from quadblock.errors import OptionError
+from quadblock.errors import OptionError, QuadblockWarning
 from quadblock.meshing.extrude import Extrusion, Wedge
 from quadblock.meshing.smooth import SMOOTHING_METHODS
 from quadblock.options import MAX_ELEMENTS
@@ -206,7 +207,8 @@ def run(args: argparse.Namespace) -> int:
         kept = []
         if len(domains) > 1:
             kept = check_several_regions(plan, f"{args.file.name} holds {len(domains)} regions")
-        with _layers_flagged():
+        with _layers_flagged(), warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", QuadblockWarning)
             result = mesh(
                 domains,
                 method=args.method,
@@ -219,6 +221,12 @@ def run(args: argparse.Namespace) -> int:
                 layers=layers,
                 progress=bar,
             )
+        # The library's own warnings (a band with fewer layers than asked), each once.
+        meshed_warnings = list(
+            dict.fromkeys(
+                str(w.message) for w in caught if issubclass(w.category, QuadblockWarning)
+            )
+        )
         regions = regions_of(result)
         # A blockMeshDict (alone or in a case) is one region's layout: several have none.
         layout, intervals = (result.layout, result.intervals) if len(regions) == 1 else (None, None)
@@ -235,7 +243,7 @@ def run(args: argparse.Namespace) -> int:
                 )
             if args.report:
                 names = name_mapping(plan, result.mesh, layout, extrusion)
-                extra = {"outputs": names, "warnings": args.read_warnings}
+                extra = {"outputs": names, "warnings": [*args.read_warnings, *meshed_warnings]}
                 write_report(args.report, result, title=args.file.name, extra=extra)
             for kind in PICTURES:
                 if getattr(args, kind):
@@ -246,7 +254,7 @@ def run(args: argparse.Namespace) -> int:
                         title=args.file.name,
                         window=args.plot_window,
                     )
-    for line in [*kept, *warned]:
+    for line in [*meshed_warnings, *kept, *warned]:
         print(f"warning: {line}", file=sys.stderr)
     if args.verbose:
         parts = ("intervals", "transfinite", "smoothing", "validation")

@@ -24,11 +24,12 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from quadblock.errors import InternalError, OptionError, format_point
+from quadblock.errors import InternalError, OptionError, QuadblockWarning, format_point
 from quadblock.geometry.curves import CircularArc, Curve, LineSegment
 from quadblock.geometry.domain import Domain, Loop, elements_at_angle
 from quadblock.layers import LayerSpec
@@ -45,7 +46,8 @@ from quadblock.layout.model import (
 from quadblock.patches import loop_patch_name
 
 #: A band may be at most this share of the clearance from its wall to the nearest other wall:
-#: past it the rest of the domain between them is thinner than the band itself.
+#: past it the rest of the domain between them is thinner than the band itself. A thicker
+#: band keeps its first cell and ratio and loses layers (one warning says how many).
 MAX_CLEARANCE_SHARE = 0.5
 #: A ring has at least this many wall-normal edges: its blocks are then at most a quarter turn
 #: of the loop, and none has the same edge on two sides.
@@ -161,7 +163,7 @@ def banded_domain(domain: Domain, specs) -> Band:
         k, first, last = _patch_run(domain, spec.patch)
         if any(ring.loop == k for ring in rings):
             raise OptionError(f"layers: {spec.patch!r}: two bands on one loop are not built yet")
-        _check_clearance(domain, k, spec, (first, last))
+        spec = _fitted(domain, k, spec, (first, last))
         ring = _ring(domain, k, spec) if first is None else _c_band(domain, k, first, last, spec)
         loops[k] = ring.offset
         rings.append(ring)
@@ -189,9 +191,16 @@ def _patch_run(domain: Domain, patch: str) -> tuple[int, int | None, int | None]
     raise OptionError(f"layers: {patch!r} is not a patch of {domain.name or 'the domain'}")
 
 
-def _check_clearance(domain: Domain, k: int, spec: LayerSpec, run) -> None:
-    """Refuse a band thicker than :data:`MAX_CLEARANCE_SHARE` of the wall's clearance (to the
-    other loops and, for a C, to the curves of its loop but its own and their neighbours)."""
+def _fitted(domain: Domain, k: int, spec: LayerSpec, run) -> LayerSpec:
+    """``spec``, or with fewer layers when its band is thicker than :data:`MAX_CLEARANCE_SHARE`
+    of the wall's clearance (to the other loops and, for a C, to the curves of its loop but its
+    own and their neighbours), with a warning saying where and to what.
+
+    Raises
+    ------
+    OptionError
+        When not even one layer fits.
+    """
     import shapely
 
     dev = domain.tolerance.sample
@@ -209,14 +218,31 @@ def _check_clearance(domain: Domain, k: int, spec: LayerSpec, run) -> None:
         shapely.LineString(c.sample(dev)) for i, c in enumerate(loop.curves) if i not in near
     ]
     if not others:
-        return
-    clearance = min(float(wall.distance(other)) for other in others)
-    if spec.thickness > MAX_CLEARANCE_SHARE * clearance:
+        return spec
+    nearest = min(others, key=wall.distance)
+    clearance = float(wall.distance(nearest))
+    room = MAX_CLEARANCE_SHARE * clearance
+    if spec.thickness <= room:
+        return spec
+    count = spec.count
+    while count > 0 and replace(spec, count=count).thickness > room:
+        count -= 1
+    (x, y), _ = shapely.shortest_line(wall, nearest).coords
+    where = f"the clearance {clearance:.4g} to the nearest other wall near {format_point((x, y))}"
+    if count == 0:
         raise OptionError(
-            f"layers: {spec.patch!r}: the band is {spec.thickness:.4g} thick, more than half "
-            f"the clearance {clearance:.4g} from the patch to the nearest other wall: ask for "
-            "fewer layers or a smaller first cell or ratio"
+            f"layers: {spec.patch!r}: {where} leaves no room for a first cell of {spec.first:g} "
+            f"(a band at most half the clearance): ask for a smaller first cell"
         )
+    fitted = replace(spec, count=count)
+    warnings.warn(
+        QuadblockWarning(
+            f"layers on {spec.patch}: {where} leaves room for {count} of the {spec.count} "
+            f"layers asked ({fitted.thickness:.4g} thick, not {spec.thickness:.4g})"
+        ),
+        stacklevel=2,
+    )
+    return fitted
 
 
 def _ring(domain: Domain, k: int, spec: LayerSpec) -> Ring:
