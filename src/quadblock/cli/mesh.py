@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -29,6 +31,7 @@ from quadblock.cli.common import (
 )
 from quadblock.cli.progress import StageBar
 from quadblock.cli.report import PICTURES, draw_picture, report_format, write_report
+from quadblock.errors import OptionError, QuadblockWarning
 from quadblock.meshing.extrude import Extrusion, Wedge
 from quadblock.meshing.smooth import SMOOTHING_METHODS
 from quadblock.options import MAX_ELEMENTS
@@ -83,6 +86,16 @@ def _add_sizing_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _add_mesh_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--layers",
+        action="append",
+        dest="boundary_layers",  # ``layers`` is the DXF reader's --layer
+        default=[],
+        metavar="NAME:first=F,ratio=R,count=N",
+        help="a band of wall-normal boundary layers on patch NAME: first cell F at the wall, "
+        "each next cell R times thicker, N cells (or thickness=T instead of count); repeat "
+        "for several patches (default: none)",
+    )
     parser.add_argument(
         "--smooth",
         choices=SMOOTHING_METHODS,
@@ -161,18 +174,48 @@ def patch_size(text: str) -> tuple[str, float]:
         raise argparse.ArgumentTypeError(f"{name}: size {exc}") from exc
 
 
+def _layer_specs(texts: list[str]):
+    """The ``--layers`` values as specs, checked before any work (exit 2 naming the value)."""
+    from quadblock.layers import check_layers
+
+    with _layers_flagged():
+        return check_layers(texts) or None
+
+
+@contextmanager
+def _layers_flagged():
+    """The library's ``layers: ...`` errors named by this command's flag, ``--layers``: the
+    common flag table gives ``layers`` to the DXF reader's ``--layer``."""
+    try:
+        yield
+    except OptionError as exc:
+        text = str(exc)
+        if text.startswith("layers"):
+            raise OptionError("--layers" + text[len("layers") :]) from None
+        raise
+
+
 def run(args: argparse.Namespace) -> int:
     from quadblock.regions import regions_of
 
     sizes = dict(args.size_on) or None
+    layers = _layer_specs(args.boundary_layers)
     plan, extrusion = _checked_outputs(args, sizes)
     with StageBar(STAGES, quiet=args.quiet, verbose=args.verbose) as bar:
-        result, kept = _meshed(args, bar, sizes=sizes, plan=plan, extrusion=extrusion)
+        result, kept, meshed_warnings = _meshed(
+            args, bar, sizes=sizes, layers=layers, plan=plan, extrusion=extrusion
+        )
         regions = regions_of(result)
         warned = _write_outputs(
-            args, bar, result, plan=plan, extrusion=extrusion, one_region=len(regions) == 1
+            args,
+            bar,
+            result,
+            plan=plan,
+            extrusion=extrusion,
+            one_region=len(regions) == 1,
+            meshed_warnings=meshed_warnings,
         )
-    for line in [*kept, *warned]:
+    for line in [*meshed_warnings, *kept, *warned]:
         print(f"warning: {line}", file=sys.stderr)
     if args.verbose:
         parts = ("intervals", "transfinite", "smoothing", "validation")
@@ -200,9 +243,9 @@ def _checked_outputs(args: argparse.Namespace, sizes: dict | None):
     return plan, _extrusion(args, plan)
 
 
-def _meshed(args: argparse.Namespace, bar: StageBar, *, sizes, plan, extrusion):
-    """``(result, kept)``: the mesh of the input's domains, and the warnings of the outputs
-    that keep one region of several."""
+def _meshed(args: argparse.Namespace, bar: StageBar, *, sizes, layers, plan, extrusion):
+    """``(result, kept, meshed)``: the mesh of the input's domains, the warnings of the outputs
+    that keep one region of several, and the library's own warnings while meshing."""
     from quadblock.cli.outputs import check_several_regions
     from quadblock.pipeline import mesh
 
@@ -214,22 +257,34 @@ def _meshed(args: argparse.Namespace, bar: StageBar, *, sizes, plan, extrusion):
     kept = []
     if len(domains) > 1:
         kept = check_several_regions(plan, f"{args.file.name} holds {len(domains)} regions")
-    result = mesh(
-        domains,
-        method=args.method,
-        size=args.size,
-        smooth=args.smooth,
-        sizes=sizes,
-        growth=args.growth,
-        max_elements=args.max_elements,
-        patch_types=dict(args.patch_type),
-        progress=bar,
-    )
-    return result, kept
+    with _layers_flagged(), warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", QuadblockWarning)
+        result = mesh(
+            domains,
+            method=args.method,
+            size=args.size,
+            smooth=args.smooth,
+            sizes=sizes,
+            growth=args.growth,
+            max_elements=args.max_elements,
+            patch_types=dict(args.patch_type),
+            layers=layers,
+            progress=bar,
+        )
+    # The library's own warnings (a band with fewer layers than asked), each once.
+    meshed = [str(w.message) for w in caught if issubclass(w.category, QuadblockWarning)]
+    return result, kept, list(dict.fromkeys(meshed))
 
 
 def _write_outputs(
-    args: argparse.Namespace, bar: StageBar, result, *, plan, extrusion, one_region: bool
+    args: argparse.Namespace,
+    bar: StageBar,
+    result,
+    *,
+    plan,
+    extrusion,
+    one_region: bool,
+    meshed_warnings: list[str],
 ) -> list[str]:
     """Write every output of ``plan``, all or none; the warnings raised while writing."""
     from quadblock.cli.outputs import name_mapping, writing
@@ -250,7 +305,7 @@ def _write_outputs(
             )
         if args.report:
             names = name_mapping(plan, result.mesh, layout, extrusion)
-            extra = {"outputs": names, "warnings": args.read_warnings}
+            extra = {"outputs": names, "warnings": [*args.read_warnings, *meshed_warnings]}
             write_report(args.report, result, title=args.file.name, extra=extra)
         for kind in PICTURES:
             if getattr(args, kind):
@@ -277,6 +332,8 @@ def _print_summary(args: argparse.Namespace, result, regions) -> None:
         if len(regions) > 1:
             blocks = f"{part.mesh.n_blocks} block" + ("s" if part.mesh.n_blocks != 1 else "")
             print(f"  region {k}: {part.mesh.n_quads} quads, {blocks}")
+        for measure in part.layer_measures():
+            print(f"  {measure.summary()}")
         for note in part.layout.notes:
             print(f"  note: {note}")
     for out in [*args.output, *([args.report] if args.report else [])]:
