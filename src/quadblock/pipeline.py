@@ -18,24 +18,7 @@ from quadblock.patches import check_patch_names, check_patch_types, domain_patch
 from quadblock.progress import ProgressCallback, stage
 from quadblock.regions import MeshedRegions, region_patch_name, region_progress
 from quadblock.results import MeshedDomain
-from quadblock.sizing import DEFAULT_GROWTH, SizeField
-
-
-def resolve_size(domain: Domain, size: float | None) -> float:
-    """The target element size h: ``size`` checked, or the default from the domain's size.
-
-    The default and the positivity check are the medial method's
-    (:func:`quadblock.medial.tracks.resolve_size`); the pipeline also refuses an h larger
-    than the domain itself.
-    """
-    from quadblock.medial.tracks import resolve_size as checked_size
-
-    h = checked_size(domain, size)
-    if h > domain.tolerance.diagonal:
-        raise OptionError(
-            f"size {h:g} is larger than the domain ({domain.tolerance.diagonal:.4g} across)"
-        )
-    return h
+from quadblock.sizing import DEFAULT_GROWTH, SizeField, resolve_size
 
 
 def corner_notes(domain: Domain) -> list[str]:

@@ -23,6 +23,7 @@ from __future__ import annotations
 from quadblock.errors import OptionError
 from quadblock.geometry.domain import Domain
 from quadblock.singularity_model import METHODS, Method, Singularity, SingularitySet
+from quadblock.sizing import resolve_size
 
 __all__ = ["METHODS", "Singularity", "SingularitySet", "locate_singularities"]
 
@@ -58,9 +59,7 @@ def locate_singularities(
     """
     if method not in METHODS:
         raise OptionError(f"unknown method {method!r} (choose from: {', '.join(METHODS)})")
-    from quadblock.medial.tracks import resolve_size
-
-    h = resolve_size(domain, size)
+    h = resolve_size(domain, size, within_domain=False)
     if method == "offset":
         from quadblock.offset import offset_singularities
 

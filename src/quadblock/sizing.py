@@ -53,6 +53,40 @@ _FEWEST_SAMPLES = 33
 _LEAST_SCALE = 0.05
 
 
+#: The default target element size is the domain's diagonal over this.
+DEFAULT_SIZE_DIVISOR = 40.0
+
+
+def default_size(domain: Domain) -> float:
+    """The default target element size h: the bounding-box diagonal / 40."""
+    return domain.tolerance.diagonal / DEFAULT_SIZE_DIVISOR
+
+
+def resolve_size(domain: Domain, size: float | None, *, within_domain: bool = True) -> float:
+    """The target element size h: ``size`` checked, or :func:`default_size` when ``None``.
+
+    ``size`` must be a positive number; with ``within_domain`` (the pipeline's check) it must
+    also be at most the domain's diagonal. The singularity methods pass ``False``: a size
+    larger than the domain is meaningful to them (the offset method's last shape is then the
+    domain itself).
+
+    Raises
+    ------
+    OptionError
+        ``size`` is not a positive number, or is larger than the domain.
+    """
+    if size is None:
+        return default_size(domain)
+    h = float(size)
+    if not math.isfinite(h) or h <= 0:
+        raise OptionError(f"size must be a positive number, got {h}")
+    if within_domain and h > domain.tolerance.diagonal:
+        raise OptionError(
+            f"size {h:g} is larger than the domain ({domain.tolerance.diagonal:.4g} across)"
+        )
+    return h
+
+
 def check_sizes(sizes, growth) -> None:
     """Refuse bad ``sizes`` (patch name -> positive number) or ``growth`` (a number > 1).
 

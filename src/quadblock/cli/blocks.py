@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
         plot_regions(args, layouts, plot_layout)
     if args.json:
         from quadblock.meshing.intervals import assign_intervals
-        from quadblock.pipeline import resolve_size
+        from quadblock.sizing import resolve_size
 
         # The interval counts the mesh would have, for the layout's measures.
         data = [

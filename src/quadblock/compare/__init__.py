@@ -146,7 +146,7 @@ def compare(
     the MA mesh fails there is no count to match, and each peer is meshed once at its first
     size (noted in its row).
     """
-    from quadblock.pipeline import resolve_size
+    from quadblock.sizing import resolve_size
 
     _check_options(peers, smooth=smooth, tolerance=tolerance, max_tries=max_tries)
     domain, name = _domain_of(source, region)

@@ -235,10 +235,11 @@ def sample_boundary(domain: Domain) -> BoundaryPolyline:
     offsets = [0]
     for li, loop in enumerate(domain.loops):
         count = 0
-        if all(isinstance(c, LineSegment) for c in loop.curves):
+        sides = [c for c in loop.curves if isinstance(c, LineSegment)]
+        if len(sides) == len(loop.curves):
             # A polygon: one segment per side, parameters 0 .. 1.
             k = len(loop.curves)
-            points.append(np.array([c.p0 for c in loop.curves], dtype=float).reshape(-1, 2))
+            points.append(np.array([c.p0 for c in sides], dtype=np.float64).reshape(-1, 2))
             loops.append(np.full(k, li))
             curves.append(np.arange(k))
             t0s.append(np.zeros(k))
@@ -269,16 +270,16 @@ def sample_boundary(domain: Domain) -> BoundaryPolyline:
             count += k
         offsets.append(offsets[-1] + count)
     pts = np.concatenate(points)
-    offsets = np.asarray(offsets)
+    loop_offsets = np.asarray(offsets)
     idx = np.arange(pts.shape[0])
-    start = np.repeat(offsets[:-1], np.diff(offsets))
-    end = np.repeat(offsets[1:], np.diff(offsets))
+    start = np.repeat(loop_offsets[:-1], np.diff(loop_offsets))
+    end = np.repeat(loop_offsets[1:], np.diff(loop_offsets))
     nxt = np.where(idx + 1 < end, idx + 1, start)
     prv = np.where(idx - 1 >= start, idx - 1, end - 1)
     seg = np.hypot(*(pts[nxt] - pts).T)
     cum = np.cumsum(seg) - seg
     s = cum - cum[start]
-    loop_length = np.add.reduceat(seg, offsets[:-1]) if pts.shape[0] else np.zeros(0)
+    loop_length = np.add.reduceat(seg, loop_offsets[:-1]) if pts.shape[0] else np.zeros(0)
     return BoundaryPolyline(
         domain=domain,
         points=pts,
@@ -290,7 +291,7 @@ def sample_boundary(domain: Domain) -> BoundaryPolyline:
         prev=prv,
         corner=np.concatenate(corners),
         s=s,
-        loop_offsets=offsets,
+        loop_offsets=loop_offsets,
         loop_length=loop_length,
     )
 
@@ -559,14 +560,14 @@ class MedialAxis:
         angle = np.arctan2(vec[:, 1], vec[:, 0])
         # Keep one foot per direction, spaced by at least ``spacing``, in CCW order.
         order = np.argsort(angle, kind="stable")
-        keep, last = [], None
+        chosen, last = [], None
         for k in order:
             if last is None or angle[k] - last >= spacing:
-                keep.append(k)
+                chosen.append(k)
                 last = angle[k]
-        if len(keep) > 1 and angle[keep[0]] + 2 * math.pi - angle[keep[-1]] < spacing:
-            keep.pop()
-        keep = np.asarray(keep)
+        if len(chosen) > 1 and angle[chosen[0]] + 2 * math.pi - angle[chosen[-1]] < spacing:
+            chosen.pop()
+        keep = np.asarray(chosen)
         norm = np.hypot(*vec[keep].T)
         radii = vec[keep] / np.where(norm > 0, norm, 1.0)[:, None]
         return MedialPoint(centre, radius, sites_arr[keep], feet[keep], radii)
@@ -610,15 +611,13 @@ class MedialAxis:
 
 
 def medial_axis(domain: Domain) -> MedialAxis:
-    """The medial axis of ``domain`` (see the module docstring for the steps).
+    """The medial axis of ``domain`` (see the module docstring for the steps; paper §5).
 
     Raises
     ------
     InternalError
         If the Voronoi diagram does not give a connected axis with one cycle per hole.
     """
-    import pyvoronoi
-
     boundary = sample_boundary(domain)
     pts = boundary.points
     origin = pts.min(axis=0)
@@ -627,6 +626,84 @@ def medial_axis(domain: Domain) -> MedialAxis:
     q = np.rint((pts - origin) * factor)
     if np.any(np.all(q == q[boundary.next], axis=1)):
         raise AttemptError("medial axis: two boundary vertices round to one integer point")
+    pv, voronoi = _voronoi(q, boundary)
+    start, end, vertices = voronoi.start, voronoi.end, voronoi.vertices
+    site_of_cell = _sites_of_cells(voronoi.cell_info, boundary)
+    h = np.arange(0, start.size, 2)
+    ok = (voronoi.primary[h] == 1) & (start[h] >= 0) & (end[h] >= 0)
+    h = h[ok]
+    left = site_of_cell[voronoi.cell[h]]
+    right = site_of_cell[voronoi.cell[h + 1]]
+    mid = 0.5 * (vertices[start[h]] + vertices[end[h]])
+    inside = _inside(boundary, q, left, right, mid)
+    h, left, right = h[inside], left[inside], right[inside]
+    va, vb = start[h], end[h]
+
+    # -- discretise parabolic edges whose chord strays from the parabola ------------------
+    tol_int = PARABOLA_DEVIATION * domain.tolerance.sample * factor
+    interior = _discretised_parabolas(
+        pv, q, boundary, h, left, right, voronoi.linear, vertices[va], vertices[vb], tol_int
+    )
+
+    # -- pruning ----------------------------------------------------------------------------
+    radius_v = np.zeros(vertices.shape[0])
+    for ends_, site in ((va, left), (vb, left)):
+        _, d, _ = _project_int(boundary, q, site, vertices[ends_])
+        radius_v[ends_] = d
+    spur_start, spur_end = _spurious(domain, boundary, q, factor, left, right, vertices, va, vb)
+    on_boundary = _boundary_vertex(boundary, q, left, vertices, va, vb, radius_v)
+    keep = _prune(va, vb, spur_start, spur_end, on_boundary, boundary.corner)
+
+    if not keep.any():
+        return _point_axis(domain, boundary, vertices, va, vb, radius_v, origin, factor)
+
+    kept = _KeptEdges(
+        h[keep],
+        left[keep],
+        right[keep],
+        va[keep],
+        vb[keep],
+        [interior[i] for i in np.flatnonzero(keep)],
+    )
+    diagram = _Diagram(vertices, radius_v, on_boundary, voronoi.rot_ccw, start, origin, factor)
+    axis = _assemble(domain, boundary, diagram, kept)
+    _check_topology(axis)
+    return axis
+
+
+@dataclass(frozen=True, eq=False)
+class _Voronoi:
+    """Boost's Voronoi diagram of the boundary segments as arrays, by half-edge.
+
+    Attributes
+    ----------
+    start, end : (H,) int
+        Vertices of every half-edge (-1 at infinity); half-edge ``i``'s twin is ``i ^ 1``.
+    primary, linear : (H,) int
+        Boost's flags (1 or 0).
+    vertices : (V, 2) float
+        In the integer coordinates of the diagram.
+    cell : (H,) int
+        The cell of every half-edge.
+    cell_info : (C, 2) int
+        Site and source category of every cell.
+    rot_ccw : (H,) int
+        The next half-edge counter-clockwise round the start vertex of each (-1 if none).
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    primary: np.ndarray
+    linear: np.ndarray
+    vertices: np.ndarray
+    cell: np.ndarray
+    cell_info: np.ndarray
+    rot_ccw: np.ndarray
+
+
+def _voronoi(q: np.ndarray, boundary: BoundaryPolyline):
+    """pyvoronoi's diagram of the segments of ``q`` (integer points), and its arrays."""
+    import pyvoronoi
 
     pv = pyvoronoi.Pyvoronoi(1)
     add = pv.AddSegment
@@ -652,14 +729,27 @@ def medial_axis(domain: Domain) -> MedialAxis:
     end = np.empty(half, dtype=np.int64)
     start[0::2], end[0::2] = pairs[:, 0], pairs[:, 1]
     start[1::2], end[1::2] = pairs[:, 1], pairs[:, 0]
-    primary = np.repeat(pairs[:, 2], 2)
-    linear = np.repeat(pairs[:, 3], 2)
-    twin = np.arange(half) ^ 1
     vertices = np.array([(v.X, v.Y) for v in pv.GetVertices()], dtype=float).reshape(-1, 2)
     cells = pv.GetCells()
     cell_info = np.array([(c.site, c.source_category) for c in cells], dtype=np.int64).reshape(
         -1, 2
     )
+    cell, rot_ccw = _cell_rotation(cells, half)
+    voronoi = _Voronoi(
+        start,
+        end,
+        np.repeat(pairs[:, 2], 2),
+        np.repeat(pairs[:, 3], 2),
+        vertices,
+        cell,
+        cell_info,
+        rot_ccw,
+    )
+    return pv, voronoi
+
+
+def _cell_rotation(cells, half: int) -> tuple[np.ndarray, np.ndarray]:
+    """The cell of every half-edge, and the next half-edge counter-clockwise round its start."""
     lengths = np.fromiter((len(c.edges) for c in cells), dtype=np.int64, count=len(cells))
     flat = np.fromiter(
         itertools.chain.from_iterable(c.edges for c in cells), dtype=np.int64, count=lengths.sum()
@@ -672,59 +762,9 @@ def medial_axis(domain: Domain) -> MedialAxis:
     prev_pos = np.where(pos == group_start, pos + np.repeat(lengths, lengths) - 1, pos - 1)
     prev_half = np.full(half, -1, dtype=np.int64)
     prev_half[flat] = flat[prev_pos]
+    twin = np.arange(half) ^ 1
     # rot_ccw(h): the next half-edge counter-clockwise around the start vertex of h.
-    rot_ccw = np.where(prev_half >= 0, twin[np.maximum(prev_half, 0)], -1)
-
-    site_of_cell = _sites_of_cells(cell_info, boundary)
-    h = np.arange(0, half, 2)
-    ok = (primary[h] == 1) & (start[h] >= 0) & (end[h] >= 0)
-    h = h[ok]
-    left = site_of_cell[cell[h]]
-    right = site_of_cell[cell[h + 1]]
-    mid = 0.5 * (vertices[start[h]] + vertices[end[h]])
-    inside = _inside(boundary, q, left, right, mid)
-    h, left, right = h[inside], left[inside], right[inside]
-    va, vb = start[h], end[h]
-
-    # -- discretise parabolic edges whose chord strays from the parabola ------------------
-    tol_int = PARABOLA_DEVIATION * domain.tolerance.sample * factor
-    interior = _discretised_parabolas(
-        pv, q, boundary, h, left, right, linear, vertices[start[h]], vertices[end[h]], tol_int
-    )
-
-    # -- pruning ----------------------------------------------------------------------------
-    radius_v = np.zeros(vertices.shape[0])
-    for ends_, site in ((va, left), (vb, left)):
-        _, d, _ = _project_int(boundary, q, site, vertices[ends_])
-        radius_v[ends_] = d
-    spur_start, spur_end = _spurious(domain, boundary, q, factor, left, right, vertices, va, vb)
-    on_boundary = _boundary_vertex(boundary, q, left, vertices, va, vb, radius_v)
-    keep = _prune(va, vb, spur_start, spur_end, on_boundary, boundary.corner)
-
-    if not keep.any():
-        return _point_axis(domain, boundary, vertices, va, vb, radius_v, origin, factor)
-
-    h, left, right, va, vb = h[keep], left[keep], right[keep], va[keep], vb[keep]
-    interior = [interior[i] for i in np.flatnonzero(keep)]
-    axis = _assemble(
-        domain,
-        boundary,
-        vertices,
-        radius_v,
-        on_boundary,
-        h,
-        left,
-        right,
-        va,
-        vb,
-        interior,
-        rot_ccw,
-        start,
-        origin,
-        factor,
-    )
-    _check_topology(axis)
-    return axis
+    return cell, np.where(prev_half >= 0, twin[np.maximum(prev_half, 0)], -1)
 
 
 def _sites_of_cells(cell_info: np.ndarray, boundary: BoundaryPolyline) -> np.ndarray:
@@ -1026,52 +1066,192 @@ def _rotation_rank(rot: np.ndarray, members: np.ndarray) -> np.ndarray:
     return depth
 
 
+@dataclass(frozen=True, eq=False)
+class _KeptEdges:
+    """The Voronoi edges kept for the axis, one row per edge (integer coordinates).
+
+    Attributes
+    ----------
+    h : (k,) int
+        The even half-edge of each edge in the diagram.
+    left, right : (k,) int
+        Sites on the left and right of the half-edge ``h``.
+    va, vb : (k,) int
+        Its start and end vertex in the diagram.
+    interior : list of (j, 2) float
+        Points inside each edge, from ``va`` to ``vb`` (a discretised parabola).
+    """
+
+    h: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    va: np.ndarray
+    vb: np.ndarray
+    interior: list[np.ndarray]
+
+
+@dataclass(frozen=True, eq=False)
+class _Diagram:
+    """What the axis takes from the Voronoi diagram besides its kept edges.
+
+    Attributes
+    ----------
+    vertices : (V, 2) float
+        Integer coordinates; ``vertices / factor + origin`` are the domain's.
+    radius : (V,) float
+        Distance of each vertex to the boundary (integer coordinates).
+    on_boundary : (V,) int
+        Boundary vertex each diagram vertex lies on, or -1.
+    rot_ccw, start : (H,) int
+        See :class:`_Voronoi`.
+    origin : (2,) float
+    factor : float
+    """
+
+    vertices: np.ndarray
+    radius: np.ndarray
+    on_boundary: np.ndarray
+    rot_ccw: np.ndarray
+    start: np.ndarray
+    origin: np.ndarray
+    factor: float
+
+
 def _assemble(
-    domain,
-    boundary,
-    vertices,
-    radius_v,
-    on_boundary,
-    h,
-    left,
-    right,
-    va,
-    vb,
-    interior,
-    rot_ccw,
-    voronoi_start,
-    origin,
-    factor,
+    domain: Domain, boundary: BoundaryPolyline, diagram: _Diagram, kept: _KeptEdges
 ) -> MedialAxis:
-    """Chain the kept Voronoi edges into medial edges and order them round each vertex.
+    """Chain the kept Voronoi edges into medial edges and order them round each vertex (§5).
 
     Everything is array work: the successor of a half-edge through a vertex of degree 2,
-    chains by pointer jumping (:func:`_list_rank`), one of the two directions of each chain
+    chains by pointer jumping (:func:`_chains`), one of the two directions of each chain
     kept, and the counter-clockwise order round each medial vertex from the rank of each
-    half-edge in the Voronoi diagram's rotation (:func:`_rotation_rank`).
+    half-edge in the Voronoi diagram's rotation (:func:`_vertex_rotation`); the points of
+    each chain (:func:`_chain_points`).
     """
-    count = h.size
-    n_vertices = vertices.shape[0]
-    # Kept half-edge j: edge j // 2, from va to vb when j is even, back when odd.
-    j = np.arange(2 * count)
+    half = _half_edges(kept, diagram.vertices.shape[0])
+    chains = _chains(half)
+    rotation = _vertex_rotation(half, chains, kept=kept, diagram=diagram)
+    points = _chain_points(chains, kept, diagram)
+    pts = points.points / diagram.factor + diagram.origin
+    seg = np.hypot(*np.diff(pts, axis=0).T)
+    seg = np.concatenate([[0.0], seg])
+    starts = points.offsets[:-1]
+    seg[starts] = 0.0
+    cum = np.cumsum(seg)
+    arclength = cum - np.repeat(cum[starts], points.counts)
+    lsite = points.left_site
+    _, rad, _ = boundary.project(np.where(lsite >= 0, lsite, np.roll(lsite, 1)), pts)
+
+    medial_vertices = chains.medial_vertices
+    vertex_points = diagram.vertices[medial_vertices] / diagram.factor + diagram.origin
+    vertex_radius = diagram.radius[medial_vertices] / diagram.factor
+    corner_of = np.full(medial_vertices.size, -1, dtype=np.int64)
+    bnd = diagram.on_boundary[medial_vertices]
+    corner_of[bnd >= 0] = boundary.corner[bnd[bnd >= 0]]
+    axis = MedialAxis(
+        domain=domain,
+        boundary=boundary,
+        vertex_points=vertex_points.reshape(-1, 2),
+        vertex_radius=vertex_radius,
+        vertex_corner=corner_of,
+        vertex_end_offsets=rotation.offsets.astype(np.int64),
+        vertex_end_edge=rotation.edge.astype(np.int64),
+        vertex_end_side=rotation.side.astype(np.int64),
+        edge_vertices=chains.ends,
+        edge_offsets=points.offsets,
+        points=pts,
+        radius=rad,
+        arclength=arclength,
+        left_site=lsite,
+        right_site=points.right_site,
+    )
+    return contracted(axis, CONTRACT_RELATIVE * domain.tolerance.diagonal)
+
+
+@dataclass(frozen=True, eq=False)
+class _HalfEdges:
+    """The kept edges' half-edges: half-edge ``j`` runs along edge ``j // 2``, from ``va`` to
+    ``vb`` when ``j`` is even and back when odd; its twin is ``j ^ 1``.
+
+    Attributes
+    ----------
+    edge : (2k,) int
+    forward : (2k,) bool
+    start, end : (2k,) int
+        Diagram vertices.
+    twin : (2k,) int
+    medial : (V,) bool
+        Diagram vertices of degree other than 2 (and not 0): the medial vertices.
+    """
+
+    edge: np.ndarray
+    forward: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    twin: np.ndarray
+    medial: np.ndarray
+
+
+def _half_edges(kept: _KeptEdges, n_vertices: int) -> _HalfEdges:
+    """The half-edges of the kept edges, and which diagram vertices are medial vertices."""
+    j = np.arange(2 * kept.h.size)
     k_of = j // 2
     forward = j % 2 == 0
-    hs = np.where(forward, va[k_of], vb[k_of])
-    he = np.where(forward, vb[k_of], va[k_of])
-    twin = j ^ 1
+    hs = np.where(forward, kept.va[k_of], kept.vb[k_of])
+    he = np.where(forward, kept.vb[k_of], kept.va[k_of])
     degree = np.bincount(hs, minlength=n_vertices)
     medial = (degree != 2) & (degree > 0)
+    return _HalfEdges(k_of, forward, hs, he, j ^ 1, medial)
 
+
+@dataclass(frozen=True, eq=False)
+class _Chains:
+    """Half-edges chained through vertices of degree 2 into the medial edges.
+
+    Attributes
+    ----------
+    seq : (n,) int
+        The half-edges of every chain in order, chain after chain.
+    lengths : (e,) int
+        Half-edges per chain; the closed chains without a medial vertex come last.
+    ends : (e, 2) int
+        The medial vertices each chain joins (-1 for a closed chain).
+    chain_of_head : (2k,) int
+        The chain whose first half-edge this is, or -1.
+    root : (2k,) int
+        The first half-edge of the chain of each half-edge.
+    tails : (t,) int
+        Last half-edges of the chains from medial vertices, in both directions.
+    medial_vertices : (M,) int
+        Diagram vertex of each medial vertex.
+    vid : (V,) int
+        Medial vertex of each diagram vertex, or -1.
+    """
+
+    seq: np.ndarray
+    lengths: np.ndarray
+    ends: np.ndarray
+    chain_of_head: np.ndarray
+    root: np.ndarray
+    tails: np.ndarray
+    medial_vertices: np.ndarray
+    vid: np.ndarray
+
+
+def _chains(half: _HalfEdges) -> _Chains:
+    """The medial edges as chains of half-edges, by pointer jumping (:func:`_list_rank`)."""
+    hs, he, twin, medial = half.start, half.end, half.twin, half.medial
+    n = hs.size
     # Successor through degree-2 vertices: arriving by j at w, leave by the other half-edge.
     order = np.argsort(hs, kind="stable")
-    first_at = np.searchsorted(hs[order], np.arange(n_vertices))
-    succ = np.full(2 * count, -1, dtype=np.int64)
+    first_at = np.searchsorted(hs[order], np.arange(medial.size))
+    succ = np.full(n, -1, dtype=np.int64)
     two = ~medial[he]
     w = he[two]
     o1 = order[first_at[w]]
     o2 = order[first_at[w] + 1]
     succ[two] = np.where(o1 == twin[two], o2, o1)
-    pred = np.full(2 * count, -1, dtype=np.int64)
+    pred = np.full(n, -1, dtype=np.int64)
     pred[succ[succ >= 0]] = np.flatnonzero(succ >= 0)
     root, depth, on_cycle = _list_rank(pred)
 
@@ -1082,25 +1262,43 @@ def _assemble(
     kept_heads = head_of_tail[keep_chain]
     kept_tails = tails[keep_chain]
     n_chains = kept_heads.size
-    chain_of_head = np.full(2 * count, -1, dtype=np.int64)
+    chain_of_head = np.full(n, -1, dtype=np.int64)
     order_heads = np.argsort(kept_heads)
     kept_heads, kept_tails = kept_heads[order_heads], kept_tails[order_heads]
     chain_of_head[kept_heads] = np.arange(n_chains)
 
-    in_kept = ~on_cycle & (chain_of_head[root] >= 0)
-    members = np.flatnonzero(in_kept)
+    members = np.flatnonzero(~on_cycle & (chain_of_head[root] >= 0))
     chain_of = chain_of_head[root[members]]
     seq = members[np.lexsort((depth[members], chain_of))]
     chain_lengths = np.bincount(chain_of_head[root[seq]], minlength=n_chains)
-    chains_pairs = [seq]
-    chain_list_lengths = [chain_lengths]
+    cycles = _cycles(succ, on_cycle & half.forward)
+    medial_vertices = np.flatnonzero(medial)
+    vid = np.full(medial.size, -1, dtype=np.int64)
+    vid[medial_vertices] = np.arange(medial_vertices.size)
     chain_ends = np.stack([hs[kept_heads], he[kept_tails]], axis=1)
+    ends = np.concatenate(
+        [
+            vid[chain_ends].reshape(-1, 2),
+            np.full((len(cycles), 2), -1, dtype=np.int64).reshape(-1, 2),
+        ]
+    )
+    return _Chains(
+        np.concatenate([seq, *cycles]),
+        np.concatenate([chain_lengths, [len(c) for c in cycles]]).astype(np.int64),
+        ends,
+        chain_of_head,
+        root,
+        tails,
+        medial_vertices,
+        vid,
+    )
 
-    # Closed chains without a medial vertex (an annulus): each cycle once, from one half-edge.
-    cyc = np.flatnonzero(on_cycle & forward)
-    seen = np.zeros(2 * count, dtype=bool)
-    extra_ends = []
-    for start_j in cyc.tolist():
+
+def _cycles(succ: np.ndarray, forward_on_cycle: np.ndarray) -> list[np.ndarray]:
+    """Closed chains without a medial vertex (an annulus): each cycle once, from one half-edge."""
+    seen = np.zeros(succ.size, dtype=bool)
+    cycles = []
+    for start_j in np.flatnonzero(forward_on_cycle).tolist():
         if seen[start_j] or seen[start_j ^ 1]:
             continue
         loop = [start_j]
@@ -1112,31 +1310,38 @@ def _assemble(
             nxt = int(succ[nxt])
         for x in loop:
             seen[x ^ 1] = True
-        chains_pairs.append(np.asarray(loop, dtype=np.int64))
-        chain_list_lengths.append(np.array([len(loop)]))
-        extra_ends.append((-1, -1))
-    seq = np.concatenate(chains_pairs)
-    lengths = np.concatenate(chain_list_lengths).astype(np.int64)
-    medial_vertices = np.flatnonzero(medial)
-    vid = np.full(n_vertices, -1, dtype=np.int64)
-    vid[medial_vertices] = np.arange(medial_vertices.size)
-    chain_ends = np.concatenate(
-        [vid[chain_ends].reshape(-1, 2), np.asarray(extra_ends, dtype=np.int64).reshape(-1, 2)]
-    )
+        cycles.append(np.asarray(loop, dtype=np.int64))
+    return cycles
 
-    # Counter-clockwise ends at every medial vertex, from the rotation of the diagram.
-    heads_all = np.flatnonzero(medial[hs])
-    voronoi_half = np.where(forward, h[k_of], h[k_of] + 1)
+
+@dataclass(frozen=True, eq=False)
+class _Rotation:
+    """The edge ends round every medial vertex, counter-clockwise (MedialAxis' vertex_end_*)."""
+
+    offsets: np.ndarray
+    edge: np.ndarray
+    side: np.ndarray
+
+
+def _vertex_rotation(
+    half: _HalfEdges, chains: _Chains, *, kept: _KeptEdges, diagram: _Diagram
+) -> _Rotation:
+    """Counter-clockwise ends at every medial vertex, from the rotation of the diagram."""
+    medial, forward, twin = half.medial, half.forward, half.twin
+    heads_all = np.flatnonzero(medial[half.start])
+    voronoi_half = np.where(forward, kept.h[half.edge], kept.h[half.edge] + 1)
+    voronoi_start, rot_ccw = diagram.start, diagram.rot_ccw
     at_medial = np.flatnonzero((voronoi_start >= 0) & medial[np.maximum(voronoi_start, 0)])
     rot = np.arange(rot_ccw.size)
     rot[at_medial] = rot_ccw[at_medial]
     rank = _rotation_rank(rot, at_medial)
-    end_vertex = vid[hs[heads_all]]
+    end_vertex = chains.vid[half.start[heads_all]]
     end_rank = rank[voronoi_half[heads_all]]
     # Each head is side 0 of its chain, or side 1 of the kept reverse chain.
+    chain_of_head = chains.chain_of_head
     own = chain_of_head[heads_all]
-    tail_of = np.full(2 * count, -1, dtype=np.int64)
-    tail_of[root[tails]] = tails
+    tail_of = np.full(twin.size, -1, dtype=np.int64)
+    tail_of[chains.root[chains.tails]] = chains.tails
     reverse_head = twin[tail_of[heads_all]]
     end_edge = np.where(own >= 0, own, chain_of_head[np.maximum(reverse_head, 0)])
     end_side = np.where(own >= 0, 0, 1)
@@ -1146,17 +1351,36 @@ def _assemble(
         end_edge[order_ends],
         end_side[order_ends],
     )
-    ends_off = np.searchsorted(end_vertex, np.arange(medial_vertices.size + 1))
+    ends_off = np.searchsorted(end_vertex, np.arange(chains.medial_vertices.size + 1))
     if np.any(end_edge < 0):
         raise InternalError("medial axis: an edge end without its medial edge")
+    return _Rotation(ends_off, end_edge, end_side)
 
+
+@dataclass(frozen=True, eq=False)
+class _ChainPoints:
+    """The points of every chain with the sites on either side (integer coordinates).
+
+    ``points[offsets[e]:offsets[e + 1]]`` are chain ``e``'s, ``counts`` of them.
+    """
+
+    points: np.ndarray
+    left_site: np.ndarray
+    right_site: np.ndarray
+    offsets: np.ndarray
+    counts: np.ndarray
+
+
+def _chain_points(chains: _Chains, kept: _KeptEdges, diagram: _Diagram) -> _ChainPoints:
+    """The start vertex of each chain, then for each half-edge its interior points and end."""
+    seq, lengths, interior = chains.seq, chains.lengths, kept.interior
+    va, vb, vertices = kept.va, kept.vb, diagram.vertices
     seq_pair = seq // 2
     seq_dir = seq % 2
     seq_chain = np.repeat(np.arange(lengths.size), lengths)
-    n_int = np.array([interior[k].shape[0] for k in range(count)], dtype=np.int64)
+    n_int = np.array([interior[k].shape[0] for k in range(kept.h.size)], dtype=np.int64)
     per = 1 + n_int[seq_pair]
     chain_first = np.concatenate([[0], np.cumsum(lengths)])[:-1]
-    # Points: the start vertex of each chain, then for each half-edge its interior + end.
     chain_points = np.bincount(seq_chain, weights=per, minlength=lengths.size).astype(np.int64) + 1
     offsets = np.concatenate([[0], np.cumsum(chain_points)])
     total = int(offsets[-1])
@@ -1174,8 +1398,8 @@ def _assemble(
     pts[offsets[:-1]] = vertices[np.where(first_half == 0, va[first_pair], vb[first_pair])]
     end_vertex = np.where(seq_dir == 0, vb[seq_pair], va[seq_pair])
     pts[seq_pos + per - 1] = vertices[end_vertex]
-    l_seq = np.where(seq_dir == 0, left[seq_pair], right[seq_pair])
-    r_seq = np.where(seq_dir == 0, right[seq_pair], left[seq_pair])
+    l_seq = np.where(seq_dir == 0, kept.left[seq_pair], kept.right[seq_pair])
+    r_seq = np.where(seq_dir == 0, kept.right[seq_pair], kept.left[seq_pair])
     for j in np.flatnonzero(n_int[seq_pair] > 0):
         inner = interior[seq_pair[j]]
         if seq_dir[j] == 1:
@@ -1186,38 +1410,7 @@ def _assemble(
     piece_index = np.repeat(seq_pos - 1, per) + _ranges(per)
     lsite[piece_index] = l_seq[piece_owner]
     rsite[piece_index] = r_seq[piece_owner]
-
-    pts = pts / factor + origin
-    seg = np.hypot(*np.diff(pts, axis=0).T)
-    seg = np.concatenate([[0.0], seg])
-    seg[offsets[:-1]] = 0.0
-    cum = np.cumsum(seg)
-    arclength = cum - np.repeat(cum[offsets[:-1]], chain_points)
-    _, rad, _ = boundary.project(np.where(lsite >= 0, lsite, np.roll(lsite, 1)), pts)
-
-    vertex_points = vertices[medial_vertices] / factor + origin
-    vertex_radius = radius_v[medial_vertices] / factor
-    corner_of = np.full(medial_vertices.size, -1, dtype=np.int64)
-    bnd = on_boundary[medial_vertices]
-    corner_of[bnd >= 0] = boundary.corner[bnd[bnd >= 0]]
-    axis = MedialAxis(
-        domain=domain,
-        boundary=boundary,
-        vertex_points=vertex_points.reshape(-1, 2),
-        vertex_radius=vertex_radius,
-        vertex_corner=corner_of,
-        vertex_end_offsets=ends_off.astype(np.int64),
-        vertex_end_edge=end_edge.astype(np.int64),
-        vertex_end_side=end_side.astype(np.int64),
-        edge_vertices=chain_ends,
-        edge_offsets=offsets,
-        points=pts,
-        radius=rad,
-        arclength=arclength,
-        left_site=lsite,
-        right_site=rsite,
-    )
-    return contracted(axis, CONTRACT_RELATIVE * domain.tolerance.diagonal)
+    return _ChainPoints(pts, lsite, rsite, offsets, chain_points)
 
 
 def _ranges(counts: np.ndarray) -> np.ndarray:

@@ -240,7 +240,7 @@ def _vertex_radii(tracks: Tracks, vertex: int) -> tuple[tuple[float, float], ...
     radii, _, _ = altered_radii(
         axis, tracks.crosses, mp.point[None, :], mp.sites[None, :], mp.radii[None, :, :]
     )
-    unique = []
+    unique: list[tuple[float, float]] = []
     for x, y in radii[0]:
         if all(math.hypot(x - u, y - v) > 1e-9 for u, v in unique):
             unique.append((float(x), float(y)))

@@ -1,10 +1,10 @@
 """Tracks: the auxiliary subdivision of the domain by medial radii (paper §5.1, Fig. 6).
 
 Sample points are placed along every medial edge, at most ``size`` apart (``size`` is the
-target element size h; :func:`default_size` gives diagonal / 40). The two medial radii of
-consecutive samples on an edge, together with the boundary between their feet, bound a
-*track*; the samples nearest a medial vertex on each of its edges bound the vertex's track.
-Each track has a type (§5.1):
+target element size h; :func:`quadblock.sizing.default_size` gives diagonal / 40). The two
+medial radii of consecutive samples on an edge, together with the boundary between their feet,
+bound a *track*; the samples nearest a medial vertex on each of its edges bound the vertex's
+track. Each track has a type (§5.1):
 
 ====  ===================================  =========================
 type  radii touch a concave corner          contains a medial vertex
@@ -40,7 +40,6 @@ from functools import cached_property
 
 import numpy as np
 
-from quadblock.errors import OptionError
 from quadblock.geometry.curves import LineSegment
 from quadblock.geometry.domain import Domain
 from quadblock.medial.axis import (
@@ -49,9 +48,8 @@ from quadblock.medial.axis import (
     medial_axis,
     vertex_clusters,
 )
+from quadblock.sizing import resolve_size
 
-#: The default target element size is the domain's diagonal over this.
-DEFAULT_SIZE_DIVISOR = 40.0
 #: Medial edges shorter than this fraction of ``size`` lie inside one vertex track.
 CLUSTER_FRACTION = 0.1
 #: A vertex track made of several vertices spans at most this fraction of ``size``.
@@ -80,21 +78,6 @@ def medial_elements(theta) -> np.ndarray:
     """
     x = 2.0 * np.asarray(theta, dtype=float) / math.pi - 0.5 - CRITICAL_SNAP * 2 / math.pi
     return np.clip(np.ceil(x), 0, 4).astype(np.int64)
-
-
-def default_size(domain: Domain) -> float:
-    """The default target element size h: the bounding-box diagonal / 40."""
-    return domain.tolerance.diagonal / DEFAULT_SIZE_DIVISOR
-
-
-def resolve_size(domain: Domain, size: float | None) -> float:
-    """``size`` checked (a positive number), or :func:`default_size` when ``None``."""
-    if size is None:
-        return default_size(domain)
-    size = float(size)
-    if not math.isfinite(size) or size <= 0:
-        raise OptionError(f"size must be a positive number, got {size}")
-    return size
 
 
 # ---------------------------------------------------------------------------------------------
@@ -473,9 +456,9 @@ def build_tracks(axis: MedialAxis, size: float | None = None) -> Tracks:
     size : float, optional
         Target element size h; samples are at most ``size`` apart along every edge, and the
         first sample of an edge is at most ``size / 2`` from its vertex. Default:
-        :func:`default_size` (diagonal / 40).
+        :func:`quadblock.sizing.default_size` (diagonal / 40).
     """
-    size = resolve_size(axis.domain, size)
+    size = resolve_size(axis.domain, size, within_domain=False)
     crosses = CornerCrosses.of(axis.domain)
     clusters = vertex_clusters(axis, CLUSTER_FRACTION * size, max_extent=CLUSTER_EXTENT * size)
     label, tree = clusters.label, clusters.tree

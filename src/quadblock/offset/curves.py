@@ -397,8 +397,13 @@ def sample_rows(kind, start, center, rho, alpha0, sweep, max_deviation):
 
 # -- biarcs -----------------------------------------------------------------------------------
 
+#: A piece of a biarc chain.
+_Piece = LineSegment | CircularArc
 
-def _arc_from(p: np.ndarray, t: np.ndarray, q: np.ndarray, flat: float) -> Curve:
+
+def _arc_from(
+    p: np.ndarray, t: np.ndarray, q: np.ndarray, flat: float
+) -> LineSegment | CircularArc:
     """The arc leaving ``p`` with unit tangent ``t`` and ending at ``q`` (a line if flat)."""
     chord = q - p
     h = float(cross2(t, chord))
@@ -416,7 +421,7 @@ def _arc_from(p: np.ndarray, t: np.ndarray, q: np.ndarray, flat: float) -> Curve
     return CircularArc(center, abs(rho), math.atan2(v[1], v[0]), sweep)
 
 
-def _biarc(p0, t0, p1, t1, flat: float) -> tuple[Curve, Curve] | None:
+def _biarc(p0, t0, p1, t1, flat: float) -> tuple[_Piece, _Piece] | None:
     """Two tangent-continuous arcs from ``(p0, t0)`` to ``(p1, t1)``, equal tangent lengths."""
     v = p1 - p0
     t = t0 + t1
@@ -434,7 +439,8 @@ def _biarc(p0, t0, p1, t1, flat: float) -> tuple[Curve, Curve] | None:
     return _arc_from(p0, t0, pm, flat), _arc_from(pm, tm / norm, p1, flat)
 
 
-def _distance_to(curve: Curve, pts: np.ndarray) -> np.ndarray:
+def _distance_to(curve: _Piece, pts: np.ndarray) -> np.ndarray:
+    """Distance from each of ``pts`` to a line segment, or to the circle of an arc."""
     if isinstance(curve, CircularArc):
         return np.abs(np.hypot(*(pts - curve.center).T) - curve.radius)
     d = curve.p1 - curve.p0
@@ -481,7 +487,7 @@ def biarcs(curve: Curve, max_deviation: float, max_depth: int = 24) -> tuple[Cur
         p0, p1 = np.asarray(curve.point(ta)), np.asarray(curve.point(tb))
         pair = _biarc(p0, tangent(ta), p1, tangent(tb), flat)
         ok = pair is not None
-        if ok:
+        if pair is not None:
             pts = np.asarray(curve.point(ta + probes * (tb - ta)))
             dev = np.minimum(_distance_to(pair[0], pts), _distance_to(pair[1], pts))
             turn = max(abs(getattr(c, "sweep", 0.0)) for c in pair)
@@ -508,7 +514,8 @@ def loops_of_domain(domain: Domain, max_deviation: float) -> tuple[OffsetLoop, .
     """
     loops = []
     for li, loop in enumerate(domain.loops):
-        pieces, origins = [], []
+        pieces: list[Curve] = []
+        origins: list[tuple[int, int]] = []
         for ci, c in enumerate(loop.curves):
             chain = biarcs(c, max_deviation)
             pieces.extend(chain)
@@ -820,25 +827,110 @@ def raw_offset(loop: OffsetLoop, distance: float, merge: float) -> RawLoop:
 
 def _raw_offset(loop: OffsetLoop, distance: float, merge: float, keep, rho_all):
     """``(raw, reversed)``: :func:`raw_offset` of the rows ``keep`` of ``loop``, and the
-    (source) straight rows among them that come out reversed between two trimming joins."""
-    m = len(loop)
+    (source) straight rows among them that come out reversed between two trimming joins.
+
+    The steps of the pair-wise offset (§6, :class:`RawLoop`): the rows moved and their joins
+    classified (:func:`_offset_rows`), the mitred joins of lines, the round joins
+    (:func:`_round_joins`) and those involving an arc (:func:`_arc_joins`), the arcs trimmed
+    to their joins (:func:`_trim_arcs`) and the rows assembled (:func:`_raw_loop`).
+    """
     idx = np.flatnonzero(keep)
     if idx.size == 0:
         return _empty_raw(loop.hole), idx
+    r = _offset_rows(loop, distance, merge, keep=keep, rho_all=rho_all)
+    start_pt, end_pt = r.joins.copy(), np.roll(r.joins, -1, axis=0)
+    inserts: dict[int, tuple[list[tuple], int]] = {}
+    _round_joins(r, start_pt, end_pt, inserts, distance=distance)
+    _arc_joins(r, start_pt, end_pt, inserts, distance=distance, merge=merge)
+    alpha0, sweep = _trim_arcs(r, start_pt, end_pt)
+    k_arc = r.kind == ARC
+    advance = np.einsum("ij,ij->i", end_pt - start_pt, r.t0)
+    line_ok = advance > 0
+    arc_ok = (r.rho > 0) & (sweep * r.sweep0 > 0)
+    proper = bool(not inserts and np.all(np.where(k_arc, arc_ok, line_ok)))
+    # Reversed straight rows whose two joins trim them (no row inserted at either end, no
+    # round join), once the loop keeps three rows without them.
+    count = idx.size
+    trimmed = np.ones(count, bool)
+    trimmed[list(inserts)] = False
+    trimmed &= np.roll(trimmed, -1)
+    reversed_rows = idx[~k_arc & (advance < -merge) & trimmed]
+    if count - reversed_rows.size < 3:
+        reversed_rows = idx[:0]
+    row_arrays = (r.kind, start_pt, end_pt, r.center, r.rho, alpha0, sweep)
+    raw = _raw_loop(loop, r, row_arrays, inserts, proper=proper)
+    return raw, reversed_rows
+
+
+@dataclass(frozen=True, eq=False)
+class _OffsetRows:
+    """The kept rows of a loop moved by ``d``, and the join at the start of each (§6).
+
+    Attributes
+    ----------
+    idx : (n,) int
+        The kept source rows.
+    kind, t0, t1, center, rho, sweep0, alpha_old
+        The source rows' (``rho`` the offset radius, ``t0``/``t1`` the end tangents).
+    ps, pe : (n, 2) float
+        The ends of each row moved by ``d``.
+    prev : (n,) int
+        The previous kept row.
+    ta, tb : (n, 2) float
+        Tangents arriving at and leaving each join.
+    cross, dot, turns : (n,) float
+        Of ``ta`` and ``tb``; ``turns`` is the corner's turn.
+    corner : (n, 2) float
+        The source corner of each join.
+    adjacent, meet, rounded, lines : (n,) bool
+        The rows either side were neighbours; the offsets' ends meet already; a round join;
+        a mitre of two lines.
+    joins : (n, 2) float
+        The join points known so far (the mitres of lines, the mid-points otherwise).
+    full_length : (n,) float
+        Length of each offset row before trimming.
+    """
+
+    idx: np.ndarray
+    kind: np.ndarray
+    t0: np.ndarray
+    t1: np.ndarray
+    ps: np.ndarray
+    pe: np.ndarray
+    center: np.ndarray
+    rho: np.ndarray
+    sweep0: np.ndarray
+    alpha_old: np.ndarray
+    prev: np.ndarray
+    ta: np.ndarray
+    tb: np.ndarray
+    cross: np.ndarray
+    dot: np.ndarray
+    turns: np.ndarray
+    corner: np.ndarray
+    adjacent: np.ndarray
+    meet: np.ndarray
+    rounded: np.ndarray
+    lines: np.ndarray
+    joins: np.ndarray
+    full_length: np.ndarray
+
+
+def _offset_rows(loop: OffsetLoop, distance: float, merge: float, *, keep, rho_all):
+    """The kept rows moved by ``distance`` and their joins classified (:class:`_OffsetRows`)."""
+    m = len(loop)
+    idx = np.flatnonzero(keep)
     count = idx.size
     kind = loop.kind[idx]
     t0, t1 = loop.start_tangent[idx], loop.end_tangent[idx]
     ps = loop.start[idx] + distance * rot90(t0)
     pe = loop.end[idx] + distance * rot90(t1)
-    center = loop.center[idx]
     rho = rho_all[idx]
     sweep0 = loop.sweep[idx]
-    alpha_old = loop.start_angle[idx]
     prev = np.roll(np.arange(count), 1)
     ta, tb = t1[prev], t0
     cross = cross2(ta, tb)
     dot = np.einsum("ij,ij->i", ta, tb)
-    corner = 0.5 * (loop.end[idx[prev]] + loop.start[idx])
     adjacent = (idx[prev] + 1) % m == idx
     joins = 0.5 * (pe[prev] + ps)
     meet = np.hypot(*(pe[prev] - ps).T) <= merge
@@ -858,105 +950,144 @@ def _raw_offset(loop: OffsetLoop, distance: float, merge: float, keep, rho_all):
     if lines.any():
         s = cross2(ps[lines] - pe[prev][lines], tb[lines]) / cross[lines]
         joins[lines] = pe[prev][lines] + s[:, None] * ta[lines]
-    start_pt, end_pt = joins.copy(), np.roll(joins, -1, axis=0)
-    inserts: dict[int, tuple[list, int]] = {}
     # Length of each offset row before trimming, and how far along it a point is from an end:
     # a join may trim a row (by up to its length) or extend it, not turn it round.
     full_length = np.where(kind == ARC, np.abs(rho * sweep0), np.hypot(*(pe - ps).T))
+    return _OffsetRows(
+        idx,
+        kind,
+        t0,
+        t1,
+        ps,
+        pe,
+        loop.center[idx],
+        rho,
+        sweep0,
+        loop.start_angle[idx],
+        prev,
+        ta,
+        tb,
+        cross,
+        dot,
+        turns,
+        0.5 * (loop.end[idx[prev]] + loop.start[idx]),
+        adjacent,
+        meet,
+        rounded,
+        lines,
+        joins,
+        full_length,
+    )
 
-    def along(row: int, point: np.ndarray, at_end: bool) -> float:
-        """Signed distance from ``point`` inward to the row's end (or start), along the row."""
-        if kind[row] == LINE:
-            t = t1[row] if at_end else t0[row]
-            v = (pe[row] - point) if at_end else (point - ps[row])
-            return float(v @ t)
-        c = center[row]
-        u_end = (pe[row] if at_end else ps[row]) - c
-        u_pt = point - c
-        turn_ = math.atan2(float(cross2(u_pt, u_end)), float(u_pt @ u_end))
-        return float(np.sign(sweep0[row]) * (turn_ if at_end else -turn_) * abs(rho[row]))
 
-    for k in np.flatnonzero(rounded):
+def _along(r: _OffsetRows, row: int, point: np.ndarray, at_end: bool) -> float:
+    """Signed distance from ``point`` inward to the row's end (or start), along the row."""
+    if r.kind[row] == LINE:
+        t = r.t1[row] if at_end else r.t0[row]
+        v = (r.pe[row] - point) if at_end else (point - r.ps[row])
+        return float(v @ t)
+    c = r.center[row]
+    u_end = (r.pe[row] if at_end else r.ps[row]) - c
+    u_pt = point - c
+    turn_ = math.atan2(float(cross2(u_pt, u_end)), float(u_pt @ u_end))
+    return float(np.sign(r.sweep0[row]) * (turn_ if at_end else -turn_) * abs(r.rho[row]))
+
+
+def _round_joins(r: _OffsetRows, start_pt, end_pt, inserts, *, distance: float) -> None:
+    """Insert the round joins of reflex corners (``start_pt``, ``end_pt``, ``inserts`` are
+    filled in place)."""
+    for k in np.flatnonzero(r.rounded).tolist():
         # The exact offset of a reflex vertex: an arc of radius d about it, turning clockwise
         # by the corner's turn (the domain on its left), tangent to both offsets.
-        a = prev[k]
-        turn = math.atan2(cross[k], dot[k])
+        a = r.prev[k]
+        turn = math.atan2(r.cross[k], r.dot[k])
+        start_pt[k], end_pt[a] = r.ps[k], r.pe[a]
+        v = r.pe[a] - r.corner[k]
+        row = (ARC, r.pe[a], r.ps[k], r.corner[k], distance, math.atan2(v[1], v[0]), turn)
+        inserts[k] = ([(*row, (0.0, 0.0), r.idx[k])], 0)
+
+
+def _arc_joins(r: _OffsetRows, start_pt, end_pt, inserts, *, distance: float, merge: float):
+    """Join the rows at the corners that are neither met, mitred lines nor round (in place):
+    at the supports' crossing near the mitre point, or by inserted rows (:class:`RawLoop`)."""
+    kind, rho, center, pe, ps = r.kind, r.rho, r.center, r.pe, r.ps
+    for k in np.flatnonzero(~r.meet & ~r.lines & ~r.rounded).tolist():
+        a = int(r.prev[k])
+        turn = math.atan2(r.cross[k], r.dot[k])
         start_pt[k], end_pt[a] = ps[k], pe[a]
-        v = pe[a] - corner[k]
-        row = (ARC, pe[a], ps[k], corner[k], distance, math.atan2(v[1], v[0]), turn)
-        inserts[k] = ([(*row, (0.0, 0.0), idx[k])], 0)
-    for k in np.flatnonzero(~meet & ~lines & ~rounded):
-        a = prev[k]
-        turn = math.atan2(cross[k], dot[k])
-        start_pt[k], end_pt[a] = ps[k], pe[a]
-        mitre = intersect_supports(LINE, (pe[a], ta[k]), LINE, (ps[k], tb[k]))
+        mitre = intersect_supports(LINE, (pe[a], r.ta[k]), LINE, (ps[k], r.tb[k]))
         if len(mitre):
             mp = mitre[0]
-            sa = (pe[a], ta[k]) if kind[a] == LINE else (center[a], abs(rho[a]))
-            sb = (ps[k], tb[k]) if kind[k] == LINE else (center[k], abs(rho[k]))
+            sa = (pe[a], r.ta[k]) if kind[a] == LINE else (center[a], abs(rho[a]))
+            sb = (ps[k], r.tb[k]) if kind[k] == LINE else (center[k], abs(rho[k]))
             candidates = intersect_supports(kind[a], sa, kind[k], sb)
             reach = float(np.hypot(*(mp - pe[a])) + np.hypot(*(mp - ps[k])))
             if len(candidates) and reach <= _MITRE_REACH * distance:
                 gaps = np.hypot(*(candidates - mp).T)
                 j = int(np.argmin(gaps))
                 point = candidates[j]
-                ta_ = along(a, point, True)
-                tb_ = along(k, point, False)
+                ta_ = _along(r, a, point, True)
+                tb_ = _along(r, k, point, False)
                 if (
                     gaps[j] <= 0.25 * reach + merge
-                    and -reach <= ta_ <= full_length[a] + merge
-                    and -reach <= tb_ <= full_length[k] + merge
+                    and -reach <= ta_ <= r.full_length[a] + merge
+                    and -reach <= tb_ <= r.full_length[k] + merge
                 ):
                     start_pt[k], end_pt[a] = point, point
                     continue
-        if turn > 0 and adjacent[k]:
+        if turn > 0 and r.adjacent[k]:
             # Convex, and the supports do not meet near the mitre point (a small arc): a
             # reversed round join; the crossing of the two offsets trims them.
-            c = corner[k]
+            c = r.corner[k]
             v = pe[a] - c
-            row = (ARC, pe[a], ps[k], c, distance, math.atan2(v[1], v[0]), turn, (0.0, 0.0), idx[k])
-            inserts[k] = ([row], 0)
+            row = (ARC, pe[a], ps[k], c, distance, math.atan2(v[1], v[0]), turn, (0.0, 0.0))
+            inserts[k] = ([(*row, r.idx[k])], 0)
             continue
         if turn < 0 and len(mitre) and reach <= _MITRE_REACH * distance:
             # Concave, supports meeting far away: extend both along their tangents.
-            rows = [_line_row(pe[a], mp, ta[k], idx[a]), _line_row(mp, ps[k], tb[k], idx[k])]
+            rows = [
+                _line_row(pe[a], mp, r.ta[k], r.idx[a]),
+                _line_row(mp, ps[k], r.tb[k], r.idx[k]),
+            ]
             inserts[k] = (rows, 1)
             continue
         chord = ps[k] - pe[a]
-        inserts[k] = ([_line_row(pe[a], ps[k], chord / np.hypot(*chord), idx[k])], 0)
+        inserts[k] = ([_line_row(pe[a], ps[k], chord / np.hypot(*chord), r.idx[k])], 0)
+
+
+def _trim_arcs(r: _OffsetRows, start_pt, end_pt) -> tuple[np.ndarray, np.ndarray]:
+    """``(alpha0, sweep)`` of every row, the arcs' trimmed to their joins."""
+    alpha_old, sweep0 = r.alpha_old, r.sweep0
     alpha0 = alpha_old.copy()
     sweep = sweep0.copy()
-    k_arc = kind == ARC
+    k_arc = r.kind == ARC
     if k_arc.any():
-        r = rho[k_arc][:, None]
-        vs = (start_pt[k_arc] - center[k_arc]) / r
-        ve = (end_pt[k_arc] - center[k_arc]) / r
+        rad = r.rho[k_arc][:, None]
+        vs = (start_pt[k_arc] - r.center[k_arc]) / rad
+        ve = (end_pt[k_arc] - r.center[k_arc]) / rad
         ds = wrap_angle(np.arctan2(vs[:, 1], vs[:, 0]) - alpha_old[k_arc])
         de = wrap_angle(np.arctan2(ve[:, 1], ve[:, 0]) - (alpha_old[k_arc] + sweep0[k_arc]))
         alpha0[k_arc] = alpha_old[k_arc] + ds
         sweep[k_arc] = sweep0[k_arc] + de - ds
-    advance = np.einsum("ij,ij->i", end_pt - start_pt, t0)
-    line_ok = advance > 0
-    arc_ok = (rho > 0) & (sweep * sweep0 > 0)
-    proper = bool(not inserts and np.all(np.where(k_arc, arc_ok, line_ok)))
-    # Reversed straight rows whose two joins trim them (no row inserted at either end, no
-    # round join), once the loop keeps three rows without them.
-    trimmed = np.ones(count, bool)
-    trimmed[list(inserts)] = False
-    trimmed &= np.roll(trimmed, -1)
-    reversed_rows = idx[~k_arc & (advance < -merge) & trimmed]
-    if count - reversed_rows.size < 3:
-        reversed_rows = idx[:0]
-    chains = _chains(idx, m)
-    tangent = np.where(k_arc[:, None], 0.0, t0)
+    return alpha0, sweep
+
+
+def _raw_loop(loop: OffsetLoop, r: _OffsetRows, row_arrays, inserts, *, proper: bool) -> RawLoop:
+    """The :class:`RawLoop` of the trimmed rows ``row_arrays`` (kind, start, end, center, rho,
+    alpha0, sweep) with the ``inserts`` rows before the rows they join."""
+    idx = r.idx
+    chains = _chains(idx, len(loop))
+    k_arc = r.kind == ARC
+    tangent = np.where(k_arc[:, None], 0.0, r.t0)
     # Rounded rows stay rounded (an offset of a round join is the round join of the offset).
     carried = loop.is_rounded[idx]
     if not inserts:
         ptr = np.concatenate([[0], np.cumsum([c.size for c in chains])])
+        kind, start, end, center, rho, alpha0, sweep = row_arrays
         return RawLoop(
             kind.astype(np.int8),
-            start_pt,
-            end_pt,
+            start,
+            end,
             center,
             rho,
             alpha0,
@@ -968,31 +1099,19 @@ def _raw_offset(loop: OffsetLoop, distance: float, merge: float, keep, rho_all):
             proper,
             loop.hole,
             carried if carried.any() else None,
-        ), reversed_rows
+        )
     rows, row_chains, round_rows = [], [], []
     empty = np.empty(0, np.int64)
-    for k in range(count):
+    for k in range(idx.size):
         own = chains[k]
         if k in inserts:
             extra, at = inserts[k]
             for j, row in enumerate(extra):
                 rows.append(row)
                 row_chains.append(own if j == at else empty)
-                round_rows.append(bool(rounded[k]))
+                round_rows.append(bool(r.rounded[k]))
             own = empty
-        rows.append(
-            (
-                kind[k],
-                start_pt[k],
-                end_pt[k],
-                center[k],
-                rho[k],
-                alpha0[k],
-                sweep[k],
-                tangent[k],
-                idx[k],
-            )
-        )
+        rows.append((*(column[k] for column in row_arrays), tangent[k], idx[k]))
         row_chains.append(own)
         round_rows.append(bool(carried[k]))
     cols = list(zip(*rows, strict=True))
@@ -1012,4 +1131,4 @@ def _raw_offset(loop: OffsetLoop, distance: float, merge: float, keep, rho_all):
         False,
         loop.hole,
         np.array(round_rows, bool) if any(round_rows) else None,
-    ), reversed_rows
+    )

@@ -192,7 +192,9 @@ class _Rows:
 def _concat(raws: Sequence[RawLoop], sources: Sequence[OffsetLoop]) -> _Rows:
     base_src = np.cumsum([0] + [len(s) for s in sources])
     base_raw = np.cumsum([0] + [len(r) for r in raws])
-    parts = {k: [] for k in ("kind", "start", "end", "center", "rho", "alpha0", "sweep")}
+    parts: dict[str, list[np.ndarray]] = {
+        k: [] for k in ("kind", "start", "end", "center", "rho", "alpha0", "sweep")
+    }
     source, origin, direction, nxt, rounded = [], [], [], [], []
     for i, (raw, src) in enumerate(zip(raws, sources, strict=True)):
         for k in parts:
@@ -611,6 +613,11 @@ def resolve(
 ) -> Resolution | None:
     """Split the raw loops of one region at their intersections and keep the valid pieces.
 
+    The steps of §6.1: the arrangement of the raw loops and the winding number of each face
+    (:func:`_arrangement`), the valid pieces (:func:`_valid_pieces`), the invalid loops that
+    hold the rest (:func:`_invalid_regions`), the valid rings mapped back to the raw rows
+    (:func:`_ring_loops`) and the invalid loops' records (:func:`_invalid_loops`).
+
     Parameters
     ----------
     raws : sequence of RawLoop
@@ -627,17 +634,66 @@ def resolve(
     Resolution or None
         None when nothing valid is left: the region has vanished.
     """
-    import shapely
-
-    raws = [r for r in raws]
+    raws = list(raws)
     if len(raws) == 0 or len(raws[0]) == 0:
         return None
     rows = _concat(raws, sources)
     fast = _fast_path(raws, rows, tol)
     if fast is not None:
         return fast
+    arrangement = _arrangement(raws, tol)
+    if arrangement is None:
+        return None
+    pieces = _valid_pieces(arrangement, sources, distance=distance, tol=tol)
+    if pieces is None:
+        return None
+    regions = _invalid_regions(raws, sources, arrangement, pieces, tol=tol)
+    rings = _ring_loops(rows, arrangement, regions, tol)
+    if not rings.components:
+        return None
+    join_invalid, inv_loops = _invalid_loops(rows, regions, rings, tol=tol, step=step)
+    return Resolution(
+        tuple(rings.loops),
+        rings.components,
+        tuple(rings.vertex_raw),
+        tuple(rings.vertex_invalid),
+        inv_loops,
+        join_invalid,
+    )
 
-    # -- the arrangement ------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class _Arrangement:
+    """The raw loops' sampled segments and the faces of their arrangement (§6.1).
+
+    Attributes
+    ----------
+    seg_a, seg_b : (s, 2) float
+        Ends of every sampled segment.
+    seg_row : (s,) int
+        The raw row (over all loops, :class:`_Rows`) each segment samples.
+    faces : (f,) shapely.Polygon
+        Faces of positive area.
+    areas : (f,) float
+    reps : (f, 2) float
+        A point inside each face.
+    winding : (f,) int
+        Winding number of the raw loops round each face.
+    """
+
+    seg_a: np.ndarray
+    seg_b: np.ndarray
+    seg_row: np.ndarray
+    faces: np.ndarray
+    areas: np.ndarray
+    reps: np.ndarray
+    winding: np.ndarray
+
+
+def _arrangement(raws: Sequence[RawLoop], tol: OffsetTolerance) -> _Arrangement | None:
+    """The faces of the noded raw loops with their winding numbers; None if there are none."""
+    import shapely
+
     seg_a, seg_b, seg_row, rings = [], [], [], []
     base = 0
     for raw in raws:
@@ -649,8 +705,7 @@ def resolve(
         seg_row.append(row + base)
         rings.append(np.vstack([pts, pts[:1]]))
         base += len(raw)
-    seg_a, seg_b = np.concatenate(seg_a), np.concatenate(seg_b)
-    seg_row = np.concatenate(seg_row)
+    a, b = np.concatenate(seg_a), np.concatenate(seg_b)
     noded = shapely.union_all(closed_rings([r[:-1] for r in rings]), grid_size=tol.grid)
     faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(noded)))
     if faces.size == 0:
@@ -660,7 +715,25 @@ def resolve(
     if faces.size == 0:
         return None
     reps = shapely.get_coordinates(shapely.point_on_surface(faces))
-    w = winding_numbers(reps, seg_a, seg_b)
+    w = winding_numbers(reps, a, b)
+    return _Arrangement(a, b, np.concatenate(seg_row), faces, areas, reps, w)
+
+
+@dataclass(frozen=True, eq=False)
+class _Pieces:
+    """The valid pieces of an arrangement, and the faces found to be invalid so far."""
+
+    valid: np.ndarray
+    invalid_faces: list
+
+
+def _valid_pieces(
+    arrangement: _Arrangement, sources: Sequence[OffsetLoop], *, distance: float, tol
+) -> _Pieces | None:
+    """The faces of winding number >= 1 that are truly valid (§6.1); None if none is left."""
+    import shapely
+
+    faces, areas, w = arrangement.faces, arrangement.areas, arrangement.winding
     # Tiny invalid faces are kept: they keep the invalid pieces they join connected.
     valid_faces = faces[(w >= 1) & (areas > tol.sliver * tol.sliver)]
     invalid_faces = list(faces[w <= -1])
@@ -698,6 +771,47 @@ def resolve(
     valid = valid[width > tol.sample]
     if valid.size == 0:
         return None
+    return _Pieces(valid, invalid_faces)
+
+
+@dataclass(frozen=True, eq=False)
+class _InvalidRegions:
+    """The valid polygons and the invalid regions round them, grouped into invalid loops.
+
+    Attributes
+    ----------
+    valid : (p,) shapely.Polygon
+        Oriented, holes that hold no hole of the region before filled.
+    invalid : (i,) shapely.Polygon
+    tree : shapely.STRtree
+        Of ``invalid``.
+    label : (i,) int
+        The invalid loop of each invalid polygon, 0..count-1.
+    left, right : (t,) int
+        Pairs of invalid polygons within contact of each other (empty under two polygons).
+    count : int
+    """
+
+    valid: np.ndarray
+    invalid: np.ndarray
+    tree: object
+    label: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    count: int
+
+
+def _invalid_regions(
+    raws: Sequence[RawLoop],
+    sources: Sequence[OffsetLoop],
+    arrangement: _Arrangement,
+    pieces: _Pieces,
+    *,
+    tol: OffsetTolerance,
+) -> _InvalidRegions:
+    """The pockets added to the invalid faces, the invalid loops labelled (theorem of §6)."""
+    import shapely
+
     # An inward offset makes no new hole: the complement only grows, so every hole of the
     # offset holds a hole of the region before it. The theorem of §6 takes the same for the
     # valid and invalid loops together. Pieces of w = 0 that hold no hole of the region before
@@ -710,8 +824,10 @@ def resolve(
         if raw.hole and len(raw):
             pts, _ = raw.sample(tol.sample)
             hole_segments.append((pts, np.roll(pts, -1, axis=0)))
-    invalid_faces.extend(_pockets(faces[w == 0], reps[w == 0], hole_segments))
-    valid = np.array([_filled(p, hole_points) for p in valid], dtype=object)
+    zero = arrangement.winding == 0
+    pockets = _pockets(arrangement.faces[zero], arrangement.reps[zero], hole_segments)
+    invalid_faces = [*pieces.invalid_faces, *pockets]
+    valid = np.array([_filled(p, hole_points) for p in pieces.valid], dtype=object)
     valid = shapely.orient_polygons(valid)
     invalid = (
         shapely.get_parts(shapely.union_all(invalid_faces))
@@ -719,18 +835,53 @@ def resolve(
         else np.empty(0, dtype=object)
     )
     invalid = invalid[shapely.area(invalid) > 0] if invalid.size else invalid
-    inv_tree = shapely.STRtree(invalid)
+    tree = shapely.STRtree(invalid)
     # Invalid pieces that touch one another at a point are one invalid loop: the theorem
     # counts the places where the whole of it touches the valid region.
     label = np.arange(invalid.size)
+    left = right = np.zeros(0, dtype=np.int64)
     if invalid.size > 1:
-        left, right = inv_tree.query(invalid, predicate="dwithin", distance=tol.contact)
+        left, right = tree.query(invalid, predicate="dwithin", distance=tol.contact)
         label = _components(invalid.size, left, right)
-    n_inv = int(label.max()) + 1 if invalid.size else 0
+    count = int(label.max()) + 1 if invalid.size else 0
+    return _InvalidRegions(valid, invalid, tree, label, left, right, count)
 
-    # -- map the valid rings back to the raw rows -------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class _RingLoops:
+    """The valid rings as offset loops, with what each corner comes from (see Resolution).
+
+    ``contacts[j]`` lists the points where the valid rings touch invalid loop ``j``.
+    """
+
+    loops: list[OffsetLoop]
+    components: tuple[tuple[int, ...], ...]
+    vertex_raw: list[np.ndarray]
+    vertex_invalid: list[np.ndarray]
+    contacts: list[list[np.ndarray]]
+
+
+@dataclass(frozen=True, eq=False)
+class _Rings:
+    """Every vertex of the valid rings, stacked, with the raw row under each edge."""
+
+    verts: list[np.ndarray]
+    hole: list[bool]
+    component: list[int]
+    vertices: np.ndarray
+    following: np.ndarray
+    offsets: np.ndarray
+    mid_row: np.ndarray
+    v_touch: list[list[int]]
+    m_touch: list[list[int]]
+
+
+def _rings(arrangement: _Arrangement, regions: _InvalidRegions, tol: OffsetTolerance) -> _Rings:
+    """The rings of the valid polygons, each edge's raw row and which invalid loops they touch."""
+    import shapely
+
     ring_coords, ring_hole, ring_comp = [], [], []
-    for ci, poly in enumerate(valid):
+    for ci, poly in enumerate(regions.valid):
         ring_coords.append(shapely.get_coordinates(poly.exterior))
         ring_hole.append(False)
         ring_comp.append(ci)
@@ -742,6 +893,7 @@ def resolve(
     all_v = np.concatenate(verts)
     all_n = np.concatenate([np.roll(v, -1, axis=0) for v in verts])
     mids = 0.5 * (all_v + all_n)
+    seg_a, seg_b = arrangement.seg_a, arrangement.seg_b
     seg_tree = shapely.STRtree(shapely.linestrings(np.stack([seg_a, seg_b], axis=1)))
     e = 4.0 * tol.grid
     boxes = shapely.box(mids[:, 0] - e, mids[:, 1] - e, mids[:, 0] + e, mids[:, 1] + e)
@@ -751,90 +903,131 @@ def resolve(
     if missing.any():
         near = seg_tree.query_nearest(shapely.points(mids[missing]))
         owner[np.flatnonzero(missing)[near[0]]] = near[1]
-    mid_row = seg_row[owner]
-
     # Where the valid rings touch the invalid regions.
-    v_touch = _touching(inv_tree, all_v, tol.contact, invalid.size, label)
-    m_touch = _touching(inv_tree, mids, tol.contact, invalid.size, label)
+    count, label = regions.invalid.size, regions.label
+    return _Rings(
+        verts,
+        ring_hole,
+        ring_comp,
+        all_v,
+        all_n,
+        np.cumsum([0] + [len(v) for v in verts]),
+        arrangement.seg_row[owner],
+        _touching(regions.tree, all_v, tol.contact, count, label),
+        _touching(regions.tree, mids, tol.contact, count, label),
+    )
 
+
+def _ring_loops(
+    rows: _Rows, arrangement: _Arrangement, regions: _InvalidRegions, tol: OffsetTolerance
+) -> _RingLoops:
+    """The valid rings mapped back to the raw rows: one offset loop per ring (§6.1)."""
+    rings = _rings(arrangement, regions, tol)
     loops, vertex_raw, vertex_invalid = [], [], []
-    contacts: list[list[np.ndarray]] = [[] for _ in range(n_inv)]
-    offsets = np.cumsum([0] + [len(v) for v in verts])
+    contacts: list[list[np.ndarray]] = [[] for _ in range(regions.count)]
     bound = max(1e3 * tol.contact, 50.0 * tol.sample)
     comp_loops: dict[int, list[int]] = {}
-    for ri, v in enumerate(verts):
-        lo, hi = offsets[ri], offsets[ri + 1]
-        k = hi - lo
-        s_row = mid_row[lo:hi]
-        s_len = np.hypot(*(all_n[lo:hi] - v).T)
+    for ri, v in enumerate(rings.verts):
+        lo, hi = rings.offsets[ri], rings.offsets[ri + 1]
+        s_row = rings.mid_row[lo:hi]
+        s_len = np.hypot(*(rings.following[lo:hi] - v).T)
         first, run_row, run_len = _ring_runs(s_row, s_len, tol.merge)
-        # Contacts of this ring with each invalid region, one per stretch of touching vertices
-        # (vertex j and j + 1 both touching, and the edge between them too).
-        by_inv: dict[int, list[int]] = {}
-        for j in range(k):
-            for inv in v_touch[lo + j]:
-                by_inv.setdefault(inv, []).append(j)
-        for inv, touching in by_inv.items():
-            members = set(touching)
-            linked = [j for j in touching if (j + 1) % k in members and inv in m_touch[lo + j]]
-            if len(linked) == k:
-                contacts[inv].append(v[touching[0]])
-                continue
-            into = {(j + 1) % k for j in linked}
-            contacts[inv].extend(v[j] for j in touching if j not in into)
+        _ring_contacts(v, rings.v_touch[lo:hi], rings.m_touch[lo:hi], contacts)
         if len(run_row) == 1 and not _is_closed_row(rows, run_row[0]):
             continue
-        n_runs = len(run_row)
-        pts = np.empty((n_runs, 2))
-        vraw = np.full(n_runs, -1)
-        vinv = np.full(n_runs, -1)
-        for r in range(n_runs):
-            q, p = run_row[r], run_row[r - 1]
-            j = first[r] % k
-            guess = v[j]
-            if n_runs == 1:
-                pts[r] = rows.start[q] if rows.next[q] == q else guess
-                vraw[r] = q if rows.next[q] == q else -1
-            elif rows.next[p] == q and np.hypot(*(guess - rows.start[q])) <= 10 * tol.contact:
-                pts[r] = rows.start[q]
-                vraw[r] = q
-            else:
-                # The sampled corner's turn, when it is clear (the crossing of a lens).
-                a_in, a_out = guess - v[j - 1], v[(j + 1) % k] - guess
-                sense = float(cross2(a_in, a_out))
-                clear = abs(sense) > 1e-3 * float(np.hypot(*a_in) * np.hypot(*a_out))
-                pts[r] = _refine(rows, p, q, guess, bound, math.copysign(1.0, sense) * clear)
-            if vraw[r] < 0 and v_touch[lo + j]:
-                vinv[r] = v_touch[lo + j][0]
+        pts, vraw, vinv = _ring_corners(
+            rows, v, first, run_row, touch=rings.v_touch[lo:hi], bound=bound, tol=tol
+        )
         run_row, pts, run_len, vraw, vinv = _fix_reversed(
-            rows, run_row, pts, [v[j % k] for j in first], run_len, vraw, vinv, tol, bound
+            rows, run_row, pts, [v[j % len(v)] for j in first], run_len, vraw, vinv, tol, bound
         )
         if len(run_row) == 1 and not _is_closed_row(rows, run_row[0]):
             continue
-        loops.append(_loop_from_runs(rows, run_row, pts, run_len, ring_hole[ri]))
+        loops.append(_loop_from_runs(rows, run_row, pts, run_len, rings.hole[ri]))
         vertex_raw.append(vraw)
         vertex_invalid.append(vinv)
-        comp_loops.setdefault(ring_comp[ri], []).append(len(loops) - 1)
+        comp_loops.setdefault(rings.component[ri], []).append(len(loops) - 1)
     components = tuple(tuple(ls) for ls in comp_loops.values() if not loops[ls[0]].hole)
-    if not components:
-        return None
+    return _RingLoops(loops, components, vertex_raw, vertex_invalid, contacts)
 
-    # Joins of the raw loops that are not corners of a valid loop: on which invalid region?
+
+def _ring_contacts(v: np.ndarray, v_touch, m_touch, contacts: list[list[np.ndarray]]) -> None:
+    """Add to ``contacts`` this ring's contacts with each invalid region: one per stretch of
+    touching vertices (vertex j and j + 1 both touching, and the edge between them too)."""
+    k = len(v)
+    by_inv: dict[int, list[int]] = {}
+    for j in range(k):
+        for inv in v_touch[j]:
+            by_inv.setdefault(inv, []).append(j)
+    for inv, touching in by_inv.items():
+        members = set(touching)
+        linked = [j for j in touching if (j + 1) % k in members and inv in m_touch[j]]
+        if len(linked) == k:
+            contacts[inv].append(v[touching[0]])
+            continue
+        into = {(j + 1) % k for j in linked}
+        contacts[inv].extend(v[j] for j in touching if j not in into)
+
+
+def _ring_corners(rows: _Rows, v: np.ndarray, first, run_row, *, touch, bound: float, tol):
+    """The corner of each run of a ring on the exact rows, its raw join and invalid loop.
+
+    Returns the (r, 2) corner points, the raw row whose start each corner is (-1 for a
+    crossing) and the invalid loop each crossing touches (-1 for none).
+    """
+    k = len(v)
+    n_runs = len(run_row)
+    pts = np.empty((n_runs, 2))
+    vraw = np.full(n_runs, -1)
+    vinv = np.full(n_runs, -1)
+    for r in range(n_runs):
+        q, p = run_row[r], run_row[r - 1]
+        j = first[r] % k
+        guess = v[j]
+        if n_runs == 1:
+            pts[r] = rows.start[q] if rows.next[q] == q else guess
+            vraw[r] = q if rows.next[q] == q else -1
+        elif rows.next[p] == q and np.hypot(*(guess - rows.start[q])) <= 10 * tol.contact:
+            pts[r] = rows.start[q]
+            vraw[r] = q
+        else:
+            # The sampled corner's turn, when it is clear (the crossing of a lens).
+            a_in, a_out = guess - v[j - 1], v[(j + 1) % k] - guess
+            sense = float(cross2(a_in, a_out))
+            clear = abs(sense) > 1e-3 * float(np.hypot(*a_in) * np.hypot(*a_out))
+            pts[r] = _refine(rows, p, q, guess, bound, math.copysign(1.0, sense) * clear)
+        if vraw[r] < 0 and touch[j]:
+            vinv[r] = touch[j][0]
+    return pts, vraw, vinv
+
+
+def _invalid_loops(rows: _Rows, regions: _InvalidRegions, rings: _RingLoops, *, tol, step: int):
+    """The invalid region of each raw join that is no valid corner, and the invalid loops.
+
+    Returns
+    -------
+    join_invalid : (n,) int
+    invalid_loops : tuple of InvalidLoop
+    """
+    import shapely
+
+    invalid, label, n_inv = regions.invalid, regions.label, regions.count
+    contacts = list(rings.contacts)
     used = np.zeros(len(rows.kind), bool)
-    for vr in vertex_raw:
+    for vr in rings.vertex_raw:
         used[vr[vr >= 0]] = True
     join_invalid = np.full(len(rows.kind), -1)
     if invalid.size:
         free = np.flatnonzero(~used)
-        hits = _touching(inv_tree, rows.start[free], tol.contact, invalid.size, label)
-        for j, h in zip(free, hits, strict=True):
+        hits = _touching(regions.tree, rows.start[free], tol.contact, invalid.size, label)
+        for row, h in zip(free.tolist(), hits, strict=True):
             if h:
-                join_invalid[j] = h[0]
+                join_invalid[row] = h[0]
     # Two places or more: count them again as the connected pieces of the intersection of
     # the closed regions (the vertex count can split one place in two in knots of tiny edges).
     many = [j for j in range(n_inv) if len(contacts[j]) >= 2]
     if many:
-        valid_all = shapely.union_all(valid)
+        valid_all = shapely.union_all(regions.valid)
         for j in many:
             touch = shapely.intersection(shapely.union_all(invalid[label == j]), valid_all)
             contacts[j] = _places(touch, tol.contact)
@@ -843,8 +1036,8 @@ def resolve(
     for j, poly in zip(label.tolist(), invalid, strict=True):
         inv_chi[j] += 1 - len(poly.interiors)
     if invalid.size > 1:
-        touch = left < right
-        np.subtract.at(inv_chi, label[left[touch]], 1)
+        touching = regions.left < regions.right
+        np.subtract.at(inv_chi, label[regions.left[touching]], 1)
     inv_loops = tuple(
         InvalidLoop(
             step,
@@ -858,14 +1051,7 @@ def resolve(
         )
         for j in range(n_inv)
     )
-    return Resolution(
-        tuple(loops),
-        components,
-        tuple(vertex_raw),
-        tuple(vertex_invalid),
-        inv_loops,
-        join_invalid,
-    )
+    return join_invalid, inv_loops
 
 
 def closed_rings(rings: Sequence[np.ndarray]):
@@ -909,10 +1095,10 @@ def _pockets(zero, reps, hole_segments) -> list:
     for k in range(len(hole_segments)):
         mine = np.flatnonzero(owner == k)
         if mine.size:
-            totals = {}
+            totals: dict[int, float] = {}
             for j in mine:
                 totals[label[j]] = totals.get(label[j], 0.0) + area[j]
-            legit.add(max(totals, key=totals.get))
+            legit.add(max(totals, key=lambda lab: totals[lab]))
     return [f for f, lab in zip(zero, label, strict=True) if lab not in legit]
 
 

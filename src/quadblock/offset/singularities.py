@@ -49,7 +49,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -70,6 +71,7 @@ from quadblock.offset.loops import (
     resolve,
 )
 from quadblock.singularity_model import Singularity
+from quadblock.sizing import resolve_size
 
 #: The offset step as a fraction of the target element size h.
 DEFAULT_STEP = 0.5
@@ -331,9 +333,10 @@ def _correspond(region, raws, res, step: int, distance: float, make):
 
     Every join of ``region`` (``R_i``) and every corner of ``res`` (``R_i+1``) goes to exactly
     one group: a corner that is the offset of a join of the raw loops goes with the joins that
-    join came from (one: type 1; several merged: type 2); a corner where the raw loops cross
-    goes with the invalid loop it touches, and so do the joins lying on that invalid loop
-    (local: type 2, global: type 3).
+    join came from (one: type 1; several merged: type 2, :func:`_join_groups`); a corner where
+    the raw loops cross goes with the invalid loop it touches, and so do the joins lying on that
+    invalid loop (local: type 2, global: type 3, :func:`_invalid_groups`); the joins left go
+    with the nearest corner or invalid loop (:func:`_attach_loose`).
 
     Returns
     -------
@@ -343,28 +346,93 @@ def _correspond(region, raws, res, step: int, distance: float, make):
     """
     before = _Rows.of(region, boundary=step == 1)
     after = _Rows.of(res.loops)
-    ptr, ids = [0], []
-    src_base = np.cumsum([0] + [len(lp) for lp in region])
-    for i, raw in enumerate(raws):
-        ptr.extend((raw.chain_ptr[1:] + ptr[-1]).tolist())
-        ids.append(raw.chain + src_base[i])
-    ptr = np.asarray(ptr)
-    ids = np.concatenate(ids) if ids else np.empty(0, np.int64)
+    chains = _JoinChains.of(region, raws)
     v_raw = np.concatenate(res.vertex_raw)
     v_inv = np.concatenate(res.vertex_invalid)
-    corrs, found = [], []
     # A rounded corner cut by an invalid loop goes with it, whole.
     moved = _rounded_cut(res.loops, v_raw, v_inv)
+    joins = _join_groups(chains, v_raw, moved, n_before=before.n, n_after=after.n)
+    groups = joins.groups
+    by_invalid, loose_vertices = _invalid_groups(res, chains, v_raw, v_inv, moved)
+    groups.extend(g for _, g in loose_vertices)
+    used = np.zeros(chains.ptr.size - 1, bool)
+    used[joins.used] = True
+    loose = []
+    for qq in np.flatnonzero(~used).tolist():
+        j = int(res.join_invalid[qq])
+        chain = chains.of_join(qq)
+        if j >= 0:
+            by_invalid[j].before.extend(chain)
+        elif chain:
+            loose.append((qq, chain))
+    if loose:
+        vertex_owner: dict[int, _Group | int] = {v: g for v, g in loose_vertices}
+        for g in [*groups, *by_invalid.values()]:
+            for v in g.after:
+                vertex_owner.setdefault(v, g)
+        # Type-1 corners with dN = 0 have no group yet: remember their one join.
+        for b, v in joins.quiet:
+            vertex_owner.setdefault(v, b)
+        starts = np.concatenate([r.start for r in raws])[[qq for qq, _ in loose]]
+        _attach_loose(loose, starts, vertex_owner, by_invalid, groups=groups, after=after, res=res)
+    corrs, found = [], []
+    keep_inside = _Inside(region, distance, res.loops, res.components)
+    for g in groups + list(by_invalid.values()):
+        corr, sing = _evaluate(g, before, after, step, distance, make, keep_inside)
+        if corr.kind != "type1" or corr.delta != 0:
+            corrs.append(corr)
+        found.extend(sing)
+    return corrs, found
 
-    # Type 1 in bulk: one join to one corner, dN = n_i+1 - n_i (eq. 27).
+
+@dataclass(frozen=True, eq=False)
+class _JoinChains:
+    """The source corners of every raw join, over all the raw loops of a region.
+
+    ``ids[ptr[q]:ptr[q + 1]]`` are the corners of ``R_i`` that raw join ``q`` comes from.
+    """
+
+    ptr: np.ndarray
+    ids: np.ndarray
+
+    @classmethod
+    def of(cls, region, raws) -> _JoinChains:
+        ptr, ids = [0], []
+        src_base = np.cumsum([0] + [len(lp) for lp in region])
+        for i, raw in enumerate(raws):
+            ptr.extend((raw.chain_ptr[1:] + ptr[-1]).tolist())
+            ids.append(raw.chain + src_base[i])
+        return cls(np.asarray(ptr), np.concatenate(ids) if ids else np.empty(0, np.int64))
+
+    def of_join(self, q: int) -> list[int]:
+        return self.ids[self.ptr[q] : self.ptr[q + 1]].tolist()
+
+
+@dataclass(frozen=True, eq=False)
+class _JoinGroups:
+    """The groups of corners that are the offset of a raw join (type 1 and merged joins).
+
+    ``used`` are the raw joins at a corner; ``quiet`` the ``(join, corner)`` pairs of type 1
+    (one join, one corner), those with ``dN = 0`` among them having no group.
+    """
+
+    groups: list[_Group]
+    used: np.ndarray
+    quiet: list[tuple[int, int]]
+
+
+def _join_groups(chains: _JoinChains, v_raw, moved, *, n_before, n_after) -> _JoinGroups:
+    """Type 1 in bulk: one join to one corner, dN = n_i+1 - n_i (eq. 27); several joins to
+    one corner make a group of their own."""
+    ptr, ids = chains.ptr, chains.ids
     a_idx = np.flatnonzero(v_raw >= 0)
-    q = v_raw[a_idx]
+    q_all = v_raw[a_idx]
     held = np.isin(a_idx, list(moved))
-    a_idx, q, q_all = a_idx[~held], q[~held], q
+    a_idx, q = a_idx[~held], q_all[~held]
     count = ptr[q + 1] - ptr[q]
     single = count == 1
     b_single = ids[ptr[q[single]]]
-    delta = after.n[a_idx[single]] - before.n[b_single]
+    delta = n_after[a_idx[single]] - n_before[b_single]
     groups = [
         _Group("type1", [int(b)], [int(v)])
         for b, v, dn in zip(b_single, a_idx[single], delta, strict=True)
@@ -374,6 +442,19 @@ def _correspond(region, raws, res, step: int, distance: float, make):
         _Group("", ids[ptr[qq] : ptr[qq + 1]].tolist(), [int(v)])
         for qq, v in zip(q[~single], a_idx[~single], strict=True)
     )
+    quiet = list(zip(b_single.tolist(), a_idx[single].tolist(), strict=True))
+    return _JoinGroups(groups, q_all, quiet)
+
+
+def _invalid_groups(res, chains: _JoinChains, v_raw, v_inv, moved):
+    """One group per invalid loop, with the corners that touch it, and a group of its own for
+    each corner at neither a join nor an invalid loop.
+
+    Returns
+    -------
+    by_invalid : dict of int to _Group
+    loose_vertices : list of (int, _Group)
+    """
     by_invalid = {
         j: _Group("type3" if inv.is_global or inv.chi_change else "", [], [], inv.chi_change)
         for j, inv in enumerate(res.invalid)
@@ -382,68 +463,43 @@ def _correspond(region, raws, res, step: int, distance: float, make):
     for v, j in moved.items():
         by_invalid[j].after.append(v)
         if v_raw[v] >= 0:
-            by_invalid[j].before.extend(ids[ptr[v_raw[v]] : ptr[v_raw[v] + 1]].tolist())
+            by_invalid[j].before.extend(chains.of_join(int(v_raw[v])))
     for v in np.flatnonzero((v_raw < 0) & (v_inv >= 0)):
         if int(v) not in moved:
             by_invalid[int(v_inv[v])].after.append(int(v))
     for v in np.flatnonzero((v_raw < 0) & (v_inv < 0)):
         if int(v) in moved:
             continue
-        g = _Group("", [], [int(v)])
-        groups.append(g)
-        loose_vertices.append((int(v), g))
-    used = np.zeros(ptr.size - 1, bool)
-    used[q_all] = True
-    loose = []
-    for qq in np.flatnonzero(~used):
-        j = int(res.join_invalid[qq])
-        chain = ids[ptr[qq] : ptr[qq + 1]].tolist()
-        if j >= 0:
-            by_invalid[j].before.extend(chain)
-        elif chain:
-            loose.append((qq, chain))
-    if loose:
-        # Joins on no invalid loop and at no corner (an edge that shrank to a point exactly
-        # at this step): they belong with the nearest corner or invalid loop.
-        vertex_owner: dict[int, _Group | int] = {v: g for v, g in loose_vertices}
-        for g in groups:
-            for v in g.after:
-                vertex_owner.setdefault(v, g)
-        for g in by_invalid.values():
-            for v in g.after:
-                vertex_owner.setdefault(v, g)
-        # Type-1 corners with dN = 0 have no group yet: remember their one join.
-        for b, v in zip(b_single.tolist(), a_idx[single].tolist(), strict=True):
-            vertex_owner.setdefault(v, b)
-        owners, points = [], []
-        for v, owner in vertex_owner.items():
-            points.append(after.start[v])
-            owners.append((v, owner))
-        for j, inv in enumerate(res.invalid):
-            for ring in inv.rings:
-                points.extend(ring)
-                owners.extend([(-1, by_invalid[j])] * len(ring))
-        points = np.asarray(points)
-        starts = np.concatenate([r.start for r in raws])[[qq for qq, _ in loose]]
-        nearest = [int(np.argmin(np.hypot(*(points - p).T))) for p in starts]
-        for (_, chain), k in zip(loose, nearest, strict=True):
-            v, g = owners[int(k)]
-            if not isinstance(g, _Group):
-                # A type-1 corner that takes more joins is a type-2 group after all.
-                g = _Group("", [g], [v])
-                groups.append(g)
-                vertex_owner[v] = g
-                owners[int(k)] = (v, g)
-            elif g.kind == "type1":
-                g.kind = ""
-            g.before.extend(chain)
-    keep_inside = _Inside(region, distance, res.loops, res.components)
-    for g in groups + list(by_invalid.values()):
-        corr, sing = _evaluate(g, before, after, step, distance, make, keep_inside)
-        if corr.kind != "type1" or corr.delta != 0:
-            corrs.append(corr)
-        found.extend(sing)
-    return corrs, found
+        loose_vertices.append((int(v), _Group("", [], [int(v)])))
+    return by_invalid, loose_vertices
+
+
+def _attach_loose(loose, starts, vertex_owner, by_invalid, *, groups, after, res) -> None:
+    """Joins on no invalid loop and at no corner (an edge that shrank to a point exactly at
+    this step) go with the nearest corner or invalid loop (``groups`` and ``vertex_owner``
+    are updated in place)."""
+    owners: list[tuple[int, _Group | int]] = []
+    points = []
+    for v, owner in vertex_owner.items():
+        points.append(after.start[v])
+        owners.append((v, owner))
+    for j, inv in enumerate(res.invalid):
+        for ring in inv.rings:
+            points.extend(ring)
+            owners.extend([(-1, by_invalid[j])] * len(ring))
+    at = np.asarray(points)
+    nearest = [int(np.argmin(np.hypot(*(at - p).T))) for p in starts]
+    for (_, chain), k in zip(loose, nearest, strict=True):
+        v, g = owners[k]
+        if not isinstance(g, _Group):
+            # A type-1 corner that takes more joins is a type-2 group after all.
+            g = _Group("", [g], [v])
+            groups.append(g)
+            vertex_owner[v] = g
+            owners[k] = (v, g)
+        elif g.kind == "type1":
+            g.kind = ""
+        g.before.extend(chain)
 
 
 def _rounded_cut(loops: Sequence[OffsetLoop], v_raw, v_inv) -> dict[int, int]:
@@ -492,7 +548,9 @@ class _Inside:
     def __init__(self, region, distance: float, after=None, components=None):
         self.region, self.distance = region, distance
         self.after, self.components = after, components
-        self.polygon = None
+        # Shapely geometries, built on the first call (shapely has no type information).
+        self.polygon: Any = None
+        self.deep: Any = None
 
     def _build(self) -> None:
         from shapely.geometry import Polygon
@@ -574,9 +632,9 @@ def _evaluate(group, before: _Rows, after: _Rows, step: int, distance: float, ma
         return corr, []
     # The curves bounding the corners before the offset (§6.2): both curves at each join of
     # R_i, and the curves of R_i the curves at each corner of R_i+1 came from.
-    rows = set(b.tolist()) | set(before.prev[b].tolist())
-    rows |= set(after.parent[v].tolist()) | set(after.parent[after.prev[v]].tolist())
-    rows = sorted(rows)
+    bounding = set(b.tolist()) | set(before.prev[b].tolist())
+    bounding |= set(after.parent[v].tolist()) | set(after.parent[after.prev[v]].tolist())
+    rows = sorted(bounding)
     if kind == "type1" and len(bpts) == 1 and len(apts) == 1:
         where = 0.5 * (bpts[0] + apts[0])
     else:
@@ -637,8 +695,9 @@ def _last_shape(region, step, size, boundary_loops, tol, make):
     flat = _Rows.of(region, boundary=step == 0)
     count, sign = abs(delta), int(np.sign(delta))
     if count == 1:
-        dirs = _distinct(flat.toward(range(len(flat.n)), c))
-        return shape, [make(c, sign, SOURCES["last"], step, dirs)]
+        return shape, [
+            make(c, sign, SOURCES["last"], step, _distinct(flat.toward(range(len(flat.n)), c)))
+        ]
     box = shapely.get_coordinates(shapely.oriented_envelope(poly))[:3]
     sides = np.diff(box, axis=0)
     lengths = np.hypot(*sides.T)
@@ -759,13 +818,10 @@ def offset_singularities(
     >>> [(s.index, s.source) for s in found], pattern.chi[:2]
     ([(-1, 'offset-last')], (1, 1))
     """
-    size = float(size)
-    if not math.isfinite(size) or size <= 0:
-        raise OptionError(f"size must be a positive number, got {size}")
+    size = resolve_size(domain, size, within_domain=False)
     if not (0 < step <= 1):
         raise OptionError(f"step must be in (0, 1] (a fraction of h), got {step}")
 
-    make = _singularity
     tol = OffsetTolerance.of(domain)
     distance = step * size * (1.0 + STEP_NUDGE)
     loops0 = loops_of_domain(domain, tol.sample)
@@ -777,63 +833,93 @@ def offset_singularities(
     steps = [OffsetStep(0, 0.0, loops0, (tuple(range(len(loops0))),))]
     regions: list[list[OffsetLoop]] = [list(loops0)]
     bases = [0]
-    found: list = []
-    corrs: list[Correspondence] = []
-    lasts: list[LastShape] = []
+    walk = _Walk(loops0, size, distance, tol)
     limit = math.ceil(domain.tolerance.diagonal / distance) + 8
     i = 0
     while regions:
         if i > limit:
             raise AttemptError(f"offset: still offsetting after {i} steps of {distance:g}")
-        new_regions: list[list[OffsetLoop]] = []
-        invalid: list[InvalidLoop] = []
-        for region, base in zip(regions, bases, strict=True):
-            res = None
-            if not _too_small(region, size, tol):
-                raws = [raw_offset(lp, distance, tol.merge) for lp in region]
-                res = resolve(raws, region, distance, tol, i + 1)
-            if res is None:
-                shape, sing = _last_shape(region, i, size, loops0, tol, make)
-                lasts.append(shape)
-                corrs.append(
-                    Correspondence(
-                        i,
-                        "last",
-                        np.concatenate([lp.start for lp in region]),
-                        _joins_n(region, boundary=i == 0),
-                        np.empty((0, 2)),
-                        np.empty(0, np.int64),
-                        -shape.chi,
-                        shape.delta,
-                    )
-                )
-                found.extend(sing)
-                continue
-            check_chi(2 - len(region), res, region[0].start[0], i + 1)
-            step_corrs, sing = _correspond(region, raws, res, i + 1, distance, make)
-            corrs.extend(step_corrs)
-            found.extend(sing)
-            invalid.extend(res.invalid)
-            loops = [replace(lp, parent=lp.parent + base) for lp in res.loops]
-            new_regions.extend([loops[j] for j in comp] for comp in res.components)
+        new_regions, invalid = _offset_regions(walk, regions, bases, i)
         if new_regions:
-            all_loops, comps = [], []
-            for region in new_regions:
-                comps.append(tuple(range(len(all_loops), len(all_loops) + len(region))))
-                all_loops.extend(region)
-            steps.append(
-                OffsetStep(
-                    i + 1, (i + 1) * distance, tuple(all_loops), tuple(comps), tuple(invalid)
-                )
-            )
-            bases = list(np.cumsum([0] + [sum(len(lp) for lp in r) for r in new_regions])[:-1])
+            offset_step, bases = _step_of(new_regions, invalid, i + 1, distance)
+            steps.append(offset_step)
         regions = new_regions
         i += 1
-    total = sum(s.index for s in found)
+    total = sum(s.index for s in walk.found)
     if total != domain.n_r:
         raise AttemptError(
             f"offset: the singularities of {domain.name or 'the domain'} sum to {total}, "
             f"but eq. (1) gives N_R = {domain.n_r}"
         )
-    pattern = OffsetPattern(domain, size, distance, tuple(steps), tuple(corrs), tuple(lasts))
-    return tuple(found), pattern
+    pattern = OffsetPattern(
+        domain, size, distance, tuple(steps), tuple(walk.corrs), tuple(walk.lasts)
+    )
+    return tuple(walk.found), pattern
+
+
+@dataclass(frozen=True, eq=False)
+class _Walk:
+    """What the offset steps share, and what they find (the lists grow step by step)."""
+
+    loops0: tuple[OffsetLoop, ...]
+    size: float
+    distance: float
+    tol: OffsetTolerance
+    found: list = field(default_factory=list)
+    corrs: list[Correspondence] = field(default_factory=list)
+    lasts: list[LastShape] = field(default_factory=list)
+
+
+def _offset_regions(walk: _Walk, regions, bases, i: int):
+    """Offset every region of ``R_i`` once (§6.1): ``(regions of R_i+1, invalid loops)``.
+
+    A region that vanishes gives its last shape; the others their correspondences.
+    """
+    distance, tol = walk.distance, walk.tol
+    new_regions: list[list[OffsetLoop]] = []
+    invalid: list[InvalidLoop] = []
+    for region, base in zip(regions, bases, strict=True):
+        res = None
+        if not _too_small(region, walk.size, tol):
+            raws = [raw_offset(lp, distance, tol.merge) for lp in region]
+            res = resolve(raws, region, distance, tol, i + 1)
+        if res is None:
+            shape, sing = _last_shape(region, i, walk.size, walk.loops0, tol, _singularity)
+            walk.lasts.append(shape)
+            walk.corrs.append(
+                Correspondence(
+                    i,
+                    "last",
+                    np.concatenate([lp.start for lp in region]),
+                    _joins_n(region, boundary=i == 0),
+                    np.empty((0, 2)),
+                    np.empty(0, np.int64),
+                    -shape.chi,
+                    shape.delta,
+                )
+            )
+            walk.found.extend(sing)
+            continue
+        check_chi(2 - len(region), res, region[0].start[0], i + 1)
+        step_corrs, sing = _correspond(region, raws, res, i + 1, distance, _singularity)
+        walk.corrs.extend(step_corrs)
+        walk.found.extend(sing)
+        invalid.extend(res.invalid)
+        loops = [replace(lp, parent=lp.parent + base) for lp in res.loops]
+        new_regions.extend([loops[j] for j in comp] for comp in res.components)
+    return new_regions, invalid
+
+
+def _step_of(new_regions, invalid, index: int, distance: float):
+    """``(OffsetStep, bases)``: the step ``R_index`` of ``new_regions``, and the first row of
+    each region in its numbering."""
+    all_loops: list[OffsetLoop] = []
+    comps = []
+    for region in new_regions:
+        comps.append(tuple(range(len(all_loops), len(all_loops) + len(region))))
+        all_loops.extend(region)
+    offset_step = OffsetStep(
+        index, index * distance, tuple(all_loops), tuple(comps), tuple(invalid)
+    )
+    bases = list(np.cumsum([0] + [sum(len(lp) for lp in r) for r in new_regions])[:-1])
+    return offset_step, bases
