@@ -138,12 +138,9 @@ class BoundaryPolyline:
         sites = np.asarray(sites, dtype=np.int64)
         points = np.asarray(points, dtype=float).reshape(-1, 2)
         vertex = self.site_vertex(sites)
-        segment = sites < self.size
         a = self.points[vertex]
         d = self.points[self.next[vertex]] - a
-        length2 = np.einsum("ij,ij->i", d, d)
-        lam = np.einsum("ij,ij->i", points - a, d) / np.where(length2 > 0, length2, 1.0)
-        lam = np.where(segment, np.clip(lam, 0.0, 1.0), 0.0)
+        lam = _foot_parameters(points, a, d, sites < self.size)
         feet = a + lam[:, None] * d
         distance = np.hypot(*(points - feet).T)
         s = self.s[vertex] + lam * self.segment_length[vertex]
@@ -187,9 +184,7 @@ class BoundaryPolyline:
         vertex = self.site_vertex(sites)
         a = self.points[vertex]
         d = self.points[self.next[vertex]] - a
-        length2 = np.einsum("ij,ij->i", d, d)
-        lam = np.einsum("ij,ij->i", feet - a, d) / np.where(length2 > 0, length2, 1.0)
-        lam = np.where(sites < self.size, np.clip(lam, 0.0, 1.0), 0.0)
+        lam = _foot_parameters(feet, a, d, sites < self.size)
         t = self.t0[vertex] + lam * (self.t1[vertex] - self.t0[vertex])
         loops = self.loop[vertex]
         curves = self.curve[vertex]
@@ -221,6 +216,14 @@ class BoundaryPolyline:
                 t[idx] = tk
                 feet[idx] = np.asarray(curve.point(tk)).reshape(-1, 2)
         return loops, curves, t, feet
+
+
+def _foot_parameters(points, a, d, segment) -> np.ndarray:
+    """(k,) float: where the foot of each of ``points`` lies on the segment ``a + lam d``,
+    ``lam`` in [0, 1]; 0 where ``segment`` is False (a point site: its vertex ``a``)."""
+    length2 = np.einsum("ij,ij->i", d, d)
+    lam = np.einsum("ij,ij->i", points - a, d) / np.where(length2 > 0, length2, 1.0)
+    return np.where(segment, np.clip(lam, 0.0, 1.0), 0.0)
 
 
 def sample_boundary(domain: Domain) -> BoundaryPolyline:
@@ -789,9 +792,7 @@ def _project_int(boundary: BoundaryPolyline, q: np.ndarray, sites, points):
     vertex = np.where(sites >= m, sites - m, sites)
     a = q[vertex]
     d = q[boundary.next[vertex]] - a
-    length2 = np.einsum("ij,ij->i", d, d)
-    lam = np.einsum("ij,ij->i", points - a, d) / np.where(length2 > 0, length2, 1.0)
-    lam = np.where(sites < m, np.clip(lam, 0.0, 1.0), 0.0)
+    lam = _foot_parameters(points, a, d, sites < m)
     feet = a + lam[:, None] * d
     return feet, np.hypot(*(points - feet).T), lam
 

@@ -450,6 +450,10 @@ class Tracks:
 def build_tracks(axis: MedialAxis, size: float | None = None) -> Tracks:
     """Sample the medial axis and cut it into tracks (§5.1).
 
+    The samples along every edge (:func:`_edge_sample_counts`), the tracks between
+    consecutive samples of an edge (:func:`_edge_tracks`) and one track per cluster of
+    vertices (:func:`_slots`), each typed (:func:`_track_types`).
+
     Parameters
     ----------
     axis : MedialAxis
@@ -461,69 +465,23 @@ def build_tracks(axis: MedialAxis, size: float | None = None) -> Tracks:
     size = resolve_size(axis.domain, size, within_domain=False)
     crosses = CornerCrosses.of(axis.domain)
     clusters = vertex_clusters(axis, CLUSTER_FRACTION * size, max_extent=CLUSTER_EXTENT * size)
-    label, tree = clusters.label, clusters.tree
-    n_edges = axis.edge_count
+    k, vertexless = _edge_sample_counts(axis, clusters, size)
     lengths = axis.edge_length
-    ev = axis.edge_vertices
-    vertexless = ev[:, 0] < 0
-    cl = np.full(ev.shape, -1, dtype=np.int64)
-    cl[~vertexless] = label[ev[~vertexless]]
-    closed = vertexless | (cl[:, 0] == cl[:, 1])
-    # An even count: no sample at an edge's midpoint. On an edge symmetric about its middle
-    # the medial angle there is often exactly critical, and a sample on it gave its count
-    # to the track on one side or the other by rounding (the diamond-hole plate's +1 went
-    # half a track off its mirror line).
-    k = 2 * np.maximum(np.ceil(lengths / (2 * size)).astype(np.int64), 1)
-    k = np.where(closed & ~vertexless, np.maximum(k, 2), k)
-    k = np.where(vertexless, np.maximum(k, 3), k)
-    k = np.where(tree, 0, k)
-    edge_of = np.repeat(np.arange(n_edges), k)
+    edge_of = np.repeat(np.arange(axis.edge_count), k)
     j = np.arange(edge_of.size) - np.repeat(np.cumsum(k) - k, k)
     shift = np.where(vertexless[edge_of], 0.0, 0.5)
     s = (j + shift) * lengths[edge_of] / np.maximum(k[edge_of], 1)
     samples = sample_edges(axis, crosses, edge_of, s)
     offsets = np.concatenate([[0], np.cumsum(k)])
-
-    # -- tracks between consecutive samples of an edge --------------------------------------
-    between = np.maximum(k - 1, 0) + np.where(vertexless, 1, 0)
-    t_edge = np.repeat(np.arange(n_edges), between)
-    jj = np.arange(t_edge.size) - np.repeat(np.cumsum(between) - between, between)
-    first = offsets[t_edge] + jj
-    second = np.where(jj + 1 < k[t_edge], first + 1, offsets[t_edge])
+    t_edge, first, second = _edge_tracks(k, vertexless, offsets)
     n_edge_tracks = t_edge.size
-
-    # -- vertex tracks (clusters) ---------------------------------------------------------
     n_clusters = clusters.count
     rep = cluster_representatives(axis, clusters) if n_clusters else np.zeros(0, np.int64)
-    # The sample nearest the vertex on each edge leaving a cluster; the track lies behind a
-    # sample at an edge's start (tau = -1) and ahead of one at its end (tau = +1).
-    ce, cs = clusters.end_edge, clusters.end_side
-    v_slots_sample = np.where(cs == 0, offsets[ce], offsets[ce + 1] - 1)
-    v_slots_tau = np.where(cs == 0, -1, 1)
-    v_counts = np.diff(clusters.end_offsets)
-
-    slot_sample = np.concatenate(
-        [np.stack([first, second], axis=1).reshape(-1), np.asarray(v_slots_sample, np.int64)]
-    ).astype(np.int64)
-    slot_tau = np.concatenate(
-        [np.tile([1, -1], n_edge_tracks), np.asarray(v_slots_tau, np.int64)]
-    ).astype(np.int64)
-    counts = np.concatenate([np.full(n_edge_tracks, 2), np.asarray(v_counts, np.int64)])
-    slot_offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    n_tracks = n_edge_tracks + n_clusters
+    slot_sample, slot_tau, slot_offsets = _slots(clusters, offsets, first=first, second=second)
     edge = np.concatenate([t_edge, np.full(n_clusters, -1)]).astype(np.int64)
     vertex = np.concatenate([np.full(n_edge_tracks, -1), rep]).astype(np.int64)
     s_lo = np.concatenate([samples.s[first], np.full(n_clusters, np.nan)])
     s_hi = np.concatenate([samples.s[second], np.full(n_clusters, np.nan)])
-
-    touches = np.any(samples.corner >= 0, axis=1)[slot_sample]
-    concave = np.zeros(n_tracks, dtype=bool)
-    has_slots = counts > 0
-    if slot_sample.size:
-        reduced = np.maximum.reduceat(touches.astype(np.int64), slot_offsets[:-1][has_slots])
-        concave[has_slots] = reduced > 0
-    has_vertex = vertex >= 0
-    track_type = 1 + has_vertex.astype(np.int64) + 2 * concave.astype(np.int64)
     cluster_track = n_edge_tracks + np.arange(n_clusters)
     return Tracks(
         axis=axis,
@@ -531,9 +489,9 @@ def build_tracks(axis: MedialAxis, size: float | None = None) -> Tracks:
         crosses=crosses,
         samples=samples,
         edge_sample_offsets=offsets.astype(np.int64),
-        vertex_cluster=np.asarray(label, dtype=np.int64),
+        vertex_cluster=np.asarray(clusters.label, dtype=np.int64),
         cluster_track=cluster_track.astype(np.int64),
-        type=track_type,
+        type=_track_types(samples, slot_sample, slot_offsets, vertex),
         edge=edge,
         vertex=vertex,
         s_lo=s_lo,
@@ -542,6 +500,71 @@ def build_tracks(axis: MedialAxis, size: float | None = None) -> Tracks:
         slot_sample=slot_sample,
         slot_tau=slot_tau,
     )
+
+
+def _edge_sample_counts(axis: MedialAxis, clusters, size: float):
+    """``(k, vertexless)``: the number of samples on every edge (0 inside a cluster), and the
+    closed edges without a vertex."""
+    ev = axis.edge_vertices
+    vertexless = ev[:, 0] < 0
+    cl = np.full(ev.shape, -1, dtype=np.int64)
+    cl[~vertexless] = clusters.label[ev[~vertexless]]
+    closed = vertexless | (cl[:, 0] == cl[:, 1])
+    # An even count: no sample at an edge's midpoint. On an edge symmetric about its middle
+    # the medial angle there is often exactly critical, and a sample on it gave its count
+    # to the track on one side or the other by rounding (the diamond-hole plate's +1 went
+    # half a track off its mirror line).
+    k = 2 * np.maximum(np.ceil(axis.edge_length / (2 * size)).astype(np.int64), 1)
+    k = np.where(closed & ~vertexless, np.maximum(k, 2), k)
+    k = np.where(vertexless, np.maximum(k, 3), k)
+    return np.where(clusters.tree, 0, k), vertexless
+
+
+def _edge_tracks(k: np.ndarray, vertexless: np.ndarray, offsets: np.ndarray):
+    """``(edge, first, second)`` of the tracks between consecutive samples of an edge (a
+    closed edge without a vertex closes round, from its last sample to its first)."""
+    between = np.maximum(k - 1, 0) + np.where(vertexless, 1, 0)
+    t_edge = np.repeat(np.arange(k.size), between)
+    jj = np.arange(t_edge.size) - np.repeat(np.cumsum(between) - between, between)
+    first = offsets[t_edge] + jj
+    second = np.where(jj + 1 < k[t_edge], first + 1, offsets[t_edge])
+    return t_edge, first, second
+
+
+def _slots(clusters, offsets: np.ndarray, *, first: np.ndarray, second: np.ndarray):
+    """``(slot_sample, slot_tau, slot_offsets)`` of the edge tracks, then the vertex tracks.
+
+    A vertex track's slots are the sample nearest the vertex on each edge leaving its
+    cluster; the track lies behind a sample at an edge's start (tau = -1) and ahead of one
+    at its end (tau = +1).
+    """
+    ce, cs = clusters.end_edge, clusters.end_side
+    v_slots_sample = np.where(cs == 0, offsets[ce], offsets[ce + 1] - 1)
+    v_slots_tau = np.where(cs == 0, -1, 1)
+    v_counts = np.diff(clusters.end_offsets)
+    n_edge_tracks = first.size
+    slot_sample = np.concatenate(
+        [np.stack([first, second], axis=1).reshape(-1), np.asarray(v_slots_sample, np.int64)]
+    ).astype(np.int64)
+    slot_tau = np.concatenate(
+        [np.tile([1, -1], n_edge_tracks), np.asarray(v_slots_tau, np.int64)]
+    ).astype(np.int64)
+    counts = np.concatenate([np.full(n_edge_tracks, 2), np.asarray(v_counts, np.int64)])
+    slot_offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    return slot_sample, slot_tau, slot_offsets
+
+
+def _track_types(samples, slot_sample, slot_offsets, vertex: np.ndarray) -> np.ndarray:
+    """The type of every track (module docstring): a vertex in it, a radius to a concave
+    corner among its slots."""
+    touches = np.any(samples.corner >= 0, axis=1)[slot_sample]
+    concave = np.zeros(vertex.size, dtype=bool)
+    has_slots = np.diff(slot_offsets) > 0
+    if slot_sample.size:
+        reduced = np.maximum.reduceat(touches.astype(np.int64), slot_offsets[:-1][has_slots])
+        concave[has_slots] = reduced > 0
+    has_vertex = vertex >= 0
+    return 1 + has_vertex.astype(np.int64) + 2 * concave.astype(np.int64)
 
 
 def tracks_of(domain: Domain, size: float | None = None) -> Tracks:

@@ -43,6 +43,7 @@ so "inward" is "to the left" for every loop.
 
 from __future__ import annotations
 
+import heapq
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -603,7 +604,33 @@ def intersect_supports(kind_a, a, kind_b, b) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class RawLoop:
+class RowArrays:
+    """Rows of lines and circular arcs as arrays, one entry a row: the columns that the raw
+    loops (:class:`RawLoop`) and the rows of a region (:mod:`quadblock.offset.loops`) share.
+
+    Attributes
+    ----------
+    kind : (m,) int
+        :data:`LINE` or :data:`ARC`.
+    start, end : (m, 2) float
+    center : (m, 2) float
+    rho : (m,) float
+        Signed radius: points are ``center + rho (cos a, sin a)``.
+    alpha0, sweep : (m,) float
+        Start parameter angle and signed sweep of arcs.
+    """
+
+    kind: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    center: np.ndarray
+    rho: np.ndarray
+    alpha0: np.ndarray
+    sweep: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class RawLoop(RowArrays):
     """The pair-wise offset of one loop before it is split and classified (§6, Fig. 14).
 
     Rows are the curves of the source loop moved by ``d``. Neighbours are joined pair-wise
@@ -622,13 +649,8 @@ class RawLoop:
 
     Attributes
     ----------
-    kind : (m,) int
-    start, end : (m, 2) float
-    center : (m, 2) float
-    rho : (m,) float
-        Signed radius: points are ``center + rho (cos a, sin a)``.
-    alpha0, sweep : (m,) float
-        Start parameter angle and signed sweep of arcs.
+    kind, start, end, center, rho, alpha0, sweep
+        The rows (:class:`RowArrays`).
     tangent : (m, 2) float
         Unit direction of line rows (that of the line they were offset from).
     source : (m,) int
@@ -647,13 +669,6 @@ class RawLoop:
         arc's start join.
     """
 
-    kind: np.ndarray
-    start: np.ndarray
-    end: np.ndarray
-    center: np.ndarray
-    rho: np.ndarray
-    alpha0: np.ndarray
-    sweep: np.ndarray
     tangent: np.ndarray
     source: np.ndarray
     chain_ptr: np.ndarray
@@ -724,71 +739,100 @@ def collapsed_edges(loop: OffsetLoop, distance: float) -> np.ndarray:
     -------
     gone : (m,) bool
     """
-    import heapq
-
     m = len(loop)
     gone = np.zeros(m, bool)
     if m <= 3:
         return gone
-    line = (~loop.is_arc).tolist()
-    turn = (math.pi - loop.corner_angle).tolist()
-    length = (
-        np.where(
-            loop.is_arc, 0.0, np.einsum("ij,ij->i", loop.end - loop.start, loop._line_direction)
-        )
-    ).tolist()
-    prev = [(k - 1) % m for k in range(m)]
-    nxt = [(k + 1) % m for k in range(m)]
-    t_ref = [0.0] * m
-    rate = [0.0] * m
-    version = [0] * m
-    heap: list[tuple[float, int, int]] = []
-
-    def shrink(t: float) -> float:
-        # A round join (past the mitre limit) keeps both lines' lengths.
-        return 0.0 if t < -_ROUND_TURN else math.tan(t / 2.0)
-
-    def moves(j: int, other: int) -> bool:
-        # The end at join j is known: a corner between lines, or a smooth join to an arc (the
-        # offsets of tangent curves stay tangent: the end moves square to the line).
-        return line[other] or abs(turn[j]) < SMOOTH_ANGLE
-
-    def schedule(k: int, now: float) -> None:
-        version[k] += 1
-        r = shrink(turn[k]) + shrink(turn[nxt[k]])
-        rate[k] = r
-        if line[k] and moves(k, prev[k]) and moves(nxt[k], nxt[k]) and r > 0:
-            heapq.heappush(heap, (t_ref[k] + max(length[k], 0.0) / r, k, version[k]))
-
+    events = _EdgeEvents.of(loop)
     for k in range(m):
-        schedule(k, 0.0)
+        events.schedule(k)
     alive = m
-    while heap:
-        t, k, ver = heapq.heappop(heap)
-        if ver != version[k] or gone[k]:
+    while events.heap:
+        t, k, ver = heapq.heappop(events.heap)
+        if ver != events.version[k] or gone[k]:
             continue
         if t >= distance:
             break
         if alive <= 3:
-            if not all(line[j] for j in range(m) if not gone[j]):
+            if not all(events.line[j] for j in range(m) if not gone[j]):
                 continue
             # A triangle of lines shrinks to its incentre: all its edges go at once.
             gone[:] = True
             break
-        a, c = prev[k], nxt[k]
-        merged = turn[k] + turn[c]
-        if abs(merged) >= math.pi - 1e-6:
-            continue
-        for e in (a, c):
-            length[e] -= (t - t_ref[e]) * rate[e]
-            t_ref[e] = t
-        gone[k] = True
-        alive -= 1
-        nxt[a], prev[c] = c, a
-        turn[c] = merged
-        schedule(a, t)
-        schedule(c, t)
+        if events.merge(k, t):
+            gone[k] = True
+            alive -= 1
     return gone
+
+
+@dataclass(eq=False)
+class _EdgeEvents:
+    """The edge events of :func:`collapsed_edges` as a straight skeleton takes them: per
+    edge, whether it is a line, the turn at its start, its length at ``t_ref`` and its rate
+    of shrinking, its neighbours, and a version that outdates its queued event."""
+
+    line: list[bool]
+    turn: list[float]
+    length: list[float]
+    prev: list[int]
+    nxt: list[int]
+    t_ref: list[float]
+    rate: list[float]
+    version: list[int]
+    heap: list[tuple[float, int, int]]
+
+    @classmethod
+    def of(cls, loop: OffsetLoop) -> _EdgeEvents:
+        m = len(loop)
+        direction = loop._line_direction
+        length = np.where(loop.is_arc, 0.0, np.einsum("ij,ij->i", loop.end - loop.start, direction))
+        return cls(
+            (~loop.is_arc).tolist(),
+            (math.pi - loop.corner_angle).tolist(),
+            length.tolist(),
+            [(k - 1) % m for k in range(m)],
+            [(k + 1) % m for k in range(m)],
+            [0.0] * m,
+            [0.0] * m,
+            [0] * m,
+            [],
+        )
+
+    @staticmethod
+    def _shrink(t: float) -> float:
+        # A round join (past the mitre limit) keeps both lines' lengths.
+        return 0.0 if t < -_ROUND_TURN else math.tan(t / 2.0)
+
+    def _moves(self, j: int, other: int) -> bool:
+        # The end at join j is known: a corner between lines, or a smooth join to an arc (the
+        # offsets of tangent curves stay tangent: the end moves square to the line).
+        return self.line[other] or abs(self.turn[j]) < SMOOTH_ANGLE
+
+    def schedule(self, k: int) -> None:
+        """Queue the time at which edge ``k`` shrinks to nothing, if it does."""
+        self.version[k] += 1
+        nxt = self.nxt[k]
+        r = self._shrink(self.turn[k]) + self._shrink(self.turn[nxt])
+        self.rate[k] = r
+        if self.line[k] and self._moves(k, self.prev[k]) and self._moves(nxt, nxt) and r > 0:
+            t = self.t_ref[k] + max(self.length[k], 0.0) / r
+            heapq.heappush(self.heap, (t, k, self.version[k]))
+
+    def merge(self, k: int, t: float) -> bool:
+        """Edge ``k`` gone at ``t``: its neighbours meet (False if they would turn by half a
+        turn or more: that is left to the invalid loops)."""
+        a, c = self.prev[k], self.nxt[k]
+        merged = self.turn[k] + self.turn[c]
+        if abs(merged) >= math.pi - 1e-6:
+            return False
+        for e in (a, c):
+            self.length[e] -= (t - self.t_ref[e]) * self.rate[e]
+            self.t_ref[e] = t
+        self.nxt[a], self.prev[c] = c, a
+        self.turn[c] = merged
+        self.schedule(a)
+        self.schedule(c)
+        return True
 
 
 def _line_row(p, q, tangent, source):

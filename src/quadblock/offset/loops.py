@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -45,6 +45,7 @@ from quadblock.offset.curves import (
     LINE,
     OffsetLoop,
     RawLoop,
+    RowArrays,
     cross2,
     intersect_supports,
     rot90,
@@ -172,16 +173,9 @@ class Resolution:
 
 
 @dataclass(frozen=True, eq=False)
-class _Rows:
+class _Rows(RowArrays):
     """All raw rows of one region, concatenated."""
 
-    kind: np.ndarray
-    start: np.ndarray
-    end: np.ndarray
-    center: np.ndarray
-    rho: np.ndarray
-    alpha0: np.ndarray
-    sweep: np.ndarray
     source: np.ndarray
     origin: np.ndarray
     direction: np.ndarray
@@ -192,9 +186,7 @@ class _Rows:
 def _concat(raws: Sequence[RawLoop], sources: Sequence[OffsetLoop]) -> _Rows:
     base_src = np.cumsum([0] + [len(s) for s in sources])
     base_raw = np.cumsum([0] + [len(r) for r in raws])
-    parts: dict[str, list[np.ndarray]] = {
-        k: [] for k in ("kind", "start", "end", "center", "rho", "alpha0", "sweep")
-    }
+    parts: dict[str, list[np.ndarray]] = {f.name: [] for f in fields(RowArrays)}
     source, origin, direction, nxt, rounded = [], [], [], [], []
     for i, (raw, src) in enumerate(zip(raws, sources, strict=True)):
         for k in parts:
@@ -436,75 +428,86 @@ def _fix_reversed(rows: _Rows, run_row, points, guesses, run_length, vraw, vinv,
     -------
     run_row, points, run_length, vraw, vinv : the runs, mended.
     """
-    run_row, points = list(run_row), [np.asarray(p, dtype=float) for p in points]
-    guesses = [np.asarray(p, dtype=float) for p in guesses]
-    run_length, vraw, vinv = list(run_length), list(vraw), list(vinv)
-    for _ in range(3 * len(run_row)):
-        n = len(run_row)
-        if n <= 2:
+    runs = _Runs(
+        list(run_row),
+        [np.asarray(p, dtype=float) for p in points],
+        [np.asarray(p, dtype=float) for p in guesses],
+        list(run_length),
+        list(vraw),
+        list(vinv),
+    )
+    for _ in range(3 * len(runs.row)):
+        if len(runs.row) <= 2:
             break
-        along = _exact_turns(rows, run_row, np.array(points), run_length)
-        bad = np.flatnonzero((rows.kind[np.asarray(run_row)] == ARC) & (along < 0.0))
+        along = _exact_turns(rows, runs.row, np.array(runs.points), runs.length)
+        bad = np.flatnonzero((rows.kind[np.asarray(runs.row)] == ARC) & (along < 0.0))
         if bad.size == 0:
             break
         r = int(bad[np.argmin(along[bad])])
-        r1, r2 = (r + 1) % n, (r + 2) % n
-        p, q, nx = run_row[r - 1], run_row[r], run_row[r1]
-        if vraw[r1] < 0:
-            c = _crossing(
-                rows,
-                q,
-                nx,
-                (points[r], points[r2]),
-                guesses[r1],
-                (run_length[r], run_length[r1]),
-                bound,
-                tol.sample,
-            )
-            if c is not None:
-                points[r1] = c
-                continue
-        if vraw[r] < 0:
-            c = _crossing(
-                rows,
-                p,
-                q,
-                (points[r - 1], points[r1]),
-                guesses[r],
-                (run_length[r - 1], run_length[r]),
-                bound,
-                tol.sample,
-            )
-            if c is not None:
-                points[r] = c
-                continue
-        guess = 0.5 * (guesses[r] + guesses[r1])
-        joined = None
-        if p != nx:
-            joined = _crossing(
-                rows,
-                p,
-                nx,
-                (points[r - 1], points[r2]),
-                guess,
-                (run_length[r - 1], run_length[r1]),
-                bound,
-                tol.sample,
-            )
-        points[r1] = 0.5 * (points[r] + points[r1]) if joined is None else joined
-        guesses[r1] = guess
-        vinv[r1] = vinv[r] if vinv[r] >= 0 else vinv[r1]
-        vraw[r1] = -1
-        for seq in (run_row, points, guesses, run_length, vraw, vinv):
+        if not _recrossed(rows, runs, r, bound=bound, sample=tol.sample):
+            _drop_run(rows, runs, r, bound=bound, sample=tol.sample)
+    return runs.row, runs.points, runs.length, np.asarray(runs.vraw), np.asarray(runs.vinv)
+
+
+@dataclass(frozen=True, eq=False)
+class _Runs:
+    """The runs of one ring as :func:`_fix_reversed` mends them (the lists change in place):
+    row, corner point, sampled corner, length, raw join and invalid loop of each run."""
+
+    row: list
+    points: list
+    guesses: list
+    length: list
+    vraw: list
+    vinv: list
+
+    def crossing(self, rows: _Rows, i: int, j: int, guess, bound: float, sample: float):
+        """:func:`_crossing` of runs ``i`` and ``j``, between ``i``'s start and the next run's."""
+        k = (j + 1) % len(self.row)
+        ends = (self.points[i], self.points[k])
+        lengths = (self.length[i], self.length[j])
+        return _crossing(rows, self.row[i], self.row[j], ends, guess, lengths, bound, sample)
+
+    def drop(self, r: int) -> None:
+        for seq in (self.row, self.points, self.guesses, self.length, self.vraw, self.vinv):
             del seq[r]
-        if p == nx:
-            # The neighbours are one row: one run.
-            s = (r - 1) % len(run_row)
-            t = (s + 1) % len(run_row)
-            run_length[s] += run_length[t]
-            for seq in (run_row, points, guesses, run_length, vraw, vinv):
-                del seq[t]
-    return run_row, points, run_length, np.asarray(vraw), np.asarray(vinv)
+
+
+def _recrossed(rows: _Rows, runs: _Runs, r: int, *, bound: float, sample: float) -> bool:
+    """Choose the crossing at the end of run ``r`` again (or at its start when the end is a
+    join of the raw loop) so that both runs go forward; False when there is none."""
+    r1 = (r + 1) % len(runs.row)
+    if runs.vraw[r1] < 0:
+        c = runs.crossing(rows, r, r1, runs.guesses[r1], bound, sample)
+        if c is not None:
+            runs.points[r1] = c
+            return True
+    if runs.vraw[r] < 0:
+        c = runs.crossing(rows, r - 1, r, runs.guesses[r], bound, sample)
+        if c is not None:
+            runs.points[r] = c
+            return True
+    return False
+
+
+def _drop_run(rows: _Rows, runs: _Runs, r: int, *, bound: float, sample: float) -> None:
+    """Remove run ``r``: its neighbours meet at their own crossing (at its middle if they have
+    none forward), a corner that touches the invalid loop either end of the run touched."""
+    r1 = (r + 1) % len(runs.row)
+    p, nx = runs.row[r - 1], runs.row[r1]
+    guess = 0.5 * (runs.guesses[r] + runs.guesses[r1])
+    joined = runs.crossing(rows, r - 1, r1, guess, bound, sample) if p != nx else None
+    runs.points[r1] = 0.5 * (runs.points[r] + runs.points[r1]) if joined is None else joined
+    runs.guesses[r1] = guess
+    runs.vinv[r1] = runs.vinv[r] if runs.vinv[r] >= 0 else runs.vinv[r1]
+    runs.vraw[r1] = -1
+    runs.drop(r)
+    if p == nx:
+        # The neighbours are one row: one run.
+        s = (r - 1) % len(runs.row)
+        t = (s + 1) % len(runs.row)
+        runs.length[s] += runs.length[t]
+        runs.drop(t)
 
 
 def _ring_runs(seg_row: np.ndarray, seg_len: np.ndarray, merge: float):
