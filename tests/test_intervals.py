@@ -145,3 +145,24 @@ def test_balance_matrix_rows_are_block_sides():
 def test_bad_size_is_an_option_error(size):
     with pytest.raises(OptionError, match="size must be a positive number"):
         assign_intervals(square_1_layout().layout, size)
+
+
+def test_what_the_solver_prints_in_c_reaches_no_output(monkeypatch, capfd):
+    # HiGHS prints a debugging line with C's printf on some programs, whatever its options.
+    import ctypes
+
+    import scipy.optimize
+
+    solve = scipy.optimize.milp
+    libc = ctypes.CDLL(None)
+
+    def noisy(*args, **kwargs):
+        libc.printf(b"HighsMipSolverData::transformNewIntegerFeasibleSolution tmpSolver.run();\n")
+        return solve(*args, **kwargs)
+
+    monkeypatch.setattr(scipy.optimize, "milp", noisy)
+    print("before", flush=True)
+    counts = assign_intervals(square_1_layout().layout, 0.25)
+    print("after", flush=True)
+    assert counts.tolist() == [4, 4, 4, 4]
+    assert capfd.readouterr().out == "before\nafter\n"

@@ -28,7 +28,12 @@ names them.
 
 from __future__ import annotations
 
+import ctypes
 import math
+import os
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
 from scipy import sparse
@@ -280,7 +285,8 @@ def assign_intervals(
     bounds = Bounds(
         np.concatenate([least, np.zeros(n)]), np.concatenate([most, np.full(n, np.inf)])
     )
-    res = milp(cost, constraints=constraints, integrality=integrality, bounds=bounds)
+    with _c_stdout_silenced():
+        res = milp(cost, constraints=constraints, integrality=integrality, bounds=bounds)
     if res.status == 2 or res.x is None:
         blocks = infeasible_blocks(layout)
         if blocks:
@@ -295,3 +301,26 @@ def assign_intervals(
     if np.any(counts < least) or np.any(residual != 0):
         raise InternalError("interval assignment returned counts that break a side equality")
     return counts
+
+
+@contextmanager
+def _c_stdout_silenced() -> Iterator[None]:
+    """File descriptor 1 on the null device while the block runs, C's buffer flushed first.
+
+    HiGHS (scipy's ``milp``) prints ``HighsMipSolverData::transformNewIntegerFeasibleSolution
+    tmpSolver.run();`` with C's ``printf`` on some programs whatever its output options (a known
+    HiGHS bug, jump-dev/HiGHS.jl#312; 10 times in the 2,000 meshes of the wrong-mesh check).
+    It must reach neither a terminal nor a mesh written to standard output.
+    """
+    libc = ctypes.CDLL(None)
+    sys.stdout.flush()
+    libc.fflush(None)
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 1)
+        yield
+    finally:
+        libc.fflush(None)  # what HiGHS printed goes to the null device, not after the restore
+        os.dup2(saved, 1)
+        os.close(saved)
