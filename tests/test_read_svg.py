@@ -107,23 +107,27 @@ def loop_path_data(loop) -> str:
     return " ".join([*commands, "Z"])
 
 
-def loop_element(loop, element_id: str) -> str:
+def loop_element(loop, element_id: str, fill: str = "") -> str:
     """A loop as the SVG element a person would draw: <polygon>, <circle> or <path>."""
     points = _loop_points(loop)
+    paint = f' fill="{fill}"' if fill else ""
     if points is not None:
-        return f'<polygon id="{element_id}" points="{" ".join(_xy(p) for p in points)}"/>'
+        return f'<polygon id="{element_id}"{paint} points="{" ".join(_xy(p) for p in points)}"/>'
     curves = loop["curves"]
     if len(curves) == 1 and curves[0]["type"] == "circle":
         (cx, cy), r = curves[0]["center"], curves[0]["radius"]
-        return f'<circle id="{element_id}" cx="{cx:.17g}" cy="{-cy:.17g}" r="{r:.17g}"/>'
-    return f'<path id="{element_id}" d="{loop_path_data(loop)}"/>'
+        return f'<circle id="{element_id}"{paint} cx="{cx:.17g}" cy="{-cy:.17g}" r="{r:.17g}"/>'
+    return f'<path id="{element_id}"{paint} d="{loop_path_data(loop)}"/>'
 
 
 def shape_to_svg(data: dict, style: str = "elements") -> str:
-    """A canonical shape's JSON dict as SVG text: one element per loop, or one evenodd path."""
+    """A canonical shape's JSON dict as SVG text: one element per loop (the holes painted
+    white over the outer one, as a renderer shows holes), or one evenodd path."""
     loops = [data["outer"], *data.get("holes", [])]
     if style == "elements":
-        body = "\n".join(loop_element(loop, f"loop{k}") for k, loop in enumerate(loops))
+        body = "\n".join(
+            loop_element(loop, f"loop{k}", "#fff" if k else "") for k, loop in enumerate(loops)
+        )
     else:
         d = " ".join(loop_path_data(loop) for loop in loops)
         body = f'<path id="shape" fill-rule="evenodd" d="{d}"/>'
@@ -584,8 +588,8 @@ def test_evenodd_path_with_two_subpaths_is_a_domain_with_a_hole(tmp_path):
 
 def test_group_of_rect_and_circle_is_a_plate_with_a_hole(tmp_path):
     body = (
-        '<g fill-rule="evenodd"><rect id="plate" width="4" height="2"/>'
-        '<circle id="hole" cx="2" cy="1" r="0.5"/></g>'
+        '<g><rect id="plate" width="4" height="2"/>'
+        '<circle id="hole" cx="2" cy="1" r="0.5" fill="white"/></g>'
     )
     domain = read_body(tmp_path, body)
     assert domain.chi == 0 and domain.n_r == 4 and len(domain.corners) == 4
@@ -605,7 +609,7 @@ def test_two_disjoint_shapes_are_two_domains(tmp_path):
 
 def test_island_inside_a_hole_is_a_second_domain(tmp_path):
     body = (
-        '<rect width="10" height="10"/><rect x="2" y="2" width="6" height="6"/>'
+        '<rect width="10" height="10"/><rect x="2" y="2" width="6" height="6" fill="#fff"/>'
         '<rect x="4" y="4" width="2" height="2"/>'
     )
     domains = read(write_svg(tmp_path, body))
@@ -618,8 +622,8 @@ def test_island_inside_a_hole_is_a_second_domain(tmp_path):
 def test_patch_names_are_id_then_class_then_none(tmp_path):
     body = (
         '<rect id="wall" width="10" height="10"/>'
-        '<circle class="inlet" cx="3" cy="3" r="1"/>'
-        '<polygon points="6,6 8,6 8,8"/>'
+        '<circle class="inlet" cx="3" cy="3" r="1" fill="#ffffff"/>'
+        '<polygon points="6,6 8,6 8,8" fill="none"/>'
     )
     domain = read_body(tmp_path, body)
     assert set(domain.outer.names) == {"wall"}
@@ -690,8 +694,12 @@ def test_unclosed_unfilled_subpath_is_named(tmp_path):
         read(write_svg(tmp_path, f'<path id="p" fill="none" d="{d}"/>'))
 
 
-def test_shapes_crossing_each_other_are_named(tmp_path):
-    body = '<rect id="a" width="2" height="2"/><rect id="b" x="1" y="1" width="2" height="2"/>'
+def test_outlines_crossing_each_other_are_named(tmp_path):
+    # Unfilled outlines bound regions by nesting; crossing ones bound none.
+    body = (
+        '<rect id="a" fill="none" width="2" height="2"/>'
+        '<rect id="b" fill="none" x="1" y="1" width="2" height="2"/>'
+    )
     with pytest.raises(InvalidGeometryError, match=r"rect '[ab]' crosses rect '[ab]' near \("):
         read(write_svg(tmp_path, body))
 

@@ -138,13 +138,15 @@ def test_self_crossing_star_under_nonzero_is_the_whole_star(tmp_path):
 
 
 @pytest.mark.parametrize("rule", ["nonzero", "evenodd"])
-def test_bow_tie_paints_two_triangles_meeting_at_a_point_refused_in_one_line(tmp_path, rule):
-    # Regions that touch at a point are not a domain (nor two separate ones): the crossing is
-    # named. Under evenodd every crossing pinches so; under nonzero only opposite windings.
+def test_bow_tie_paints_two_triangles_read_as_two_domains(tmp_path, rule):
+    # The two triangles meet at the crossing (1, -1): each is a region of its own. Under
+    # evenodd every crossing pinches so; under nonzero only opposite windings.
     path = _svg(tmp_path, f'<polygon fill-rule="{rule}" points="0,0 2,2 2,0 0,2"/>')
-    with pytest.raises(InvalidGeometryError, match=r"near \(1, -1\)") as info:
-        read(path)
-    assert "\n" not in str(info.value)
+    domains = read(path)
+    assert [d.area for d in domains] == pytest.approx([1.0, 1.0])
+    assert all(len(d.outer.curves) == 3 and not d.holes for d in domains)
+    tips = {(round(c.point[0], 9), round(c.point[1], 9)) for d in domains for c in d.corners}
+    assert (1.0, -1.0) in tips
 
 
 def test_overlapping_circles_under_nonzero_are_their_union_with_exact_arcs(tmp_path):
@@ -173,11 +175,14 @@ def test_overlapping_cubic_and_square_keep_their_bezier_pieces(tmp_path):
     assert domain.area == pytest.approx(expected, rel=1e-3)
 
 
-def test_evenodd_crossing_circles_meet_at_points_and_are_refused_in_one_line(tmp_path):
+def test_evenodd_crossing_circles_are_two_crescents_with_exact_arcs(tmp_path):
+    # The lens where the circles overlap is unpainted: the crescents meet at its two tips.
     path = _svg(tmp_path, f'<path fill-rule="evenodd" d="{_circle(0, 5)} {_circle(3, 5)}"/>')
-    with pytest.raises(InvalidGeometryError) as info:
-        read(path)
-    assert "\n" not in str(info.value) and "near (1.5" in str(info.value)
+    domains = read(path)
+    assert len(domains) == 2
+    assert all({c.kind for c in d.outer.curves} == {"arc"} and not d.holes for d in domains)
+    a, b = (shapely.Point(x, 0).buffer(5, quad_segs=2048) for x in (0, 3))
+    assert sum(d.area for d in domains) == pytest.approx(a.symmetric_difference(b).area, rel=1e-5)
 
 
 def test_strokes_are_ignored_with_a_note(tmp_path):

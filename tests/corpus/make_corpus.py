@@ -313,10 +313,9 @@ def write_glyphs() -> None:
         x0, y0 = allpts.min(axis=0) - 2
         x1, y1 = allpts.max(axis=0) + 2
         view = f"{_fmt(x0)} {_fmt(-y1)} {_fmt(x1 - x0)} {_fmt(y1 - y0)}"
-        body = "\n".join(
-            f'  <path id="glyph{k + 1}" fill="black" fill-rule="evenodd" d="{d}"/>'
-            for k, d in enumerate(paths)
-        )
+        # One path, the contours its subpaths: a renderer paints separate paths one over
+        # another, so a counter drawn as a path of its own would be painted, not a hole.
+        body = f'  <path id="glyph" fill="black" fill-rule="evenodd" d="{" ".join(paths)}"/>'
         (HERE / name).write_text(
             f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="{view}">\n'
             f"  <!-- DejaVu Sans '{ch}' (matplotlib TextPath, size {GLYPH_SIZE:g}) -->\n"

@@ -5,12 +5,23 @@ numbers, CSS lengths in user units, bounded ``<use>`` expansion and nesting). Ea
 element then gives the loops of what its fill paints (:mod:`.svg_fill`): every subpath closed
 as a renderer closes it, the ``fill-rule`` (``nonzero`` or ``evenodd``, inherited through groups
 and CSS) applied, crossing subpaths resolved into simple loops with the exact curves kept.
-Across elements, :func:`~quadblock.geometry.build.domains_from_loops` groups the loops into
-domains by nesting with the even-odd rule (a loop inside a region is a hole of it, a loop
-inside a hole is a new region), as drawings made for CAD put a hole on top of a plate.
-Elements with ``fill="none"`` are outlines: their subpaths must close (by ``Z`` or by ending
-where they start) or join other open pieces. Stroke widths are not part of the region (one
-warning names the stroked elements).
+Across elements, the region is what a renderer shows (:func:`.svg_fill.composed_loops`):
+each filled element is painted over the ones before it in document order, with its own fill.
+A filled element drawn over another one adds to the region, it is no hole; an element filled
+with white (the page's colour) covers what lies below it, which makes holes and notches; an
+element with ``fill="none"`` (or a fill made transparent by ``fill-opacity``) is an outline,
+and outlines nest with the painted region by the even-odd rule: a closed outline inside it
+is a hole, one inside a hole an island, as CAD exports draw a part and its holes as stroked
+outlines. A drawing filled only in white (a white part seen by its stroke) is painted. Stroke
+widths are not part of the region (one warning names the stroked elements). Unfilled
+outlines must close (by ``Z`` or by ending where they start) or join other open pieces.
+
+Regions that meet at isolated points (the two triangles of a bow tie, squares touching at a
+corner, a figure-eight subpath, an island touching the hole it lies in) are separate domains
+(:func:`.svg_fill.domains_apart`), meshed into one output like any other several regions of a
+file. A hole that meets its own region's outer loop or another of its holes at a point
+pinches the region: that is an input error naming the point, as touching loops are
+(:func:`~quadblock.geometry.build.check_meshable`).
 
 What is read, and how:
 
@@ -61,10 +72,17 @@ from svgelements import (
 )
 
 from quadblock.errors import InvalidGeometryError, QuadblockWarning, ReadError, format_point
-from quadblock.geometry.build import Limits, chain_curves, domains_from_loops
+from quadblock.geometry.build import Limits, chain_curves
 from quadblock.geometry.curves import BezierCurve, Curve, LineSegment, elliptical_arc
 from quadblock.geometry.domain import Domain, Loop
-from quadblock.readers.svg_fill import FILL_RULES, closed_as_rendered, painted_loops
+from quadblock.readers.svg_fill import (
+    FILL_RULES,
+    Fill,
+    closed_as_rendered,
+    composed_loops,
+    domains_apart,
+    painted_loops,
+)
 from quadblock.readers.svg_input import prepared_svg
 from quadblock.tolerance import Tolerance
 
@@ -98,6 +116,8 @@ class _Piece:
     fill_rule: str | None = None
     #: Index of the element in the document: the subpaths a fill rule combines.
     element: int = 0
+    #: The element is filled with white, the page's colour: it covers what lies below.
+    erases: bool = False
 
     @property
     def start(self) -> np.ndarray:
@@ -299,13 +319,13 @@ def _pieces(document: SVG, to_math: _Affine, path: Path) -> list[_Piece]:
             raise InvalidGeometryError(f"{path}: {label} {exc}") from exc
         except (np.linalg.LinAlgError, ValueError, ZeroDivisionError, OverflowError) as exc:
             raise InvalidGeometryError(f"{path}: {label} has non-finite coordinates") from exc
-        rule = _fill_rule(element)
+        rule, erases = _fill_rule(element), _white(element)
         for k, (curves, closed) in enumerate(subpaths):
             where = label if len(subpaths) == 1 else f"{label} subpath {k + 1}"
             for curve in curves:
                 if not np.all(np.isfinite(curve.point(np.linspace(0.0, 1.0, 5)))):
                     raise InvalidGeometryError(f"{path}: {where} has non-finite coordinates")
-            pieces.append(_Piece(curves, name, where, tag, closed, rule, len(counts_seen)))
+            pieces.append(_Piece(curves, name, where, tag, closed, rule, len(counts_seen), erases))
         counts_seen.append(label)
         if _has_stroke(element):
             stroked.append(label)
@@ -320,12 +340,19 @@ def _pieces(document: SVG, to_math: _Affine, path: Path) -> list[_Piece]:
 
 
 def _fill_rule(element: Shape) -> str | None:
-    """``"nonzero"`` or ``"evenodd"`` as inherited through groups and CSS; None: no fill."""
+    """``"nonzero"`` or ``"evenodd"`` as inherited through groups and CSS; None: no fill
+    (``fill="none"``, or a fill made fully transparent by ``fill-opacity``)."""
     fill = element.fill
-    if fill is None or fill.value is None:
+    if fill is None or fill.value is None or fill.alpha == 0:
         return None
     rule = str(element.values.get("fill-rule") or "nonzero").strip().lower()
     return rule if rule in FILL_RULES else "nonzero"
+
+
+def _white(element: Shape) -> bool:
+    fill = element.fill
+    white = fill is not None and fill.value is not None and fill.red == fill.green == fill.blue
+    return white and fill.red == 255
 
 
 def _has_stroke(element: Shape) -> bool:
@@ -359,29 +386,30 @@ def _chained_label(sources: list[str]) -> str:
 
 
 def _filled_loops(pieces: list[_Piece], tol: Tolerance) -> list[Loop]:
-    """The loops bounding what filled elements paint, one element at a time (svg_fill)."""
+    """The loops bounding what the filled elements show, painted one over another in
+    document order (svg_fill): each element's own subpaths combine by its fill rule."""
     by_element: dict[int, list[_Piece]] = {}
     for piece in pieces:
         by_element.setdefault(piece.element, []).append(piece)
-    loops: list[Loop] = []
+    # A drawing filled only in white (a part drawn white on white, by its stroke) is painted.
+    all_white = all(piece.erases for piece in pieces)
+    fills: list[Fill] = []
     for group in by_element.values():
         closed = [
             Loop(
-                tuple(closed_as_rendered(piece.curves, tol.snap)),
-                label=piece.label,
+                tuple(curves := closed_as_rendered(piece.curves, tol.snap)),
+                (group[0].name,) * len(curves),
+                piece.label,
             )
             for piece in group
-        ]
-        closed = [
-            Loop(loop.curves, (group[0].name,) * len(loop.curves), loop.label) for loop in closed
         ]
         element = group[0].label.removesuffix(" subpath 1")
         painted = painted_loops(closed, group[0].fill_rule, tol, element)
         if not painted and len(by_element) == 1:
             # The one filled element paints nothing: say so rather than "no closed shape".
             raise InvalidGeometryError(f"{element} has zero area (its fill paints nothing)")
-        loops.extend(painted)
-    return loops
+        fills.append(Fill(painted, group[0].erases and not all_white, element))
+    return composed_loops(fills, tol)
 
 
 def _loops(pieces: list[_Piece], tol: Tolerance, path: Path) -> list[Loop]:
@@ -440,15 +468,18 @@ def read_svg(path: Path, *, limits: Limits | None = None) -> list[Domain]:
     Returns
     -------
     list of Domain
-        One per region, largest first; loops nest by the even-odd rule.
+        One per region, largest first: what the filled elements show, painted in document
+        order, with the unfilled outlines nested in it by the even-odd rule; regions that
+        meet at points are separate domains.
 
     Raises
     ------
     ReadError
         The file is not well-formed XML, not an SVG document, or has malformed element data.
     InvalidGeometryError
-        No closed shape, an outline that is not closed, non-finite coordinates, or loops that
-        cross themselves or each other; the message names the element and the place.
+        No closed shape, an outline that is not closed, non-finite coordinates, outlines that
+        cross themselves or each other, or a hole that meets its region's outer loop or
+        another hole at a point; the message names the element and the place.
     """
     path = Path(path)
     document = _parse(path, limits or Limits())
@@ -462,6 +493,6 @@ def read_svg(path: Path, *, limits: Limits | None = None) -> list[Domain]:
     if not loops:
         raise InvalidGeometryError(f"{path}: no closed shape found")
     try:
-        return domains_from_loops(loops, name=path.stem)
+        return domains_apart(loops, name=path.stem)
     except InvalidGeometryError as exc:
         raise InvalidGeometryError(f"{path}: {exc}") from exc
