@@ -1,8 +1,9 @@
 """Reader speed: a DXF of 100,000 entities, 10,000 holes, a 200,000-segment outline.
 
-Run: ``PYTHONPATH=src python bench/bench_readers.py [--entities N]``. Each figure is the best
-of ``--repeat`` runs of :func:`quadblock.read` on a file written once with ezdxf or json; the
-figures go in docs/benchmarks.md ("Readers").
+Run: ``PYTHONPATH=src python bench/bench_readers.py [--entities N] [--only-dxf]``. Each figure
+is the best of ``--repeat`` runs of :func:`quadblock.read` on a file written once with ezdxf or
+json; the DXF read is also split into ezdxf's parse and quadblock's part, each timed with
+Python's garbage collector on and paused. The figures go in docs/benchmarks.md ("Readers").
 
 The DXF is a plate of 100 x 100 cells: each cell a square hole of 4 LINEs (the chaining
 path), every tenth cell a CIRCLE instead, and construction lines on their own layer that the
@@ -21,7 +22,7 @@ from pathlib import Path
 
 import ezdxf
 
-from quadblock.readers import read
+from quadblock.readers import dxf, read
 
 
 def write_dxf(path: Path, entities: int) -> int:
@@ -81,14 +82,34 @@ def best_of(path: Path, repeat: int) -> str:
     return f"{wall:.2f} s wall, {cpu:.2f} s CPU"
 
 
-def ezdxf_only(path: Path, repeat: int) -> str:
-    """The part of a DXF read that is ezdxf parsing the file."""
-    cpu = math.inf
+def _cpu(work) -> float:
+    start = time.process_time()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        work()
+    return time.process_time() - start
+
+
+def dxf_parts(path: Path, repeat: int) -> list[str]:
+    """CPU seconds of ezdxf's parse alone and of quadblock's part alone (the document parsed
+    once), each with the garbage collector on (as before) and paused (as ``read_dxf`` runs
+    them), alternated in one run so that the machine's load weighs on both alike."""
+    doc = ezdxf.readfile(path)
+    work = {
+        "ezdxf.readfile": lambda: ezdxf.readfile(path),
+        "quadblock's part": lambda: dxf.domains_of(doc, path),
+    }
+    best = {(name, mode): math.inf for name in work for mode in ("on", "paused")}
     for _ in range(repeat):
-        start = time.process_time()
-        ezdxf.readfile(path)
-        cpu = min(cpu, time.process_time() - start)
-    return f"{cpu:.2f} s CPU"
+        for name, run in work.items():
+            best[name, "on"] = min(best[name, "on"], _cpu(run))
+            with dxf._collector_paused():
+                best[name, "paused"] = min(best[name, "paused"], _cpu(run))
+    return [
+        f"  {name}: {best[name, 'on']:.2f} s CPU with the collector on,"
+        f" {best[name, 'paused']:.2f} s paused"
+        for name in work
+    ]
 
 
 def main() -> None:
@@ -97,12 +118,16 @@ def main() -> None:
     parser.add_argument("--holes", type=int, default=10_000)
     parser.add_argument("--segments", type=int, default=200_000)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--only-dxf", action="store_true", help="skip the two JSON files")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
-        dxf = Path(folder) / "plate.dxf"
-        count = write_dxf(dxf, args.entities)
-        print(f"DXF, {count:,} entities: {best_of(dxf, args.repeat)}")
-        print(f"  of which ezdxf.readfile: {ezdxf_only(dxf, args.repeat)}")
+        dxf_file = Path(folder) / "plate.dxf"
+        count = write_dxf(dxf_file, args.entities)
+        print(f"DXF, {count:,} entities: {best_of(dxf_file, args.repeat)}")
+        for line in dxf_parts(dxf_file, args.repeat):
+            print(line)
+        if args.only_dxf:
+            return
         holes = Path(folder) / "holes.json"
         write_holes(holes, args.holes)
         print(f"JSON, {args.holes:,} holes: {best_of(holes, args.repeat)}")

@@ -162,3 +162,13 @@ def test_cli_refuses_a_pinched_region_in_one_line_without_output(tmp_path, capsy
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "meets" in err and "Traceback" not in err
     assert not out.exists()
+
+
+def test_cli_prints_the_stroke_note_as_one_warning_line(tmp_path, capsys):
+    from quadblock.cli.main import main
+
+    body = PLATE + '<circle cx="2" cy="1" r="0.5" fill="white" stroke="black" stroke-width="0.1"/>'
+    path = _svg(tmp_path, body)
+    assert main(["info", str(path)]) == 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"warning: {path}: 1 element(s) have a stroke")

@@ -41,6 +41,7 @@ kept off stderr.
 
 from __future__ import annotations
 
+import gc
 import logging
 import math
 import warnings
@@ -655,6 +656,25 @@ def _quiet_ezdxf() -> Iterator[None]:
         logger.disabled = disabled
 
 
+@contextmanager
+def _collector_paused() -> Iterator[None]:
+    """Pause Python's cyclic garbage collector for the read, as it was before afterwards.
+
+    ezdxf keeps about ten objects per entity alive for the whole read, and the reader makes
+    a few per curve: every full collection walks all of them, again and again while they
+    are made, and frees nothing (they are in use). Paused, the 94,865-entity plate of
+    bench/bench_readers.py reads in less CPU time (figures in docs/benchmarks.md); the
+    cycles made meanwhile are collected when it is back on.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
 def _layer_list(layers: Iterable[str]) -> str:
     names = sorted(set(layers))
     shown = ", ".join(f"'{name}'" for name in names[:5])
@@ -758,9 +778,24 @@ def read_dxf(
         curves in no closed loop, one for entities that cannot bound a region).
     """
     path = Path(path)
+    with _collector_paused():
+        with _quiet_ezdxf():
+            doc = _open(path)
+        return domains_of(doc, path, layers=layers, snap=snap, limits=limits)
+
+
+def domains_of(
+    doc,
+    path: Path,
+    *,
+    layers: list[str] | None = None,
+    snap: float | None = None,
+    limits: Limits | None = None,
+) -> list[Domain]:
+    """:func:`read_dxf`'s own part: the domains of a document ezdxf has read from ``path``
+    (which messages name). Apart so that bench/bench_readers.py times it alone."""
     limits = limits or Limits()
     with _quiet_ezdxf():
-        doc = _open(path)
         walker = _Walker(path, doc, layers, limits)
         walker.walk(doc.modelspace())
     drawing = walker.drawing
