@@ -14,6 +14,9 @@ This module turns one element's subpaths into the simple loops that bound that p
   arc. A curve cut by a crossing becomes its exact pieces between the crossing points (a
   Bézier or B-spline split by :meth:`~quadblock.geometry.curves.BezierCurve.piece`), not a
   flattened polyline.
+
+Across elements, :func:`composed_loops` paints them one over another (a white fill covers what
+lies below), and :func:`domains_apart` makes regions that meet at points separate domains.
 """
 
 from __future__ import annotations
