@@ -29,6 +29,7 @@ domains of each. To measure another tree, put its ``src`` first: ``PYTHONPATH=/t
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import os
@@ -59,8 +60,13 @@ def tasks(sets, *, limit: int | None, generated: int) -> list[dict]:
     """Every domain of the chosen sets, as picklable recipes (a file and region, or a dict)."""
     out: list[dict] = []
     if "paper" in sets:
-        files = [*sorted((ROOT / "examples").glob("fig*.json")), ROOT / "examples/plate_with_hole.svg"]
-        out += [{"set": "paper", "name": f.name, "file": str(f), "region": 1} for f in files][:limit]
+        files = [
+            *sorted((ROOT / "examples").glob("fig*.json")),
+            ROOT / "examples/plate_with_hole.svg",
+        ]
+        out += [{"set": "paper", "name": f.name, "file": str(f), "region": 1} for f in files][
+            :limit
+        ]
     if "corpus" in sets:
         manifest = json.loads((ROOT / "tests/corpus/manifest.json").read_text())
         rows = []
@@ -111,7 +117,13 @@ def measure(task: dict) -> dict:
         out["min_corner_deg"] = None if corner is None else round(corner.angle_deg, 2)
         out["min_corner_at"] = None if corner is None else [round(v, 4) for v in corner.point]
         h = math.sqrt(domain.area / task["quads"])
-        result = compare(domain, size=h, peers=(PEER,), timeout=task["timeout"] / 2)
+        result = compare(
+            domain,
+            size=h,
+            peers=(PEER,),
+            max_tries=task["max_tries"],
+            timeout=task["timeout"] / 2,
+        )
         out["h"] = h
         for row in result.results:
             out[row.method] = _row(row)
@@ -212,7 +224,7 @@ def summary(runs: list[dict]) -> str:
 
 
 def targets(runs: list[dict]) -> list[str]:
-    out = []
+    out: list[str] = []
     paper = [r for r in runs if r["set"] == "paper" and "error" not in r]
     for m in OURS:
         missed = [
@@ -220,8 +232,11 @@ def targets(runs: list[dict]) -> list[str]:
             for r in paper
             if not _ok(r, m) or r[m]["share"] < PAPER_SHARE
         ]
-        out.append(f"- paper, {m}: >= {PAPER_SHARE:g} % on every example: " + _verdict(missed))
+        if paper:
+            out.append(f"- paper, {m}: >= {PAPER_SHARE:g} % on every example: " + _verdict(missed))
     corpus = [r for r in runs if r["set"] == "corpus" and "error" not in r]
+    if not corpus:
+        return out
     same = [r for r in corpus if all(_ok(r, m) for m in (*OURS, PEER))]
     peer_share = _median(r[PEER]["share"] for r in same)
     for m in OURS:
@@ -261,6 +276,7 @@ def main(argv=None) -> int:
     parser.add_argument("--limit", type=int, help="the first domains of each set only")
     parser.add_argument("--generated", type=int, default=3, help="shapes per generated family")
     parser.add_argument("--quads", type=float, default=800.0, help="h = sqrt(area / this)")
+    parser.add_argument("--max-tries", type=int, default=5, help="Gmsh meshes to match a count")
     parser.add_argument("--timeout", type=float, default=600.0, help="seconds per domain")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", type=Path, help="write every row here (JSON lines)")
@@ -279,8 +295,8 @@ def main(argv=None) -> int:
         print(f"- {len(runs)} domains read from {args.summary}\n")
     else:
         todo = [
-            t | {"quads": args.quads, "timeout": args.timeout}
-            for t in tasks(args.only, limit=args.limit, generated=args.generated)
+            t | {"quads": args.quads, "timeout": args.timeout, "max_tries": args.max_tries}
+            for t in _interleaved(tasks(args.only, limit=args.limit, generated=args.generated))
         ]
         start, runs = time.monotonic(), []
         # Every row is written as it comes, so that a long run stopped early keeps its rows.
@@ -292,6 +308,13 @@ def main(argv=None) -> int:
         print(f"- {len(runs)} domains, wall time {time.monotonic() - start:.0f} s\n")
     print(per_domain(runs) + "\n\n" + summary(runs))
     return 0
+
+
+def _interleaved(todo: list[dict]) -> list[dict]:
+    """The sets take turns, so that a run stopped early has measured each of them."""
+    by_set = [[t for t in todo if t["set"] == name] for name in SETS]
+    turns = itertools.zip_longest(*by_set)
+    return [t for turn in turns for t in turn if t is not None]
 
 
 def _lines(path: Path | None):

@@ -61,6 +61,10 @@ MAX_ANGLE_DEVIATION_DEG = 30.0
 MAX_TRIALS = 100
 #: Points along each rail when two rails are averaged into one line.
 RAIL_SAMPLES = 65
+#: Two sheets of as many blocks whose areas differ by at most this fraction are twins (mirror
+#: images, collapsed together): mirrored layouts' blocks agree to round-off (1e-12), and
+#: sheets that are not twins differ by far more than this.
+TWIN_AREA = 1e-6
 
 
 class CollapseRefused(AttemptError):
@@ -170,18 +174,18 @@ def simplified_layout(
     """
     before = len(layout.blocks)
     current = slivers(layout, intervals, size)
-    refused: set[tuple] = set()
+    refused: set[frozenset] = set()
     trials = 0
     while current and trials < MAX_TRIALS:
-        for sliver in current:
-            key = _sheet_key(layout, sliver)
+        for group in twin_sheets(layout, intervals, current):
+            key = frozenset(_sheet_key(layout, block, rungs) for block, rungs in group)
             if key in refused:
                 continue
             trials += 1
             if trials > MAX_TRIALS:
                 break
             try:
-                trial = collapsed_sheet(layout, sliver.block, sliver.rungs)
+                trial = collapsed_sheets(layout, group)
                 check_collapsed(trial, singularities)
                 counts = assign(trial, size)
             except AttemptError:
@@ -202,6 +206,47 @@ def simplified_layout(
     return layout, np.asarray(intervals)
 
 
+def twin_sheets(layout: BlockLayout, intervals, found) -> list[tuple[tuple[int, int], ...]]:
+    """The sheets through the slivers ``found``, in groups of twins to collapse together, the
+    groups in an order that does not depend on how the layout numbers its blocks.
+
+    Each sheet is ``(block, rungs)``; a sliver as long as wide gives both of its sheets (which
+    one is the rung is a choice that a mirror image makes the other way). Sheets of the same
+    number of blocks and the same area (within :data:`TWIN_AREA` of it) are twins: a
+    mirror-symmetric layout's mirror images of one sheet. Collapsing them one at a time would
+    make the second depend on where the first put its lines, so a group is collapsed at once
+    or not at all. The groups go largest sheets first.
+    """
+    counts = np.asarray(intervals, dtype=np.int64).reshape(-1)
+    sheets: dict[frozenset[int], tuple[float, int, tuple[int, int]]] = {}
+    for sliver in found:
+        block = layout.blocks[sliver.block]
+        ni, nj = (int(sum(counts[r.edge] for r in block.sides[s])) for s in (0, 1))
+        for rungs in (0, 1) if ni == nj else (sliver.rungs,):
+            try:
+                edges, members = sheet(layout, sliver.block, rungs)
+            except CollapseRefused:
+                continue
+            area = sum(_block_area(layout, b) for b in members)
+            sheets.setdefault(edges, (area, len(members), (sliver.block, rungs)))
+    ordered = sorted(sheets.values(), key=lambda x: (-x[1], -x[0]))
+    groups: list[list[tuple[float, int, tuple[int, int]]]] = []
+    for item in ordered:
+        last = groups[-1][-1] if groups else None
+        if last and last[1] == item[1] and last[0] - item[0] <= TWIN_AREA * last[0]:
+            groups[-1].append(item)
+        else:
+            groups.append([item])
+    return [tuple(item[2] for item in group) for group in groups]
+
+
+def _block_area(layout: BlockLayout, block: int) -> float:
+    from quadblock.geometry.domain import signed_area
+    from quadblock.layout.validate import block_polygon
+
+    return abs(signed_area(block_polygon(layout, block)))
+
+
 def _worst_angle(layout: BlockLayout, intervals) -> float:
     measures = layout_measures(layout, intervals)
     found = [a.deviation_deg for a in (*measures.junctions, *measures.singularities)]
@@ -216,13 +261,12 @@ def _angles_kept(layout, intervals, trial, counts, limit: float | None) -> bool:
     return _worst_angle(trial, counts) <= limit
 
 
-def _sheet_key(layout: BlockLayout, sliver: Sliver) -> tuple:
+def _sheet_key(layout: BlockLayout, block: int, rungs: int) -> tuple:
     """What identifies a sheet across layouts: its rung edges' midpoints, rounded."""
-    block = layout.blocks[sliver.block]
     digits = 9 - math.floor(math.log10(layout.domain.tolerance.diagonal))
     points = []
-    for side in (sliver.rungs, sliver.rungs + 2):
-        for ref in block.sides[side]:
+    for side in (rungs, rungs + 2):
+        for ref in layout.blocks[block].sides[side]:
             pts = layout.edges[ref.edge].points
             points.append(tuple(np.round(pts[len(pts) // 2], digits)))
     return tuple(sorted(points))
@@ -258,7 +302,18 @@ def sheet(layout: BlockLayout, block: int, rungs: int) -> tuple[frozenset[int], 
     CollapseRefused
         When a block would lose two neighbouring sides (it would shrink to a point).
     """
-    edges = {ref.edge for s in (rungs, rungs + 2) for ref in layout.blocks[block].sides[s]}
+    return _grown_sheet(layout, {(block, rungs)})
+
+
+def _grown_sheet(layout: BlockLayout, seeds) -> tuple[frozenset[int], tuple[int, ...]]:
+    """The rung edges and blocks of the sheets through ``seeds`` (``(block, rungs)`` pairs),
+    grown together: a block side made whole by two sheets' rungs is a rung too."""
+    edges = {
+        ref.edge
+        for block, rungs in seeds
+        for s in (rungs, rungs + 2)
+        for ref in layout.blocks[block].sides[s]
+    }
     while True:
         grown = False
         for other in layout.blocks:
@@ -289,7 +344,18 @@ def collapsed_sheet(layout: BlockLayout, block: int, rungs: int) -> BlockLayout:
         When the collapse would merge two corners or two singularities, put a singularity on
         the boundary, or lay a rail on the boundary where it is not one edge chain.
     """
-    return _Collapse(layout, *sheet(layout, block, rungs)).result()
+    return collapsed_sheets(layout, [(block, rungs)])
+
+
+def collapsed_sheets(layout: BlockLayout, seeds) -> BlockLayout:
+    """``layout`` with the sheets through ``seeds`` (``(block, rungs)`` pairs) collapsed at
+    once, as :func:`collapsed_sheet` collapses one. Not validated.
+
+    Raises
+    ------
+    CollapseRefused
+    """
+    return _Collapse(layout, *_grown_sheet(layout, seeds)).result()
 
 
 @dataclass(frozen=True)
