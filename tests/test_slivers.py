@@ -210,6 +210,7 @@ SHAPES = {
     "diamond_hole": lambda: domain_of(plate([[[2, 0.5], [2.5, 1], [2, 1.5], [1.5, 1]]])),
     "heptagon": lambda: domain_of({"outer": regular_polygon(7)}),
     "hexagon": HEXAGON.domain,
+    "fig10b": lambda: quadblock.read(EXAMPLES / "fig10b_concave_near_vertex.json")[0],
 }
 
 #: (shape, method): the slivers (blocks under 3 elements across where the domain is wider
@@ -234,11 +235,12 @@ REMAINING = {
         "between them; collapsing the others leaves a 32 deg angle and meshes worse",
     ),
     ("diamond_hole", "ma"): (
-        6,
-        "the strips end on the singularities between the diamond's tips and the walls; "
-        "since the layout and symmetry fixes (17 December) 20 blocks collapse to 16, not 14",
+        10,
+        "the strips end on the singularities between the diamond's tips and the walls; the "
+        "strips by the bottom tip (and by the top one) are mirror twins that share the tip's "
+        "square block, so they cannot collapse together, and one alone breaks the symmetry",
     ),
-    ("diamond_hole", "offset"): (6, "as by ma"),
+    ("diamond_hole", "offset"): (12, "as by ma"),
     ("heptagon", "ma"): (
         6,
         "merging two singularities' arms leaves a valence-5 node with a "
@@ -275,16 +277,17 @@ def test_no_slivers_on_the_canonical_shapes(meshed, name, method):
 
 
 def test_the_mesh_decides_whether_a_collapse_is_kept(meshed):
-    # Round the diamond hole the collapsed layout meshes better; on the heptagon by ma only
-    # the collapse without the angle limit removes slivers, and it meshes worse.
-    kept = meshed("diamond_hole", "ma").layout.notes
+    # By the concave corner near a medial vertex (Fig. 10b) the collapsed layout meshes
+    # better; on the heptagon by ma only the collapse without the angle limit removes
+    # slivers, and it meshes worse.
+    kept = meshed("fig10b", "ma").layout.notes
     assert any(n.startswith("sliver sheets collapsed, they mesh better") for n in kept)
-    assert any(n.startswith("sliver sheets collapsed: 20 blocks -> 16") for n in kept)
+    assert any(n.startswith("sliver sheets collapsed: 7 blocks -> 6") for n in kept)
     refused = meshed("heptagon", "ma").layout.notes
     assert any(n.startswith("sliver sheets kept: [7] blocks") for n in refused)
 
 
 def test_the_report_measures_the_collapsed_layout(meshed):
-    result = meshed("diamond_hole", "offset")
+    result = meshed("fig10b", "ma")
     measures = result.report()["layout_measures"]
-    assert len(measures["block_widths"]) == len(result.layout.blocks) == 16
+    assert len(measures["block_widths"]) == len(result.layout.blocks) == 6
