@@ -86,20 +86,7 @@ SYMMETRIC = {
 }
 #: (shape, method) whose meshes are not mirror-symmetric today, with the error measured at
 #: 0ca7b2e (h = diagonal / 40). Edited by hand.
-ASYMMETRIC = {
-    ("diamond_hole_plate", "ma"): (
-        "0.026 (0.0002 before fb08195): the sliver-sheet collapse, 20 blocks -> 16, one sheet "
-        "at a time in block order, leaves a layout that is not mirror-symmetric"
-    ),
-    ("diamond_hole_plate", "offset"): "0.026 (0.0002 before fb08195): as by ma",
-    ("thin_triangle", "offset"): (
-        "0.013: the -1 sits on the axis, but the harmonic field's separatrices there leave "
-        "2.4 deg off it (near the 20-deg tip its triangulation has boundary samples only), so "
-        "its line to the base lands 0.0093 of the diagonal off the axis and the tip block gets "
-        "6 x 7 intervals. Lattice points kept 0.3 spacings off the samples (not 0.6) put them "
-        "on the axis (error 1e-13), but then the triangle and the disc by ma lose theirs"
-    ),
-}
+ASYMMETRIC: dict[tuple[str, str], str] = {}
 
 
 def mirror_error(points: np.ndarray, centre: np.ndarray, axis) -> float:
@@ -135,24 +122,23 @@ MIRRORED = {
     "diamond_hole_plate": (lambda: _from_dict(DIAMOND_HOLE_PLATE), ("vertical", "horizontal")),
     "two_holes_plate": (lambda: _from_dict(TWO_HOLES_PLATE), ("vertical", "horizontal")),
 }
+_CHAOS = "the smoothing, on the same layout"
 #: (shape, axis, method) whose mirrored input does not give the mirrored mesh, with what was
-#: measured after the rebase on fb08195 (h = diagonal / 40). Edited by hand, as ASYMMETRIC.
-#: Before the sliver collapse was merged, three of the diamond's four differed by the
-#: smoothing only (the same layout, within 3e-13 h): its 60 L-BFGS iterations are chaotic (on
-#: the disc, 1e-10 of the diagonal at their start moved the result by 1.8e-3), so nodes
-#: differed by a few hundredths of h and the minimum scaled Jacobian, at one quad, by up to
-#: 0.04; the fourth (by offset, about y = 1) had its type-3 +1 0.023 off the axis: their
-#: corners' centroid is on it but outside the step's ring, and of the ring's two nearest
-#: points, mirror images, rounding takes one.
-_SLIVERS = (
-    "the sliver-sheet collapse (layout/simplify.py, merged at fb08195) takes 20 blocks to 16 "
-    "one sheet at a time, in block order, and what it leaves is not mirror-symmetric"
-)
+#: measured at 2a49f4f (h = diagonal / 40). Edited by hand, as ASYMMETRIC. Where the layouts
+#: agree, the interior optimisation's 60 L-BFGS iterations tell the two apart: it is chaotic
+#: (on the disc, 1e-10 of the diagonal at its start moved its result by 1.8e-3), so nodes
+#: differ by a few hundredths of h and the minimum scaled Jacobian, at one quad, by up to 0.04.
 MIRROR_ASYMMETRIC = {
-    ("diamond_hole_plate", "vertical", "ma"): f"nodes 0.62 h: {_SLIVERS}",
-    ("diamond_hole_plate", "horizontal", "ma"): f"nodes 1.06 h: {_SLIVERS}",
-    ("diamond_hole_plate", "vertical", "offset"): f"nodes 0.60 h: {_SLIVERS}",
-    ("diamond_hole_plate", "horizontal", "offset"): f"nodes 1.05 h: {_SLIVERS}",
+    ("diamond_hole_plate", "vertical", "ma"): f"min SJ 0.848 / 0.858, nodes 0.020 h: {_CHAOS}",
+    ("diamond_hole_plate", "horizontal", "ma"): f"min SJ 0.848 / 0.857, nodes 0.024 h: {_CHAOS}",
+    ("diamond_hole_plate", "vertical", "offset"): (
+        f"min SJ 0.852 / 0.845, nodes 0.027 h: {_CHAOS}"
+    ),
+    ("diamond_hole_plate", "horizontal", "offset"): (
+        "nodes 0.80 h: the centroid of the corners of each type-3 +1 (step 12, by the "
+        "diamond's left and right corners) is on the mirror line y = 1 but outside the step's "
+        "ring, and of the ring's two nearest points, mirror images, rounding takes y = 1.0234"
+    ),
 }
 #: Mirrored nodes of the one mesh within this fraction of h of the other mesh's nodes.
 NODE_TOLERANCE = 0.04

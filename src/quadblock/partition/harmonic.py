@@ -219,19 +219,66 @@ def _triangulation(samples: _BoundarySamples, spacing: float):
     gap, _ = cKDTree(samples.points).query(lattice)
     lattice = lattice[gap > 0.6 * spacing]
     points = np.vstack([samples.points, lattice])
-    triangles = Delaunay(points).simplices
-    p = points[triangles]
-    cent = p.mean(axis=1)
-    area2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (
-        p[:, 2, 0] - p[:, 0, 0]
-    )
-    keep = shapely.contains_xy(polygon, cent[:, 0], cent[:, 1]) & (
-        np.abs(area2) > 1e-8 * spacing**2
-    )
+    for _ in range(COCIRCULAR_PASSES):
+        delaunay = Delaunay(points)
+        triangles = delaunay.simplices
+        p = points[triangles]
+        cent = p.mean(axis=1)
+        area2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (
+            p[:, 1, 1] - p[:, 0, 1]
+        ) * (p[:, 2, 0] - p[:, 0, 0])
+        keep = shapely.contains_xy(polygon, cent[:, 0], cent[:, 1]) & (
+            np.abs(area2) > 1e-8 * spacing**2
+        )
+        centres = _cocircular_centres(points, triangles, delaunay.neighbors, keep)
+        if not len(centres):
+            break
+        points = np.vstack([points, centres])
     triangles = triangles[keep]
     flip = area2[keep] < 0
     triangles[flip] = triangles[flip][:, [0, 2, 1]]
     return points, triangles
+
+
+#: Rounds of splitting cocircular triangle pairs (:func:`_cocircular_centres`); one does it
+#: on every shape measured, the second is a margin for the points the first adds.
+COCIRCULAR_PASSES = 3
+#: Four points whose incircle determinant is under this fraction of their spread to the
+#: fourth power are cocircular (round-off of mirrored coordinates is some 1e-16).
+COCIRCULAR = 1e-9
+
+
+def _cocircular_centres(points, triangles, neighbors, keep) -> np.ndarray:
+    """The centroids of the pairs of kept triangles whose four corners lie on one circle.
+
+    Delaunay's choice of diagonal in such a quad (an isosceles trapezoid between two mirrored
+    boundary samples on each side, where a thin part of the domain holds no lattice point) is
+    arbitrary, so the mirror image of a domain got another triangulation and another field
+    (the thin triangle's 20-deg tip: separatrices 2.4 deg off its axis). A point at the
+    quad's centroid, which a mirror maps to its own image, takes the choice away.
+    ``(k, 2)`` float.
+    """
+    t, k = np.nonzero(neighbors >= 0)
+    other = neighbors[t, k]
+    pair = keep[t] & keep[other] & (t < other)
+    t, k, other = t[pair], k[pair], other[pair]
+    mask = np.ones((len(t), 3), bool)
+    mask[np.arange(len(t)), k] = False
+    edge = triangles[t][mask].reshape(-1, 2)
+    # The shared edge's two corners are in both triangles: what is left is the fourth point.
+    opposite = triangles[other].sum(axis=1) - edge.sum(axis=1)
+    quad = points[np.column_stack([triangles[t, k], edge, opposite])]  # (q, 4, 2)
+    # The incircle determinant, rows (x, y, x^2 + y^2) of three corners about the fourth.
+    x, y = (quad[:, :3, i] - quad[:, 3:4, i] for i in (0, 1))
+    lift = x * x + y * y
+    det = (
+        x[:, 0] * (y[:, 1] * lift[:, 2] - y[:, 2] * lift[:, 1])
+        - y[:, 0] * (x[:, 1] * lift[:, 2] - x[:, 2] * lift[:, 1])
+        + lift[:, 0] * (x[:, 1] * y[:, 2] - x[:, 2] * y[:, 1])
+    )
+    spread = np.maximum(np.abs(x).max(axis=1), np.abs(y).max(axis=1))
+    flat = np.abs(det) <= COCIRCULAR * spread**4
+    return quad[flat].mean(axis=1).reshape(-1, 2)
 
 
 class HarmonicCrossField:
