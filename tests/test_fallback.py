@@ -157,3 +157,40 @@ def test_a_finely_drawn_outline_gets_blocks_by_h_not_by_its_segments():
     )
     layout = fallback_layout(domain, 0.1, method="ma")
     assert len(layout.blocks) < 600
+
+
+def test_a_fallback_that_folds_at_h_is_made_again_finer(monkeypatch):
+    # The located singularities fail, and the fallback's blocks fold at h (as arc-star 150's
+    # did by offset at diagonal / 30), smoothed or not: it is decomposed again at 0.8 h.
+    import quadblock.meshing.pipeline as meshing
+    import quadblock.singularities as singularities
+    from quadblock.errors import MeshCheckError
+
+    def fails(domain, method, size):
+        raise AttemptError("offset: still offsetting after 300 steps")
+
+    real = meshing.mesh_layout
+    sizes = []
+
+    def folds_at_the_first_size(layout, size, **options):
+        sizes.append(size)
+        if size == 0.2:
+            raise MeshCheckError("mesh check 'orientation' failed: quad 231 is clockwise")
+        return real(layout, size, **options)
+
+    monkeypatch.setattr(singularities, "locate_singularities", fails)
+    monkeypatch.setattr(meshing, "mesh_layout", folds_at_the_first_size)
+    result = quadblock.mesh(SQUARE.domain(), method="offset", size=0.2)
+    report = result.report()
+    assert report["fallback"] and sizes == [0.2, 0.2, pytest.approx(0.16)]
+    assert "it was made again at h = 0.16" in " ".join(report["notes"])
+    assert result.mesh.n_quads > 0
+
+
+@pytest.mark.slow
+def test_arc_star_150_by_offset_meshes():
+    # Its own layouts fail and its fallback folded at h = diagonal / 30 (an InternalError in
+    # the wrong-mesh check of 17 December, session 5).
+    (domain,) = domains_from_dict(shape("arc-star", 150))
+    result = quadblock.mesh(domain, method="offset", size=domain.tolerance.diagonal / 30)
+    assert result.mesh.n_quads > 0

@@ -426,11 +426,18 @@ def _attempts(domain: Domain, size: float, method: str, progress):
     return found, layouts
 
 
+#: Sizes, as fractions of h, at which a fallback decomposition that folds at h is made again.
+#: Its blocks fold where a thin block meets a curve (arc-star 150 by offset at diagonal / 30:
+#: one quad of signed area -1e-6 unsmoothed); at diagonal / 29 and / 45 the same domain meshes.
+FALLBACK_FINER = (0.8, 0.5)
+
+
 def _mesh_attempt(layout: BlockLayout, field: SizeField, *, smooth: str, intervals, progress=None):
     """``(layout, result)`` of :func:`~quadblock.meshing.pipeline.mesh_layout`.
 
-    On the fallback layout, a mesh that fails after smoothing is made again without it (the
-    returned layout's note says so), and one that still fails is a bug.
+    On the fallback layout, a mesh that fails after smoothing is made again without it; one
+    that still fails is decomposed again at the finer sizes of :data:`FALLBACK_FINER` (the
+    returned layout's note says which), and one that fails at all of them is a bug.
     """
     from dataclasses import replace
 
@@ -443,15 +450,41 @@ def _mesh_attempt(layout: BlockLayout, field: SizeField, *, smooth: str, interva
     try:
         return layout, mesh_layout(layout, size, smooth=smooth, **options)
     except AttemptError as exc:
-        if smooth == "none":
-            raise InternalError(f"the fallback decomposition did not mesh: {exc}") from exc
         first = exc
-    try:
-        result = mesh_layout(layout, size, smooth="none", **options)
-    except AttemptError as exc:
-        raise InternalError(f"the fallback decomposition did not mesh: {exc}") from exc
-    note = f"the smoothed mesh of the fallback failed ({first}); it is left unsmoothed"
-    return replace(layout, notes=(*layout.notes, note)), result
+    if smooth != "none":
+        try:
+            result = mesh_layout(layout, size, smooth="none", **options)
+        except AttemptError:
+            pass
+        else:
+            note = f"the smoothed mesh of the fallback failed ({first}); it is left unsmoothed"
+            return replace(layout, notes=(*layout.notes, note)), result
+    return _finer_fallback(layout, size, smooth=smooth, failure=first, progress=progress)
+
+
+def _finer_fallback(layout: BlockLayout, size: float, *, smooth: str, failure, progress):
+    """The fallback decomposition of ``layout.domain`` made again at the sizes of
+    :data:`FALLBACK_FINER` (uniform: a size field is not followed there), the first that
+    meshes; ``InternalError`` when none does."""
+    from dataclasses import replace
+
+    from quadblock.layout.fallback import fallback_layout
+    from quadblock.meshing.pipeline import mesh_layout
+
+    method = layout.method.removesuffix("+fallback")
+    for fraction in FALLBACK_FINER:
+        finer = size * fraction
+        try:
+            again = fallback_layout(layout.domain, finer, method=method)
+            result = mesh_layout(again, finer, smooth=smooth, progress=progress)
+        except AttemptError:
+            continue
+        note = (
+            f"the fallback decomposition did not mesh at h = {size:.4g} ({failure}); it was "
+            f"made again at h = {finer:.4g}"
+        )
+        return replace(again, notes=(*layout.notes, note)), result
+    raise InternalError(f"the fallback decomposition did not mesh: {failure}")
 
 
 #: What ``method="auto"`` compares, best first: the mesh that did not need the fallback; then
