@@ -165,3 +165,40 @@ def test_a_bezier_piece_is_the_same_curve():
     piece = curve.piece(0.2, 0.7)
     t = np.linspace(0, 1, 17)
     np.testing.assert_allclose(piece.point(t), curve.point(0.2 + 0.5 * t), atol=1e-12)
+
+
+def _bisected_one_at_a_time(curve, max_deviation, initial):
+    # The sampling's rule applied to one interval at a time, depth first: the reference.
+    params = np.linspace(0.0, 1.0, initial + 1)
+    out, stack = [0.0], [(params[i], params[i + 1]) for i in range(initial - 1, -1, -1)]
+    while stack:
+        a, b = stack.pop()
+        pa, pb = curve.point(a), curve.point(b)
+        rel = curve.point(np.array([0.25, 0.5, 0.75]) * (b - a) + a) - pa
+        chord = pb - pa
+        length = float(np.hypot(*chord))
+        if length > 0:
+            dev = np.abs(chord[0] * rel[:, 1] - chord[1] * rel[:, 0]) / length
+        else:
+            dev = np.linalg.norm(rel, axis=1)
+        if dev.max() > max_deviation and b - a > 1e-9:
+            stack += [(0.5 * (a + b), b), (a, 0.5 * (a + b))]
+        else:
+            out.append(b)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("deviation", [1e-2, 1e-5])
+def test_adaptive_sampling_is_the_bisection_of_one_interval_at_a_time(deviation):
+    from pathlib import Path
+
+    import quadblock
+    from quadblock.geometry.curves import _adaptive_params
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "naca0012_channel.json"
+    (domain,) = quadblock.read(example)
+    airfoil = domain.loops[1].curves[0]  # a closed B-spline
+    bezier = BezierCurve(np.array([[0.0, 0.0], [1.0, 2.0], [2.0, -1.0], [3.0, 0.0]]))
+    for curve in (airfoil, bezier):
+        expected = _bisected_one_at_a_time(curve, deviation, 8)
+        assert np.array_equal(_adaptive_params(curve, deviation, initial=8), expected)
