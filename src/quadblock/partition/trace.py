@@ -911,7 +911,7 @@ def trace_partition_lines(
     connections = _direct_connections(sources, polygon) if field is boundary else []
     raw = [_direct_trajectory(sources, *c) for c in connections]
     joined = {arm for i, a, j, b in connections for arm in ((i, a), (j, b))}
-    traced = _traced_arms(sources, tracing, joined, size=size)
+    traced = _traced_arms(sources, tracing, joined)
     claimed = {t.arrival for t in traced.values() if t.arrival is not None}
     if join_near_misses:
         traced = _join_near_misses(traced, sources, polygon, claimed | joined, size)
@@ -929,12 +929,11 @@ def _direct_trajectory(sources: Sequence[Source], i: int, a: int, j: int, b: int
 
 
 def _traced_arms(
-    sources: Sequence[Source], tracing: _Tracing, joined: set, *, size: float
+    sources: Sequence[Source], tracing: _Tracing, joined: set
 ) -> dict[tuple[int, int], _Trajectory]:
     """The trajectory of every arm not ``joined`` directly, each arm of a source taking at
     most one arriving line: the closest pass keeps it and the others are traced again past it.
-    Direct joins hold their arms already; an orbit passing an arm within the near-miss
-    distance of ``size`` takes it (:func:`_orbit_arrivals`)."""
+    Direct joins hold their arms already."""
     keys = [
         (k, arm)
         for k, src in enumerate(sources)
