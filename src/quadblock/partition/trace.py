@@ -648,70 +648,6 @@ def _join_near_misses(
     return traced
 
 
-def _first_arrival(points: np.ndarray, source: Source, reach: float) -> tuple[int, int] | None:
-    """``(vertex, arm)`` where the polyline first comes within ``reach`` of ``source``
-    heading in along one of its arms (the closest vertex of that approach), or None."""
-    gaps = np.hypot(*(points - np.asarray(source.point, float)).T)
-    near = np.flatnonzero(gaps[1:-1] <= reach) + 1
-    if not len(near):
-        return None
-    # The approach is the run of near vertices that starts at the first one.
-    run = near[: int(np.argmax(np.diff(np.append(near, near[-1] + 2)) > 1)) + 1]
-    k = int(run[np.argmin(gaps[run])])
-    heading = points[k] - points[k - 1]
-    heading = heading / max(float(np.hypot(*heading)), 1e-300)
-    fits = -np.asarray(source.directions, float).reshape(-1, 2) @ heading
-    m = int(np.argmax(fits))
-    return (k, m) if fits[m] > _ARRIVAL_COS else None
-
-
-def _orbit_arrivals(traced: dict, sources: Sequence[Source], excluded: dict, size: float) -> list:
-    """End each orbit at the first singularity it passes along an arm; return the lines to
-    trace again.
-
-    A singularity's line that reaches neither a source nor the boundary circles a hole (the
-    smooth field runs round it). Its arm's separatrix was meant for a singularity it passes
-    within the near-miss distance (:data:`~quadblock.tolerance.NEAR_MISS_SIZES` h, at most
-    :data:`~quadblock.tolerance.NEAR_MISS_RELATIVE` of the distance), but a line from a
-    third source holds that arm; cut where it crosses another line, the orbit ends as a
-    T-junction on the hole's radial line beside that singularity, and the ring round the
-    hole has a chord that does not close (part_keyhole_plate.dxf by ma). The orbit takes
-    the arm: it is bent onto the singularity, the arm's own trajectory is dropped, and the
-    line that held the arm is traced again past it.
-    """
-    retrace = []
-    for key, t in list(traced.items()):
-        if t.end is not None or sources[key[0]].kind != SOURCE_SINGULARITY:
-            continue
-        points = np.asarray(t.points, float)
-        start = points[0]
-        best = None
-        for k, src in enumerate(sources):
-            if k == key[0] or src.kind != SOURCE_SINGULARITY:
-                continue
-            separation = float(np.hypot(*(np.asarray(src.point, float) - start)))
-            reach = min(NEAR_MISS_RELATIVE * separation, NEAR_MISS_SIZES * size)
-            found = _first_arrival(points, src, reach)
-            if found is not None and (k, found[1]) not in excluded[key]:
-                miss = float(np.hypot(*(points[found[0]] - src.point))) / reach
-                best = min(best or (miss, found[0], k, found[1]), (miss, found[0], k, found[1]))
-        if best is None:
-            continue
-        _, vertex, k, m = best
-        target = np.asarray(sources[k].point, float)
-        gap = float(np.hypot(*(points[vertex] - target)))
-        t.points = list(points[: vertex + 1])
-        _bend_onto(t.points, target, 3 * gap)
-        t.end = Endpoint(sources[k].kind, sources[k].ref, (float(target[0]), float(target[1])))
-        t.end_source, t.end_arm, t.offset = k, m, 0.0
-        traced.pop((k, m), None)
-        for other, u in traced.items():
-            if other != key and (u.end_source, u.end_arm) == (k, m):
-                excluded[other].add((k, m))
-                retrace.append(other)
-    return retrace
-
-
 def _inside(domain_polygon, points) -> bool:
     from shapely.geometry import LineString
 
@@ -959,8 +895,6 @@ def _traced_arms(
             for _, _, key in claimants[keep:]:
                 excluded[key].add(arm_key)
                 retrace.append(key)
-        # An orbit takes the arm it passes before the claimant settled above gives it up.
-        retrace = retrace or _orbit_arrivals(traced, sources, excluded, size)
         if not retrace:
             break
         traced.update(_trace_many(retrace, sources, tracing, excluded))
