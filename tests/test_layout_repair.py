@@ -7,6 +7,7 @@ the fallback decomposition.
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import quadblock
@@ -73,3 +74,24 @@ def test_first_attempt_gives_a_feasible_layout(family, seed, method, note):
 @pytest.mark.parametrize(("family", "seed", "method", "note"), CASES)
 def test_meshes_without_the_fallback(family, seed, method, note):
     _assert_meshes_without_fallback(_domain(family, seed), method)
+
+
+def _star(points: int, inner: float):
+    angles = np.pi / 2 + np.pi * np.arange(2 * points) / points
+    radii = np.where(np.arange(2 * points) % 2 == 0, 1.0, inner)
+    (domain,) = domains_from_dict(
+        {"outer": np.column_stack([radii * np.cos(angles), radii * np.sin(angles)]).tolist()}
+    )
+    return domain
+
+
+def test_a_five_cornered_face_is_split_from_its_widest_corner():
+    # The six-point star by ma at the default size: the +/- pair that the result adds in its
+    # needle block 10 (9.7 times longer than wide) leaves a face of five corners, which the
+    # build splits; the layout with the pair and the split is the mesh kept (min SJ 0.601 and
+    # 44 % above 0.95 without the pair, 0.597-0.610 and 69-74 % with it).
+    star = _star(6, 0.5)
+    result = quadblock.mesh(star, method="ma")
+    check_mesh(star, result)
+    assert result.report()["fallback"] is False
+    assert any("five or more corners split" in n for n in result.layout.notes), result.layout.notes
