@@ -129,3 +129,20 @@ def test_blockmesh_builds_the_layout_and_checkmesh_passes(name, tmp_path, foam_e
     assert distance.max() < 1e-9
     volume = float(re.search(r"Total volume = (\S+)", report).group(1).rstrip("."))
     assert volume / THICKNESS == pytest.approx(mesh_quality(mesh).signed_area.sum(), rel=1e-5)
+
+
+def test_nodes_smoothed_off_an_edge_still_give_increasing_fractions(tmp_path):
+    # glyph_B by ma: nodes the smoothing moved off a curved interior edge projected onto its
+    # polyline in a tie, and the blockMeshDict was refused ("edge 33 needs 9 increasing
+    # fractions from 0 to 1", exit 2 for an internal inconsistency).
+    import quadblock
+    from quadblock.writers.openfoam import fractions_from_mesh
+
+    corpus = Path(__file__).parent / "corpus"
+    (domain,) = quadblock.read(corpus / "glyph_B.json")
+    result = quadblock.mesh(domain, method="ma")
+    fractions = fractions_from_mesh(result.layout, result.mesh, result.intervals)
+    assert all(np.all(np.diff(f) > 0) and f[0] == 0 and f[-1] == 1 for f in fractions)
+    out = tmp_path / "system" / "blockMeshDict"
+    quadblock.write(out, result)
+    assert "edgeGrading" in out.read_text() or "simpleGrading" in out.read_text()

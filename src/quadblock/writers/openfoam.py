@@ -825,6 +825,12 @@ def _node_fractions(layout, mesh, e: int, ids: np.ndarray) -> np.ndarray:
         fractions[0], fractions[-1] = 0.0, 1.0
     else:
         fractions = np.concatenate([[0.0], fractions, [1.0]])
+    if np.any(np.diff(fractions) <= 0):
+        # Nodes smoothed off the edge's polyline can project onto it in a tie or backwards
+        # (glyph_B by ma: "edge 33 needs 9 increasing fractions"): their chords then.
+        steps = np.linalg.norm(np.diff(mesh.points[ids], axis=0), axis=1)
+        fractions = np.concatenate([[0.0], np.cumsum(steps)]) / steps.sum()
+        fractions[-1] = 1.0
     even = np.linspace(0.0, 1.0, len(ids))
     if np.max(np.abs(fractions - even)) <= GRADING_RELATIVE:
         return even
