@@ -268,9 +268,11 @@ def test_a_case_past_the_timeout_is_cancelled_and_reported(client, tmp_path):
     hang = tmp_path / "plate.json"  # at its size a run takes minutes
     hang.write_text(json.dumps(PLATE_WITH_HOLE.data))
     quick = _rectangle(tmp_path / "quick.json", 1)
-    cases = [Case("hang", hang, "ma", 0.002), Case("quick", quick, "ma", SIZE)]
+    # 0.0014: about 4 million quads (under max_elements); at 0.002 (2 million) the faster
+    # curve sampling let the case finish writing between its cancel and its worker's restart.
+    cases = [Case("hang", hang, "ma", 0.0014), Case("quick", quick, "ma", SIZE)]
     t0 = time.monotonic()
-    # 15 s: far below the hung case's minutes (2 million quads), far above the quick one's
+    # 15 s: far below the hung case's minutes (4 million quads), far above the quick one's
     # second even on a loaded machine (at 5 s, a load of 20 timed the quick case out too).
     table = batch(cases, outdir=tmp_path / "out", timeout=15, client=client)
     assert time.monotonic() - t0 < 150
