@@ -203,44 +203,41 @@ def _gmsh_child(first, ratio, count, size_max, fan, wall):
 
 
 def gmsh_row(domain, first, ratio, count, target: int, *, match: float, fan: int, wall) -> Row:
-    """Gmsh's mesh with its far size adjusted to ``target`` elements (within ``match``); a try
-    that crashes Gmsh is counted, and the next one made a little finer."""
+    """Gmsh's mesh with its far size adjusted to ``target`` elements (within ``match``) by
+    :func:`quadblock.compare.matching.match_count`; a try that crashes Gmsh is made again at
+    a size 3 % smaller (at most three times), and counted."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
     from concurrent.futures.process import BrokenProcessPool
 
-    size, tries, crashes = 0.1, [], 0
+    from quadblock.compare.matching import match_count
+    from quadblock.compare.records import PeerMesh
+
     context = multiprocessing.get_context("spawn")
-    for _ in range(12):
-        with ProcessPoolExecutor(1, mp_context=context) as pool:
-            try:
-                points, quads, triangles, seconds = pool.submit(
-                    _gmsh_child, first, ratio, count, size, fan, wall
-                ).result()
-            except BrokenProcessPool:
-                crashes += 1
-                size *= 0.97
-                continue
-        n = len(quads) + len(triangles)
-        tries.append((abs(math.log(n / target)), size, n, points, quads, triangles, seconds))
-        if abs(n / target - 1) <= match:
-            break
-        if len(tries) >= 2 and tries[-2][2] != n:
-            (_, s0, n0, *_), (_, s1, n1, *_) = tries[-2], tries[-1]
-            slope = math.log(n1 / n0) / math.log(s1 / s0)
-            size = s1 * math.exp(math.log(target / n1) / min(slope, -0.5))
-        else:
-            size *= math.sqrt(n / target)
-    _, _, _, points, quads, triangles, seconds = min(tries, key=lambda t: t[0])
-    quality = quad_quality(points, quads)
-    on_wall = _on_airfoil(domain, points)
+    crashes = []
+
+    def run(_domain, _method, size, _timeout) -> PeerMesh:
+        for _ in range(3):
+            with ProcessPoolExecutor(1, mp_context=context) as pool:
+                try:
+                    mesh = pool.submit(_gmsh_child, first, ratio, count, size, fan, wall)
+                    return PeerMesh(*mesh.result(), float(size))
+                except BrokenProcessPool:
+                    crashes.append(size)
+                    size *= 0.97
+        raise RuntimeError(f"Gmsh crashed three times from far size {size / 0.97**3:.4g}")
+
+    # FD + Blossom ("gmsh-paving") starts at Mesh.MeshSizeMax = h: 0.1, the far size.
+    found = match_count(domain, "gmsh-paving", 0.1, target, tolerance=match, max_tries=12, run=run)
+    on_wall = _on_airfoil(domain, found.points)
     return Row(
-        "gmsh BoundaryLayer + FD/Blossom" + (f" ({crashes} tries crashed Gmsh)" if crashes else ""),
-        seconds,
-        len(quads),
-        len(triangles),
-        float(quality.scaled_jacobian.min()),
-        wall_layers(points, quads, on_wall, count),
+        "gmsh BoundaryLayer + FD/Blossom"
+        + (f" ({len(crashes)} tries crashed Gmsh)" if crashes else ""),
+        found.seconds,
+        len(found.quads),
+        len(found.triangles),
+        float(found.quality.scaled_jacobian.min()),
+        wall_layers(found.points, found.quads, on_wall, count),
     )
 
 

@@ -34,6 +34,7 @@ import os
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
+from functools import cache
 
 import numpy as np
 from scipy import sparse
@@ -303,6 +304,12 @@ def assign_intervals(
     return counts
 
 
+@cache
+def _libc() -> ctypes.CDLL:
+    """The C library of this process (for ``fflush``), opened once."""
+    return ctypes.CDLL(None)
+
+
 @contextmanager
 def _c_stdout_silenced() -> Iterator[None]:
     """File descriptor 1 on the null device while the block runs, C's buffer flushed first.
@@ -312,7 +319,7 @@ def _c_stdout_silenced() -> Iterator[None]:
     HiGHS bug, jump-dev/HiGHS.jl#312; 10 times in the 2,000 meshes of the wrong-mesh check).
     It must reach neither a terminal nor a mesh written to standard output.
     """
-    libc = ctypes.CDLL(None)
+    libc = _libc()
     sys.stdout.flush()
     libc.fflush(None)
     saved = os.dup(1)
