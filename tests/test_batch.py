@@ -331,3 +331,28 @@ def test_a_vtm_folder_that_is_also_a_case_folder_is_refused_before_any_work(tmp_
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "replaces whole" in err
     assert not (out / "results.csv").exists()
+
+
+def test_what_a_timed_out_case_wrote_in_the_race_with_its_cancel_is_removed(tmp_path):
+    # The race of the timeout test, made deterministic: the case's worker finished writing
+    # after the driver had given the case its timeout row.
+    from quadblock.batch import _retract_timed_out
+
+    since = time.time()
+    out = tmp_path / "out"
+    (out / "hang").mkdir(parents=True)
+    (out / "hang" / "hang.foam").write_text("")
+    (out / "hang.vtu").write_text("late")
+    (out / "hang.report.json").write_text(json.dumps({"batch": {"status": "ok"}}))
+    (out / "old.vtu").write_text("an earlier run's")
+    os.utime(out / "old.vtu", (since - 3600, since - 3600))
+    (out / "quick.vtu").write_text("ok")
+    hang = CaseRow.of(Case("hang", tmp_path / "h.json"), "timeout", error="past", input_hash="-")
+    old = CaseRow.of(Case("old", tmp_path / "o.json"), "timeout", error="past", input_hash="-")
+    quick = CaseRow.of(Case("quick", tmp_path / "q.json"), "ok", input_hash="-")
+    _retract_timed_out([hang, old, quick], outdir=out, formats=("vtu", "foam"), since=since)
+    assert not (out / "hang.vtu").exists() and not (out / "hang").exists()
+    report = json.loads((out / "hang.report.json").read_text())["batch"]
+    assert report["status"] == "timeout"  # a rerun runs it again, not resumes it as done
+    assert (out / "old.vtu").read_text() == "an earlier run's"
+    assert (out / "quick.vtu").exists()

@@ -30,6 +30,7 @@ import json
 import logging
 import math
 import os
+import shutil
 import time
 import warnings
 from collections import Counter
@@ -77,6 +78,10 @@ NO_WORKER_SECONDS = 120
 #: How many times a case may be on a worker that dies (the scheduler's ``allowed-failures``
 #: of the cluster :func:`open_client` starts): once, then it is a row of its own.
 ALLOWED_FAILURES = 1
+
+#: A file whose modification time is this close (seconds) before the batch's start counts as
+#: written by the batch: file systems round times (FAT and some network mounts to 2 s).
+MTIME_SLACK_SECONDS = 2.0
 
 
 @dataclass(frozen=True)
@@ -698,6 +703,7 @@ def run_cases(
     # Absolute paths: a worker of a cluster started elsewhere has its own working folder.
     outdir = Path(outdir).absolute()
     cases = [replace(case, file=Path(case.file).absolute()) for case in cases]
+    since = time.time()
     outdir.mkdir(parents=True, exist_ok=True)  # not by every case's first output at once
     table = _Table(cases, outdir, progress)
     todo = []
@@ -739,10 +745,36 @@ def run_cases(
             table.flush()
             if not ready:
                 time.sleep(POLL_SECONDS)
+        _retract_timed_out(table.ordered(), outdir=outdir, formats=formats, since=since)
     finally:
         client.unsubscribe_topic(STARTED_TOPIC)
         table.flush(force=True)  # on Ctrl-C too: the rows so far are kept
     return table.ordered()
+
+
+def _retract_timed_out(
+    rows: Sequence[CaseRow], *, outdir: Path, formats: Sequence[str], since: float
+) -> None:
+    """Remove what a timed-out case wrote in this batch, and leave its timeout report.
+
+    A case cancelled for its time can still finish writing between its cancel and its
+    worker's restart; its row says ``timeout``, so its outputs must not be there (nor a report
+    that a rerun would resume as done). Files older than the batch are another run's.
+    """
+    for row in rows:
+        if row.status != "timeout":
+            continue
+        for path in [*output_paths(outdir, row.case, formats), report_path(outdir, row.case)]:
+            try:
+                if path.stat().st_mtime < since - MTIME_SLACK_SECONDS:
+                    continue
+            except FileNotFoundError:
+                continue
+            if path.suffix == ".foam":  # the marker of a case folder of its own
+                shutil.rmtree(path.parent, ignore_errors=True)
+            else:
+                path.unlink(missing_ok=True)
+        _write_failure(row, outdir=outdir)
 
 
 class _Workers:
