@@ -6,21 +6,30 @@ run exactly the same code.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
+
+import numpy as np
 
 from quadblock.errors import AttemptError, InternalError, OptionError, format_point
 from quadblock.frame import Frame
 from quadblock.geometry.domain import Domain
-from quadblock.layers import check_layers
-from quadblock.layout.band import banded_domain
+from quadblock.layers import LayerSpec, check_layers
+from quadblock.layout.band import Band, banded_domain
 from quadblock.layout.model import BlockLayout
 from quadblock.options import MAX_ELEMENTS, check_element_count, check_options, check_region
 from quadblock.patches import check_patch_names, check_patch_types, domain_patch_names
 from quadblock.progress import ProgressCallback, stage
 from quadblock.regions import MeshedRegions, region_patch_name, region_progress
 from quadblock.results import MeshedDomain
+from quadblock.singularity_model import Method, SingularitySet
 from quadblock.sizing import DEFAULT_GROWTH, SizeField, resolve_size
+
+if TYPE_CHECKING:
+    from quadblock.layout import LayoutAttempt
+    from quadblock.meshing.pipeline import MeshResult
+    from quadblock.quality import QualityReport
 
 
 def corner_notes(domain: Domain) -> list[str]:
@@ -45,8 +54,6 @@ def corner_notes(domain: Domain) -> list[str]:
 
 def _noted(layout: BlockLayout) -> BlockLayout:
     """``layout`` with the :func:`corner_notes` of its domain before its own notes."""
-    from dataclasses import replace
-
     notes = corner_notes(layout.domain)
     return replace(layout, notes=(*notes, *layout.notes)) if notes else layout
 
@@ -172,10 +179,6 @@ def mesh(
     >>> result.quads.shape, len(result.layout.blocks)
     ((16, 4), 1)
     """
-    import time
-
-    from quadblock.quality import mesh_quality
-
     check_options(
         method=method,
         size=size,
@@ -193,59 +196,140 @@ def mesh(
         _check_layer_patches(specs, domains)
     if types:  # the names are checked before any work, then every patch gets its type
         check_patch_names(types, _known_patches(domains), where="the domain")
-        options = dict(method=method, size=size, smooth=smooth, max_elements=max_elements)
-        options.update(sizes=sizes, growth=growth, layers=specs or None)
-        return mesh(domains, **options, progress=progress).with_patch_types(types)
-    if len(domains) > 1:
-        fields = _fields(domains, size, sizes, growth)
-        for each, field in zip(domains, fields, strict=True):
-            # every region's size is checked before any region is meshed
-            check_element_count(each, field.size, max_elements, field)
-        options = dict(method=method, size=size, smooth=smooth, max_elements=max_elements)
-        return MeshedRegions.of(
-            [
-                mesh(
-                    each,
-                    **options,
-                    sizes=_own_sizes(each, sizes, k, domains),
-                    growth=growth,
-                    layers=_own_layers(each, specs, k, domains),
-                    progress=region_progress(progress, k, len(domains)),
-                )
-                for k, each in enumerate(domains, 1)
-            ]
-        )
-    (domain,) = domains
-    (field,) = _fields(domains, size, sizes, growth)
-    if method == "auto":
-        options = {"size": size, "smooth": smooth, "max_elements": max_elements}
-        options["layers"] = specs or None
-        return _auto(domain, progress=progress, sizes=sizes, growth=growth, **options)
-    h = field.size
-    check_element_count(domain, h, max_elements, field)
+    options = _MeshOptions(method, size, smooth, max_elements, sizes, growth, specs)
+    result = _mesh_regions(domains, options, progress)
+    return result.with_patch_types(types) if types else result
+
+
+@dataclass(frozen=True)
+class _MeshOptions:
+    """The checked options of :func:`mesh` as each region and each method takes them.
+
+    ``layers`` are the checked specs, by the region's own patch names once it is alone.
+    """
+
+    method: str
+    size: float | None
+    smooth: str
+    max_elements: int | None
+    sizes: Mapping[str, float] | None
+    growth: float
+    layers: tuple[LayerSpec, ...]
+
+
+def _mesh_regions(
+    domains: list[Domain], options: _MeshOptions, progress: ProgressCallback | None
+) -> MeshedDomain | MeshedRegions:
+    """:func:`mesh` of the checked ``domains``: one region's result, or every region's."""
+    if len(domains) == 1:
+        return _mesh_domain(domains[0], options, progress)
+    fields = _fields(domains, options.size, options.sizes, options.growth)
+    for each, field in zip(domains, fields, strict=True):
+        # every region's size is checked before any region is meshed
+        check_element_count(each, field.size, options.max_elements, field)
+    return MeshedRegions.of(
+        [
+            _mesh_domain(
+                each,
+                replace(
+                    options,
+                    sizes=_own_sizes(each, options.sizes, k, domains),
+                    layers=_own_layers(each, options.layers, k, domains),
+                ),
+                region_progress(progress, k, len(domains)),
+            )
+            for k, each in enumerate(domains, 1)
+        ]
+    )
+
+
+def _mesh_domain(
+    domain: Domain, options: _MeshOptions, progress: ProgressCallback | None
+) -> MeshedDomain:
+    """:func:`mesh` of one region: by both methods for "auto", centred when it lies far
+    from the origin (:class:`~quadblock.frame.Frame`), else by :func:`_meshed`."""
+    (field,) = _fields([domain], options.size, options.sizes, options.growth)
+    if options.method == "auto":
+        return _auto(domain, options, progress)
+    check_element_count(domain, field.size, options.max_elements, field)
     frame = Frame.of(domain)
     if not frame.is_identity:  # far from the origin: mesh it centred, move the result back
         with frame.active():
-            local = mesh(
-                frame.local,
-                method,
-                h,
-                smooth,
-                sizes=sizes,
-                growth=growth,
-                max_elements=None,
-                layers=specs or None,
-                progress=progress,
-            )
+            centred = replace(options, size=field.size, max_elements=None)
+            local = _mesh_domain(frame.local, centred, progress)
         return frame.meshed(local)
-    # With layers, the rest of the domain is decomposed, and each of its layouts meshed with
-    # the bands round it (quadblock.layout.band).
-    band = banded_domain(domain, specs) if specs else None
+    return _meshed(domain, field, options, progress)
+
+
+@dataclass(frozen=True)
+class _Meshing:
+    """A layout and its mesh, as the steps of :func:`_meshed` hand them on.
+
+    Attributes
+    ----------
+    layout : BlockLayout
+    result : MeshResult
+    attempt : LayoutAttempt or None
+        The tracing choices that made ``layout``; None for the fallback decomposition and a
+        layout with bands, which no later step remakes.
+    partition_seconds : float
+        The time spent making the layouts tried, the failed ones included.
+    quality : QualityReport or None
+        The quality of ``result``'s mesh once a step has measured it.
+    """
+
+    layout: BlockLayout
+    result: MeshResult
+    attempt: LayoutAttempt | None
+    partition_seconds: float
+    quality: QualityReport | None = None
+
+
+def _meshed(
+    domain: Domain, field: SizeField, options: _MeshOptions, progress: ProgressCallback | None
+) -> MeshedDomain:
+    """One region, centred, meshed by one method: the first layout that meshes, bettered
+    by :func:`_bettered`, and its quality. With layers, the rest of the domain is
+    decomposed, and each of its layouts meshed with the bands round it
+    (:mod:`quadblock.layout.band`)."""
+    import time
+
+    from quadblock.quality import mesh_quality
+
+    band = banded_domain(domain, options.layers) if options.layers else None
     t0 = time.perf_counter()
-    found, layouts = _attempts(domain if band is None else band.rest, h, method, progress)
+    rest = domain if band is None else band.rest
+    found, layouts = _attempts(rest, field.size, options.method, progress)
     located = time.perf_counter() - t0
-    # A layout whose mesh fails (a block folds beyond untangling) gives way to the next
-    # valid layout, and at last to the fallback decomposition, which cannot fail.
+    first = _first_meshing(layouts, field, band=band, smooth=options.smooth, progress=progress)
+    best = _bettered(first, found, field=field, smooth=options.smooth, progress=progress)
+    result = best.result
+    t3 = time.perf_counter()
+    with stage(progress, "quality", f"{result.mesh.n_quads} quads"):
+        quality = best.quality if best.quality is not None else mesh_quality(result.mesh)
+    seconds = {
+        "singularities": located,
+        "partition": best.partition_seconds,
+        "intervals": result.timings.intervals,
+        "transfinite": result.timings.transfinite,
+        "smoothing": result.timings.smoothing,
+        "validation": result.timings.validation,
+        "quality": time.perf_counter() - t3,
+    }
+    return MeshedDomain(domain, found, best.layout, result.mesh, result.intervals, quality, seconds)
+
+
+def _first_meshing(
+    layouts: Iterator, field: SizeField, *, band: Band | None, smooth: str, progress
+) -> _Meshing:
+    """The first of ``layouts`` (``(layout, intervals, attempt)``) that meshes.
+
+    A layout whose mesh fails (a block folds beyond untangling) gives way to the next valid
+    layout, and at last to the fallback decomposition, which cannot fail; the note of the
+    one kept says why the first failed.
+    """
+    import time
+
     first_error = None
     partition_seconds = 0.0
     while True:
@@ -265,17 +349,26 @@ def mesh(
             first_error = first_error or exc
             continue
         if first_error is not None:
-            from dataclasses import replace
-
             note = f"the mesh of an earlier layout failed: {first_error}"
             layout = replace(layout, notes=(*layout.notes, note))
-        break
-    if attempt is not None:
-        layout, result = _slivers_collapsed_if_better(layout, result, size=h, smooth=smooth)
-    if (
-        attempt is not None
-        and attempt.cancel_within > 0
-        and any("close together cancelled" in note for note in layout.notes)
+        return _Meshing(layout, result, attempt, partition_seconds)
+
+
+def _bettered(
+    first: _Meshing, found: SingularitySet, *, field: SizeField, smooth: str, progress
+) -> _Meshing:
+    """``first`` or a better layout made from the same tracing choices: its sliver sheets
+    collapsed, the located +/- pairs kept, a +/- pair added in a distorted block; each is
+    kept only when it meshes better (:func:`better_method`'s rule)."""
+    from quadblock.quality import mesh_quality
+
+    attempt = first.attempt
+    if attempt is None:
+        return first
+    h = field.size
+    layout, result = _slivers_collapsed_if_better(first.layout, first.result, size=h, smooth=smooth)
+    if attempt.cancel_within > 0 and any(
+        "close together cancelled" in note for note in layout.notes
     ):
         with stage(progress, "meshing", "the located +/- pairs kept"):
             layout, result = _pairs_kept_if_better(
@@ -284,7 +377,7 @@ def mesh(
         # When the kept pairs won, their layout has slivers of its own.
         layout, result = _slivers_collapsed_if_better(layout, result, size=h, smooth=smooth)
     quality = None
-    target = _distorted_block(layout, result.intervals) if attempt is not None else None
+    target = _distorted_block(layout, result.intervals)
     if target is not None and attempt.field == "harmonic":
         # The layout says a pair may help; the mesh says whether there is anything to win.
         quality = mesh_quality(result.mesh)
@@ -293,20 +386,7 @@ def mesh(
                 layout, result, quality = _pair_added_if_better(
                     layout, result, quality, attempt, target, size=h, smooth=smooth
                 )
-    t3 = time.perf_counter()
-    with stage(progress, "quality", f"{result.mesh.n_quads} quads"):
-        quality = quality if quality is not None else mesh_quality(result.mesh)
-    t4 = time.perf_counter()
-    seconds = {
-        "singularities": located,
-        "partition": partition_seconds,
-        "intervals": result.timings.intervals,
-        "transfinite": result.timings.transfinite,
-        "smoothing": result.timings.smoothing,
-        "validation": result.timings.validation,
-        "quality": t4 - t3,
-    }
-    return MeshedDomain(domain, found, layout, result.mesh, result.intervals, quality, seconds)
+    return replace(first, layout=layout, result=result, quality=quality)
 
 
 def _check_layer_patches(specs, domains: list[Domain]) -> None:
@@ -328,8 +408,6 @@ def _check_layer_patches(specs, domains: list[Domain]) -> None:
 def _own_layers(domain: Domain, specs, k: int, domains: list[Domain]) -> tuple:
     """The layer specs of region ``k`` (``domain``), by its own patch names (as
     :func:`_own_sizes` takes the sizes)."""
-    from dataclasses import replace
-
     own = []
     for spec in specs or ():
         for name in domain_patch_names(domain):
@@ -408,14 +486,14 @@ def _attempts(domain: Domain, size: float, method: str, progress):
     """
     from quadblock.layout import block_layouts, fallback_attempt
     from quadblock.meshing.intervals import assign_intervals
-    from quadblock.singularities import SingularitySet, locate_singularities
+    from quadblock.singularities import locate_singularities
 
     try:
         with stage(progress, "singularities"):
             found = locate_singularities(domain, method=method, size=size)
     except AttemptError as exc:
         reason = f"the singularities could not be located: {exc}"
-        empty = SingularitySet(domain, method, size, ())
+        empty = SingularitySet(domain, Method(method), size, ())
         fallback = fallback_attempt(
             domain, size, method=method, reason=reason, assign=assign_intervals
         )
@@ -439,8 +517,6 @@ def _mesh_attempt(layout: BlockLayout, field: SizeField, *, smooth: str, interva
     that still fails is decomposed again at the finer sizes of :data:`FALLBACK_FINER` (the
     returned layout's note says which), and one that fails at all of them is a bug.
     """
-    from dataclasses import replace
-
     from quadblock.meshing.pipeline import mesh_layout
 
     size = field.size
@@ -466,8 +542,6 @@ def _finer_fallback(layout: BlockLayout, size: float, *, smooth: str, failure, p
     """The fallback decomposition of ``layout.domain`` made again at the sizes of
     :data:`FALLBACK_FINER` (uniform: a size field is not followed there), the first that
     meshes; ``InternalError`` when none does."""
-    from dataclasses import replace
-
     from quadblock.layout.fallback import fallback_layout
     from quadblock.meshing.pipeline import mesh_layout
 
@@ -512,13 +586,11 @@ def better_method(results: dict) -> str:
     return max(results, key=key)
 
 
-def _auto(domain: Domain, *, progress, **options) -> MeshedDomain:
+def _auto(domain: Domain, options: _MeshOptions, progress) -> MeshedDomain:
     """Mesh ``domain`` by both methods and keep the better, with the comparison attached."""
-    from dataclasses import replace
-
     from quadblock.singularities import METHODS
 
-    results = {m: mesh(domain, method=m, progress=progress, **options) for m in METHODS}
+    results = {m: _mesh_domain(domain, replace(options, method=m), progress) for m in METHODS}
     chosen = better_method(results)
     candidates = {
         m: {
@@ -549,8 +621,6 @@ def _pairs_kept_if_better(found, layout, result, attempt, *, field: SizeField, s
     always a better mesh: on a plate with a diamond hole, keeping the pairs gave min scaled
     Jacobian 0.86 and 92 % above 0.95 against 0.65 and 84 %. The note says which was kept.
     """
-    from dataclasses import replace
-
     from quadblock.layout import layout_attempt
     from quadblock.meshing.intervals import assign_intervals
     from quadblock.meshing.pipeline import mesh_layout
@@ -596,8 +666,6 @@ def _slivers_collapsed_if_better(layout, result, *, size: float, smooth: str):
     instead of two: a layout without slivers but a worse mesh (the offset heptagon: 50 % above
     0.95 against 98 %), so the mesh decides.
     """
-    from dataclasses import replace
-
     from quadblock.layout.simplify import MAX_ANGLE_DEVIATION_DEG, simplified_layout
     from quadblock.meshing.intervals import assign_intervals
     from quadblock.meshing.pipeline import mesh_layout
@@ -605,7 +673,7 @@ def _slivers_collapsed_if_better(layout, result, *, size: float, smooth: str):
 
     if any(note.startswith("sliver sheets") for note in layout.notes):
         return layout, result  # this layout's slivers were tried already
-    candidates = {}
+    candidates: dict[int, tuple[BlockLayout, np.ndarray]] = {}
     for limit in (MAX_ANGLE_DEVIATION_DEG, None):
         simpler, intervals = simplified_layout(
             layout, result.intervals, size, assign=assign_intervals, max_deviation=limit
@@ -665,14 +733,12 @@ class DistortedBlock:
     """
 
     block: int
-    middle: object
+    middle: np.ndarray
     width: float
     reason: str
 
     def points_along(self, half: float):
         """The two points ``half`` either side of the middle of :attr:`middle`: ``(2, 2)``."""
-        import numpy as np
-
         length = float(np.linalg.norm(np.diff(self.middle, axis=0), axis=1).sum())
         offsets = np.clip(np.array([-half, half]) / max(length, 1e-300), -0.5, 0.5)
         return _at_fractions(self.middle, 0.5 + offsets)
@@ -680,8 +746,6 @@ class DistortedBlock:
 
 def _distorted_block(layout: BlockLayout, intervals) -> DistortedBlock | None:
     """The most distorted block of ``layout`` by its measures, or None when none is."""
-    import numpy as np
-
     from quadblock.layout.measures import layout_measures
 
     if layout.method.endswith("+fallback") or not layout.blocks:
@@ -707,8 +771,6 @@ def _distorted_block(layout: BlockLayout, intervals) -> DistortedBlock | None:
 
 def _at_fractions(points, fractions):
     """Points at ``fractions`` of the arc length of a polyline ``(k, 2)``: ``(f, 2)``."""
-    import numpy as np
-
     steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
     s = np.concatenate([[0.0], np.cumsum(steps)])
     at = np.asarray(fractions) * s[-1]
@@ -736,8 +798,6 @@ def _pair_added_if_better(
     block (either way round along it: at most two more meshings), whichever meshes best by
     :func:`better_method`'s rule (:func:`_mesh_rank`). The note says what was tried.
     """
-    from dataclasses import replace
-
     from quadblock.layout import layout_attempt
     from quadblock.meshing.intervals import assign_intervals
     from quadblock.meshing.pipeline import mesh_layout
@@ -758,8 +818,8 @@ def _pair_added_if_better(
     for sign in (1, -1):
         plus, minus = ends if sign > 0 else ends[::-1]
         pair = [
-            Singularity(tuple(map(float, plus)), 1, "pair", 0, ()),
-            Singularity(tuple(map(float, minus)), -1, "pair", 1, ()),
+            Singularity((float(plus[0]), float(plus[1])), 1, "pair", 0, ()),
+            Singularity((float(minus[0]), float(minus[1])), -1, "pair", 1, ()),
         ]
         try:
             other, intervals = layout_attempt(
