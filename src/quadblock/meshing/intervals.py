@@ -34,10 +34,12 @@ import os
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
 from scipy import sparse
+from scipy.optimize import Bounds, LinearConstraint
 
 from quadblock.errors import AttemptError, InternalError, OptionError
 from quadblock.layout.model import BlockLayout
@@ -249,8 +251,6 @@ def assign_intervals(
         When no counts satisfy the side equalities; the message names the blocks of the chord
         that makes the problem infeasible.
     """
-    from scipy.optimize import Bounds, LinearConstraint, milp
-
     h = _check_size(size)
     n = len(layout.edges)
     if n == 0:
@@ -260,11 +260,81 @@ def assign_intervals(
     targets = np.asarray(targets, dtype=float).reshape(-1)
     if targets.size != n:
         raise InternalError(f"{targets.size} interval targets for a layout of {n} edges")
+    program = _interval_program(layout, targets, h=h, fewest=fewest, exact=exact)
+    return program.solved(layout)
+
+
+@dataclass(frozen=True)
+class _IntervalProgram:
+    """The integer program of :func:`assign_intervals` for HiGHS (:func:`scipy.optimize.milp`).
+
+    The variables are ``z = [x, s]``: the counts, then one slack per edge.
+
+    Attributes
+    ----------
+    cost : (2 n,) float
+    constraints : list of LinearConstraint
+    integrality : (2 n,) float
+        1 for the counts, 0 for the slacks.
+    bounds : Bounds
+    a_eq : (n_eq, n) sparse
+        The side equalities (:func:`side_balance_matrix`).
+    least : (n,) int
+        The lower bound of each count.
+    """
+
+    cost: np.ndarray
+    constraints: list
+    integrality: np.ndarray
+    bounds: Bounds
+    a_eq: sparse.csr_matrix
+    least: np.ndarray
+
+    def solved(self, layout: BlockLayout) -> np.ndarray:
+        """The counts ``(n,) int`` of the optimum; AttemptError when there is none (the
+        message names the blocks of the chord that does not close)."""
+        from scipy.optimize import milp
+
+        with _c_stdout_silenced():
+            res = milp(
+                self.cost,
+                constraints=self.constraints,
+                integrality=self.integrality,
+                bounds=self.bounds,
+            )
+        if res.status == 2 or res.x is None:
+            blocks = infeasible_blocks(layout)
+            if blocks:
+                names = ", ".join(str(b) for b in blocks)
+                raise AttemptError(
+                    f"interval assignment is infeasible: the side equalities of blocks {names} "
+                    "(a chord that does not close) force some edge to 0 intervals"
+                )
+            raise AttemptError(f"interval assignment failed: {res.message}")
+        n = len(self.least)
+        counts = np.rint(res.x[:n]).astype(np.int64)
+        residual = self.a_eq @ counts if self.a_eq.shape[0] else np.zeros(0)
+        if np.any(counts < self.least) or np.any(residual != 0):
+            raise InternalError("interval assignment returned counts that break a side equality")
+        return counts
+
+
+def _interval_program(
+    layout: BlockLayout,
+    targets: np.ndarray,
+    *,
+    h: float,
+    fewest: np.ndarray | None,
+    exact: np.ndarray | None,
+) -> _IntervalProgram:
+    """The program of :func:`assign_intervals` for ``targets`` ``(n,) float``, with the
+    absolute deviations linearised by the slacks."""
+    n = len(layout.edges)
     target = np.maximum(targets, 1.0)
     weight = np.maximum(targets, 1e-9)
     a_eq = side_balance_matrix(layout)
     eye = sparse.identity(n, format="csr")
-    # Variables z = [x, s]: s_e - x_e >= -t_e and s_e + x_e >= t_e make s_e >= |x_e - t_e|.
+    # s_e - x_e >= -t_e and s_e + x_e >= t_e make s_e >= |x_e - t_e|.
     slack_rows = sparse.vstack([sparse.hstack([-eye, eye]), sparse.hstack([eye, eye])]).tocsr()
     constraints = [
         LinearConstraint(slack_rows, np.concatenate([-target, target]), np.inf),
@@ -286,22 +356,7 @@ def assign_intervals(
     bounds = Bounds(
         np.concatenate([least, np.zeros(n)]), np.concatenate([most, np.full(n, np.inf)])
     )
-    with _c_stdout_silenced():
-        res = milp(cost, constraints=constraints, integrality=integrality, bounds=bounds)
-    if res.status == 2 or res.x is None:
-        blocks = infeasible_blocks(layout)
-        if blocks:
-            names = ", ".join(str(b) for b in blocks)
-            raise AttemptError(
-                f"interval assignment is infeasible: the side equalities of blocks {names} "
-                "(a chord that does not close) force some edge to 0 intervals"
-            )
-        raise AttemptError(f"interval assignment failed: {res.message}")
-    counts = np.rint(res.x[:n]).astype(np.int64)
-    residual = a_eq @ counts if a_eq.shape[0] else np.zeros(0)
-    if np.any(counts < least) or np.any(residual != 0):
-        raise InternalError("interval assignment returned counts that break a side equality")
-    return counts
+    return _IntervalProgram(cost, constraints, integrality, bounds, a_eq, least)
 
 
 @cache

@@ -143,38 +143,56 @@ def mesh_layout(
     t0 = time.perf_counter()
     # The field when it grades the mesh, else None.
     graded = field if field is not None and not field.uniform else None
-    if graded is not None:
-        # Counts proved for a uniform size do not fit the field; the equalities are the same.
-        targets = field_targets(layout, graded)
-        fewest = field_minimum(layout, graded, targets)
-        exact = layer_counts(layout) if layout.layers else None
-        counts = assign_intervals(layout, size, targets=targets, fewest=fewest, exact=exact)
-    elif layout.layers:  # the counts across the bands are fixed: the rest's do not fit them
-        counts = assign_intervals(layout, size, exact=layer_counts(layout))
-    else:
-        counts = assign_intervals(layout, size) if intervals is None else intervals
+    counts = _interval_counts(layout, size, graded=graded, intervals=intervals)
     t1 = time.perf_counter()
     # A block whose transfinite interpolation folds gets the Winslow grid of its sides instead:
     # the smoothing never lowers the worst quad, so it would not unfold it. Part of the
     # transfinite stage (the block meshes); folded blocks are rare, the check is one pass.
     mesh = untangled(transfinite_mesh(layout, counts, field=graded))
     t2 = time.perf_counter()
-    # The smoothing spreads the boundary by the field and keeps each quad's size near the
-    # graded patch's.
-    spacing = field_spacing(layout.domain, graded) if graded is not None else uniform_spacing
-    kept = GRADED_SIZE_KEPT if graded is not None else None
     with stage(progress, "smoothing", f"{mesh.n_quads} quads"):
-        mesh = smoothed(
-            mesh,
-            layout.domain,
-            iterations=iterations,
-            method=smooth,
-            spacing=spacing,
-            size_kept=kept,
-            held=_band_nodes(layout, mesh),
-        )
+        mesh = _smoothed(mesh, layout, graded=graded, smooth=smooth, iterations=iterations)
     t3 = time.perf_counter()
     if validate:
         validate_mesh(mesh, layout.domain, layout_singularities(layout, mesh), size=size)
     t4 = time.perf_counter()
     return MeshResult(mesh, counts, MeshTimings(t1 - t0, t2 - t1, t3 - t2, t4 - t3))
+
+
+def _interval_counts(
+    layout: BlockLayout, size: float, *, graded: SizeField | None, intervals
+) -> np.ndarray:
+    """The interval counts of :func:`mesh_layout`: ``intervals`` when they fit, else assigned
+    anew, to the ``graded`` field where there is one: ``(n_edges,) int``."""
+    if graded is not None:
+        # Counts proved for a uniform size do not fit the field; the equalities are the same.
+        targets = field_targets(layout, graded)
+        fewest = field_minimum(layout, graded, targets)
+        exact = layer_counts(layout) if layout.layers else None
+        return assign_intervals(layout, size, targets=targets, fewest=fewest, exact=exact)
+    if layout.layers:  # the counts across the bands are fixed: the rest's do not fit them
+        return assign_intervals(layout, size, exact=layer_counts(layout))
+    return assign_intervals(layout, size) if intervals is None else intervals
+
+
+def _smoothed(
+    mesh: QuadMesh,
+    layout: BlockLayout,
+    *,
+    graded: SizeField | None,
+    smooth: str,
+    iterations: int,
+) -> QuadMesh:
+    """The smoothing of :func:`mesh_layout`: it spreads the boundary by the ``graded`` field
+    and keeps each quad's size near the graded patch's; the bands of layers are kept."""
+    spacing = field_spacing(layout.domain, graded) if graded is not None else uniform_spacing
+    kept = GRADED_SIZE_KEPT if graded is not None else None
+    return smoothed(
+        mesh,
+        layout.domain,
+        iterations=iterations,
+        method=smooth,
+        spacing=spacing,
+        size_kept=kept,
+        held=_band_nodes(layout, mesh),
+    )
