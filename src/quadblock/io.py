@@ -66,12 +66,17 @@ def write(
         from quadblock.writers.json_format import write_json
 
         write_json(path, result)
-        return
-    if isinstance(result, MeshedDomain | MeshedRegions) and suffix in (".html", ".htm"):
+    elif isinstance(result, MeshedDomain | MeshedRegions) and suffix in (".html", ".htm"):
         from quadblock.report_html import write_html_report
 
         write_html_report(path, result)
-        return
+    else:
+        _write_mesh_of(path, result, file_format=file_format, extrusion=extrusion)
+
+
+def _write_mesh_of(path, result, *, file_format: str | None, extrusion) -> None:
+    """Write the mesh of ``result`` (a :class:`MeshedDomain`, :class:`MeshedRegions` or
+    :class:`QuadMesh`) by the writer of its format; InputError for anything else."""
     from quadblock.writers.registry import write_mesh
 
     if isinstance(result, MeshedDomain):

@@ -81,6 +81,32 @@ def match_count(
         best = tries[-1]
     else:
         best = min(tries, key=lambda t: abs(t.elements - target))
+    notes = _match_notes(tries, best, target, tolerance=tolerance, failure=failure)
+    return MethodResult(
+        method,
+        "ok",
+        points=best.points,
+        quads=best.quads,
+        triangles=best.triangles,
+        quality=quad_quality(best.points, best.quads),
+        seconds=best.seconds,
+        seconds_total=float(sum(t.seconds for t in tries)),
+        size=best.size,
+        tries=len(tries),
+        notes=tuple(notes),
+    )
+
+
+def _match_notes(
+    tries: Sequence[PeerMesh],
+    best: PeerMesh,
+    target: int | None,
+    *,
+    tolerance: float,
+    failure: str | None,
+) -> list[str]:
+    """The notes of :func:`match_count`'s row: the size kept, how far its count is off the
+    ``target`` and what was tried round it, triangles left, a try that failed."""
     notes = [f"Mesh.MeshSizeMax = {best.size:.4g} (try {tries.index(best) + 1} of {len(tries)})"]
     if target is None:
         notes.append("no MA mesh to match: meshed once at Mesh.MeshSizeMax = h")
@@ -95,19 +121,7 @@ def match_count(
         notes.append(f"{len(best.triangles)} triangles left: measures are of the quads only")
     if failure:
         notes.append(failure)
-    return MethodResult(
-        method,
-        "ok",
-        points=best.points,
-        quads=best.quads,
-        triangles=best.triangles,
-        quality=quad_quality(best.points, best.quads),
-        seconds=best.seconds,
-        seconds_total=float(sum(t.seconds for t in tries)),
-        size=best.size,
-        tries=len(tries),
-        notes=tuple(notes),
-    )
+    return notes
 
 
 def _scattered(tries: Sequence[PeerMesh]) -> bool:

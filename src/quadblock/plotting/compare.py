@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import textwrap
+from typing import Any
 
 import numpy as np
 
@@ -36,7 +37,7 @@ def draw_elements(ax, points, quads, triangles=None, quality=None) -> None:
     from matplotlib.collections import PolyCollection
 
     points = np.asarray(points, dtype=float)
-    style = {"edgecolors": "#333", "linewidths": 0.3}
+    style: dict[str, Any] = {"edgecolors": "#333", "linewidths": 0.3}
     ax.add_collection(PolyCollection(points[np.asarray(quads)], facecolors=QUAD_COLOUR, **style))
     if triangles is not None and len(triangles):
         tris = PolyCollection(points[np.asarray(triangles)], facecolors=TRIANGLE_COLOUR, **style)

@@ -12,6 +12,24 @@ from quadblock.plotting.domain import draw_domain
 SINGULARITY_STYLE = {1: ("*", "#1f6fd1", "+1 (valence 5)"), -1: ("v", "#d1321f", "-1 (valence 3)")}
 
 
+def mark_point(
+    ax, point, marker: str, colour, *, size: float, edge_width: float, zorder: int, label, seen: set
+) -> None:
+    """One ``marker`` at ``point`` edged in black, in the legend as ``label`` the first time
+    ``seen`` meets it (``seen`` takes it then)."""
+    ax.plot(
+        *point,
+        marker,
+        color=colour,
+        ms=size,
+        mec="k",
+        mew=edge_width,
+        label=None if label in seen else label,
+        zorder=zorder,
+    )
+    seen.add(label)
+
+
 def draw_layout(ax, layout: BlockLayout, label_blocks: bool = True) -> None:
     """Draw ``layout`` on the matplotlib axes ``ax``."""
     import matplotlib
@@ -27,21 +45,21 @@ def draw_layout(ax, layout: BlockLayout, label_blocks: bool = True) -> None:
     for edge in layout.edges:
         if not edge.on_boundary:
             ax.plot(edge.points[:, 0], edge.points[:, 1], color="#222", lw=1.2)
-    seen = set()
+    seen: set[str] = set()
     for v in layout.vertices:
         if v.kind == "singularity":
             marker, colour, label = SINGULARITY_STYLE.get(np.sign(v.index), ("o", "k", "?"))
-            ax.plot(
-                *v.point,
+            mark_point(
+                ax,
+                v.point,
                 marker,
-                color=colour,
-                ms=11,
-                mec="k",
-                mew=0.6,
-                label=None if label in seen else label,
+                colour,
+                size=11,
+                edge_width=0.6,
                 zorder=5,
+                label=label,
+                seen=seen,
             )
-            seen.add(label)
         elif v.kind in ("junction", "boundary"):
             ax.plot(*v.point, "o", color="#444", ms=2.5, zorder=4)
     ax.set_aspect("equal")

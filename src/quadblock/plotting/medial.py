@@ -8,6 +8,8 @@ Colours follow the paper: tracks of type 1, 2, 3, 4 in green, blue, purple and y
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from quadblock.plotting import figure, frame, legend_outside, picture_bounds, save_figure, set_title
@@ -15,8 +17,20 @@ from quadblock.plotting.domain import draw_domain
 
 TRACK_COLOURS = {1: "#2ecc71", 2: "#3498db", 3: "#9b59b6", 4: "#f1c40f"}
 ANGLE_COLOURS = {0: "#e67e22", 1: "#27ae60", 2: "#2c6fbb"}
-NEGATIVE_STYLE = {"marker": "v", "color": "#d62728", "ms": 10, "mec": "k", "mew": 0.6}
-POSITIVE_STYLE = {"marker": "p", "color": "#1f4fd1", "ms": 11, "mec": "k", "mew": 0.6}
+NEGATIVE_STYLE: dict[str, Any] = {
+    "marker": "v",
+    "color": "#d62728",
+    "ms": 10,
+    "mec": "k",
+    "mew": 0.6,
+}
+POSITIVE_STYLE: dict[str, Any] = {
+    "marker": "p",
+    "color": "#1f4fd1",
+    "ms": 11,
+    "mec": "k",
+    "mew": 0.6,
+}
 
 
 def _boundary_between(boundary, loop: int, s_a: float, s_b: float) -> np.ndarray:
@@ -70,7 +84,7 @@ def draw_medial(ax, result, radii: bool = True, tracks: bool = True) -> None:
     axis = tr.axis
     domain = axis.domain
     draw_domain(ax, domain, corners=False, fill=not tracks)
-    handles = []
+    handles: list[Any] = []  # legend artists: patches and lines
     if tracks and len(tr):
         polys = track_polygons(tr)
         colours = [TRACK_COLOURS[int(t)] for t in tr.type]
@@ -87,7 +101,8 @@ def draw_medial(ax, result, radii: bool = True, tracks: bool = True) -> None:
         ]
     if radii and len(tr.samples):
         s = tr.samples
-        segs, cols = [], []
+        segs: list[np.ndarray] = []
+        cols: list[str] = []
         for side in (0, 1):
             # An altered radius (Fig. 9) is drawn up to the cross arm through its corner.
             reach = np.einsum("ij,ij->i", s.feet[:, side] - s.points, s.radii[:, side])

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from quadblock.plotting import figure, frame, legend_outside, picture_bounds, save_figure, set_title
-from quadblock.plotting.layout import SINGULARITY_STYLE
+from quadblock.plotting.layout import SINGULARITY_STYLE, mark_point
 from quadblock.regions import bounds_of, method_of
 
 #: The colour map of the scaled Jacobian, and the range it spans (a quad under 0.5 is poor).
@@ -63,22 +63,22 @@ def draw_mesh(ax, mesh, quality=None, colour: str = "block"):
 
 def _mark_singular_nodes(ax, mesh, quality) -> None:
     irregular = quality.interior & (quality.valence != 4)
-    seen = set()
+    seen: set[str] = set()
     for node in np.flatnonzero(irregular):
         index = int(np.sign(quality.valence[node] - 4))
         marker, colour, label = SINGULARITY_STYLE.get(index, ("o", "k", "?"))
         label = f"valence {quality.valence[node]}"
-        ax.plot(
-            *mesh.points[node],
+        mark_point(
+            ax,
+            mesh.points[node],
             marker,
-            color=colour,
-            ms=9,
-            mec="k",
-            mew=0.5,
-            label=None if label in seen else label,
+            colour,
+            size=9,
+            edge_width=0.5,
             zorder=5,
+            label=label,
+            seen=seen,
         )
-        seen.add(label)
 
 
 def _summary(result) -> str:

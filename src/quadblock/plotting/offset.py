@@ -8,6 +8,7 @@ import numpy as np
 
 from quadblock.plotting import figure, frame, legend_outside, picture_bounds, save_figure, set_title
 from quadblock.plotting.domain import draw_domain
+from quadblock.plotting.layout import mark_point
 
 SINGULARITY_STYLE = {
     1: ("*", "#1f6fd1", 13, "+1 (valence 5)"),
@@ -23,13 +24,25 @@ def draw_offset(ax, pattern, singularities: Sequence = (), radii: bool = True) -
     singularities are marked (-1: red triangle, +1: blue star) with short arrows along their
     radii.
     """
-    import matplotlib
-    from matplotlib.patches import PathPatch
-    from matplotlib.path import Path as MplPath
-
     domain = pattern.domain
     draw_domain(ax, domain, corners=False)
-    dev = domain.tolerance.sample
+    _draw_steps(ax, pattern)
+    _draw_global_invalid_loops(ax, pattern)
+    span = float(np.hypot(*(np.subtract(domain.bounds[2:], domain.bounds[:2]))))
+    arrow = min(pattern.size, 0.06 * span) if radii else 0.0
+    seen: set[str] = set()
+    for s in singularities:
+        _draw_singularity(ax, s, arrow=arrow, seen=seen)
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+
+
+def _draw_steps(ax, pattern) -> None:
+    """Each offset step as thin lines coloured from the boundary (dark) to the last shape
+    (light), its local invalid loops dotted."""
+    import matplotlib
+
+    dev = pattern.domain.tolerance.sample
     steps = pattern.steps[1:]
     colours = matplotlib.colormaps["viridis"]
     for j, step in enumerate(steps):
@@ -42,8 +55,14 @@ def draw_offset(ax, pattern, singularities: Sequence = (), radii: bool = True) -
             if not inv.is_global:
                 ring = inv.rings[0]
                 ax.plot(ring[:, 0], ring[:, 1], color="#888", lw=0.5, ls=":", zorder=2)
-    labelled = False
-    for gil in pattern.gils:
+
+
+def _draw_global_invalid_loops(ax, pattern) -> None:
+    """The global invalid loops, hatched; the first one in the legend."""
+    from matplotlib.patches import PathPatch
+    from matplotlib.path import Path as MplPath
+
+    for k, gil in enumerate(pattern.gils):
         vertices, codes = [], []
         for ring in gil.rings:
             vertices.extend(ring)
@@ -56,43 +75,32 @@ def draw_offset(ax, pattern, singularities: Sequence = (), radii: bool = True) -
                 hatch="////",
                 lw=0.8,
                 zorder=3,
-                label=None if labelled else "global invalid loop",
+                label=None if k else "global invalid loop",
             )
         )
-        labelled = True
-    seen = set()
-    span = float(np.hypot(*(np.subtract(domain.bounds[2:], domain.bounds[:2]))))
-    arrow = min(pattern.size, 0.06 * span)
-    for s in singularities:
-        marker, colour, size, label = SINGULARITY_STYLE[1 if s.index > 0 else -1]
-        ax.plot(
-            *s.point,
-            marker,
+
+
+def _draw_singularity(ax, s, *, arrow: float, seen: set) -> None:
+    """The marker of singularity ``s`` and arrows ``arrow`` long along its radii (none for 0)."""
+    marker, colour, size, label = SINGULARITY_STYLE[1 if s.index > 0 else -1]
+    mark_point(
+        ax, s.point, marker, colour, size=size, edge_width=0.6, zorder=6, label=label, seen=seen
+    )
+    if arrow and s.radii:
+        r = np.asarray(s.radii)
+        ax.quiver(
+            np.full(len(r), s.point[0]),
+            np.full(len(r), s.point[1]),
+            r[:, 0] * arrow,
+            r[:, 1] * arrow,
+            angles="xy",
+            scale_units="xy",
+            scale=1.0,
+            width=0.003,
             color=colour,
-            ms=size,
-            mec="k",
-            mew=0.6,
-            zorder=6,
-            label=None if label in seen else label,
+            alpha=0.7,
+            zorder=5,
         )
-        seen.add(label)
-        if radii and s.radii:
-            r = np.asarray(s.radii)
-            ax.quiver(
-                np.full(len(r), s.point[0]),
-                np.full(len(r), s.point[1]),
-                r[:, 0] * arrow,
-                r[:, 1] * arrow,
-                angles="xy",
-                scale_units="xy",
-                scale=1.0,
-                width=0.003,
-                color=colour,
-                alpha=0.7,
-                zorder=5,
-            )
-    ax.set_aspect("equal")
-    ax.autoscale_view()
 
 
 def plot_offset(pattern, singularities: Sequence, path, title: str = "", window=None) -> None:

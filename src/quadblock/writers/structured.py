@@ -93,62 +93,96 @@ def face_runs(mesh) -> list[FaceRun]:
     InternalError
         When a block face edge is neither on the boundary nor shared with another block face.
     """
-    n = max(mesh.n_points, 1)
-
-    def key(a, b):
-        return np.minimum(a, b) * n + np.maximum(a, b)
-
-    # Every edge on any block face: where it is (block, face, position along the face).
-    loc_block, loc_face, loc_pos, loc_key = [], [], [], []
-    for b, grid in enumerate(mesh.block_nodes):
-        for f, face in enumerate(FACES):
-            nodes = face_nodes(grid, face)
-            loc_key.append(key(nodes[:-1], nodes[1:]))
-            loc_block.append(np.full(len(nodes) - 1, b))
-            loc_face.append(np.full(len(nodes) - 1, f))
-            loc_pos.append(np.arange(len(nodes) - 1))
-    if not loc_key:
+    edges = _FaceEdges.of(mesh)
+    if edges is None:
         return []
-    keys = np.concatenate(loc_key)
-    where = np.column_stack([np.concatenate(v) for v in (loc_block, loc_face, loc_pos)])
-    order = np.argsort(keys, kind="stable")
-    sorted_keys = keys[order]
-
-    bkeys = key(mesh.boundary_edges[:, 0], mesh.boundary_edges[:, 1])
-    border = np.argsort(bkeys)
-    bsorted = bkeys[border]
-
     runs: list[FaceRun] = []
     for b, grid in enumerate(mesh.block_nodes):
         for face in FACES:
-            nodes = face_nodes(grid, face)
-            edge_keys = key(nodes[:-1], nodes[1:])
-            # The patch of each edge, or the other place that has it.
-            at = np.searchsorted(bsorted, edge_keys)
-            at = np.minimum(at, max(len(bsorted) - 1, 0))
-            is_boundary = (bsorted[at] == edge_keys) if len(bsorted) else np.zeros(0, bool)
-            labels = []
-            for p, k in enumerate(edge_keys):
-                if len(bsorted) and is_boundary[p]:
-                    labels.append(("patch", int(mesh.boundary_patches[border[at[p]]])))
-                    continue
-                lo, hi = np.searchsorted(sorted_keys, [k, k + 1])
-                others = [
-                    tuple(int(v) for v in where[order[m]])
-                    for m in range(lo, hi)
-                    if tuple(where[order[m]]) != (b, FACES.index(face), p)
-                ]
-                if len(others) != 1:
-                    raise InternalError(
-                        f"block {b} face {face} edge {p}: neither boundary nor shared once"
-                    )
-                ob, of, op = others[0]
-                # Same direction if the donor face's node ``op`` is our node ``p``.
-                donor_nodes = face_nodes(mesh.block_nodes[ob], FACES[of])
-                forward = donor_nodes[op] == nodes[p]
-                labels.append(("block", ob, of, op if forward else op + 1, 1 if forward else -1))
-            runs.extend(_group(b, face, labels))
+            runs.extend(_group(b, face, edges.labels(mesh, b, face, face_nodes(grid, face))))
     return runs
+
+
+@dataclass(frozen=True)
+class _FaceEdges:
+    """Every edge on a block face and on the boundary, sorted by key, to look edges up.
+
+    An edge's key is ``min * n + max`` of its two nodes (``n`` nodes in the mesh).
+
+    Attributes
+    ----------
+    n : int
+    keys : (k,) int
+        The keys of the block-face edges, sorted.
+    where : (k, 3) int
+        Where each of them is: (block, face, position along the face).
+    boundary_keys : (m,) int
+        The keys of the boundary edges, sorted.
+    boundary_order : (m,) int
+        The boundary edge of each of them.
+    """
+
+    n: int
+    keys: np.ndarray
+    where: np.ndarray
+    boundary_keys: np.ndarray
+    boundary_order: np.ndarray
+
+    @classmethod
+    def of(cls, mesh) -> _FaceEdges | None:
+        """The edges of ``mesh``; None when it has no block."""
+        n = max(mesh.n_points, 1)
+        loc_block, loc_face, loc_pos, loc_key = [], [], [], []
+        for b, grid in enumerate(mesh.block_nodes):
+            for f, face in enumerate(FACES):
+                nodes = face_nodes(grid, face)
+                loc_key.append(_edge_key(nodes[:-1], nodes[1:], n))
+                loc_block.append(np.full(len(nodes) - 1, b))
+                loc_face.append(np.full(len(nodes) - 1, f))
+                loc_pos.append(np.arange(len(nodes) - 1))
+        if not loc_key:
+            return None
+        keys = np.concatenate(loc_key)
+        where = np.column_stack([np.concatenate(v) for v in (loc_block, loc_face, loc_pos)])
+        order = np.argsort(keys, kind="stable")
+        bkeys = _edge_key(mesh.boundary_edges[:, 0], mesh.boundary_edges[:, 1], n)
+        border = np.argsort(bkeys)
+        return cls(n, keys[order], where[order], bkeys[border], border)
+
+    def labels(self, mesh, b: int, face: str, nodes: np.ndarray) -> list[tuple]:
+        """The patch of each edge along ``face`` of block ``b`` (its ``nodes``), or the other
+        place that has it: ``("patch", k)`` or ``("block", ob, of, op, step)``."""
+        bsorted = self.boundary_keys
+        edge_keys = _edge_key(nodes[:-1], nodes[1:], self.n)
+        at = np.searchsorted(bsorted, edge_keys)
+        at = np.minimum(at, max(len(bsorted) - 1, 0))
+        is_boundary = (bsorted[at] == edge_keys) if len(bsorted) else np.zeros(0, bool)
+        labels: list[tuple] = []
+        for p, k in enumerate(edge_keys):
+            if len(bsorted) and is_boundary[p]:
+                labels.append(("patch", int(mesh.boundary_patches[self.boundary_order[at[p]]])))
+                continue
+            lo, hi = np.searchsorted(self.keys, [k, k + 1])
+            others = [
+                tuple(int(v) for v in self.where[m])
+                for m in range(lo, hi)
+                if tuple(self.where[m]) != (b, FACES.index(face), p)
+            ]
+            if len(others) != 1:
+                raise InternalError(
+                    f"block {b} face {face} edge {p}: neither boundary nor shared once"
+                )
+            ob, of, op = others[0]
+            # Same direction if the donor face's node ``op`` is our node ``p``.
+            donor_nodes = face_nodes(mesh.block_nodes[ob], FACES[of])
+            forward = donor_nodes[op] == nodes[p]
+            labels.append(("block", ob, of, op if forward else op + 1, 1 if forward else -1))
+        return labels
+
+
+def _edge_key(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
+    """The key of the edges from nodes ``a`` to ``b``, the same either way round."""
+    return np.minimum(a, b) * n + np.maximum(a, b)
 
 
 def _group(block: int, face: str, labels: list) -> list[FaceRun]:
