@@ -253,7 +253,7 @@ def _split(layout, sides, counts) -> list[tuple[list[int], list[int]]]:
     cuts: list[set[int]] = [set() for _ in layout.edges]
 
     def positions(entries: list[_Entry]) -> set[int]:
-        out = set()
+        out: set[int] = set()
         for x in entries:
             out.update((x.offset, x.offset + x.count))
             for c in cuts[x.edge]:
@@ -532,7 +532,7 @@ class _Sides:
     where a vertex on the axis is one vertex for both."""
 
     thickness: float
-    wedge: object = None
+    wedge: Wedge | None = None
 
     def place(self, xy: np.ndarray, side: int) -> np.ndarray:
         xy = np.asarray(xy, dtype=float).reshape(-1, 2)
@@ -774,7 +774,7 @@ def intervals_from_mesh(layout, mesh) -> list[int]:
     missing = [e for e, n in enumerate(counts) if n is None]
     if missing:
         raise InputError(f"layout edges {missing} are on no block side")
-    return [int(n) for n in counts]
+    return [int(n) for n in counts if n is not None]
 
 
 def fractions_from_mesh(layout, mesh, intervals) -> list[np.ndarray]:

@@ -210,17 +210,21 @@ def _internal_faces(mesh, layers: int):
     swap = cell[first] > cell[second]
     own = np.where(swap, second, first)
     nbr = np.where(swap, first, second)
-    faces, owners, neighbours = [], [], []
+    face_parts: list[np.ndarray] = []
+    owner_parts: list[np.ndarray] = []
+    neighbour_parts: list[np.ndarray] = []
     for level in range(layers):
         lo, hi = level * n, (level + 1) * n
-        faces.append(np.column_stack([a[own] + lo, b[own] + lo, b[own] + hi, a[own] + hi]))
-        owners.append(cell[own] + level * m)
-        neighbours.append(cell[nbr] + level * m)
+        face_parts.append(np.column_stack([a[own] + lo, b[own] + lo, b[own] + hi, a[own] + hi]))
+        owner_parts.append(cell[own] + level * m)
+        neighbour_parts.append(cell[nbr] + level * m)
         if level + 1 < layers:  # between this layer and the next, normal +z
-            faces.append(quads + hi)
-            owners.append(np.arange(m) + level * m)
-            neighbours.append(np.arange(m) + (level + 1) * m)
-    faces, owners, neighbours = (np.concatenate(x) for x in (faces, owners, neighbours))
+            face_parts.append(quads + hi)
+            owner_parts.append(np.arange(m) + level * m)
+            neighbour_parts.append(np.arange(m) + (level + 1) * m)
+    faces, owners, neighbours = (
+        np.concatenate(x) for x in (face_parts, owner_parts, neighbour_parts)
+    )
     by_cells = np.lexsort((neighbours, owners))
     single = np.ones(len(key), bool)
     single[first] = single[second] = False
@@ -312,21 +316,21 @@ def wedge_polymesh(mesh, wedge) -> PolyMesh:
     keep = (faces >= 0).sum(axis=1) >= 3
     if not keep[: len(flat.neighbour)].all():
         raise InputError("wedge: an internal edge of the mesh lies on the axis")
-    patches, start, order = [], len(flat.neighbour), [np.arange(len(flat.neighbour))]
+    patches, start, pieces = [], len(flat.neighbour), [np.arange(len(flat.neighbour))]
     for patch in flat.patches:
         ids = np.arange(patch.start, patch.start + patch.count)
         if patch.type == "empty":  # the ends: front faces come at even places, back at odd
             ends = end_patches(wedge)  # front at -angle/2, back at +angle/2
             for (name, kind), part in zip(ends, (ids[0::2], ids[1::2]), strict=True):
                 patches.append(FoamPatch(name, kind, start, len(part)))
-                order.append(part)
+                pieces.append(part)
                 start += len(part)
             continue
         ids = ids[keep[ids]]  # a patch all along the axis stays, with no face, as blockMesh has it
         patches.append(FoamPatch(patch.name, patch.type, start, len(ids), patch.groups))
-        order.append(ids)
+        pieces.append(ids)
         start += len(ids)
-    order = np.concatenate(order)
+    order = np.concatenate(pieces)
     points = np.vstack([wedge.placed(mesh.points, -1), wedge.placed(mesh.points, +1)])
     used = np.zeros(2 * n, bool)
     faces = faces[order]

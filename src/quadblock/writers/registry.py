@@ -149,8 +149,8 @@ def check_mesh(mesh) -> None:
     """
     n = mesh.n_points
     if not np.isfinite(mesh.points).all():
-        bad = int(np.flatnonzero(~np.isfinite(mesh.points).all(axis=1))[0])
-        raise InputError(f"mesh: node {bad} has a coordinate that is not a finite number")
+        node = int(np.flatnonzero(~np.isfinite(mesh.points).all(axis=1))[0])
+        raise InputError(f"mesh: node {node} has a coordinate that is not a finite number")
     for what, array in (("quad", mesh.quads), ("boundary edge", mesh.boundary_edges)):
         outside = (array < 0) | (array >= n)
         if outside.any():
@@ -308,5 +308,7 @@ def _write_blockmeshdict(path, mesh, layout, *, intervals, extrusion) -> None:
         intervals = intervals_from_mesh(layout, mesh)
     types = patch_type_table(mesh)
     # The mesh's own spacing along every edge (graded, or evened by the smoothing).
-    graded = {"patch_types": types, "fractions": fractions_from_mesh(layout, mesh, intervals)}
-    write_blockmeshdict(path, layout, intervals, extrusion=extrusion, **graded)
+    fractions = fractions_from_mesh(layout, mesh, intervals)
+    write_blockmeshdict(
+        path, layout, intervals, extrusion=extrusion, patch_types=types, fractions=fractions
+    )
