@@ -38,6 +38,7 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
+from typing import Any
 from uuid import uuid4
 
 from quadblock.errors import InputError, MissingDependencyError, OptionError, QuadblockWarning
@@ -892,7 +893,12 @@ def batch(
     if timeout is not None and not (isinstance(timeout, int | float) and timeout > 0):
         raise OptionError(f"timeout must be a positive number of seconds, not {timeout!r}")
     check_outdir(outdir, found, formats)
-    options = {"outdir": outdir, "formats": formats, "timeout": timeout, "progress": progress}
+    options: dict[str, Any] = {
+        "outdir": outdir,
+        "formats": formats,
+        "timeout": timeout,
+        "progress": progress,
+    }
     if client is not None and (workers is not None or scheduler is not None):
         raise OptionError("client is a cluster of its own: not with workers or scheduler")
     if client is not None:

@@ -103,7 +103,7 @@ def block_layouts(
     from quadblock.partition.crossfield import BoundaryIndex
 
     boundary = BoundaryIndex.of(domain)
-    first_error = None
+    first_error = ""
     for number, attempt in enumerate(LAYOUT_ATTEMPTS, 1):
         try:
             layout, intervals = layout_attempt(

@@ -25,6 +25,7 @@ from quadblock.layout.model import (
     LayoutEdge,
     LayoutVertex,
     SideRef,
+    VertexKind,
 )
 from quadblock.partition.crossfield import BoundaryIndex
 from quadblock.partition.trace import (
@@ -83,7 +84,7 @@ class _Vertices:
         for k, v in enumerate(self.items):
             if math.hypot(v.point[0] - p[0], v.point[1] - p[1]) <= self.merge:
                 return k
-        self.items.append(LayoutVertex((float(p[0]), float(p[1])), kind, index, n))
+        self.items.append(LayoutVertex((float(p[0]), float(p[1])), VertexKind(kind), index, n))
         return len(self.items) - 1
 
 
@@ -99,7 +100,7 @@ def _boundary_edges(domain, stops: list[_BoundaryStop], vertices, sample_dev):
         count = len(loop.curves)
         for k, a in enumerate(mine):
             b = mine[(k + 1) % len(mine)]
-            pieces = []
+            pieces: list[BoundaryPiece] = []
             c, t = a.curve, a.t
             # Walk forward along the loop from a to b, curve by curve.
             for _ in range(count + 1):
@@ -114,7 +115,7 @@ def _boundary_edges(domain, stops: list[_BoundaryStop], vertices, sample_dev):
                     if b.t > 0:
                         pieces.append(BoundaryPiece(li, c, 0.0, b.t))
                     break
-            pts = []
+            pts: list[np.ndarray] = []
             for piece in pieces:
                 curve = loop.curves[piece.curve]
                 ts = curve.sample_params(sample_dev)
@@ -251,7 +252,9 @@ def _splitting_line(exc: _FaceError, lines, left_out, *, domain, boundary) -> Pa
         if interior < math.radians(MIN_SPLIT_ANGLE_DEG):
             return None
         start = _source_end(exc.vertex_tips.get(vertex, ()), point)
-        end = start and _ray_end(point, bisector, lines, left_out, domain=domain, boundary=boundary)
+        if start is None:
+            continue
+        end = _ray_end(point, bisector, lines, left_out, domain=domain, boundary=boundary)
         if end is not None:
             return PartitionLine(np.array([point, end.point], dtype=float), start, end)
     return None
@@ -294,29 +297,78 @@ def _ray_end(point, direction, lines, left_out, *, domain, boundary) -> Endpoint
 
 def _build(domain, lines, singularity_index, method, boundary, left_out) -> BlockLayout:
     """The layout of ``lines`` less those in ``left_out``; :class:`_FaceError` on a bad face."""
-    tol = domain.tolerance
-    vertices = _Vertices(10 * tol.chain)
-    stops: list[_BoundaryStop] = []
-    corner_vertex = {}
-    for ci, c in enumerate(domain.corners):
-        v = vertices.add(c.point, "corner", n=c.n)
-        corner_vertex[ci] = v
-        stops.append(_BoundaryStop(c.loop, c.curve, 0.0, v))
-    # Patch changes along a loop split it too.
-    for li, loop in enumerate(domain.loops):
-        for k in range(len(loop.curves)):
-            if len(loop.curves) > 1 and loop.names[k] != loop.names[k - 1]:
-                v = vertices.add(loop.curves[k].start, "boundary", n=2)
-                if not any(s.vertex == v for s in stops):
-                    stops.append(_BoundaryStop(li, k, 0.0, v))
-    line_points = [np.array(line.points, dtype=float) for line in lines]
+    made = _LayoutBuilder(
+        domain, lines, singularity_index=singularity_index, boundary=boundary, left_out=left_out
+    )
+    made.add_boundary_stops()
+    made.add_line_ends()
+    edges, edge_line = made.line_edges()
+    outline = _boundary_edges(domain, made.stops, made.vertices, domain.tolerance.sample)
+    edges = outline + edges
+    edge_line = [-1] * len(outline) + edge_line
+    vertices = made.vertices.items
+    blocks = _faces_to_blocks(domain, vertices, edges, (edge_line, made.tips))
+    return BlockLayout(domain, tuple(vertices), tuple(edges), tuple(blocks), method, ())
 
-    def endpoint_vertex(end, line_id: int, at_start: bool) -> int | None:
+
+class _LayoutBuilder:
+    """The vertices and edges of the layout of :func:`_build`, made step by step.
+
+    The order of the steps numbers the vertices: the domain's corners and patch changes, the
+    ends of the lines kept, then their junctions.
+
+    Attributes
+    ----------
+    vertices : _Vertices
+    stops : list of _BoundaryStop
+        Where the loops are cut into boundary edges.
+    starts, ends : dict of int to int
+        The vertex at each end of each line kept, by line.
+    splits : dict of int to list of (float, int)
+        Per line, the arc lengths where other lines end on it, and their vertices.
+    tips : dict of int to set
+        What each vertex is to the repair of a face (build_layout): a corner, a line's end.
+    """
+
+    def __init__(self, domain, lines, *, singularity_index, boundary, left_out) -> None:
+        self.domain = domain
+        self.lines = lines
+        self.singularity_index = singularity_index
+        self.boundary = boundary
+        self.kept = [k for k in range(len(lines)) if k not in left_out]
+        self.vertices = _Vertices(10 * domain.tolerance.chain)
+        self.stops: list[_BoundaryStop] = []
+        self.corner_vertex: dict[int, int] = {}
+        self.line_points: list[np.ndarray] = []
+        self.starts: dict[int, int] = {}
+        self.ends: dict[int, int] = {}
+        self.splits: dict[int, list[tuple[float, int]]] = {k: [] for k in range(len(lines))}
+        self.tips: dict[int, set] = {}
+
+    def add_boundary_stops(self) -> None:
+        """A vertex at every corner of the domain, and where the patch changes along a loop
+        (that splits it too)."""
+        domain, vertices = self.domain, self.vertices
+        for ci, c in enumerate(domain.corners):
+            v = vertices.add(c.point, "corner", n=c.n)
+            self.corner_vertex[ci] = v
+            self.stops.append(_BoundaryStop(c.loop, c.curve, 0.0, v))
+        for li, loop in enumerate(domain.loops):
+            for k in range(len(loop.curves)):
+                if len(loop.curves) > 1 and loop.names[k] != loop.names[k - 1]:
+                    v = vertices.add(loop.curves[k].start, "boundary", n=2)
+                    if not any(s.vertex == v for s in self.stops):
+                        self.stops.append(_BoundaryStop(li, k, 0.0, v))
+
+    def endpoint_vertex(self, end, line_id: int, at_start: bool) -> int | None:
+        """The vertex of ``end`` of line ``line_id``; None for a junction (resolved later)."""
+        vertices = self.vertices
         if end.kind == SOURCE_SINGULARITY:
-            return vertices.add(end.point, "singularity", index=singularity_index[end.ref])
+            return vertices.add(end.point, "singularity", index=self.singularity_index[end.ref])
         if end.kind == SOURCE_CORNER:
-            return corner_vertex[end.ref]
+            return self.corner_vertex[end.ref]
         if end.kind == END_BOUNDARY:
+            boundary, domain = self.boundary, self.domain
             li, ci = boundary.curve_of[end.ref]
             t0, t1 = boundary.params[end.ref]
             a, b = boundary.segments[end.ref]
@@ -327,54 +379,59 @@ def _build(domain, lines, singularity_index, method, boundary, left_out) -> Bloc
             curve = domain.loops[li].curves[ci]
             t, on_curve = _project_on_curve(curve, t0 + f * (t1 - t0), np.asarray(end.point))
             # The line ends exactly on the true curve.
-            pts = line_points[line_id]
+            pts = self.line_points[line_id]
             pts[0 if at_start else -1] = on_curve
             if t >= 1.0 - 1e-12:
                 ci, t = (ci + 1) % len(domain.loops[li].curves), 0.0
             v = vertices.add(on_curve, "boundary", n=2)
-            if not any(s.vertex == v for s in stops):
-                stops.append(_BoundaryStop(int(li), int(ci), float(t), v))
+            if not any(s.vertex == v for s in self.stops):
+                self.stops.append(_BoundaryStop(int(li), int(ci), float(t), v))
             return v
         return None  # a junction: resolved below
 
-    kept = [k for k in range(len(lines)) if k not in left_out]
-    starts, ends = [None] * len(lines), [None] * len(lines)
-    for k in kept:
-        starts[k] = endpoint_vertex(lines[k].start, k, True)
-        ends[k] = endpoint_vertex(lines[k].end, k, False)
-    # Junctions: a line ending on another splits that other line.
-    splits: dict[int, list[tuple[float, int]]] = {k: [] for k in range(len(lines))}
-    # What each vertex is to the repair of a face (build_layout): a corner, a line's end.
-    tips: dict[int, set] = {v: {("corner", ci)} for ci, v in corner_vertex.items()}
-    for k in kept:
-        for end, v in ((lines[k].start, starts[k]), (lines[k].end, ends[k])):
-            if end.kind == SOURCE_SINGULARITY:
-                tips.setdefault(v, set()).add(("singularity", end.ref))
-        if lines[k].end.kind == END_JUNCTION:
-            v = vertices.add(line_points[k][-1], "junction", n=2)
-            ends[k] = v
-            splits[lines[k].end.ref].append((lines[k].end.at, v))
-            tips.setdefault(v, set()).add(("junction", k))
-    edges: list[LayoutEdge] = []
-    edge_line: list[int] = []
-    for k in kept:
-        pts = line_points[k]
-        cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
-        cuts = sorted(splits[k])
-        previous_vertex, previous_at = starts[k], 0.0
-        for at, v in [*cuts, (cum[-1], ends[k])]:
-            piece = _polyline_between(pts, cum, previous_at, at)
-            if previous_vertex != v and len(piece) >= 2:
-                piece[0] = vertices.items[previous_vertex].point
-                piece[-1] = vertices.items[v].point
-                edges.append(LayoutEdge(previous_vertex, v, piece))
-                edge_line.append(k)
-            previous_vertex, previous_at = v, at
-    outline = _boundary_edges(domain, stops, vertices, tol.sample)
-    edges = outline + edges
-    edge_line = [-1] * len(outline) + edge_line
-    blocks = _faces_to_blocks(domain, vertices.items, edges, (edge_line, tips))
-    return BlockLayout(domain, tuple(vertices.items), tuple(edges), tuple(blocks), method, ())
+    def add_line_ends(self) -> None:
+        """The vertices at the ends of the lines kept; then the junctions, where a line
+        ending on another splits that other line."""
+        lines, kept = self.lines, self.kept
+        self.line_points = [np.array(line.points, dtype=float) for line in lines]
+        for k in kept:
+            start = self.endpoint_vertex(lines[k].start, k, True)
+            end = self.endpoint_vertex(lines[k].end, k, False)
+            if start is not None:
+                self.starts[k] = start
+            if end is not None:
+                self.ends[k] = end
+        tips = self.tips
+        tips.update({v: {("corner", ci)} for ci, v in self.corner_vertex.items()})
+        for k in kept:
+            for tip, at in ((lines[k].start, self.starts.get(k)), (lines[k].end, self.ends.get(k))):
+                if tip.kind == SOURCE_SINGULARITY and at is not None:
+                    tips.setdefault(at, set()).add(("singularity", tip.ref))
+            if lines[k].end.kind == END_JUNCTION:
+                v = self.vertices.add(self.line_points[k][-1], "junction", n=2)
+                self.ends[k] = v
+                self.splits[lines[k].end.ref].append((lines[k].end.at, v))
+                tips.setdefault(v, set()).add(("junction", k))
+
+    def line_edges(self) -> tuple[list[LayoutEdge], list[int]]:
+        """The edges of the lines kept, cut at their junctions, and the line of each."""
+        edges: list[LayoutEdge] = []
+        edge_line: list[int] = []
+        items = self.vertices.items
+        for k in self.kept:
+            pts = self.line_points[k]
+            cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+            cuts = sorted(self.splits[k])
+            previous_vertex, previous_at = self.starts[k], 0.0
+            for at, v in [*cuts, (cum[-1], self.ends[k])]:
+                piece = _polyline_between(pts, cum, previous_at, at)
+                if previous_vertex != v and len(piece) >= 2:
+                    piece[0] = items[previous_vertex].point
+                    piece[-1] = items[v].point
+                    edges.append(LayoutEdge(previous_vertex, v, piece))
+                    edge_line.append(k)
+                previous_vertex, previous_at = v, at
+        return edges, edge_line
 
 
 def _polyline_between(points, cum, a: float, b: float) -> np.ndarray:
@@ -459,12 +516,12 @@ def _block_of_cycle(domain, vertices, edges, cycle, tail, angle) -> Block:
         )
     # The face's four corners are where its boundary turns most (about 90° each; the outer
     # blocks of an O-grid turn 45° at a singularity); T-junctions and smooth points turn ~0.
-    turning = []
+    turns = []
     for k, h in enumerate(cycle):
         incoming = _arrival(edges, cycle[k - 1])
         outgoing = np.array([math.cos(angle[h]), math.sin(angle[h])])
-        turning.append(math.pi - interior_angle(incoming, outgoing))
-    turning = np.array(turning)
+        turns.append(math.pi - interior_angle(incoming, outgoing))
+    turning = np.array(turns)
     raw = turning.copy()
     # At a domain corner eq. (3) decides: a face angle wanting two elements there is the
     # middle of a block side, never a block corner (the corner node then has two quads).
@@ -516,4 +573,4 @@ def _block_of_cycle(domain, vertices, edges, cycle, tail, angle) -> Block:
         a, b = corners[s], corners[(s + 1) % 4]
         span = [cycle[(a + i) % len(cycle)] for i in range((b - a) % len(cycle))]
         sides.append(tuple(SideRef(h >> 1, h % 2 == 0) for h in span))
-    return Block(tuple(sides))
+    return Block((sides[0], sides[1], sides[2], sides[3]))

@@ -60,8 +60,8 @@ def validate_layout(layout: BlockLayout, singularities=()) -> None:
     for b in range(len(layout.blocks)):
         corners = set(layout.block_corners(b))
         for s in range(4):
-            for vertex in layout.side_vertices(b, s)[:-1]:
-                elements[vertex] += 1 if vertex in corners else 2
+            for node in layout.side_vertices(b, s)[:-1]:
+                elements[node] += 1 if node in corners else 2
     for k, vertex in enumerate(layout.vertices):
         if vertex.kind == "singularity" and elements[k] != 4 + vertex.index:
             raise AttemptError(
