@@ -6,8 +6,8 @@ Run with ``.venv/bin/python bench/bench_batch.py`` (``--cases 500 --workers 2`` 
 (about 200 quads, a few tenths of a second each) into ``.vtu`` and a report.
 
 Both runs are in this one process, side by side: first every case by
-:func:`quadblock.batch.run_case` in a loop (the serial time, after one warm-up case), then all
-of them by :func:`quadblock.batch.run_cases` on a local cluster of ``--workers`` processes
+:func:`quadblock.batching.run_case` in a loop (the serial time, after one warm-up case), then all
+of them by :func:`quadblock.batching.run_cases` on a local cluster of ``--workers`` processes
 (the cluster's start is timed apart). Columns: cases, the serial wall time, the cluster's
 start, the batch's wall time, the speed-up (serial / batch), the cases' own time (the sum of
 the rows' seconds) in each run, and the per-case overhead of the scheduler:
@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from quadblock.batch import Case, open_client, run_case, run_cases
+from quadblock.batching import Case, open_client, run_case, run_cases
 
 
 def plates(folder: Path, count: int, seed: int = 0) -> list[Case]:

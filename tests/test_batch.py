@@ -20,8 +20,9 @@ pytest.importorskip("pyarrow")
 
 import pandas as pd
 
+import quadblock.batching
 from canonical import PLATE_WITH_HOLE
-from quadblock.batch import (
+from quadblock.batching import (
     RESULTS_CSV,
     RESULTS_PARQUET,
     STARTED_TOPIC,
@@ -182,7 +183,7 @@ def test_a_missing_batch_extra_is_exit_2_before_any_work(tmp_path, capsys, monke
 
 
 def test_a_scheduler_that_cannot_be_reached_is_exit_2(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(sys.modules["quadblock.batch"], "CONNECT_SECONDS", 1)
+    monkeypatch.setattr(quadblock.batching, "CONNECT_SECONDS", 1)
     out = tmp_path / "out"
     argv = ["batch", str(_rectangle(tmp_path / "a.json", 1)), "-o", str(out)]
     status, err = _cli([*argv, "--scheduler", "tcp://127.0.0.1:9"], capsys)
@@ -212,8 +213,7 @@ def test_scheduler_option_runs_on_the_cluster_at_that_address(tmp_path, capsys):
 def test_a_cluster_without_workers_fails_its_cases_instead_of_waiting(tmp_path, monkeypatch):
     from distributed import Client, LocalCluster
 
-    # quadblock.batch is the function; the module is the one in sys.modules.
-    monkeypatch.setattr(sys.modules["quadblock.batch"], "NO_WORKER_SECONDS", 1)
+    monkeypatch.setattr(quadblock.batching, "NO_WORKER_SECONDS", 1)
     case = Case("a", _rectangle(tmp_path / "a.json", 1), "ma", SIZE)
     with (
         LocalCluster(n_workers=0, processes=False, dashboard_address=":0") as cluster,
@@ -336,7 +336,7 @@ def test_a_vtm_folder_that_is_also_a_case_folder_is_refused_before_any_work(tmp_
 def test_what_a_timed_out_case_wrote_in_the_race_with_its_cancel_is_removed(tmp_path):
     # The race of the timeout test, made deterministic: the case's worker finished writing
     # after the driver had given the case its timeout row.
-    from quadblock.batch import _retract_timed_out
+    from quadblock.batching import _retract_timed_out
 
     since = time.time()
     out = tmp_path / "out"

@@ -43,7 +43,7 @@ LAYERS: dict[str, int] = {
     "regions": 10,
     "compare": 11,
     "io": 12,
-    "batch": 12.5,
+    "batching": 12.5,
     "batch_worker": 12.5,
     "report_html": 12,
     "plotting": 12,

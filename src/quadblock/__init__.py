@@ -18,7 +18,7 @@ quadblock.errors.OptionError: size must be a positive number, not 0
 """
 
 from quadblock import errors
-from quadblock.batch import batch
+from quadblock.batching import batch
 from quadblock.geometry.build import build_domain, domains_from_loops
 from quadblock.geometry.curves import (
     BezierCurve,

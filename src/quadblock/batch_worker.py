@@ -1,7 +1,7 @@
 """The set-up of each worker of the local Dask cluster that ``quadblock batch`` starts.
 
 A module of its own because it subclasses :class:`distributed.diagnostics.plugin.WorkerPlugin`,
-and :mod:`quadblock.batch` (imported by ``import quadblock``) must not import Dask. Registered
+and :mod:`quadblock.batching` (imported by ``import quadblock``) must not import Dask. Registered
 as a plugin, the set-up also runs on every worker the nanny starts to replace a dead one.
 """
 

@@ -29,7 +29,7 @@ from quadblock.errors import OptionError
 
 def format_list(text: str) -> tuple[str, ...]:
     """argparse type: comma-separated output formats by extension (``vtu,msh``)."""
-    from quadblock.batch import format_kind
+    from quadblock.batching import format_kind
 
     formats = tuple(f.strip().lstrip(".") for f in text.split(",") if f.strip())
     if not formats:
@@ -90,7 +90,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from quadblock.batch import (
+    from quadblock.batching import (
         RESULTS_CSV,
         RESULTS_PARQUET,
         check_formats,
