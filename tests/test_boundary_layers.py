@@ -202,21 +202,25 @@ def test_an_unknown_patch_is_refused_before_any_work():
         mesh(_circle_hole(), layers={"wing": {"first": 1e-3, "ratio": 1.2, "count": 3}})
 
 
-def test_a_c_between_lines_not_at_right_angles_is_refused_naming_the_neighbour():
-    (trapezium,) = domains_from_dict(
+def test_a_c_on_a_line_nearly_tangent_to_its_neighbour_is_refused_naming_it():
+    # At 165 deg the C's end edge along the neighbour would be 3.9 thicknesses long.
+    turn = math.radians(15.0)
+    kink = [3 + 2 * math.cos(turn), 2 * math.sin(turn)]
+    (pentagon,) = domains_from_dict(
         {
             "outer": {
                 "curves": [
                     {"type": "line", "points": [[0, 0], [3, 0]], "name": "bottom"},
-                    {"type": "line", "points": [[3, 0], [2, 1]], "name": "right"},
-                    {"type": "line", "points": [[2, 1], [0, 1]], "name": "top"},
-                    {"type": "line", "points": [[0, 1], [0, 0]], "name": "left"},
+                    {"type": "line", "points": [[3, 0], kink], "name": "ramp"},
+                    {"type": "line", "points": [kink, [5, 2]], "name": "right"},
+                    {"type": "line", "points": [[5, 2], [0, 2]], "name": "top"},
+                    {"type": "line", "points": [[0, 2], [0, 0]], "name": "left"},
                 ]
             }
         }
     )
-    with pytest.raises(OptionError, match=r"right angles to the patch; line 2"):
-        mesh(trapezium, layers={"bottom": {"first": 1e-3, "ratio": 1.2, "count": 3}})
+    with pytest.raises(OptionError, match=r"ends on lines at 30 to 150 deg .*line 2 .*165\.0 deg"):
+        mesh(pentagon, layers={"bottom": {"first": 1e-3, "ratio": 1.2, "count": 3}})
 
 
 def test_a_band_with_no_room_for_one_layer_is_refused_naming_the_clearance():

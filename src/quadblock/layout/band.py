@@ -63,22 +63,50 @@ def _left_normal(tangent) -> np.ndarray:
     return np.stack([-t[..., 1], t[..., 0]], axis=-1)
 
 
-def offset_wall_curve(curve: Curve, distance: float) -> Curve:
-    """``curve`` moved by ``distance`` to its left, with the same parameter (module docstring)."""
+def offset_wall_curve(
+    curve: Curve,
+    distance: float,
+    *,
+    start=None,
+    end=None,
+    span: tuple[float, float] = (0.0, 1.0),
+) -> Curve:
+    """``curve`` moved by ``distance`` to its left, with the same parameter (module docstring).
+
+    Parameters
+    ----------
+    start, end : (2,) float, optional
+        The offset vectors at the two ends when they are not ``distance`` along the normal (a
+        C's end slanted along its neighbour, a concave corner's mitre): the vector is blended
+        from them to the normal's linearly in the parameter, so the rays tilt smoothly.
+    span : (float, float)
+        The wall's parameters of the offset's two ends (a concave corner block takes the wall
+        next to the corner): the offset's ``t`` is the wall's ``span[0] + t (span[1] - span[0])``.
+    """
     from scipy.interpolate import make_interp_spline
 
     from quadblock.geometry.curves import BSplineCurve
 
+    w0, w1 = span
     if isinstance(curve, LineSegment):
-        n = _left_normal(curve.p1 - curve.p0)
-        return LineSegment(curve.p0 + distance * n, curve.p1 + distance * n)
-    if isinstance(curve, CircularArc):
+        n = distance * _left_normal(curve.p1 - curve.p0)
+        v0 = n if start is None else np.asarray(start, dtype=float)
+        v1 = n if end is None else np.asarray(end, dtype=float)
+        return LineSegment(curve.point(w0) + v0, curve.point(w1) + v1)
+    if isinstance(curve, CircularArc) and start is None and end is None:
         radius = curve.radius - distance * math.copysign(1.0, curve.sweep)
-        return CircularArc(curve.center, radius, curve.start_angle, curve.sweep)
+        a0 = curve.start_angle + w0 * curve.sweep
+        return CircularArc(curve.center, radius, a0, (w1 - w0) * curve.sweep)
     t = np.linspace(0.0, 1.0, _OFFSET_SAMPLES + 1)
-    t = np.union1d(t, curve.sample_params(1e-3 * distance))
-    points = np.asarray(curve.point(t)) + distance * _left_normal(np.asarray(curve.derivative(t)))
-    if curve.is_closed:
+    params = (curve.sample_params(1e-3 * distance) - w0) / (w1 - w0)
+    t = np.union1d(t, params[(params > 0.0) & (params < 1.0)])
+    w = w0 + t * (w1 - w0)
+    normals = distance * _left_normal(np.asarray(curve.derivative(w)))
+    points = np.asarray(curve.point(w)) + normals
+    for vector, weight, k in ((start, 1.0 - t, 0), (end, t, -1)):
+        if vector is not None:  # the end's own vector, blended away along the curve
+            points += weight[:, None] * (np.asarray(vector, dtype=float) - normals[k])
+    if curve.is_closed and span == (0.0, 1.0):
         points[-1] = points[0]
     spline = make_interp_spline(t, points, k=3)
     return BSplineCurve(3, spline.t, spline.c)
@@ -89,13 +117,38 @@ class _Start:
     """What the start point of an offset-loop curve is to the band.
 
     ``kind``: "plain" (no vertex of the band), "ray" (a wall-normal edge from the corner at
-    the start of wall curve ``wall``) or "mid" (a fan block's outer corner).
-    ``side``: the wall curve an offset curve follows, -1 for a fan's segments.
+    the start of wall curve ``wall``), "mid" (a fan block's outer corner), "end" (a C's end,
+    on its neighbour) or "kink" (a concave corner block's outer corner, with two rays, to
+    the wall places ``feet``).
+    ``side``: the wall curve an offset curve follows, -1 for a fan's segments; ``span`` the
+    wall's parameters of its two ends (:func:`offset_wall_curve`).
     """
 
     kind: str
     wall: int
     side: int
+    span: tuple[float, float] = (0.0, 1.0)
+    feet: tuple[float, ...] = ()
+
+
+@dataclass(frozen=True)
+class _Join:
+    """What the band does at the start of a wall curve (module docstring, "Corners").
+
+    ``kind``: "smooth" (the offsets meet), "fan" (a convex corner's fan or mitre of
+    segments, :func:`_fan`), "mitre" (a concave corner's: the two offsets meet on the
+    bisector, ``vector`` out from the corner) or "kink" (a concave corner block: the
+    offsets end ``prev_end`` / ``next_start`` from the walls' parameters ``t_prev`` and
+    ``t_next``). ``ray``: whether a wall-normal edge starts at the corner.
+    """
+
+    kind: str
+    angle: float
+    ray: bool = True
+    prev_end: np.ndarray | None = None
+    next_start: np.ndarray | None = None
+    t_prev: float = 1.0
+    t_next: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -254,50 +307,107 @@ def _ring(domain: Domain, k: int, spec: LayerSpec) -> Ring:
     return Ring(spec, k, offset_loop, tuple(starts))
 
 
-def _offset_run(domain: Domain, k: int, indices, spec: LayerSpec, *, ring: bool):
+def _offset_run(domain: Domain, k: int, indices, spec: LayerSpec, *, ring: bool, ends=(None, None)):
     """The offset curves of loop ``k``'s curves ``indices`` with the fans between them (and
-    before the first, round a ``ring``), and what each starts at."""
+    before the first, round a ``ring``), and what each starts at; ``ends`` are a C's offset
+    vectors at its two ends (along its neighbours)."""
     loop = domain.loops[k]
     thickness = spec.thickness
-    corners = {c.curve: c for c in domain.corners if c.loop == k}
+    m = len(loop.curves)
+    indices = list(indices)
+    joins = {i: _join(domain, k, i, spec) for pos, i in enumerate(indices) if ring or pos > 0}
     curves: list[Curve] = []
     starts: list[_Start] = []
-    m = len(loop.curves)
-    for i in indices:
+    for pos, i in enumerate(indices):
         curve = loop.curves[i]
-        corner = corners.get(i)
-        previous = loop.curves[(i - 1) % m]
-        offset = offset_wall_curve(curve, thickness)
-        if not ring and i == indices[0]:
-            starts.append(_Start("end", i, i))
-        elif corner is not None:
-            if corner.angle < math.pi:
-                raise OptionError(
-                    f"layers: {spec.patch!r} has a corner of {corner.angle_deg:.1f} deg at "
-                    f"{format_point(corner.point)}: layers in a corner under 180 deg are not "
-                    "built yet"
-                )
-            fan, fan_starts = _fan(previous, curve, i, corner.angle, thickness)
+        here = joins.get(i)
+        after = joins.get((i + 1) % m) if ring or pos + 1 < len(indices) else None
+        start = ends[0] if here is None else here.next_start
+        end = ends[1] if after is None else after.prev_end
+        span = (0.0 if here is None else here.t_next, 1.0 if after is None else after.t_prev)
+        offset = offset_wall_curve(curve, thickness, start=start, end=end, span=span)
+        if here is None:
+            starts.append(_Start("end", i, i, span))
+        elif here.kind == "fan":
+            previous = loop.curves[(i - 1) % m]
+            fan, fan_starts = _fan(previous, curve, i, here.angle, thickness)
             curves.extend(fan)
             starts.extend(fan_starts)
             # After a fan, the side starts on its last ray; after a mitre, it is a plain point.
-            starts.append(_Start("ray" if _fan_count(corner.angle) else "plain", i, i))
+            fanned = here.ray and _fan_count(here.angle) > 0
+            starts.append(_Start("ray" if fanned else "plain", i, i, span))
+        elif here.kind == "kink":
+            feet = ((i - 1) % m + here.t_prev, i + here.t_next)
+            starts.append(_Start("kink", i, i, span, feet))
         else:
-            gap = np.asarray(offset.start) - np.asarray(offset_wall_curve(previous, thickness).end)
-            if float(np.hypot(*gap)) > domain.tolerance.merge:
-                # A join smooth within the corner tolerance, not exactly: its offsets miss by
-                # the thickness times the kink; a mitre of two short lines closes it.
-                fan, fan_starts = _fan(previous, curve, i, _join_angle(previous, curve), thickness)
-                curves.extend(fan)
-                starts.extend(fan_starts)
-            starts.append(_Start("plain", i, i))
+            starts.append(_Start("ray" if here.ray else "plain", i, i, span))
         curves.append(offset)
     return curves, starts
 
 
-#: A C's end is cut along the wall's normal, which runs along its neighbour when the corner
-#: between them is a right angle within this (radians).
-_RIGHT_ANGLE = math.radians(0.5)
+def _join(domain: Domain, k: int, i: int, spec: LayerSpec) -> _Join:
+    """The band's :class:`_Join` at the start of curve ``i`` of loop ``k``.
+
+    Raises
+    ------
+    OptionError
+        A concave corner whose corner block (its sides ``thickness / tan(theta / 2)`` along
+        the walls) takes more than half of either wall curve.
+    """
+    loop = domain.loops[k]
+    m = len(loop.curves)
+    previous, curve = loop.curves[(i - 1) % m], loop.curves[i]
+    thickness = spec.thickness
+    corner = next((c for c in domain.corners if c.loop == k and c.curve == i), None)
+    angle = corner.angle if corner is not None else _join_angle(previous, curve)
+    n_a = _left_normal(np.asarray(previous.end_tangent))
+    n_b = _left_normal(np.asarray(curve.start_tangent))
+    if corner is None:
+        gap = offset_wall_curve(curve, thickness).start - offset_wall_curve(previous, thickness).end
+        if float(np.hypot(*gap)) <= domain.tolerance.merge:
+            return _Join("smooth", angle, ray=False)
+        # A join smooth within the corner tolerance, not exactly: its offsets miss by the
+        # thickness times the kink; two short lines close it, or the offsets meet.
+        if angle >= math.pi:
+            return _Join("fan", angle, ray=False)
+        v = thickness * (n_a + n_b) / (1.0 + float(n_a @ n_b))
+        return _Join("mitre", angle, False, v, v)
+    if angle >= math.pi:
+        return _Join("fan", angle)
+    # Concave: the two offsets cross on the bisector, thickness / cos(half the turn) out.
+    v = thickness * (n_a + n_b) / (1.0 + float(n_a @ n_b))
+    if corner.n >= 2:  # 135° to 180°: the two sides' blocks share the bisector
+        return _Join("mitre", angle, True, v, v)
+    # Under 135°: a corner block between the walls' normals through the crossing, its
+    # nodes graded from both walls (the layers merge there); the corner keeps its 1 element.
+    d = thickness / math.tan(0.5 * angle)
+    for wall in (previous, curve):
+        if d > 0.5 * wall.length:
+            raise OptionError(
+                f"layers: {spec.patch!r}: the corner of {corner.angle_deg:.1f} deg at "
+                f"{format_point(corner.point)} needs {d:.4g} of each wall for its corner block, "
+                f"more than half of the {wall.kind} of length {wall.length:.4g} there: ask for "
+                "a thinner band"
+            )
+    t_prev = float(previous.param_at_length(previous.length - d))
+    t_next = float(curve.param_at_length(d))
+    q = np.asarray(curve.start, dtype=float) + v
+    return _Join(
+        "kink",
+        angle,
+        True,
+        q - np.asarray(previous.point(t_prev)),
+        q - np.asarray(curve.point(t_next)),
+        t_prev,
+        t_next,
+    )
+
+
+#: The fluid angles at which a C may end on its neighbour line: its end edge runs along the
+#: neighbour, thickness / sin(angle) long, and its end block has the angle's supplement at
+#: the offset; outside these that block is a sliver (under 30°) and the end edge over twice
+#: the thickness, its growth ratio far from the request.
+C_END_ANGLES = (math.radians(30.0), math.radians(150.0))
 
 
 def _c_band(domain: Domain, k: int, first: int, last: int, spec: LayerSpec) -> Ring:
@@ -307,23 +417,34 @@ def _c_band(domain: Domain, k: int, first: int, last: int, spec: LayerSpec) -> R
     before, after = (first - 1) % m, (last + 1) % m
     corners = {c.curve: c for c in domain.corners if c.loop == k}
     thickness = spec.thickness
+    along = []  # the end edges' lengths along the neighbours
     for i, end in ((before, first), (after, after)):
         corner, line = corners.get(end), loop.curves[i]
+        angle = corner.angle if corner is not None else math.pi
+        length = thickness / max(math.sin(angle), 1e-12)
         if (
             before == after
-            or corner is None
-            or abs(corner.angle - 0.5 * math.pi) > _RIGHT_ANGLE
+            or not C_END_ANGLES[0] <= angle <= C_END_ANGLES[1]
             or not isinstance(line, LineSegment)
-            or line.length <= thickness
+            or line.length <= length
         ):
+            low, high = (round(math.degrees(x)) for x in C_END_ANGLES)
             raise OptionError(
-                f"layers: {spec.patch!r}: a C of layers is built between two lines longer "
-                f"than the band ({thickness:.4g}) at right angles to the patch; "
-                f"{line.kind} {i + 1} of {loop.label} at {format_point(line.start)} is not one"
+                f"layers: {spec.patch!r}: a C of layers ends on lines at {low} to {high} deg "
+                f"to the patch, longer than its end edge ({length:.4g}); {line.kind} {i + 1} of "
+                f"{loop.label} at {format_point(line.start)} is not one (at "
+                f"{math.degrees(angle):.1f} deg)"
             )
-    cut_before = 1.0 - thickness / loop.curves[before].length
-    cut_after = thickness / loop.curves[after].length
-    run, run_starts = _offset_run(domain, k, range(first, last + 1), spec, ring=False)
+        along.append(length)
+    cut_before = 1.0 - along[0] / loop.curves[before].length
+    cut_after = along[1] / loop.curves[after].length
+    # The C's ends slant along the neighbours: the offset vectors there (wall to offset).
+    slant = (
+        np.asarray(loop.curves[before].point(cut_before)) - loop.curves[first].start,
+        np.asarray(loop.curves[after].point(cut_after)) - loop.curves[last].end,
+    )
+    indices = range(first, last + 1)
+    run, run_starts = _offset_run(domain, k, indices, spec, ring=False, ends=slant)
     curves, starts, origin = [], [], []
     span = [0.0, 0.0]
     for i in range(m):
@@ -555,7 +676,7 @@ class _RingState:
 
     places: list[float]
     vertices: list[int]
-    feet: list[float | None]  # the wall place of a ray's foot, None for no ray
+    feet: list[tuple[float, ...]]  # the wall places of its rays' feet: none, one, or a kink's two
     mids: list[bool]
     edges: list[int]  # edge p runs from vertex p to vertex p + 1
 
@@ -580,6 +701,7 @@ def _ring_chains(ring: Ring, rest: BlockLayout, build: _Builder, dev: float):
         entry = entries.setdefault(key(j), {"place": float(j)})
         entry["kind"] = start.kind
         entry["wall"] = start.wall
+        entry["feet"] = start.feet
     if ring.closed:
         _add_radials(ring, entries, key)
     order = sorted(entries, key=lambda k: (k - ring.span[0]) % m)
@@ -624,22 +746,26 @@ def _ring_chains(ring: Ring, rest: BlockLayout, build: _Builder, dev: float):
     return chains, state
 
 
-def _foot_place(ring: Ring, entry: dict) -> float | None:
-    """Where on the wall the ray of an offset-loop vertex lands (a wall place), or None."""
+def _foot_place(ring: Ring, entry: dict) -> tuple[float, ...]:
+    """Where on the wall the rays of an offset-loop vertex land (wall places): none, one, or
+    a concave corner block's two."""
     offset = ring.offset
     if entry.get("kind") in ("ray", "end"):
-        return float(entry["wall"])
+        return (float(entry["wall"]),)
+    if entry.get("kind") == "kink":
+        return tuple(entry["feet"])
     if entry.get("kind") == "mid":
-        return None
+        return ()
     place = entry["place"]
     j = math.floor(place + 1e-12) % len(offset.curves)
     t = place - math.floor(place + 1e-12)
     start = ring.starts[j]
     if start.side < 0:
-        return None  # on a fan: the rest's vertex is a T-junction of the fan's side
+        return ()  # on a fan: the rest's vertex is a T-junction of the fan's side
     if t <= 1e-9 and ring.starts[j].kind != "plain":
-        return None
-    return start.side + t
+        return ()
+    w0, w1 = start.span
+    return (start.side + w0 + t * (w1 - w0),)
 
 
 def _add_radials(ring: Ring, entries: dict, key) -> None:
@@ -659,7 +785,7 @@ def _add_radials(ring: Ring, entries: dict, key) -> None:
         return j + (s - cumulative[j]) / lengths[j]
 
     for _ in range(4 * MIN_RADIALS):
-        rays = sorted(arc(e["place"]) for e in entries.values() if _foot_place(ring, e) is not None)
+        rays = sorted(arc(e["place"]) for e in entries.values() if _foot_place(ring, e))
         if not rays:
             rays = [0.0] if ring.starts[0].side >= 0 else []
             if not rays:
@@ -673,7 +799,7 @@ def _add_radials(ring: Ring, entries: dict, key) -> None:
             return
         place = place_at(at + 0.5 * width)
         entry = {"place": place}
-        if _foot_place(ring, entry) is None:
+        if not _foot_place(ring, entry):
             return
         entries.setdefault(key(place), entry)
 
@@ -683,7 +809,9 @@ def _ring_blocks(ring: Ring, state: _RingState, domain: Domain, build: _Builder,
     loop = domain.loops[ring.loop]
     corners = {c.curve: c for c in domain.corners if c.loop == ring.loop}
     count = len(state.vertices)
-    feet_places = sorted({round(f, 12) for f in state.feet if f is not None})
+    # A concave corner block's corner is a wall vertex without a ray.
+    kinks = {float(start.wall) for start in ring.starts if start.kind == "kink"}
+    feet_places = sorted({round(f, 12) for feet in state.feet for f in feet} | kinks)
     foot_vertex = {}
     for place in feet_places:
         c = math.floor(place) % len(loop.curves)
@@ -694,33 +822,46 @@ def _ring_blocks(ring: Ring, state: _RingState, domain: Domain, build: _Builder,
             foot_vertex[place] = build.vertex(point, "corner", corner.n)
         else:
             foot_vertex[place] = build.vertex(point, "boundary")
-    wall_edge = {}
+    wall_edge: dict[float, SideRef] = {}
+    graded = []  # a corner block's wall edges, from its corner: graded as wall-normal ones
     patch = ring.spec.patch
     for i, place in enumerate(feet_places if ring.closed else feet_places[:-1]):
         after = feet_places[(i + 1) % len(feet_places)]
         pts = _along(loop, place, after, dev)
         pieces = _pieces(ring.loop, loop, place, after)
+        if after in kinks:  # run from the corner, so that its nodes grow from it
+            back = tuple(BoundaryPiece(p.loop, p.curve, p.t1, p.t0) for p in pieces[::-1])
+            edge = LayoutEdge(foot_vertex[after], foot_vertex[place], pts[::-1], back, patch)
+            wall_edge[place] = SideRef(build.edge(edge), False)
+            graded.append(wall_edge[place].edge)
+            continue
         edge = LayoutEdge(foot_vertex[place], foot_vertex[after], pts, pieces, patch)
-        wall_edge[place] = build.edge(edge)
-    rays = [p for p in range(count) if state.feet[p] is not None]
+        wall_edge[place] = SideRef(build.edge(edge), True)
+        if place in kinks:
+            graded.append(wall_edge[place].edge)
+    rays = [(p, round(f, 12)) for p in range(count) for f in state.feet[p]]
     radial = {}
-    for p in rays:
-        foot = foot_vertex[round(state.feet[p], 12)]
+    for p, f in rays:
+        foot = foot_vertex[f]
         start, end = build.vertices[foot].point, build.vertices[state.vertices[p]].point
         edge = LayoutEdge(foot, state.vertices[p], np.array([start, end]))
         if not ring.closed and p in (0, count - 1):  # a C's end: on the neighbour, outward
             curve, t0, t1 = ring.ends[0 if p == 0 else 1]
             name = loop_patch_name(ring.loop, loop.names[curve])
             edge = replace(edge, boundary=(BoundaryPiece(ring.loop, curve, t0, t1),), patch=name)
-        radial[p] = build.edge(edge)
+        radial[p, f] = build.edge(edge)
     first_block = len(blocks)
     wall_blocks = []
-    for i, a in enumerate(rays if ring.closed else rays[:-1]):
-        b = rays[(i + 1) % len(rays)]
+    for i, (a, fa) in enumerate(rays if ring.closed else rays[:-1]):
+        b, fb = rays[(i + 1) % len(rays)]
+        up_b, down_a = SideRef(radial[b, fb], True), SideRef(radial[a, fa], False)
+        if a == b:  # a concave corner block: two sides on the walls, from the corner out
+            wall = _wall_chain(feet_places, wall_edge, fa, fb)
+            blocks.append(Block(((wall[0],), (wall[1],), (up_b,), (down_a,))))
+            wall_blocks.append(len(blocks) - 1)
+            continue
         span = (b - a) % count or count
         outer = [SideRef(state.edges[(b - 1 - k) % count], False) for k in range(span)]
-        up_b, down_a = SideRef(radial[b], True), SideRef(radial[a], False)
-        fa, fb = round(state.feet[a], 12), round(state.feet[b], 12)
         if fa == fb:  # a fan block: its outer side turns at the kite's corner
             mids = [k for k in range(span) if state.mids[(b - k) % count]]
             if len(mids) != 1 or mids[0] == 0:
@@ -738,7 +879,7 @@ def _ring_blocks(ring: Ring, state: _RingState, domain: Domain, build: _Builder,
         spec.first,
         spec.ratio,
         spec.count,
-        tuple(radial[p] for p in rays),
+        (*(radial[r] for r in rays), *graded),
         tuple(range(first_block, len(blocks))),
         tuple(wall_blocks),
     )
@@ -748,7 +889,7 @@ def _wall_chain(feet_places, wall_edge, fa, fb) -> list[SideRef]:
     i = feet_places.index(fa)
     chain = []
     while True:
-        chain.append(SideRef(wall_edge[feet_places[i]], True))
+        chain.append(wall_edge[feet_places[i]])
         i = (i + 1) % len(feet_places)
         if feet_places[i] == fb:
             return chain
