@@ -83,17 +83,16 @@ def decompose(
     from quadblock.meshing.intervals import assign_intervals
     from quadblock.singularities import locate_singularities
 
-    check_options(method=method, size=size, layers=layers)
+    check_options(method=method, size=size)
+    specs = check_layers(layers)
     h = resolve_size(domain, size)
     frame = Frame.of(domain)
     if not frame.is_identity:  # far from the origin: decompose it centred, move it back
         with frame.active():
-            local = decompose(frame.local, method, h, layers=layers, progress=progress)
+            local = decompose(frame.local, method, h, layers=specs, progress=progress)
             return frame.layout(local)
-    specs = check_layers(layers)
     if specs:
-        _check_layer_patches(specs, [domain])
-        band = banded_domain(domain, specs)
+        (band,) = _check_layer_patches(specs, [domain])
         return _noted(band.layout(decompose(band.rest, method, h, progress=progress)))
     with stage(progress, "singularities"):
         found = locate_singularities(domain, method=method, size=h)
@@ -187,16 +186,14 @@ def mesh(
         region=region,
         sizes=sizes,
         growth=growth,
-        layers=layers,
     )
+    specs = check_layers(layers)  # here, not in check_options: once per call
     types = check_patch_types(patch_types)
-    specs = check_layers(layers)
     domains = _regions(source, region, progress)
-    if specs:
-        _check_layer_patches(specs, domains)
+    bands = _check_layer_patches(specs, domains) if specs else [None] * len(domains)
     if types:  # the names are checked before any work, then every patch gets its type
         check_patch_names(types, _known_patches(domains), where="the domain")
-    options = _MeshOptions(method, size, smooth, max_elements, sizes, growth, specs)
+    options = _MeshOptions(method, size, smooth, max_elements, sizes, growth, specs, tuple(bands))
     result = _mesh_regions(domains, options, progress)
     return result.with_patch_types(types) if types else result
 
@@ -205,7 +202,9 @@ def mesh(
 class _MeshOptions:
     """The checked options of :func:`mesh` as each region and each method takes them.
 
-    ``layers`` are the checked specs, by the region's own patch names once it is alone.
+    ``layers`` are the checked specs, by the region's own patch names once it is alone;
+    ``bands`` the bands the check built on each region (None for one without layers), which
+    :func:`_meshed` takes when it meshes that region itself (not centred elsewhere).
     """
 
     method: str
@@ -215,6 +214,7 @@ class _MeshOptions:
     sizes: Mapping[str, float] | None
     growth: float
     layers: tuple[LayerSpec, ...]
+    bands: tuple[Band | None, ...] = ()
 
 
 def _mesh_regions(
@@ -235,6 +235,7 @@ def _mesh_regions(
                     options,
                     sizes=_own_sizes(each, options.sizes, k, domains),
                     layers=_own_layers(each, options.layers, k, domains),
+                    bands=options.bands[k - 1 : k],
                 ),
                 region_progress(progress, k, len(domains)),
             )
@@ -296,7 +297,7 @@ def _meshed(
 
     from quadblock.quality import mesh_quality
 
-    band = banded_domain(domain, options.layers) if options.layers else None
+    band = _band(domain, options)
     t0 = time.perf_counter()
     rest = domain if band is None else band.rest
     found, layouts = _attempts(rest, field.size, options.method, progress)
@@ -389,9 +390,24 @@ def _bettered(
     return replace(first, layout=layout, result=result, quality=quality)
 
 
-def _check_layer_patches(specs, domains: list[Domain]) -> None:
+def _band(domain: Domain, options: _MeshOptions) -> Band | None:
+    """The band of ``options.layers`` on ``domain``: the one the check built when it was on
+    this domain, else built here (a region centred by its frame)."""
+    built = options.bands[0] if len(options.bands) == 1 else None
+    if built is not None and built.domain is domain:
+        return built
+    return banded_domain(domain, options.layers) if options.layers else None
+
+
+def _check_layer_patches(specs, domains: list[Domain]) -> list:
     """Refuse, before any work, a layered patch that no region has, or one the band cannot
-    be built on (:func:`~quadblock.layout.band.banded_domain` checks it on each region)."""
+    be built on (:func:`~quadblock.layout.band.banded_domain` checks it on each region).
+
+    Returns
+    -------
+    bands : list of Band or None
+        Each region's band (None for one without layers): it is built here, once.
+    """
     known = _known_patches(domains)
     for spec in specs:
         if spec.patch not in known:
@@ -399,10 +415,11 @@ def _check_layer_patches(specs, domains: list[Domain]) -> None:
             raise OptionError(
                 f"layers: {spec.patch!r} is not a patch {where}; the patches are {', '.join(known)}"
             )
+    bands = []
     for k, each in enumerate(domains, 1):
         own = _own_layers(each, specs, k, domains)
-        if own:
-            banded_domain(each, own)
+        bands.append(banded_domain(each, own) if own else None)
+    return bands
 
 
 def _own_layers(domain: Domain, specs, k: int, domains: list[Domain]) -> tuple:

@@ -211,13 +211,16 @@ def banded_domain(domain: Domain, specs) -> Band:
         :data:`MAX_CLEARANCE_SHARE` of the clearance to another wall.
     """
     loops = list(domain.loops)
-    rings = []
+    rings: list[Ring] = []
     for spec in specs:
         k, first, last = _patch_run(domain, spec.patch)
         if any(ring.loop == k for ring in rings):
             raise OptionError(f"layers: {spec.patch!r}: two bands on one loop are not built yet")
         spec = _fitted(domain, k, spec, (first, last))
-        ring = _ring(domain, k, spec) if first is None else _c_band(domain, k, first, last, spec)
+        if first is None or last is None:
+            ring = _ring(domain, k, spec)
+        else:
+            ring = _c_band(domain, k, first, last, spec)
         loops[k] = ring.offset
         rings.append(ring)
     rest = Domain(loops[0], tuple(loops[1:]), domain.name)
@@ -445,7 +448,9 @@ def _c_band(domain: Domain, k: int, first: int, last: int, spec: LayerSpec) -> R
     )
     indices = range(first, last + 1)
     run, run_starts = _offset_run(domain, k, indices, spec, ring=False, ends=slant)
-    curves, starts, origin = [], [], []
+    curves: list[Curve] = []
+    starts: list[_Start] = []
+    origin: list[tuple[int, float, float] | None] = []
     span = [0.0, 0.0]
     for i in range(m):
         curve = loop.curves[i]
@@ -472,7 +477,7 @@ def _c_band(domain: Domain, k: int, first: int, last: int, spec: LayerSpec) -> R
         tuple(starts),
         False,
         tuple(origin),
-        tuple(span),
+        (span[0], span[1]),
         ends,
         (first, last + 1),
     )
@@ -562,7 +567,7 @@ def _spans(loop: Loop, s0: float, s1: float):
 
 def _along(loop: Loop, s0: float, s1: float, dev: float) -> np.ndarray:
     """Points along ``loop`` from place ``s0`` to ``s1`` (forward, wrapping): ``(k, 2)``."""
-    out = []
+    out: list[np.ndarray] = []
     for c, t0, t1 in _spans(loop, s0, s1):
         curve = loop.curves[c]
         params = curve.sample_params(dev) if not isinstance(curve, LineSegment) else np.array([])
@@ -632,7 +637,7 @@ def _banded(band: Band, rest: BlockLayout) -> BlockLayout:
                         own if ref.forward else [SideRef(r.edge, not r.forward) for r in own[::-1]]
                     )
             sides.append(tuple(chain))
-        rest_blocks.append(Block(tuple(sides)))
+        rest_blocks.append(Block((sides[0], sides[1], sides[2], sides[3])))
     first_band = len(rest_blocks)
     shifted = tuple(
         replace(
@@ -662,7 +667,7 @@ def _banded(band: Band, rest: BlockLayout) -> BlockLayout:
 
 def _original(ring: Ring, pieces) -> tuple[BoundaryPiece, ...]:
     """Pieces of the rest's loop of a C as pieces of the domain's loop (:attr:`Ring.origin`)."""
-    out = []
+    out: list[BoundaryPiece] = []
     for piece in pieces:
         curve, a, b = ring.origin[piece.curve]
         t0, t1 = a + piece.t0 * (b - a), a + piece.t1 * (b - a)
@@ -708,12 +713,13 @@ def _ring_chains(ring: Ring, rest: BlockLayout, build: _Builder, dev: float):
     state = _RingState([], [], [], [], [])
     for k in order:
         entry = entries[k]
-        v = entry.get("vertex")
-        if v is None:
+        found_vertex = entry.get("vertex")
+        if found_vertex is None:
             v = build.vertex(
                 offset.curves[int(entry["place"]) % m].point(entry["place"] % 1.0), "interior"
             )
         else:
+            v = int(found_vertex)
             old = build.vertices[v]
             # A C's ends are on the domain's boundary, on its neighbours.
             kind = VertexKind.BOUNDARY if entry.get("kind") == "end" else VertexKind.INTERIOR

@@ -1,0 +1,130 @@
+"""Bands of boundary layers at any angle and round inside corners (issue 14, layers14).
+
+A C of layers ending on neighbour lines at 60° and 120° (a parallelogram channel), an
+L-shaped channel with layers on all its walls (five inside corners of 90°, one outside corner
+of 270°), a backward-facing step with layers on its floor and step, and a decagon whose inside
+corners of 144° are mitres: the first cell and the growth ratio within 5 % of the request along
+every layered wall, no inverted element, the mesh check passed, and the report has the layers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from quadblock.layers import layer_measures
+from quadblock.meshing.pipeline import layout_singularities
+from quadblock.meshing.validate import validate_mesh
+from quadblock.pipeline import mesh
+from quadblock.readers.json_format import domains_from_dict
+
+LAYERS = {"first": 1e-3, "ratio": 1.2, "count": 8}
+SIZE = 0.25
+
+
+def _polygon(points, names):
+    n = len(points)
+    curves = [
+        {"type": "line", "points": [points[i], points[(i + 1) % n]], "name": names[i]}
+        for i in range(n)
+    ]
+    (domain,) = domains_from_dict({"outer": {"curves": curves}})
+    return domain
+
+
+SLANT = 1.0 / math.tan(math.radians(60.0))
+DOMAINS = {
+    # The inlet at 60° to the floor, the outlet at 120°.
+    "parallelogram": (
+        [[0, 0], [4, 0], [4 + SLANT, 1], [SLANT, 1]],
+        ["bottom", "outlet", "top", "inlet"],
+        "bottom",
+    ),
+    "l_channel": ([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], ["wall"] * 6, "wall"),
+    "step": (
+        [[0, 0.5], [1, 0.5], [1, 0], [4, 0], [4, 1], [0, 1]],
+        ["bottom", "bottom", "bottom", "outlet", "top", "inlet"],
+        "bottom",
+    ),
+    "decagon": (
+        [[math.cos(a), math.sin(a)] for a in np.linspace(0, 2 * math.pi, 10, endpoint=False)],
+        ["wall"] * 10,
+        "wall",
+    ),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(DOMAINS))
+def case(request):
+    points, names, patch = DOMAINS[request.param]
+    domain = _polygon(points, names)
+    return request.param, mesh(domain, method="ma", size=SIZE, layers={patch: LAYERS})
+
+
+def test_first_cell_height_within_5_percent_along_the_whole_wall(case):
+    _, result = case
+    (measure,) = layer_measures(result.mesh, result.layout)
+    assert measure.first_deviation < 0.05, measure.summary()
+
+
+def test_growth_ratio_within_5_percent(case):
+    _, result = case
+    (measure,) = layer_measures(result.mesh, result.layout)
+    assert measure.ratio_deviation < 0.05, measure.summary()
+
+
+def test_no_inverted_element_and_the_mesh_check_passes(case):
+    _, result = case
+    assert result.quality.summary()["inverted"] == 0
+    validate_mesh(
+        result.mesh, result.domain, layout_singularities(result.layout, result.mesh), size=SIZE
+    )
+
+
+def test_the_report_gives_the_layers(case):
+    _, result = case
+    (layers,) = result.report()["layers"]
+    assert layers["count"] == LAYERS["count"] and layers["first_deviation"] < 0.05
+
+
+def _quads_at(result, point) -> int:
+    node = int(np.argmin(np.linalg.norm(result.mesh.points - point, axis=1)))
+    return int(np.count_nonzero((result.mesh.quads == node).any(axis=1)))
+
+
+@pytest.mark.parametrize("corner", [[0, 0], [2, 0], [2, 1], [1, 2], [0, 2]])
+def test_an_inside_corner_of_90_deg_keeps_its_one_element(corner):
+    points, names, patch = DOMAINS["l_channel"]
+    result = mesh(_polygon(points, names), method="ma", size=0.5, layers={patch: LAYERS})
+    assert _quads_at(result, np.array(corner, dtype=float)) == 1
+
+
+def test_an_inside_corner_block_is_graded_from_both_walls():
+    # The corner block at (0, 0): its nodes next to the corner are a first cell from each wall.
+    points, names, patch = DOMAINS["l_channel"]
+    result = mesh(_polygon(points, names), method="ma", size=0.5, layers={patch: LAYERS})
+    near = result.mesh.points[np.linalg.norm(result.mesh.points, axis=1) < 2 * LAYERS["first"]]
+    off_axis = near[(near[:, 0] > 1e-9) & (near[:, 1] > 1e-9)]
+    assert np.allclose(off_axis, [[LAYERS["first"], LAYERS["first"]]], rtol=1e-6)
+
+
+def test_a_mitre_corner_of_144_deg_keeps_its_two_elements():
+    points, names, patch = DOMAINS["decagon"]
+    result = mesh(_polygon(points, names), method="ma", size=SIZE, layers={patch: LAYERS})
+    assert _quads_at(result, np.array(points[3], dtype=float)) == 2
+
+
+def test_a_slanted_c_end_lies_along_its_neighbour():
+    points, names, patch = DOMAINS["parallelogram"]
+    result = mesh(_polygon(points, names), method="ma", size=SIZE, layers={patch: LAYERS})
+    (band,) = result.layout.layers
+    inlet = np.array([SLANT, 1.0]) / math.hypot(SLANT, 1.0)
+    ends = [result.layout.edges[e] for e in band.normal_edges if result.layout.edges[e].boundary]
+    assert len(ends) == 2
+    start = min(ends, key=lambda e: e.points[0][0])
+    direction = (start.points[-1] - start.points[0]) / start.length
+    assert np.allclose(direction, inlet, atol=1e-9)
+    # A thickness from the floor: the end edge is thickness / sin(60°) long.
+    assert math.isclose(start.length * math.sin(math.radians(60.0)), 0.0165, rel_tol=0.01)
