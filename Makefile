@@ -39,6 +39,10 @@ demo: $(STAMP)
 		--layers airfoil:first=1e-5,ratio=1.15,count=30 -o $(OUT)/naca0012_layers.vtu \
 		-o $(OUT)/naca0012_layers_case/case.foam --report $(OUT)/naca0012_layers.report.json \
 		--plot $(OUT)/naca0012_layers.te.png --plot-window 0.985,-0.015,1.015,0.015
+	$(BIN)/quadblock mesh examples/step_channel.json --method ma --size 0.1 \
+		--layers floor:first=1e-3,ratio=1.2,count=12 -o $(OUT)/step_layers.vtu \
+		--report $(OUT)/step_layers.report.json \
+		--plot $(OUT)/step_layers.png --plot-window 0.9,-0.05,1.1,0.55
 	$(BIN)/quadblock singularities $(EXAMPLE) --method offset --plot $(OUT)/plate_with_hole.offset-singularities.png
 	$(BIN)/quadblock mesh $(EXAMPLE) --method offset -o $(OUT)/plate_with_hole.offset.vtu \
 		--report $(OUT)/plate_with_hole.offset.report.json --plot $(OUT)/plate_with_hole.offset.mesh.png

@@ -4,7 +4,8 @@ Not part of the test suite. Run ``.venv/bin/python bench/bench_graded.py`` from 
 root: the paper's plate with a hole (``examples/fig27_plate_with_hole.json``), meshed by the
 medial-axis method end to end (``quadblock.mesh``) at a global size chosen for about N quads,
 once uniform and once with the hole at a fifth of that size (growth 1.2); one row each, with
-the stage seconds. Each run is its own process, so that its peak memory is its own.
+the stage seconds, the CPU seconds (``time.process_time``: the figure to compare on a loaded
+machine) and the load average. Each run is its own process, so that its peak memory is its own.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import resource
 import subprocess
 import sys
@@ -32,14 +34,16 @@ def _one(quads: int, graded: bool) -> dict:
     sizes = (lambda h: {"hole": h / 5}) if graded else (lambda h: None)
     coarse = quadblock.mesh(EXAMPLE, method="ma", size=probe, sizes=sizes(probe))
     size = probe * math.sqrt(coarse.mesh.n_quads / quads)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     result = quadblock.mesh(EXAMPLE, method="ma", size=size, sizes=sizes(size), max_elements=None)
-    total = time.perf_counter() - t0
+    total, cpu = time.perf_counter() - t0, time.process_time() - c0
     return {
         "graded": graded,
         "size": size,
         "quads": int(result.mesh.n_quads),
         "seconds": round(total, 2),
+        "cpu_seconds": round(cpu, 2),
+        "load": round(os.getloadavg()[0], 1),
         "stages": {k: round(v, 2) for k, v in result.seconds.items()},
         "sj_min": round(result.quality.summary()["scaled_jacobian_min"], 3),
         "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024,

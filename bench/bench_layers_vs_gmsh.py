@@ -18,8 +18,10 @@ Both meshes are measured by the same code, which knows nothing of either mesher'
 from every wall node that is not a corner (the wall turns by under 30° there), the mesh edge
 most nearly along the wall normal is followed inwards, then at each node the edge most nearly
 straight on, for ``count`` steps; the first step is the first-cell height and the ratios of
-consecutive steps the growth. Columns: wall time (the whole ``quadblock.mesh``, after a
-warm-up; Gmsh's geometry, field and ``generate(2)``), elements (and Gmsh's triangles), min SJ,
+consecutive steps the growth. Columns: wall time and CPU time (``time.process_time``, the
+figure to compare under load) of the whole ``quadblock.mesh`` after a warm-up (its default
+``method="auto"`` meshes by both methods and keeps the better) and of Gmsh's geometry, field
+and ``generate(2)``, elements (and Gmsh's triangles), min SJ,
 the first-cell height (min / max over the wall, against the request), the growth ratio (min /
 max over the first ``count - 1`` steps) and the wall nodes measured.
 """
@@ -64,6 +66,7 @@ class WallLayers:
 class Row:
     mesher: str
     seconds: float
+    cpu: float
     quads: int
     triangles: int
     min_sj: float
@@ -143,15 +146,16 @@ def ours(domain, first: float, ratio: float, count: int, size: float, wall: floa
         layers=[quadblock.LayerSpec.of(PATCH, first=first, ratio=ratio, count=count)],
     )
     quadblock.mesh(domain, **options)  # the imports and caches of a first run
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     result = quadblock.mesh(domain, **options)
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
     points, quads = result.points, result.quads
     on_wall = _on_airfoil(domain, points)
     quality = quad_quality(points, quads)
     return Row(
         "quadblock",
         seconds,
+        cpu,
         len(quads),
         0,
         float(quality.scaled_jacobian.min()),
@@ -174,7 +178,7 @@ def _gmsh_once(domain, first, ratio, count, size_max, fan, wall):
         "Mesh.BoundaryLayerFanElements": fan,
     }
     with gmsh_model(gmsh, options, prefix="quadblock-bench-layers"):
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         pieces = occ_geometry(gmsh, domain)
         airfoil = [tag for tag, *_ in pieces[len(domain.loops[0].curves) :]]
         ends = gmsh.model.getBoundary([(1, tag) for tag in airfoil], combined=False)
@@ -192,8 +196,8 @@ def _gmsh_once(domain, first, ratio, count, size_max, fan, wall):
         field.setAsBoundaryLayer(f)
         gmsh.model.mesh.generate(2)
         points, quads, triangles = _mesh_arrays(gmsh)
-        seconds = time.perf_counter() - start
-    return points, quads, triangles, seconds
+        seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
+    return points, quads, triangles, seconds, cpu
 
 
 def _gmsh_child(first, ratio, count, size_max, fan, wall):
@@ -215,13 +219,17 @@ def gmsh_row(domain, first, ratio, count, target: int, *, match: float, fan: int
 
     context = multiprocessing.get_context("spawn")
     crashes = []
+    cpus = {}  # id of a PeerMesh: its CPU seconds
 
     def run(_domain, _method, size, _timeout) -> PeerMesh:
         for _ in range(3):
             with ProcessPoolExecutor(1, mp_context=context) as pool:
                 try:
                     mesh = pool.submit(_gmsh_child, first, ratio, count, size, fan, wall)
-                    return PeerMesh(*mesh.result(), float(size))
+                    points, quads, triangles, seconds, cpu = mesh.result()
+                    peer = PeerMesh(points, quads, triangles, seconds, float(size))
+                    cpus[id(peer)] = cpu
+                    return peer
                 except BrokenProcessPool:
                     crashes.append(size)
                     size *= 0.97
@@ -234,6 +242,7 @@ def gmsh_row(domain, first, ratio, count, target: int, *, match: float, fan: int
         "gmsh BoundaryLayer + FD/Blossom"
         + (f" ({len(crashes)} tries crashed Gmsh)" if crashes else ""),
         found.seconds,
+        cpus[id(found)],
         len(found.quads),
         len(found.triangles),
         float(found.quality.scaled_jacobian.min()),
@@ -276,19 +285,22 @@ def main() -> None:
         f"h {args.size:g}, {args.wall:g} along the airfoil"
     )
     print(
-        "| mesher | wall s | quads (+ triangles) | min SJ | first cell min / max "
+        "| mesher | wall s | CPU s | quads (+ triangles) | min SJ | first cell min / max "
         "(request) | growth min / max | wall nodes |"
     )
-    print("|---|---:|---:|---:|---|---|---:|")
+    print("|---|---:|---:|---:|---:|---|---|---:|")
     for r in rows:
         w = r.layers
         print(
-            f"| {r.mesher} | {r.seconds:.3f} | {r.quads:,}"
+            f"| {r.mesher} | {r.seconds:.3f} | {r.cpu:.3f} | {r.quads:,}"
             + (f" (+ {r.triangles:,})" if r.triangles else "")
             + f" | {r.min_sj:.3f} | {w.first_min:.3g} / {w.first_max:.3g} ({args.first:g}) "
             f"| {w.growth_min:.3f} / {w.growth_max:.3f} | {w.nodes} |"
         )
-    print(f"\ntime ratio quadblock / Gmsh: {rows[0].seconds / rows[1].seconds:.2f}")
+    print(
+        f"\ntime ratio quadblock / Gmsh: {rows[0].seconds / rows[1].seconds:.2f} wall, "
+        f"{rows[0].cpu / rows[1].cpu:.2f} CPU"
+    )
 
 
 if __name__ == "__main__":

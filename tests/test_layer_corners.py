@@ -128,3 +128,20 @@ def test_a_slanted_c_end_lies_along_its_neighbour():
     assert np.allclose(direction, inlet, atol=1e-9)
     # A thickness from the floor: the end edge is thickness / sin(60°) long.
     assert math.isclose(start.length * math.sin(math.radians(60.0)), 0.0165, rel_tol=0.01)
+
+
+def test_the_step_example_meshes_from_the_cli_with_its_layers_in_the_report(tmp_path, capsys):
+    import json
+    from pathlib import Path
+
+    from quadblock.cli.main import main
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "step_channel.json"
+    report = tmp_path / "step.json"
+    args = ["mesh", str(example), "--method", "ma", "--size", "0.25", "-q"]
+    args += ["--layers", "floor:first=1e-3,ratio=1.2,count=12", "-o", str(tmp_path / "s.vtu")]
+    assert main([*args, "--report", str(report)]) == 0
+    (layers,) = json.loads(report.read_text())["layers"]
+    assert layers["patch"] == "floor" and layers["count"] == 12
+    assert layers["first_deviation"] < 0.05 and layers["ratio_deviation"] < 0.05
+    assert capsys.readouterr().err == ""

@@ -8,7 +8,11 @@ The domain with the band taken out, :attr:`Band.rest`, has the offset loop for t
 gets its layout by either method, unchanged. :meth:`Band.layout` then puts the band back: every
 rest vertex on the offset loop is carried to the wall along the normal, and the band splits
 into four-sided blocks that share whole sides with the rest (T-junctions where a band vertex
-lands inside a rest side).
+lands inside a rest side). A patch that is a run of a loop's curves gets a **C**, whose two
+ends lie on the neighbouring curves, lines at 30° to 150° to it (:data:`C_END_ANGLES`): the end
+edge runs along the neighbour, ``thickness / sin(angle)`` long, and the offset vectors of the
+run's first and last curves are blended linearly along them from that slant to the normal
+(:func:`offset_wall_curve`'s ``start`` and ``end``), so the rays tilt smoothly.
 
 Corners. A corner where the fluid angle ``theta`` is over 180° (a trailing edge, the outside
 of a square body) gets a fan of ``n - 2`` blocks, ``n`` its eq. (3) class, so that the corner
@@ -16,8 +20,13 @@ keeps its class: the rays from the corner turn from one side's normal to the oth
 steps, and each fan block is the kite between two rays, the band's thickness out along them,
 with a corner of the offset loop between (a 270° corner: one square block; a sharp trailing
 edge of ~344°: two). A corner of class 2 (180° to 225°) has no fan: the two sides' blocks
-share the bisector, and the offset loop turns at the mitre there. Corners under 180° are not
-built (an :class:`~quadblock.errors.OptionError` says so).
+share the bisector, and the offset loop turns at the mitre there. Under 180° (an inside
+corner, seen from the fluid) the two offsets cross on the bisector, ``thickness / cos(turn /
+2)`` out: from 135° (class 2) the two sides' blocks share that bisector (a mitre, the offsets'
+vectors blended to it); under 135° (class 1) a **corner block** fills the kite between the
+corner, the crossing and the walls' normals through it, ``thickness / tan(theta / 2)`` along
+each wall, with two sides on the walls graded from the corner, so that the layers of both
+walls merge in it and the corner keeps its one element.
 """
 
 from __future__ import annotations
@@ -206,9 +215,10 @@ def banded_domain(domain: Domain, specs) -> Band:
     Raises
     ------
     OptionError
-        For a patch that is not a whole loop nor a run of curves between two lines at right
-        angles to it (a C), a corner under 180° on it, or a band thicker than
-        :data:`MAX_CLEARANCE_SHARE` of the clearance to another wall.
+        For a patch that is not a whole loop nor a run of curves between two lines at
+        :data:`C_END_ANGLES` to it (a C), an inside corner whose corner block does not fit
+        on its walls, or a band with no room for one layer in :data:`MAX_CLEARANCE_SHARE` of
+        the clearance to another wall.
     """
     loops = list(domain.loops)
     rings: list[Ring] = []
