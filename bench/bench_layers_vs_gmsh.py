@@ -219,7 +219,7 @@ def gmsh_row(domain, first, ratio, count, target: int, *, match: float, fan: int
 
     context = multiprocessing.get_context("spawn")
     crashes = []
-    cpus = {}  # id of a PeerMesh: its CPU seconds
+    cpus = {}  # a try's wall seconds (match_count keeps them): its CPU seconds
 
     def run(_domain, _method, size, _timeout) -> PeerMesh:
         for _ in range(3):
@@ -228,7 +228,7 @@ def gmsh_row(domain, first, ratio, count, target: int, *, match: float, fan: int
                     mesh = pool.submit(_gmsh_child, first, ratio, count, size, fan, wall)
                     points, quads, triangles, seconds, cpu = mesh.result()
                     peer = PeerMesh(points, quads, triangles, seconds, float(size))
-                    cpus[id(peer)] = cpu
+                    cpus[seconds] = cpu
                     return peer
                 except BrokenProcessPool:
                     crashes.append(size)
@@ -242,7 +242,7 @@ def gmsh_row(domain, first, ratio, count, target: int, *, match: float, fan: int
         "gmsh BoundaryLayer + FD/Blossom"
         + (f" ({len(crashes)} tries crashed Gmsh)" if crashes else ""),
         found.seconds,
-        cpus[id(found)],
+        cpus[found.seconds],
         len(found.quads),
         len(found.triangles),
         float(found.quality.scaled_jacobian.min()),

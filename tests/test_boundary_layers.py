@@ -229,15 +229,16 @@ def test_a_band_with_no_room_for_one_layer_is_refused_naming_the_clearance():
         mesh(_circle_hole(), layers={"hole1": {"first": 1.0, "ratio": 1.0, "count": 2}})
 
 
-def test_a_band_thicker_than_half_the_clearance_loses_layers_with_a_warning():
+def test_a_band_whose_count_of_first_cells_does_not_fit_loses_layers_with_a_warning():
     from quadblock.errors import QuadblockWarning
     from quadblock.layout.band import banded_domain
 
-    # 0.1 + 0.2 + 0.4 + 0.8: half the clearance of 1.5 holds three of the four layers.
-    spec = LayerSpec.of("hole1", first=0.1, ratio=2.0, count=4)
-    with pytest.warns(QuadblockWarning, match=r"room for 3 of the 4 layers asked \(0\.7 thick"):
+    # Four first cells of 0.2 do not fit in half the clearance of 1.5 (so no thinning keeps
+    # them): 0.2 + 0.4 holds two of the four layers.
+    spec = LayerSpec.of("hole1", first=0.2, ratio=2.0, count=4)
+    with pytest.warns(QuadblockWarning, match=r"room for 2 of the 4 layers asked \(0\.6 thick"):
         (ring,) = banded_domain(_circle_hole(), [spec]).rings
-    assert ring.spec.count == 3
+    assert ring.spec.count == 2
 
 
 def test_cli_prints_the_warning_of_a_band_that_lost_layers(tmp_path, capsys):
@@ -245,11 +246,11 @@ def test_cli_prints_the_warning_of_a_band_that_lost_layers(tmp_path, capsys):
     source.write_text(json.dumps(_CIRCLE_HOLE))
     out = tmp_path / "out.vtu"
     args = ["mesh", str(source), "--method", "ma", "--size", "0.5", "-o", str(out), "-q"]
-    code = main([*args, "--layers", "hole1:first=0.1,ratio=2,count=4"])
+    code = main([*args, "--layers", "hole1:first=0.2,ratio=2,count=4"])
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert code == 0 and re.fullmatch(
         r"warning: layers on hole1: the clearance 1\.5 to the nearest other wall near \(0\.5, "
-        r"[^)]+\) leaves room for 3 of the 4 layers asked \(0\.7 thick, not 1\.5\)",
+        r"[^)]+\) leaves room for 2 of the 4 layers asked \(0\.6 thick, not 3\)",
         line,
     ), line
 

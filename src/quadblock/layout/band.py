@@ -34,7 +34,7 @@ from __future__ import annotations
 import itertools
 import math
 import warnings
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -53,10 +53,11 @@ from quadblock.layout.model import (
     WallLayers,
 )
 from quadblock.patches import loop_patch_name
+from quadblock.tolerance import SMOOTH_ANGLE
 
 #: A band may be at most this share of the clearance from its wall to the nearest other wall:
 #: past it the rest of the domain between them is thinner than the band itself. A thicker
-#: band keeps its first cell and ratio and loses layers (one warning says how many).
+#: band is thinned there, keeping its count and first cell (:func:`_fitted`).
 MAX_CLEARANCE_SHARE = 0.5
 #: A ring has at least this many wall-normal edges: its blocks are then at most a quarter turn
 #: of the loop, and none has the same edge on two sides.
@@ -74,7 +75,7 @@ def _left_normal(tangent) -> np.ndarray:
 
 def offset_wall_curve(
     curve: Curve,
-    distance: float,
+    distance,
     *,
     start=None,
     end=None,
@@ -84,6 +85,8 @@ def offset_wall_curve(
 
     Parameters
     ----------
+    distance : float or callable
+        The offset, or a function of the wall's parameter (a locally thinned band).
     start, end : (2,) float, optional
         The offset vectors at the two ends when they are not ``distance`` along the normal (a
         C's end slanted along its neighbour, a concave corner's mitre): the vector is blended
@@ -97,27 +100,35 @@ def offset_wall_curve(
     from quadblock.geometry.curves import BSplineCurve
 
     w0, w1 = span
-    if isinstance(curve, LineSegment):
+    constant = not callable(distance)
+    if isinstance(curve, LineSegment) and constant:
         n = distance * _left_normal(curve.p1 - curve.p0)
         v0 = n if start is None else np.asarray(start, dtype=float)
         v1 = n if end is None else np.asarray(end, dtype=float)
         return LineSegment(curve.point(w0) + v0, curve.point(w1) + v1)
-    if isinstance(curve, CircularArc) and start is None and end is None:
+    if isinstance(curve, CircularArc) and constant and start is None and end is None:
         radius = curve.radius - distance * math.copysign(1.0, curve.sweep)
         a0 = curve.start_angle + w0 * curve.sweep
         return CircularArc(curve.center, radius, a0, (w1 - w0) * curve.sweep)
     t = np.linspace(0.0, 1.0, _OFFSET_SAMPLES + 1)
-    params = (curve.sample_params(1e-3 * distance) - w0) / (w1 - w0)
+    least = distance if constant else float(np.min(distance(t)))
+    params = (curve.sample_params(1e-3 * least) - w0) / (w1 - w0)
     t = np.union1d(t, params[(params > 0.0) & (params < 1.0)])
     w = w0 + t * (w1 - w0)
-    normals = distance * _left_normal(np.asarray(curve.derivative(w)))
+    d = distance if constant else np.asarray(distance(w))[:, None]
+    normals = d * _left_normal(np.asarray(curve.derivative(w)))
     points = np.asarray(curve.point(w)) + normals
     for vector, weight, k in ((start, 1.0 - t, 0), (end, t, -1)):
         if vector is not None:  # the end's own vector, blended away along the curve
             points += weight[:, None] * (np.asarray(vector, dtype=float) - normals[k])
-    if curve.is_closed and span == (0.0, 1.0):
+    closed = curve.is_closed and span == (0.0, 1.0)
+    if closed:
         points[-1] = points[0]
-    spline = make_interp_spline(t, points, k=3)
+    # A closed wall without a corner at its seam (a circle thinned locally) gets a periodic
+    # offset: an interpolation with free ends leaves a kink there that the rest would see.
+    tangents = _left_normal(np.asarray(curve.derivative(np.array([0.0, 1.0]))))
+    smooth = closed and float(tangents[0] @ tangents[1]) > math.cos(SMOOTH_ANGLE)
+    spline = make_interp_spline(t, points, k=3, bc_type="periodic" if smooth else None)
     return BSplineCurve(3, spline.t, spline.c)
 
 
@@ -226,11 +237,11 @@ def banded_domain(domain: Domain, specs) -> Band:
         k, first, last = _patch_run(domain, spec.patch)
         if any(ring.loop == k for ring in rings):
             raise OptionError(f"layers: {spec.patch!r}: two bands on one loop are not built yet")
-        spec = _fitted(domain, k, spec, (first, last))
+        spec, depth = _fitted(domain, k, spec, (first, last))
         if first is None or last is None:
-            ring = _ring(domain, k, spec)
+            ring = _ring(domain, k, spec, depth)
         else:
-            ring = _c_band(domain, k, first, last, spec)
+            ring = _c_band(domain, k, first, last, spec, depth)
         loops[k] = ring.offset
         rings.append(ring)
     rest = Domain(loops[0], tuple(loops[1:]), domain.name)
@@ -257,10 +268,41 @@ def _patch_run(domain: Domain, patch: str) -> tuple[int, int | None, int | None]
     raise OptionError(f"layers: {patch!r} is not a patch of {domain.name or 'the domain'}")
 
 
-def _fitted(domain: Domain, k: int, spec: LayerSpec, run) -> LayerSpec:
-    """``spec``, or with fewer layers when its band is thicker than :data:`MAX_CLEARANCE_SHARE`
-    of the wall's clearance (to the other loops and, for a C, to the curves of its loop but its
-    own and their neighbours), with a warning saying where and to what.
+@dataclass(frozen=True, eq=False)
+class _Depth:
+    """The band's thickness along its wall: the spec's, or less where the wall comes close to
+    another (local thinning, :func:`_fitted`).
+
+    ``profiles`` maps a wall curve to ``(params, depths)`` along it; a curve not in it (every
+    curve of a band that fits) has the spec's thickness.
+    """
+
+    thickness: float
+    profiles: dict = field(default_factory=dict)
+
+    def at(self, curve: int, t):
+        """The thickness at parameter ``t`` (a float or an array) of wall curve ``curve``."""
+        profile = self.profiles.get(curve)
+        if profile is None:
+            return self.thickness if np.ndim(t) == 0 else np.full(np.shape(t), self.thickness)
+        value = np.interp(t, *profile)
+        return float(value) if np.ndim(t) == 0 else value
+
+    def along(self, curve: int):
+        """The thickness along wall curve ``curve``: a float, or a function of its parameter."""
+        return self.thickness if curve not in self.profiles else (lambda t: self.at(curve, t))
+
+
+def _fitted(domain: Domain, k: int, spec: LayerSpec, run) -> tuple[LayerSpec, _Depth]:
+    """``spec`` and the band's thickness along its wall, thinned where the band is thicker
+    than :data:`MAX_CLEARANCE_SHARE` of the wall's clearance (to the other loops and, for a
+    C, to the curves of its loop but its own and their neighbours), with a warning saying
+    where and how much.
+
+    Where the wall is close to another the band keeps its count and first cell and is made
+    thinner, its ratio smaller there; the thickness changes along the wall by at most
+    :data:`THINNING_SLOPE` of the distance. Where not even ``count`` cells of the first one
+    fit, the whole band loses layers instead.
 
     Raises
     ------
@@ -271,30 +313,52 @@ def _fitted(domain: Domain, k: int, spec: LayerSpec, run) -> LayerSpec:
 
     dev = domain.tolerance.sample
     loop = domain.loops[k]
-    if run[0] is None:
-        wall = shapely.LinearRing(loop.sample(dev))
-        near = set(range(len(loop.curves)))
-    else:
-        first, last = run
-        mine = range(first, last + 1)
-        wall = shapely.LineString(np.concatenate([loop.curves[i].sample(dev) for i in mine]))
-        near = {*mine, (first - 1) % len(loop.curves), (last + 1) % len(loop.curves)}
+    m = len(loop.curves)
+    mine = range(m) if run[0] is None else range(run[0], run[1] + 1)
+    near = set(mine) if run[0] is None else {*mine, (run[0] - 1) % m, (run[1] + 1) % m}
     others = [shapely.LinearRing(each.sample(dev)) for j, each in enumerate(domain.loops) if j != k]
     others += [
         shapely.LineString(c.sample(dev)) for i, c in enumerate(loop.curves) if i not in near
     ]
     if not others:
-        return spec
-    nearest = min(others, key=wall.distance)
-    clearance = float(wall.distance(nearest))
+        return spec, _Depth(spec.thickness)
+    union = shapely.union_all(others)
+    samples = []  # (curve, params, points) along the wall
+    for i in mine:
+        curve = loop.curves[i]
+        t = np.union1d(np.linspace(0.0, 1.0, _THINNING_SAMPLES + 1), curve.sample_params(dev))
+        samples.append((i, t, np.asarray(curve.point(t)).reshape(-1, 2)))
+    points = np.concatenate([p for _, _, p in samples])
+    clearance = shapely.distance(shapely.points(points), union)
+    worst = int(np.argmin(clearance))
     room = MAX_CLEARANCE_SHARE * clearance
-    if spec.thickness <= room:
-        return spec
+    if spec.thickness <= room.min():
+        return spec, _Depth(spec.thickness)
+    (x, y), _ = shapely.shortest_line(shapely.Point(points[worst]), union).coords
+    where = (
+        f"the clearance {clearance[worst]:.4g} to the nearest other wall near "
+        f"{format_point((x, y))}"
+    )
+    if spec.count * spec.first * _EVEN_MARGIN <= room.min():
+        depth = _thinned(samples, np.minimum(room, spec.thickness), closed=run[0] is None)
+        least = float(depth.min())
+        ratio = _ratio_for(least, spec.first, spec.count)
+        warnings.warn(
+            QuadblockWarning(
+                f"layers on {spec.patch}: {where} leaves room for a band {least:.4g} thick "
+                f"there, not {spec.thickness:.4g}: its {spec.count} layers grow by "
+                f"{ratio:.4g} there, not {spec.ratio:g} (the first cell kept)"
+            ),
+            stacklevel=3,
+        )
+        profiles, start = {}, 0
+        for i, t, _ in samples:
+            profiles[i] = (t, depth[start : start + len(t)])
+            start += len(t)
+        return spec, _Depth(spec.thickness, profiles)
     count = spec.count
-    while count > 0 and replace(spec, count=count).thickness > room:
+    while count > 0 and replace(spec, count=count).thickness > room.min():
         count -= 1
-    (x, y), _ = shapely.shortest_line(wall, nearest).coords
-    where = f"the clearance {clearance:.4g} to the nearest other wall near {format_point((x, y))}"
     if count == 0:
         raise OptionError(
             f"layers: {spec.patch!r}: {where} leaves no room for a first cell of {spec.first:g} "
@@ -306,29 +370,62 @@ def _fitted(domain: Domain, k: int, spec: LayerSpec, run) -> LayerSpec:
             f"layers on {spec.patch}: {where} leaves room for {count} of the {spec.count} "
             f"layers asked ({fitted.thickness:.4g} thick, not {spec.thickness:.4g})"
         ),
-        stacklevel=2,
+        stacklevel=3,
     )
-    return fitted
+    return fitted, _Depth(fitted.thickness)
 
 
-def _ring(domain: Domain, k: int, spec: LayerSpec) -> Ring:
+#: How fast a locally thinned band's thickness may change along its wall (per unit of wall
+#: length): its offset then turns by under 15° from the wall's direction, and its rays stay
+#: near the normal.
+THINNING_SLOPE = 0.25
+#: Points per wall curve at which the clearance is measured for the thinning (and the curve's
+#: own sampling): the clearance between them changes by at most the wall's chord.
+_THINNING_SAMPLES = 64
+#: A thinned band keeps its count where this many times ``count`` first cells fit: below it
+#: its ratio would be within a few per mille of 1 and the band is better with fewer layers.
+_EVEN_MARGIN = 1.05
+
+
+def _thinned(samples, room: np.ndarray, *, closed: bool) -> np.ndarray:
+    """The largest thickness at each wall sample under ``room`` that changes along the wall
+    by at most :data:`THINNING_SLOPE` of the distance (round the loop when ``closed``)."""
+    points = np.concatenate([p for _, _, p in samples])
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(steps)])
+    apart = np.abs(s[:, None] - s[None, :])
+    if closed:
+        total = s[-1] + float(np.linalg.norm(points[0] - points[-1]))
+        apart = np.minimum(apart, total - apart)
+    return np.min(room[None, :] + THINNING_SLOPE * apart, axis=1)
+
+
+def _ratio_for(thickness: float, first: float, count: int) -> float:
+    """The growth ratio of ``count`` cells from ``first`` that add up to ``thickness``."""
+    from quadblock.layers import geometric_fractions
+
+    f = geometric_fractions(thickness, first, count)
+    steps = np.diff(f)
+    return float(steps[1] / steps[0]) if count > 1 else 1.0
+
+
+def _ring(domain: Domain, k: int, spec: LayerSpec, depth: _Depth) -> Ring:
     """The offset loop of loop ``k`` with its fans (module docstring)."""
     loop = domain.loops[k]
-    curves, starts = _offset_run(domain, k, range(len(loop.curves)), spec, ring=True)
+    curves, starts = _offset_run(domain, k, range(len(loop.curves)), depth, ring=True)
     name = loop_patch_name(k, loop.names[0])
     offset_loop = Loop(tuple(curves), (name,) * len(curves), f"the layers of {loop.label}")
     return Ring(spec, k, offset_loop, tuple(starts))
 
 
-def _offset_run(domain: Domain, k: int, indices, spec: LayerSpec, *, ring: bool, ends=(None, None)):
+def _offset_run(domain: Domain, k: int, indices, depth: _Depth, *, ring: bool, ends=(None, None)):
     """The offset curves of loop ``k``'s curves ``indices`` with the fans between them (and
     before the first, round a ``ring``), and what each starts at; ``ends`` are a C's offset
     vectors at its two ends (along its neighbours)."""
     loop = domain.loops[k]
-    thickness = spec.thickness
     m = len(loop.curves)
     indices = list(indices)
-    joins = {i: _join(domain, k, i, spec) for pos, i in enumerate(indices) if ring or pos > 0}
+    joins = {i: _join(domain, k, i, depth) for pos, i in enumerate(indices) if ring or pos > 0}
     curves: list[Curve] = []
     starts: list[_Start] = []
     for pos, i in enumerate(indices):
@@ -338,12 +435,12 @@ def _offset_run(domain: Domain, k: int, indices, spec: LayerSpec, *, ring: bool,
         start = ends[0] if here is None else here.next_start
         end = ends[1] if after is None else after.prev_end
         span = (0.0 if here is None else here.t_next, 1.0 if after is None else after.t_prev)
-        offset = offset_wall_curve(curve, thickness, start=start, end=end, span=span)
+        offset = offset_wall_curve(curve, depth.along(i), start=start, end=end, span=span)
         if here is None:
             starts.append(_Start("end", i, i, span))
         elif here.kind == "fan":
             previous = loop.curves[(i - 1) % m]
-            fan, fan_starts = _fan(previous, curve, i, here.angle, thickness)
+            fan, fan_starts = _fan(previous, curve, i, here.angle, depth.at(i, 0.0))
             curves.extend(fan)
             starts.extend(fan_starts)
             # After a fan, the side starts on its last ray; after a mitre, it is a plain point.
@@ -358,7 +455,7 @@ def _offset_run(domain: Domain, k: int, indices, spec: LayerSpec, *, ring: bool,
     return curves, starts
 
 
-def _join(domain: Domain, k: int, i: int, spec: LayerSpec) -> _Join:
+def _join(domain: Domain, k: int, i: int, depth: _Depth) -> _Join:
     """The band's :class:`_Join` at the start of curve ``i`` of loop ``k``.
 
     Raises
@@ -370,7 +467,7 @@ def _join(domain: Domain, k: int, i: int, spec: LayerSpec) -> _Join:
     loop = domain.loops[k]
     m = len(loop.curves)
     previous, curve = loop.curves[(i - 1) % m], loop.curves[i]
-    thickness = spec.thickness
+    thickness = depth.at(i, 0.0)
     corner = next((c for c in domain.corners if c.loop == k and c.curve == i), None)
     angle = corner.angle if corner is not None else _join_angle(previous, curve)
     n_a = _left_normal(np.asarray(previous.end_tangent))
@@ -397,10 +494,10 @@ def _join(domain: Domain, k: int, i: int, spec: LayerSpec) -> _Join:
     for wall in (previous, curve):
         if d > 0.5 * wall.length:
             raise OptionError(
-                f"layers: {spec.patch!r}: the corner of {corner.angle_deg:.1f} deg at "
-                f"{format_point(corner.point)} needs {d:.4g} of each wall for its corner block, "
-                f"more than half of the {wall.kind} of length {wall.length:.4g} there: ask for "
-                "a thinner band"
+                f"layers: {loop_patch_name(k, loop.names[i])!r}: the corner of "
+                f"{corner.angle_deg:.1f} deg at {format_point(corner.point)} needs {d:.4g} of "
+                f"each wall for its corner block, more than half of the {wall.kind} of length "
+                f"{wall.length:.4g} there: ask for a thinner band"
             )
     t_prev = float(previous.param_at_length(previous.length - d))
     t_next = float(curve.param_at_length(d))
@@ -423,16 +520,16 @@ def _join(domain: Domain, k: int, i: int, spec: LayerSpec) -> _Join:
 C_END_ANGLES = (math.radians(30.0), math.radians(150.0))
 
 
-def _c_band(domain: Domain, k: int, first: int, last: int, spec: LayerSpec) -> Ring:
+def _c_band(domain: Domain, k: int, first: int, last: int, spec: LayerSpec, depth: _Depth) -> Ring:
     """The rest's loop ``k`` round a C on its curves ``first`` to ``last`` (:class:`Ring`)."""
     loop = domain.loops[k]
     m = len(loop.curves)
     before, after = (first - 1) % m, (last + 1) % m
     corners = {c.curve: c for c in domain.corners if c.loop == k}
-    thickness = spec.thickness
     along = []  # the end edges' lengths along the neighbours
     for i, end in ((before, first), (after, after)):
         corner, line = corners.get(end), loop.curves[i]
+        thickness = depth.at(first, 0.0) if i == before else depth.at(last, 1.0)
         angle = corner.angle if corner is not None else math.pi
         length = thickness / max(math.sin(angle), 1e-12)
         if (
@@ -457,7 +554,7 @@ def _c_band(domain: Domain, k: int, first: int, last: int, spec: LayerSpec) -> R
         np.asarray(loop.curves[after].point(cut_after)) - loop.curves[last].end,
     )
     indices = range(first, last + 1)
-    run, run_starts = _offset_run(domain, k, indices, spec, ring=False, ends=slant)
+    run, run_starts = _offset_run(domain, k, indices, depth, ring=False, ends=slant)
     curves: list[Curve] = []
     starts: list[_Start] = []
     origin: list[tuple[int, float, float] | None] = []
