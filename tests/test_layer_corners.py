@@ -145,3 +145,35 @@ def test_the_step_example_meshes_from_the_cli_with_its_layers_in_the_report(tmp_
     assert layers["patch"] == "floor" and layers["count"] == 12
     assert layers["first_deviation"] < 0.05 and layers["ratio_deviation"] < 0.05
     assert capsys.readouterr().err == ""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["l_channel", "step", "parallelogram"])
+def test_blockmesh_rebuilds_the_corner_blocks_and_slanted_ends(name, tmp_path):
+    from scipy.spatial import cKDTree
+
+    from openfoam_tools import foam_environment, rebuilt_by_blockmesh
+    from quadblock.writers.registry import write_mesh
+    from test_openfoam import _points
+
+    env = foam_environment()
+    points, names, patch = DOMAINS[name]
+    result = mesh(_polygon(points, names), method="ma", size=0.5, layers={patch: LAYERS})
+    direct = tmp_path / "direct"
+    write_mesh(direct / "case.foam", result.mesh, layout=result.layout, intervals=result.intervals)
+    rebuilt, _ = rebuilt_by_blockmesh(direct, env)
+    bottom = _points(rebuilt / "constant" / "polyMesh" / "points")
+    bottom = bottom[np.isclose(bottom[:, 2], 0.0)][:, :2]
+    assert len(bottom) == result.mesh.n_points
+    distance, _ = cKDTree(bottom).query(result.mesh.points)
+    (band,) = result.layout.layers
+    # blockMesh grades the band's block edges as the mesh does, and fills the straight-sided
+    # wall blocks (the corner blocks among them, graded both ways) as the mesh does too; a
+    # fan block's interior it blends its own way (a fifth of a first cell off, as before).
+    for b in band.blocks:
+        grid = result.mesh.block_nodes[b]
+        sides = np.concatenate([grid[0], grid[-1], grid[:, 0], grid[:, -1]])
+        assert np.max(distance[sides]) < 0.01 * LAYERS["first"], b
+    for b in band.wall_blocks:
+        grid = result.mesh.block_nodes[b]
+        assert np.max(distance[grid]) < 0.01 * LAYERS["first"], b
