@@ -274,8 +274,9 @@ def test_cli_bad_layers_are_exit_2_one_line_and_no_file(value, tmp_path, capsys)
     assert not out.exists()
 
 
-@pytest.mark.slow
-def test_blockmesh_rebuilds_the_layered_points(tmp_path):
+def rebuilt_distances(result, tmp_path) -> np.ndarray:
+    """How far each node of ``result``'s mesh is from the nearest point of the mesh that
+    blockMesh rebuilds from its blockMeshDict: ``(n_points,)``."""
     from scipy.spatial import cKDTree
 
     from openfoam_tools import foam_environment, rebuilt_by_blockmesh
@@ -283,15 +284,20 @@ def test_blockmesh_rebuilds_the_layered_points(tmp_path):
     from test_openfoam import _points
 
     env = foam_environment()
-    layers = {"hole1": {"first": 0.002, "ratio": 1.2, "count": 8}}
-    result = mesh(_circle_hole(), method="ma", size=0.4, layers=layers, smooth="none")
     direct = tmp_path / "direct"
     write_mesh(direct / "case.foam", result.mesh, layout=result.layout, intervals=result.intervals)
     rebuilt, _ = rebuilt_by_blockmesh(direct, env)
     points = _points(rebuilt / "constant" / "polyMesh" / "points")
     bottom = points[np.isclose(points[:, 2], 0.0)][:, :2]
     assert len(bottom) == result.mesh.n_points
-    distance, _ = cKDTree(bottom).query(result.mesh.points)
+    return cKDTree(bottom).query(result.mesh.points)[0]
+
+
+@pytest.mark.slow
+def test_blockmesh_rebuilds_the_layered_points(tmp_path):
+    layers = {"hole1": {"first": 0.002, "ratio": 1.2, "count": 8}}
+    result = mesh(_circle_hole(), method="ma", size=0.4, layers=layers, smooth="none")
+    distance = rebuilt_distances(result, tmp_path)
     (band,) = result.layout.layers
     # On the band's block edges blockMesh grades as the mesh does: within a hundredth of the
     # first cell. Inside a curved block it blends its own way, not along straight columns:

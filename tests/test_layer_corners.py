@@ -150,22 +150,11 @@ def test_the_step_example_meshes_from_the_cli_with_its_layers_in_the_report(tmp_
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["l_channel", "step", "parallelogram"])
 def test_blockmesh_rebuilds_the_corner_blocks_and_slanted_ends(name, tmp_path):
-    from scipy.spatial import cKDTree
+    from test_boundary_layers import rebuilt_distances
 
-    from openfoam_tools import foam_environment, rebuilt_by_blockmesh
-    from quadblock.writers.registry import write_mesh
-    from test_openfoam import _points
-
-    env = foam_environment()
     points, names, patch = DOMAINS[name]
     result = mesh(_polygon(points, names), method="ma", size=0.5, layers={patch: LAYERS})
-    direct = tmp_path / "direct"
-    write_mesh(direct / "case.foam", result.mesh, layout=result.layout, intervals=result.intervals)
-    rebuilt, _ = rebuilt_by_blockmesh(direct, env)
-    bottom = _points(rebuilt / "constant" / "polyMesh" / "points")
-    bottom = bottom[np.isclose(bottom[:, 2], 0.0)][:, :2]
-    assert len(bottom) == result.mesh.n_points
-    distance, _ = cKDTree(bottom).query(result.mesh.points)
+    distance = rebuilt_distances(result, tmp_path)
     (band,) = result.layout.layers
     # blockMesh grades the band's block edges as the mesh does, and fills the straight-sided
     # wall blocks (the corner blocks among them, graded both ways) as the mesh does too; a
