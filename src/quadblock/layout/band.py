@@ -356,8 +356,14 @@ def _fitted(domain: Domain, k: int, spec: LayerSpec, run) -> tuple[LayerSpec, _D
             profiles[i] = (t, depth[start : start + len(t)])
             start += len(t)
         return spec, _Depth(spec.thickness, profiles)
+    fitted = _fewer_layers(spec, float(room.min()), where)
+    return fitted, _Depth(fitted.thickness)
+
+
+def _fewer_layers(spec: LayerSpec, room: float, where: str) -> LayerSpec:
+    """``spec`` with as many layers as fit in ``room``, with a warning saying so."""
     count = spec.count
-    while count > 0 and replace(spec, count=count).thickness > room.min():
+    while count > 0 and replace(spec, count=count).thickness > room:
         count -= 1
     if count == 0:
         raise OptionError(
@@ -370,9 +376,9 @@ def _fitted(domain: Domain, k: int, spec: LayerSpec, run) -> tuple[LayerSpec, _D
             f"layers on {spec.patch}: {where} leaves room for {count} of the {spec.count} "
             f"layers asked ({fitted.thickness:.4g} thick, not {spec.thickness:.4g})"
         ),
-        stacklevel=3,
+        stacklevel=4,
     )
-    return fitted, _Depth(fitted.thickness)
+    return fitted
 
 
 #: How fast a locally thinned band's thickness may change along its wall (per unit of wall
@@ -389,15 +395,20 @@ _EVEN_MARGIN = 1.05
 
 def _thinned(samples, room: np.ndarray, *, closed: bool) -> np.ndarray:
     """The largest thickness at each wall sample under ``room`` that changes along the wall
-    by at most :data:`THINNING_SLOPE` of the distance (round the loop when ``closed``)."""
+    by at most :data:`THINNING_SLOPE` of the distance (round the loop when ``closed``):
+    ``min_k room_k + slope |s_j - s_k|``, by running minima forwards and backwards."""
     points = np.concatenate([p for _, _, p in samples])
-    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    s = np.concatenate([[0.0], np.cumsum(steps)])
-    apart = np.abs(s[:, None] - s[None, :])
-    if closed:
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    n = len(s)
+    if closed:  # three turns of the loop, the middle one kept: the cones reach round the seam
         total = s[-1] + float(np.linalg.norm(points[0] - points[-1]))
-        apart = np.minimum(apart, total - apart)
-    return np.min(room[None, :] + THINNING_SLOPE * apart, axis=1)
+        s = np.concatenate([s - total, s, s + total])
+        room = np.tile(room, 3)
+    slope = THINNING_SLOPE
+    forward = slope * s + np.minimum.accumulate(room - slope * s)
+    backward = -slope * s + np.minimum.accumulate((room + slope * s)[::-1])[::-1]
+    depth = np.minimum(forward, backward)
+    return depth[n : 2 * n] if closed else depth
 
 
 def _ratio_for(thickness: float, first: float, count: int) -> float:
