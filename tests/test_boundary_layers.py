@@ -309,3 +309,26 @@ def test_blockmesh_rebuilds_the_layered_points(tmp_path):
         points = result.mesh.points[grid]
         step = np.linalg.norm(np.diff(points, axis=0), axis=2)[:-1, 1:-1]
         assert np.max(distance[grid[1:-1, 1:-1]] / step) < 0.15
+
+
+def test_the_layers_are_checked_and_the_band_built_once_per_mesh_call(monkeypatch):
+    import quadblock.options
+    import quadblock.pipeline
+
+    calls = {"check": 0, "band": 0}
+
+    def counted(name, module, key):
+        inner = getattr(module, name)
+
+        def wrapper(*args, **kwargs):
+            calls[key] += bool(args and args[0] is not None) if key == "check" else 1
+            return inner(*args, **kwargs)
+
+        monkeypatch.setattr(module, name, wrapper)
+
+    counted("check_layers", quadblock.pipeline, "check")
+    counted("check_layers", quadblock.options, "check")
+    counted("banded_domain", quadblock.pipeline, "band")
+    layers = {"hole1": {"first": 0.002, "ratio": 1.2, "count": 8}}
+    mesh(_circle_hole(), method="auto", size=0.5, layers=layers)  # both methods
+    assert calls == {"check": 1, "band": 1}
