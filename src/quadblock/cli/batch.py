@@ -20,7 +20,7 @@ import sys
 import time
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, SpinnerColumn, TextColumn
+from rich.progress import BarColumn, MofNCompleteColumn, SpinnerColumn, TaskID, TextColumn
 
 from quadblock.cli.common import add_method_arguments, positive_number, whole_number
 from quadblock.cli.progress import terminal_bar
@@ -157,7 +157,7 @@ class BatchBar:
             quiet=quiet,
         )
         self.total = total
-        self._task = None
+        self._task: TaskID | None = None
         self._start = time.monotonic()
 
     def __enter__(self) -> BatchBar:
@@ -182,7 +182,7 @@ class BatchBar:
         return {"failed": event.failed, "rate": f"{rate:.2f} cases/s", "eta": eta}
 
     def __call__(self, event) -> None:
-        if self._progress is not None:
+        if self._progress is not None and self._task is not None:
             self._progress.update(self._task, completed=event.done, **self.fields(event))
         if self.verbose:
             row = event.row

@@ -29,6 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from quadblock.layout.io import layout_to_dict
+    from quadblock.layout.model import VertexKind
     from quadblock.options import check_options
     from quadblock.pipeline import decompose
 
@@ -54,10 +55,10 @@ def run(args: argparse.Namespace) -> int:
     else:
         for k, layout in enumerate(layouts, 1):
             where = f" region {k}:" if len(layouts) > 1 else ""
-            kinds = [v.kind for v in layout.vertices]
+            singular = sum(v.kind is VertexKind.SINGULARITY for v in layout.vertices)
             print(
                 f"{args.file.name}:{where} {len(layout.blocks)} blocks, {len(layout.edges)} sides,"
-                f" {kinds.count('singularity')} singularities, N_R = {layout.domain.n_r}"
+                f" {singular} singularities, N_R = {layout.domain.n_r}"
                 f" (method {layout.method})"
             )
             for note in layout.notes:

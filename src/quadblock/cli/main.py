@@ -65,9 +65,9 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {usage_message(message)}\n")
 
 
-def _talk_arguments() -> argparse.ArgumentParser:
+def _talk_arguments() -> _Parser:
     """--quiet and --verbose, which every subcommand takes."""
-    talk = argparse.ArgumentParser(add_help=False)
+    talk = _Parser(add_help=False)
     group = talk.add_mutually_exclusive_group()
     group.add_argument(
         "-q",
@@ -96,10 +96,11 @@ def build_parser() -> argparse.ArgumentParser:
     talk = _talk_arguments()
     for name, module_name in SUBCOMMANDS.items():
         module = importlib.import_module(module_name)
+        doc = module.__doc__ or name  # every subcommand module has one: its --help
         command = sub.add_parser(
             name,
-            help=module.__doc__.splitlines()[0],
-            description=module.__doc__,
+            help=doc.splitlines()[0],
+            description=doc,
             parents=[talk],
             formatter_class=argparse.RawDescriptionHelpFormatter,
         )

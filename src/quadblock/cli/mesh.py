@@ -351,7 +351,7 @@ def _extrusion(args: argparse.Namespace, plan):
             raise OptionError("--wedge and --extrude are two ways out: give one of them")
         if args.extrude_layers != 1:
             raise OptionError("--extrude-layers goes with --extrude, not --wedge (one cell)")
-        extrusion = Wedge(args.wedge)
+        extrusion: Extrusion | Wedge = Wedge(args.wedge)
     elif args.extrude is None:
         if args.extrude_layers != 1:
             raise OptionError("--extrude-layers needs --extrude DZ")

@@ -10,7 +10,14 @@ from __future__ import annotations
 import sys
 
 from rich.console import Console
-from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+from rich.progress import (
+    BarColumn,
+    Progress,
+    SpinnerColumn,
+    TaskID,
+    TextColumn,
+    TimeElapsedColumn,
+)
 
 from quadblock.progress import StageEvent
 
@@ -52,7 +59,7 @@ class StageBar:
             TimeElapsedColumn(),
             quiet=quiet,
         )
-        self._task = None
+        self._task: TaskID | None = None
         self._done: set[str] = set()
 
     def __enter__(self) -> StageBar:
@@ -66,7 +73,7 @@ class StageBar:
             self._progress.stop()
 
     def __call__(self, event: StageEvent) -> None:
-        if self._progress is not None:
+        if self._progress is not None and self._task is not None:
             if event.finished:
                 self._done.add(event.stage)
             what = f"{event.stage} {event.detail}".strip()
