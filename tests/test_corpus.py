@@ -43,12 +43,10 @@ METHODS = ("ma", "offset")
 #: Edited by hand. Pairs whose pipeline takes more than about 3 s on a 2-core machine are in
 #: SLOW.
 NEEDS_FALLBACK: dict[tuple[str, str], str] = {
-    # Meshed by its own layout on the `layout` branch (17 December), but no longer once the
-    # symmetry, locate and speed work was merged beside it: the near-miss join leaves a chord
-    # of four blocks that does not close again. To be found at the root.
-    ("part_keyhole_plate.dxf", "ma"): (
-        "layout: interval assignment is infeasible: the side equalities of blocks 8, 9, 10, 11 ..."
-    ),
+    # part_keyhole_plate.dxf by ma meshes by its own layout again since an orbit round a hole
+    # takes the arm of the first singularity it passes about as closely as the closest
+    # (tests/test_layout_repair.py): it was "layout: interval assignment is infeasible: ...
+    # blocks 8, 9, 10, 11".
 }
 SLOW: set[tuple[str, str]] = {
     ("part_keyhole_plate.dxf", "ma"),

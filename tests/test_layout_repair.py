@@ -7,6 +7,8 @@ the fallback decomposition.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -45,6 +47,9 @@ CASES = [
     # Two arms facing each other across a ring round the circle, traced from both ends,
     # missed each other's singularity by 0.7-1.8 h and ended as T-junctions beside it: the
     # ring's chord did not close (`interval assignment is infeasible`) in every attempt.
+    # Seed 69 by ma is also an orbit that passes two +1s, 0.29 of the near-miss reach from
+    # each: bent onto the second, it ran 0.6 h by the first, whose arm was left a stub onto it
+    # (a 3-cornered face); it takes the first (`_orbit_target`).
     pytest.param("plate+circle", 69, "ma", None, id="near-miss-plate+circle-69-ma"),
     pytest.param("plate+circle", 113, "offset", None, id="near-miss-plate+circle-113-offset"),
     # A short hole edge between two concave corners (n = 3 each), 0.003-0.07 h long: the arm
@@ -74,6 +79,17 @@ def test_first_attempt_gives_a_feasible_layout(family, seed, method, note):
 @pytest.mark.parametrize(("family", "seed", "method", "note"), CASES)
 def test_meshes_without_the_fallback(family, seed, method, note):
     _assert_meshes_without_fallback(_domain(family, seed), method)
+
+
+def test_an_orbit_takes_the_arm_it_passes():
+    # part_keyhole_plate.dxf by ma: the east arm of the +1 beside each small hole circled
+    # the hole, passing the +1 above it 1 h off along an arm that a line from a third +1
+    # held, and ended as a T-junction on that +1's radial line to the hole: the ring's chord
+    # did not close ("interval assignment is infeasible: ... blocks 8, 9, 10, 11") in every
+    # attempt, and the fallback meshed it.
+    (domain,) = quadblock.read(Path(__file__).parent / "corpus" / "part_keyhole_plate.dxf")
+    _, intervals = _first_attempt(domain, "ma")
+    assert int(intervals.min()) >= 1
 
 
 def _star(points: int, inner: float):

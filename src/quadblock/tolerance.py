@@ -98,6 +98,13 @@ NEAR_MISS_RELATIVE = 0.5
 #: ... and by at most this many h: lines that far apart bound blocks of their own (star+holes
 #: seed 6: two lines 3.7 h apart across a face 8.7 wide are two sides of its blocks, not one).
 NEAR_MISS_SIZES = 2.0
+#: An orbit round a hole that passes several singularities within the near-miss distance is
+#: meant for the first one passed about as closely as the closest: within this factor of its
+#: miss (:func:`quadblock.partition.trace._orbit_target`). Two passes of one separatrix are
+#: alike (plate+circle 69 by ma: 0.292 and 0.287 of the reach, the first the right one); a
+#: line running by a singularity misses it twice as widely or more (part_keyhole_plate.dxf by
+#: ma: 0.97 and 0.88 against 0.49 and 0.54).
+ORBIT_PASS_TIE = 1.5
 
 
 #: Two loops closer than this fraction of the diagonal touch (tangent holes, a hole tangent

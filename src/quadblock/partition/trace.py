@@ -37,7 +37,7 @@ from quadblock.partition.crossfield import (
     closest_cross_direction,
     fitted_cross_angle,
 )
-from quadblock.tolerance import NEAR_MISS_RELATIVE, NEAR_MISS_SIZES
+from quadblock.tolerance import NEAR_MISS_RELATIVE, NEAR_MISS_SIZES, ORBIT_PASS_TIE
 
 #: Kinds of line end.
 SOURCE_SINGULARITY = "singularity"
@@ -648,6 +648,91 @@ def _join_near_misses(
     return traced
 
 
+def _first_arrival(points: np.ndarray, source: Source, reach: float) -> tuple[int, int] | None:
+    """``(vertex, arm)`` where the polyline first comes within ``reach`` of ``source``
+    heading in along one of its arms (the closest vertex of that approach), or None."""
+    gaps = np.hypot(*(points - np.asarray(source.point, float)).T)
+    near = np.flatnonzero(gaps[1:-1] <= reach) + 1
+    if not len(near):
+        return None
+    # The approach is the run of near vertices that starts at the first one.
+    run = near[: int(np.argmax(np.diff(np.append(near, near[-1] + 2)) > 1)) + 1]
+    k = int(run[np.argmin(gaps[run])])
+    heading = points[k] - points[k - 1]
+    heading = heading / max(float(np.hypot(*heading)), 1e-300)
+    fits = -np.asarray(source.directions, float).reshape(-1, 2) @ heading
+    m = int(np.argmax(fits))
+    return (k, m) if fits[m] > _ARRIVAL_COS else None
+
+
+def _orbit_target(
+    points: np.ndarray, origin: int, sources: Sequence[Source], excluded: set, size: float
+) -> tuple[int, int, int] | None:
+    """``(vertex, source, arm)`` of the singularity the orbit ``points`` from source
+    ``origin`` was meant for, or None when it passes none along a free arm.
+
+    Of the passes within the near-miss distance, those about as close as the closest
+    (:data:`~quadblock.tolerance.ORBIT_PASS_TIE`) are taken in order along the line: the first
+    is the one it was meant for, and past it the line only runs on beside the arm it should
+    have taken (plate+circle 69 by ma: two passes at 0.29 and 0.29 of the reach; bent onto
+    the second, the line ran 0.6 h by the first, whose arm stub made a 3-cornered face).
+    A pass much looser than the closest is the line running by, not arriving
+    (part_keyhole_plate.dxf by ma: 0.97 of the reach, 2 h off, before one at 0.49).
+    """
+    passes = []
+    for k, src in enumerate(sources):
+        if k == origin or src.kind != SOURCE_SINGULARITY:
+            continue
+        separation = float(np.hypot(*(np.asarray(src.point, float) - points[0])))
+        reach = min(NEAR_MISS_RELATIVE * separation, NEAR_MISS_SIZES * size)
+        found = _first_arrival(points, src, reach)
+        if found is not None and (k, found[1]) not in excluded:
+            miss = float(np.hypot(*(points[found[0]] - src.point))) / reach
+            passes.append((found[0], miss, k, found[1]))
+    if not passes:
+        return None
+    closest = min(miss for _, miss, _, _ in passes)
+    vertex, _, k, m = min(p for p in passes if p[1] <= ORBIT_PASS_TIE * closest)
+    return vertex, k, m
+
+
+def _orbit_arrivals(traced: dict, sources: Sequence[Source], excluded: dict, size: float) -> list:
+    """End each orbit at the first singularity it passes along an arm; return the lines to
+    trace again.
+
+    A singularity's line that reaches neither a source nor the boundary circles a hole (the
+    smooth field runs round it). Its arm's separatrix was meant for a singularity it passes
+    within the near-miss distance (:data:`~quadblock.tolerance.NEAR_MISS_SIZES` h, at most
+    :data:`~quadblock.tolerance.NEAR_MISS_RELATIVE` of the distance), but a line from a
+    third source holds that arm; cut where it crosses another line, the orbit ends as a
+    T-junction on the hole's radial line beside that singularity, and the ring round the
+    hole has a chord that does not close (part_keyhole_plate.dxf by ma). The orbit takes
+    the arm: it is bent onto the singularity, the arm's own trajectory is dropped, and the
+    line that held the arm is traced again past it.
+    """
+    retrace = []
+    for key, t in list(traced.items()):
+        if t.end is not None or sources[key[0]].kind != SOURCE_SINGULARITY:
+            continue
+        points = np.asarray(t.points, float)
+        found = _orbit_target(points, key[0], sources, excluded[key], size)
+        if found is None:
+            continue
+        vertex, k, m = found
+        target = np.asarray(sources[k].point, float)
+        gap = float(np.hypot(*(points[vertex] - target)))
+        t.points = list(points[: vertex + 1])
+        _bend_onto(t.points, target, 3 * gap)
+        t.end = Endpoint(sources[k].kind, sources[k].ref, (float(target[0]), float(target[1])))
+        t.end_source, t.end_arm, t.offset = k, m, 0.0
+        traced.pop((k, m), None)
+        for other, u in traced.items():
+            if other != key and (u.end_source, u.end_arm) == (k, m):
+                excluded[other].add((k, m))
+                retrace.append(other)
+    return retrace
+
+
 def _inside(domain_polygon, points) -> bool:
     from shapely.geometry import LineString
 
@@ -847,7 +932,7 @@ def trace_partition_lines(
     connections = _direct_connections(sources, polygon) if field is boundary else []
     raw = [_direct_trajectory(sources, *c) for c in connections]
     joined = {arm for i, a, j, b in connections for arm in ((i, a), (j, b))}
-    traced = _traced_arms(sources, tracing, joined)
+    traced = _traced_arms(sources, tracing, joined, size=size)
     claimed = {t.arrival for t in traced.values() if t.arrival is not None}
     if join_near_misses:
         traced = _join_near_misses(traced, sources, polygon, claimed | joined, size)
@@ -865,11 +950,12 @@ def _direct_trajectory(sources: Sequence[Source], i: int, a: int, j: int, b: int
 
 
 def _traced_arms(
-    sources: Sequence[Source], tracing: _Tracing, joined: set
+    sources: Sequence[Source], tracing: _Tracing, joined: set, *, size: float
 ) -> dict[tuple[int, int], _Trajectory]:
     """The trajectory of every arm not ``joined`` directly, each arm of a source taking at
     most one arriving line: the closest pass keeps it and the others are traced again past it.
-    Direct joins hold their arms already."""
+    Direct joins hold their arms already; an orbit passing an arm within the near-miss
+    distance of ``size`` takes it (:func:`_orbit_arrivals`)."""
     keys = [
         (k, arm)
         for k, src in enumerate(sources)
@@ -895,6 +981,8 @@ def _traced_arms(
             for _, _, key in claimants[keep:]:
                 excluded[key].add(arm_key)
                 retrace.append(key)
+        # An orbit takes the arm it passes before the claimant settled above gives it up.
+        retrace = retrace or _orbit_arrivals(traced, sources, excluded, size)
         if not retrace:
             break
         traced.update(_trace_many(retrace, sources, tracing, excluded))
