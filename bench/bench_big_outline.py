@@ -10,7 +10,7 @@ each in a fresh process (imports and a warm-up on a unit square outside the timi
   stage of its result and whether the fallback was used (whichever layout is used);
 * **fallback**: the fallback decomposition forced (:func:`quadblock.layout.fallback_attempt`),
   then :func:`quadblock.meshing.pipeline.mesh_layout` of its layout: its layout, intervals,
-  transfinite, smoothing and validation seconds.
+  transfinite, smoothing and validation seconds (wall), and the layout's CPU seconds.
 
 Issue 11's target: a 10,000-segment outline decomposes in under 5 s.
 
@@ -67,11 +67,13 @@ def _one(kind: str, segments: int) -> dict:
         out |= result.seconds
         out["fallback"] = bool(result.report()["fallback"])
     else:
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.process_time()
         layout, intervals = fallback_attempt(
             domain, size, method="ma", reason="bench", assign=assign_intervals
         )
         out["layout"] = time.perf_counter() - t1
+        # CPU seconds too: on a shared machine the wall time is mostly the others' load.
+        out["layout_cpu"] = time.process_time() - c1
         timings = mesh_layout(layout, size, intervals=intervals).timings
         out |= {k: getattr(timings, k) for k in FALLBACK_STAGES[2:]}
         out["blocks"] = len(layout.blocks)
@@ -120,7 +122,11 @@ def _row(segments: int, kind: str, m: dict, stages) -> str:
     if "error" in m:
         return f"| {segments:,} | {kind} | {m['error']} |"
     cells = " | ".join(f"{m.get(s, 0.0):.2f}" for s in stages)
-    extra = f"fallback: {m['fallback']}" if kind == "mesh" else f"{m['blocks']} blocks"
+    extra = (
+        f"fallback: {m['fallback']}"
+        if kind == "mesh"
+        else f"{m['blocks']} blocks, layout {m['layout_cpu']:.2f} s CPU"
+    )
     return (
         f"| {segments:,} | {m['corners']:,} | {m['read']:.2f} | {cells} | {m['total']:.2f}"
         f" | {extra} |"

@@ -64,6 +64,12 @@ CASES = [
     # them) in every attempt. The singularity's own trajectory along that arm now comes back.
     pytest.param("star+holes", 217, "offset", None, id="cut-off-arm-star+holes-217-offset"),
     pytest.param("star+holes", 133, "offset", None, id="cut-off-arm-star+holes-133-offset"),
+    # A hole near a corner of the plate, whose offset fronts meet the outer one below and
+    # beside it in one step (a global invalid loop with dN = 3): spread round the group's
+    # centroid, the three +1s bunched 0.04 apart in the corner and left a face of 16 corners
+    # in every attempt. They now go to the group's three turning corners, about where the
+    # medial axis puts them.
+    pytest.param("plate+circle", 94, "offset", None, id="type3-corners-plate+circle-94-offset"),
 ]
 
 

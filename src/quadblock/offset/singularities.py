@@ -644,6 +644,12 @@ def _evaluate(group, before: _Rows, after: _Rows, step: int, distance: float, ma
         places = [inside(where)]
     elif kind == "type3" and len(apts) == count:
         places = [inside(p) for p in apts]
+    elif kind == "type3" and int((bn != 2).sum() + (an != 2).sum()) == count:
+        # As many as the group's corners that turn (n != 2), before and after: one at each.
+        # Spread round their centroid, they bunched where the corners were far apart
+        # (plate+circle 94: a hole near a corner, whose fronts meet below and beside it at
+        # once; three +1s 0.04 apart in a 16-cornered face, where the corners are 3 h apart).
+        places = [inside(p) for p in np.vstack([bpts[bn != 2], apts[an != 2]])]
     else:
         # Several about one place: the place in the ring, the spread in R_i.
         spread = _spread(inside(where), count, 0.5 * distance, math.pi / 4)
