@@ -48,8 +48,9 @@ CASES = [
     # missed each other's singularity by 0.7-1.8 h and ended as T-junctions beside it: the
     # ring's chord did not close (`interval assignment is infeasible`) in every attempt.
     # Seed 69 by ma is also an orbit that passes two +1s, 0.29 of the near-miss reach from
-    # each: bent onto the second, it ran 0.6 h by the first, whose arm was left a stub onto it
-    # (a 3-cornered face); it takes the first (`_orbit_target`).
+    # each: bent onto the second (whose arm another line held), it ran 0.6 h by the first,
+    # whose arm was left a stub onto it (a 3-cornered face). It was meant for the first,
+    # whose arm is free, and is left to the near-miss join (`_orbit_target`).
     pytest.param("plate+circle", 69, "ma", None, id="near-miss-plate+circle-69-ma"),
     pytest.param("plate+circle", 113, "offset", None, id="near-miss-plate+circle-113-offset"),
     # A short hole edge between two concave corners (n = 3 each), 0.003-0.07 h long: the arm

@@ -666,16 +666,27 @@ def _first_arrival(points: np.ndarray, source: Source, reach: float) -> tuple[in
 
 
 def _orbit_target(
-    points: np.ndarray, origin: int, sources: Sequence[Source], excluded: set, size: float
+    points: np.ndarray,
+    origin: int,
+    sources: Sequence[Source],
+    *,
+    excluded: set,
+    held: set,
+    size: float,
 ) -> tuple[int, int, int] | None:
     """``(vertex, source, arm)`` of the singularity the orbit ``points`` from source
-    ``origin`` was meant for, or None when it passes none along a free arm.
+    ``origin`` was meant for, when another line holds that arm (``held``); None when it
+    passes none along an arm not ``excluded``, or the arm is free: then its own line runs
+    back along the orbit, and the orbit is left to :func:`_join_near_misses` and the
+    motorcycle graph, as before the rule (which otherwise acted on about half the
+    plate+circle seeds by each method).
 
     Of the passes within the near-miss distance, those about as close as the closest
     (:data:`~quadblock.tolerance.ORBIT_PASS_TIE`) are taken in order along the line: the first
     is the one it was meant for, and past it the line only runs on beside the arm it should
     have taken (plate+circle 69 by ma: two passes at 0.29 and 0.29 of the reach; bent onto
-    the second, the line ran 0.6 h by the first, whose arm stub made a 3-cornered face).
+    the second, a held arm, the line ran 0.6 h by the first, whose arm stub made a
+    3-cornered face; the first's arm is free, so the near-miss join takes the orbit).
     A pass much looser than the closest is the line running by, not arriving
     (part_keyhole_plate.dxf by ma: 0.97 of the reach, 2 h off, before one at 0.49).
     """
@@ -693,7 +704,7 @@ def _orbit_target(
         return None
     closest = min(miss for _, miss, _, _ in passes)
     vertex, _, k, m = min(p for p in passes if p[1] <= ORBIT_PASS_TIE * closest)
-    return vertex, k, m
+    return (vertex, k, m) if (k, m) in held else None
 
 
 def _orbit_arrivals(traced: dict, sources: Sequence[Source], excluded: dict, size: float) -> list:
@@ -715,7 +726,8 @@ def _orbit_arrivals(traced: dict, sources: Sequence[Source], excluded: dict, siz
         if t.end is not None or sources[key[0]].kind != SOURCE_SINGULARITY:
             continue
         points = np.asarray(t.points, float)
-        found = _orbit_target(points, key[0], sources, excluded[key], size)
+        held = {u.arrival for other, u in traced.items() if other != key}
+        found = _orbit_target(points, key[0], sources, excluded=excluded[key], held=held, size=size)
         if found is None:
             continue
         vertex, k, m = found
