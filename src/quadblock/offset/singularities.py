@@ -15,7 +15,9 @@ holds ``dN_c`` singularities (eq. 16):
 * **type 3** (eq. 29), the corners of ``R_i+1`` on one global invalid loop (GIL) with the
   corners of ``R_i`` that went into it: ``dN = sum_i (2 - n) - sum_i+1 (2 - n) + 4``, the GIL
   raising chi by one. ``|dN| = 1``: at the centroid of the corners; ``|dN| = 2``: one at each
-  corner of ``R_i+1``.
+  corner of ``R_i+1``; more, and as many corners of the group that turn (``n != 2``, of
+  ``R_i`` and ``R_i+1``): one at each of those (a hole near a corner of the domain, whose
+  fronts meet the outer one on both sides of it at once).
 
 The n of a join is eq. (3) raw (:attr:`OffsetLoop.corner_n`: 0 under 45°, which is how a
 sharp corner's singularity is found), except on ``R_0``, the domain's own boundary, whose
