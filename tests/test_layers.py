@@ -20,6 +20,7 @@ LAYERS: dict[str, int] = {
     "tolerance": 0,
     "progress": 0,
     "geometry": 1,
+    "kernels": 1,
     "meshing.model": 1,
     "gmsh_session": 1,
     "layout.model": 1,

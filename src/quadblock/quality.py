@@ -39,6 +39,15 @@ GOOD_SCALED_JACOBIAN = 0.95
 POOR_SCALED_JACOBIAN = 0.85
 
 
+#: Quads from which the scaled Jacobian and the Winslow functional are computed by the
+#: compiled loops of :mod:`quadblock.kernels` instead of numpy. numba's import and first call
+#: cost about 0.6 s of CPU in a process (cached code, loaded machine), more than the whole
+#: smoothing of a 10^3-quad mesh by numpy (0.3 s), so a small mesh keeps numpy, and the CLI
+#: on it does not start numba at all; from some 5,000 quads numpy's passes over memory and
+#: per-call overhead cost more (1 ms per Winslow evaluation at 10^3 quads, 15 ms at 2 x 10^4).
+COMPILED_FROM = 5_000
+
+
 def _cross(a, b) -> np.ndarray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
@@ -125,6 +134,10 @@ def scaled_jacobian(points, quads) -> np.ndarray:
     >>> scaled_jacobian(pts, [[0, 1, 2, 3]]).tolist(), scaled_jacobian(pts, [[0, 3, 2, 1]]).tolist()
     ([1.0], [-1.0])
     """
+    if len(quads) >= COMPILED_FROM:
+        from quadblock.kernels import as_mesh_arrays, scaled_jacobian_kernel
+
+        return scaled_jacobian_kernel(*as_mesh_arrays(points, quads))
     ex, ey, length, denom = _corner_edges(points, quads)
     jac = corner_cross(ex, ey)
     degenerate = (length <= np.finfo(float).tiny).any(axis=1)
@@ -320,6 +333,12 @@ def quad_quality(points, quads) -> QualityReport:
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     quads = np.asarray(quads, dtype=np.int64).reshape(-1, 4)
     valence, interior = node_valence(quads, len(points))
+    if len(quads) >= COMPILED_FROM:
+        from quadblock.kernels import as_mesh_arrays, quad_measures_kernel
+
+        # One pass for the four measures: at 10^6 quads the numpy forms took 4 s in all.
+        sj, angle, aspect, area = quad_measures_kernel(*as_mesh_arrays(points, quads))
+        return QualityReport(sj, angle, aspect, area, valence, interior)
     return QualityReport(
         scaled_jacobian=scaled_jacobian(points, quads),
         min_angle=min_angle(points, quads),

@@ -55,7 +55,7 @@ from quadblock.geometry.domain import Domain
 from quadblock.meshing.model import QuadMesh
 from quadblock.meshing.transfinite import coons_patch
 from quadblock.meshing.untangle import WinslowSettings, minimised_winslow
-from quadblock.quality import GOOD_SCALED_JACOBIAN, scaled_jacobian, signed_area
+from quadblock.quality import COMPILED_FROM, GOOD_SCALED_JACOBIAN, scaled_jacobian, signed_area
 from quadblock.sizing import SizeField
 from quadblock.tolerance import SCALED_JACOBIAN_ROUNDING
 
@@ -330,16 +330,7 @@ def _optimised(
         poor = poor[np.argpartition(sj[poor], seeds)[:seeds]]
     near = np.zeros(mesh.n_points, dtype=bool)
     near[quads[poor]] = True
-    active = near[quads].any(axis=1)
-    count = int(active.sum())
-    while count < min(_ACTIVE_QUADS, mesh.n_quads):
-        near[quads[active]] = True
-        active = near[quads].any(axis=1)
-        grown = int(active.sum())
-        if grown == count:
-            break
-        count = grown
-    free = near & (mesh.curve_places()[0][:, 0] < 0)
+    free = _grown_region(quads, near, _ACTIVE_QUADS) & (mesh.curve_places()[0][:, 0] < 0)
     if held is not None:
         free &= ~held
     if not free.any():
@@ -352,6 +343,31 @@ def _optimised(
     points = mesh.points.copy()
     points[nodes] = moved
     return mesh.with_points(points)
+
+
+def _grown_region(quads: np.ndarray, near: np.ndarray, limit: int) -> np.ndarray:
+    """The nodes ``near`` ((n,) bool) grown by rings: the nodes of the quads that touch them,
+    again, while those quads are fewer than ``limit`` (and still grow).
+
+    On a large mesh by :func:`quadblock.kernels.grown_region_kernel`, which visits only each
+    ring's new quads: the passes over all quads here, one per ring, took 1-2 s at 10^6 quads.
+    """
+    near = near.copy()
+    if len(quads) >= COMPILED_FROM:
+        from quadblock.kernels import grown_region_kernel
+
+        grown_region_kernel(np.ascontiguousarray(quads, dtype=np.int64), near, int(limit))
+        return near
+    active = near[quads].any(axis=1)
+    count = int(active.sum())
+    while count < min(limit, len(quads)):
+        near[quads[active]] = True
+        active = near[quads].any(axis=1)
+        grown = int(active.sum())
+        if grown == count:
+            break
+        count = grown
+    return near
 
 
 def _evened_boundary(

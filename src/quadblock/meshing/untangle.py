@@ -29,7 +29,8 @@ corner to the positive side. ``delta`` follows the worst corner, round after rou
 block is untangled; then a last round with a vanishing ``delta`` (``r(J) = J`` where ``J > 0``,
 a barrier at ``J = 0``) moves it towards the Winslow grid without folding it again. Functional
 and gradient are numpy expressions over the quads' corners (:func:`winslow`, the corner
-Jacobians of :mod:`quadblock.quality`); the minimiser is scipy's L-BFGS-B
+Jacobians of :mod:`quadblock.quality`), a compiled loop on a large mesh
+(:func:`quadblock.kernels.winslow_kernel`); the minimiser is scipy's L-BFGS-B
 (:func:`minimised_winslow`). The smoothing of :mod:`~quadblock.meshing.smooth` minimises the
 same functional over the whole mesh.
 
@@ -46,6 +47,7 @@ import numpy as np
 
 from quadblock.meshing.model import QuadMesh
 from quadblock.quality import (
+    COMPILED_FROM,
     NEXT_CORNER,
     PREVIOUS_CORNER,
     corner_cross,
@@ -154,6 +156,22 @@ def winslow(
 
 
 def _winslow_terms(points, quads, delta: float, orthogonality: float):
+    """:func:`winslow`'s value and gradient, and the smallest corner Jacobian it met.
+
+    From :data:`~quadblock.quality.COMPILED_FROM` quads on, one compiled loop over them
+    (:func:`quadblock.kernels.winslow_kernel`): the numpy form below took 15 ms per
+    evaluation of the 20,000-quad region that the smoothing of a 10^6-quad mesh moves.
+    """
+    if len(quads) >= COMPILED_FROM:
+        from quadblock.kernels import as_mesh_arrays, winslow_kernel
+
+        points, quads = as_mesh_arrays(points, quads)
+        return winslow_kernel(points, quads, float(delta), float(orthogonality))
+    value, gradient, jac = _winslow_numpy(points, quads, delta, orthogonality)
+    return value, gradient, float(jac.min()) if jac.size else np.inf
+
+
+def _winslow_numpy(points, quads, delta: float, orthogonality: float):
     """:func:`winslow`'s value and gradient, and the corner Jacobians ``(m, 4)`` it used."""
     ex, ey = edge_vectors(points, quads)
     jac = corner_cross(ex, ey)
@@ -296,8 +314,8 @@ class _FreeNodes:
     def _value(self, z: np.ndarray, delta: float):
         self.work[self.free] = z.reshape(-1, 2)
         orthogonality = self.budget.orthogonality
-        value, gradient, jac = _winslow_terms(self.work, self.quads, delta, orthogonality)
-        self._last_point, self._last_worst = z.copy(), float(jac.min())
+        value, gradient, worst = _winslow_terms(self.work, self.quads, delta, orthogonality)
+        self._last_point, self._last_worst = z.copy(), worst
         if not np.isfinite(value):
             # The barrier's inverted side: a value L-BFGS-B's line search backs off from.
             return 1e300, np.zeros_like(z)
