@@ -2,14 +2,18 @@
 
 Not part of the test suite; needs gmsh (``pip install 'quadblock[peers]'``). Run
 ``.venv/bin/python bench/bench_vs_gmsh.py`` from the repository root (``--quick``: the smaller
-count only). For each bundled example and each target count it runs
+count only; ``--counts 1000 10000 100000``: instead of the two sizes, the size that gives each
+of these MA element counts, calibrated on a probe mesh, quads ~ c / h^2; ``--examples``: a
+subset). For each bundled example and each target count it runs
 :func:`quadblock.compare.compare` with the quasi-structured peer only, so that both meshes are
 made in one run, on one machine, at one element count (Gmsh's ``Mesh.MeshSizeMax`` adjusted
 until its count is within 2% of the MA mesh's, or the row says how far off it stayed), and
 prints the wall times and their ratio:
 
 * ``quadblock``: the whole of :func:`quadblock.pipeline.mesh` (singularities, partition,
-  intervals, transfinite, smoothing, validation, quality), after an untimed warm-up;
+  intervals, transfinite, smoothing, validation, quality), after an untimed warm-up (here also
+  a 10^4-quad square, which loads the compiled kernels of :mod:`quadblock.kernels`: a fresh
+  process pays about 0.6 s of CPU for numba on its first large mesh);
 * ``gmsh``: geometry from the true curves, ``generate(2)`` and reading the mesh back, for the
   mesh that is compared (the count-matching tries are in ``gmsh all tries``), in a child
   process whose start and imports are not counted.
@@ -40,9 +44,29 @@ def machine() -> str:
     return machine_line()
 
 
+def _calibrated(path: Path, size: float, count: int) -> float:
+    """The size at which the MA mesh of ``path`` has about ``count`` quads (quads ~ c / h^2)."""
+    from quadblock.pipeline import mesh
+    from quadblock.readers import read
+
+    (domain,) = read(path)[:1]
+    quads = mesh(domain, method="ma", size=size).mesh.n_quads
+    return size * (quads / count) ** 0.5
+
+
+def _warm_up_kernels() -> None:
+    from quadblock.geometry.build import build_domain, polygon_loop
+    from quadblock.pipeline import mesh
+
+    mesh(build_domain(polygon_loop([[0, 0], [1, 0], [1, 1], [0, 1]])), method="ma", size=0.01)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="the smaller count only")
+    parser.add_argument("--counts", type=int, nargs="*", help="MA element counts to aim at")
+    parser.add_argument("--examples", nargs="*", default=list(CASES), help="a subset of CASES")
+    parser.add_argument("--max-tries", type=int, default=10, help="Gmsh meshes per row at most")
     args = parser.parse_args(argv)
 
     import gmsh
@@ -55,19 +79,27 @@ def main(argv=None) -> int:
         "| gmsh all tries s | tries | ratio gmsh/quadblock | note |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
-    for name, sizes in CASES.items():
+    _warm_up_kernels()
+    for name in args.examples:
+        sizes = CASES[name]
+        path = ROOT / "examples" / name
+        if args.counts:
+            sizes = tuple(_calibrated(path, sizes[0], n) for n in args.counts)
         for size in sizes[:1] if args.quick else sizes:
-            result = compare(ROOT / "examples" / name, size=size, peers=("gmsh-quasi-structured",))
+            result = compare(
+                path, size=size, peers=("gmsh-quasi-structured",), max_tries=args.max_tries
+            )
             ma, qqs = result.result("ma"), result.result("gmsh-quasi-structured")
             if not ma.ok or not qqs.ok:
                 why = ma.status if not ma.ok else qqs.status
-                print(f"| {name} | {size:g} | | | | | | | | {why} |")
+                print(f"| {name} | {size:.4g} | | | | | | | | {why} |", flush=True)
                 continue
             notes = "; ".join(n for n in qqs.notes if "off after" in n)
             print(
-                f"| {name} | {size:g} | {ma.elements:,} | {qqs.elements:,} "
+                f"| {name} | {size:.4g} | {ma.elements:,} | {qqs.elements:,} "
                 f"| {ma.seconds:.3f} | {qqs.seconds:.3f} | {qqs.seconds_total:.2f} "
-                f"| {qqs.tries} | {qqs.seconds / ma.seconds:.2f} | {notes} |"
+                f"| {qqs.tries} | {qqs.seconds / ma.seconds:.2f} | {notes} |",
+                flush=True,
             )
     return 0
 

@@ -22,6 +22,8 @@ lines straight between matching side nodes. The patch reproduces the four sides 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from quadblock.errors import InternalError
@@ -247,7 +249,57 @@ def transfinite_mesh(layout: BlockLayout, intervals, *, field: SizeField | None 
         When ``intervals`` does not fit the layout (wrong length, a count below 1, opposite
         sides that differ) or a block's sides do not join at its corners.
     """
-    domain = layout.domain
+    counts = _checked_counts(layout, intervals)
+    sizes = _block_sizes(layout, counts)
+    # Nodes of the layout vertices that edges use, numbered first, then those inside the
+    # edges, edge by edge, then those inside the blocks, block by block.
+    vertex_node = vertex_nodes(layout)
+    used = np.flatnonzero(vertex_node >= 0)
+    inside = sum((ni - 1) * (nj - 1) for ni, nj in sizes)
+    nodes = _Nodes.empty(len(used) + int(np.sum(counts - 1)) + inside)
+    for v in used:
+        nodes.points[vertex_node[v]] = layout.vertices[v].point
+    edge_ids = _edge_nodes(layout, counts, nodes, vertex_node, field=field)
+    blocks = _block_grids(layout, sizes, edge_ids, nodes, first_inside=len(nodes.points) - inside)
+    edges, patches, names = _boundary_edges(layout, edge_ids)
+    return QuadMesh(
+        points=nodes.points,
+        quads=blocks.quads,
+        block_ids=blocks.block_ids,
+        block_nodes=blocks.block_nodes,
+        boundary_edges=edges,
+        boundary_patches=patches,
+        patch_names=names,
+        node_curve=nodes.curve,
+        node_param=nodes.param,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class _Nodes:
+    """The mesh's nodes as they are placed: points ``(n, 2)``, ``(loop, curve)`` ``(n, 2)``
+    (-1 off the boundary) and curve parameter ``(n,)`` (NaN off the boundary)."""
+
+    points: np.ndarray
+    curve: np.ndarray
+    param: np.ndarray
+
+    @classmethod
+    def empty(cls, n: int) -> _Nodes:
+        return cls(np.empty((n, 2)), np.full((n, 2), -1, dtype=np.int64), np.full(n, np.nan))
+
+
+@dataclass(frozen=True, eq=False)
+class _Blocks:
+    """The quads ``(m, 4)``, their block ids ``(m,)`` and each block's node grid."""
+
+    quads: np.ndarray
+    block_ids: np.ndarray
+    block_nodes: tuple[np.ndarray, ...]
+
+
+def _checked_counts(layout: BlockLayout, intervals) -> np.ndarray:
+    """``intervals`` as ``(n_edges,)`` int, or an InternalError when it does not fit."""
     counts = np.asarray(intervals, dtype=np.int64).reshape(-1)
     n_edges = len(layout.edges)
     if counts.size != n_edges:
@@ -255,12 +307,12 @@ def transfinite_mesh(layout: BlockLayout, intervals, *, field: SizeField | None 
     if n_edges and counts.min() < 1:
         e = int(np.argmin(counts))
         raise InternalError(f"edge {e} has {counts[e]} intervals; every edge needs at least 1")
+    return counts
 
-    # Nodes of the layout vertices that edges use, numbered first.
-    vertex_node = vertex_nodes(layout)
-    used = np.flatnonzero(vertex_node >= 0)
-    total_edge_nodes = int(np.sum(counts - 1))
-    block_sizes = []
+
+def _block_sizes(layout: BlockLayout, counts: np.ndarray) -> list[tuple[int, int]]:
+    """``(ni, nj)`` of every block: its sides' interval sums, checked opposite and joined."""
+    sizes = []
     for b, block in enumerate(layout.blocks):
         sums = [int(sum(counts[r.edge] for r in side)) for side in block.sides]
         if sums[0] != sums[2] or sums[1] != sums[3]:
@@ -272,67 +324,121 @@ def transfinite_mesh(layout: BlockLayout, intervals, *, field: SizeField | None 
             end = layout.side_vertices(b, k)[-1]
             if end != layout.side_vertices(b, (k + 1) % 4)[0]:
                 raise InternalError(f"block {b}: side {k} does not end where side {k + 1} starts")
-        block_sizes.append((sums[0], sums[1]))
-    n_nodes = len(used) + total_edge_nodes + sum((ni - 1) * (nj - 1) for ni, nj in block_sizes)
-    points = np.empty((n_nodes, 2))
-    node_curve = np.full((n_nodes, 2), -1, dtype=np.int64)
-    node_param = np.full(n_nodes, np.nan)
-    for v in used:
-        points[vertex_node[v]] = layout.vertices[v].point
+        sizes.append((sums[0], sums[1]))
+    return sizes
 
-    # Edge nodes, once per edge; boundary vertices take their place on the true curve.
-    edge_ids: list[np.ndarray] = []
-    # The wall-normal edges of a band of layers grow from the wall by its first cell.
+
+def _edge_nodes(
+    layout: BlockLayout,
+    counts: np.ndarray,
+    nodes: _Nodes,
+    vertex_node: np.ndarray,
+    *,
+    field: SizeField | None,
+) -> list[np.ndarray]:
+    """Place the nodes of every edge, once per edge, into ``nodes``; the node ids of each.
+
+    A boundary edge's nodes lie on its true curves, and so do its end vertices (placed by the
+    first boundary edge that reaches them); the wall-normal edges of a band of layers grow
+    from the wall by its first cell.
+    """
+    domain = layout.domain
     normal = {e: band.first for band in layout.layers for e in band.normal_edges}
-    cursor = len(used)
-    placed = set()
+    graded = field is not None and not field.uniform
+    edge_ids: list[np.ndarray] = []
+    straight: list[int] = []
+    cursor = int(np.count_nonzero(vertex_node >= 0))
+    placed = np.zeros(len(nodes.points), dtype=bool)
     for e, edge in enumerate(layout.edges):
         m = int(counts[e])
         ids = np.empty(m + 1, dtype=np.int64)
         ids[0], ids[-1] = vertex_node[edge.start], vertex_node[edge.end]
         ids[1:-1] = np.arange(cursor, cursor + m - 1)
         cursor += m - 1
-        fractions = None if field is None or field.uniform else field.fractions(edge.points, m)
+        fractions = field.fractions(edge.points, m) if graded and field is not None else None
         if e in normal:
             fractions = geometric_fractions(edge.length, normal[e], m)
-        if edge.on_boundary:
-            pts, curve, param = boundary_edge_nodes(domain, edge, m, fractions)
-            inner = slice(1, -1)
-            points[ids[inner]] = pts[inner]
-            node_curve[ids[inner]] = curve[inner]
-            node_param[ids[inner]] = param[inner]
-            for k in (0, -1):
-                if ids[k] not in placed:
-                    placed.add(int(ids[k]))
-                    points[ids[k]], node_curve[ids[k]], node_param[ids[k]] = (
-                        pts[k],
-                        curve[k],
-                        param[k],
-                    )
-        else:
-            points[ids[1:-1]] = _interior_edge_nodes(edge, m, fractions)[1:-1]
         edge_ids.append(ids)
+        if not edge.on_boundary and fractions is None and len(edge.points) == 2:
+            straight.append(e)
+        elif not edge.on_boundary:
+            nodes.points[ids[1:-1]] = _interior_edge_nodes(edge, m, fractions)[1:-1]
+        else:
+            _place_boundary_edge(domain, edge, ids, fractions, nodes=nodes, placed=placed)
+    if straight:
+        inner = np.concatenate([edge_ids[e][1:-1] for e in straight])
+        nodes.points[inner] = _straight_edge_nodes(layout, straight, counts)
+    return edge_ids
 
-    def side_ids(b: int, k: int) -> np.ndarray:
-        chain: list[np.ndarray] = []
-        for ref in layout.blocks[b].sides[k]:
-            ids = edge_ids[ref.edge] if ref.forward else edge_ids[ref.edge][::-1]
-            chain.append(ids if not chain else ids[1:])
-        return np.concatenate(chain)
 
-    block_nodes = []
+def _place_boundary_edge(domain: Domain, edge: LayoutEdge, ids, fractions, *, nodes, placed):
+    """Put the nodes ``ids`` of a boundary edge on its true curves (:func:`boundary_edge_nodes`):
+    the inner ones, and its end vertices unless a boundary edge ``placed`` ((n,) bool) them."""
+    m = len(ids) - 1
+    pts, curve, param = boundary_edge_nodes(domain, edge, m, fractions)
+    # Inner nodes, and the end vertices no boundary edge has placed yet.
+    take = np.ones(m + 1, dtype=bool)
+    take[[0, -1]] = ~placed[ids[[0, -1]]]
+    if ids[0] == ids[-1]:  # an edge round a whole loop: its vertex from its start
+        take[-1] = False
+    nodes.points[ids[take]] = pts[take]
+    nodes.curve[ids[take]] = curve[take]
+    nodes.param[ids[take]] = param[take]
+    placed[ids[[0, -1]]] = True
+
+
+def _straight_edge_nodes(layout: BlockLayout, straight: list[int], counts: np.ndarray):
+    """The inner nodes of the straight interior edges ``straight``, evenly spaced, all at once:
+    ``(k, 2)``, in the order of the edges.
+
+    The numbers are :func:`_interior_edge_nodes`' own (``np.interp`` on one segment is
+    ``slope * s + start``), without its dozen numpy calls per edge: on the fallback layout of
+    a 1,000-segment outline they were a third of the transfinite stage.
+    """
+    ends = np.array([layout.edges[e].points for e in straight])  # (k, 2, 2)
+    length = np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1)
+    m = counts[straight]
+    spread = {int(c): np.linspace(0.0, 1.0, int(c) + 1)[1:-1] for c in np.unique(m)}
+    fraction = np.concatenate([spread[int(c)] for c in m])
+    which = np.repeat(np.arange(len(straight)), m - 1)
+    s = fraction * length[which]
+    slope = (ends[:, 1] - ends[:, 0]) / length[:, None]
+    return slope[which] * s[:, None] + ends[which, 0]
+
+
+def _side_ids(layout: BlockLayout, edge_ids: list[np.ndarray], b: int, k: int) -> np.ndarray:
+    """The node ids along side ``k`` of block ``b``, in the side's direction."""
+    chain: list[np.ndarray] = []
+    for ref in layout.blocks[b].sides[k]:
+        ids = edge_ids[ref.edge] if ref.forward else edge_ids[ref.edge][::-1]
+        chain.append(ids if not chain else ids[1:])
+    return np.concatenate(chain)
+
+
+def _block_grids(
+    layout: BlockLayout,
+    sizes: list[tuple[int, int]],
+    edge_ids: list[np.ndarray],
+    nodes: _Nodes,
+    *,
+    first_inside: int,
+) -> _Blocks:
+    """Each block's grid of node ids, its interior nodes placed in ``nodes`` by its Coons
+    patch (numbered row by row from ``first_inside`` on, block by block), and its quads."""
+    points = nodes.points
     # A band's blocks along the wall have straight wall-normal grid lines, graded from it.
     wall_first = {b: band.first for band in layout.layers for b in band.wall_blocks}
-    n_quads = sum(ni * nj for ni, nj in block_sizes)
+    n_quads = sum(ni * nj for ni, nj in sizes)
     quads = np.empty((n_quads, 4), dtype=np.int64)
     block_ids = np.empty(n_quads, dtype=np.int64)
-    first = 0
-    for b, (ni, nj) in enumerate(block_sizes):
+    block_nodes = []
+    first, cursor = 0, first_inside
+    for b, (ni, nj) in enumerate(sizes):
         grid = np.empty((nj + 1, ni + 1), dtype=np.int64)
-        grid[0, :] = side_ids(b, 0)
-        grid[:, ni] = side_ids(b, 1)
-        grid[nj, ::-1] = side_ids(b, 2)
-        grid[::-1, 0] = side_ids(b, 3)
+        grid[0, :] = _side_ids(layout, edge_ids, b, 0)
+        grid[:, ni] = _side_ids(layout, edge_ids, b, 1)
+        grid[nj, ::-1] = _side_ids(layout, edge_ids, b, 2)
+        grid[::-1, 0] = _side_ids(layout, edge_ids, b, 3)
         inside = (ni - 1) * (nj - 1)
         if inside > 0:
             # Interior nodes are numbered row by row, so they fill one slice of ``points``.
@@ -350,10 +456,15 @@ def transfinite_mesh(layout: BlockLayout, intervals, *, field: SizeField | None 
             quads[rows, k] = corner.ravel()
         block_ids[rows] = b
         first += ni * nj
+    return _Blocks(quads, block_ids, tuple(block_nodes))
 
-    # Boundary edges in the direction of the block's side: the block, hence the domain, is on
-    # their left.
-    patch_names: list[str] = []
+
+def _boundary_edges(
+    layout: BlockLayout, edge_ids: list[np.ndarray]
+) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+    """The boundary edges ``(k, 2)`` in the direction of their block's side (the block, hence
+    the domain, on their left), the patch of each ``(k,)`` and the patch names."""
+    patch_names: dict[str, int] = {}
     pairs, patches = [], []
     for block in layout.blocks:
         for side in block.sides:
@@ -361,20 +472,12 @@ def transfinite_mesh(layout: BlockLayout, intervals, *, field: SizeField | None 
                 edge = layout.edges[ref.edge]
                 if not edge.on_boundary:
                     continue
-                name = edge_patch_name(domain, edge)
-                if name not in patch_names:
-                    patch_names.append(name)
+                patch = patch_names.setdefault(
+                    edge_patch_name(layout.domain, edge), len(patch_names)
+                )
                 ids = edge_ids[ref.edge] if ref.forward else edge_ids[ref.edge][::-1]
                 pairs.append(np.stack([ids[:-1], ids[1:]], axis=1))
-                patches.append(np.full(len(ids) - 1, patch_names.index(name), dtype=np.int64))
-    return QuadMesh(
-        points=points,
-        quads=quads,
-        block_ids=block_ids,
-        block_nodes=tuple(block_nodes),
-        boundary_edges=np.concatenate(pairs) if pairs else np.zeros((0, 2), np.int64),
-        boundary_patches=np.concatenate(patches) if patches else np.zeros(0, np.int64),
-        patch_names=tuple(patch_names),
-        node_curve=node_curve,
-        node_param=node_param,
-    )
+                patches.append(np.full(len(ids) - 1, patch, dtype=np.int64))
+    if not pairs:
+        return np.zeros((0, 2), np.int64), np.zeros(0, np.int64), tuple(patch_names)
+    return np.concatenate(pairs), np.concatenate(patches), tuple(patch_names)
