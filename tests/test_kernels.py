@@ -14,6 +14,7 @@ from quadblock.kernels import (
     grown_region_kernel,
     quad_measures_kernel,
     scaled_jacobian_kernel,
+    signed_area_kernel,
     winslow_kernel,
 )
 from quadblock.meshing.smooth import _grown_region
@@ -77,6 +78,12 @@ def test_quality_report_of_a_large_mesh_is_the_kernels():
     for name in ("scaled_jacobian", "min_angle", "aspect_ratio", "signed_area"):
         whole = np.concatenate([getattr(r, name) for r in small])
         np.testing.assert_allclose(getattr(report, name), whole, rtol=1e-12, atol=1e-12)
+
+
+def test_signed_area_kernel_is_the_shoelace_sum(tangled):
+    points, quads = tangled
+    got = signed_area_kernel(*as_mesh_arrays(points, quads))
+    np.testing.assert_array_equal(got, signed_area(points, quads))
 
 
 @pytest.mark.parametrize("delta, orthogonality", [(1e-8, 64.0), (0.3, 0.0), (0.05, 64.0)])

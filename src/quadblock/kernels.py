@@ -224,3 +224,17 @@ def grown_region_kernel(quads: np.ndarray, near: np.ndarray, limit: int) -> None
         ring, nxt = nxt, ring
         size = grown
         count += grown
+
+
+@njit(cache=True, nogil=True)
+def signed_area_kernel(points: np.ndarray, quads: np.ndarray) -> np.ndarray:
+    """:func:`quadblock.quality.signed_area` (the shoelace sum, corner by corner): ``(m,)``."""
+    m = quads.shape[0]
+    area = np.empty(m)
+    for q in range(m):
+        twice = 0.0
+        for k in range(4):
+            a, b = quads[q, k], quads[q, (k + 1) % 4]
+            twice += points[a, 0] * points[b, 1] - points[a, 1] * points[b, 0]
+        area[q] = 0.5 * twice
+    return area

@@ -201,6 +201,10 @@ def aspect_ratio(points, quads) -> np.ndarray:
 
 def signed_area(points, quads) -> np.ndarray:
     """Shoelace area of each quad, positive when counter-clockwise: ``(m,)`` float."""
+    if len(quads) >= COMPILED_FROM:
+        from quadblock.kernels import as_mesh_arrays, signed_area_kernel
+
+        return signed_area_kernel(*as_mesh_arrays(points, quads))
     p = np.asarray(points, dtype=float)[np.asarray(quads, dtype=np.int64)]
     return 0.5 * _cross(p, np.roll(p, -1, axis=1)).sum(axis=1)
 
