@@ -17,6 +17,12 @@ root (``--quick`` stops at 10^4 segments and 10^5 elements). It prints three tab
 Each measurement runs in a fresh process (so that its peak resident memory is its own and a
 slow one can be stopped by ``--timeout``); imports and a warm-up on a unit square are outside
 the timing.
+
+``--profile N`` prints instead the CPU-time profile (cProfile with ``time.process_time``: the
+machine may be shared) of one :func:`quadblock.pipeline.mesh` of the plate at about ``N``
+quads (``--method``, default ``auto``): the CPU seconds of each stage, summed over the
+methods ``auto`` meshes by, then the functions that cost most by their own time. Its warm-up
+also meshes a 10^4-quad plate, which loads the compiled kernels (:mod:`quadblock.kernels`).
 """
 
 from __future__ import annotations
@@ -133,6 +139,54 @@ def one_mesh(elements: int, write: bool) -> dict:
     return row
 
 
+#: Stage -> (file, function) whose cumulative CPU time in the profile is the stage's.
+PROFILED = {
+    "singularities": ("singularities.py", "locate_singularities"),
+    "partition + layout": ("layout/__init__.py", "layout_attempt"),
+    "intervals": ("intervals.py", "assign_intervals"),
+    "transfinite": ("transfinite.py", "transfinite_mesh"),
+    "fold check": ("untangle.py", "untangled"),
+    "smoothing": ("smooth.py", "smoothed"),
+    "validation": ("validate.py", "validate_mesh"),
+    "quality": ("quality.py", "mesh_quality"),
+}
+
+
+def profile(elements: int, method: str, top: int = 25) -> None:
+    """Print the CPU profile of one mesh of the plate at about ``elements`` quads."""
+    import cProfile
+    import io
+    import pstats
+
+    from quadblock.pipeline import mesh
+    from quadblock.readers import read
+
+    (domain,) = read(PLATE)
+    _warm_up()
+    mesh(domain, size=domain.tolerance.diagonal / 140, method=method)
+    probe = domain.tolerance.diagonal / 20
+    size = math.sqrt(mesh(domain, size=probe).mesh.n_quads * probe**2 / elements)
+    profiler = cProfile.Profile(time.process_time)
+    load = os.getloadavg()[0]
+    start = time.process_time()
+    profiler.enable()
+    result = mesh(domain, size=size, method=method)
+    profiler.disable()
+    cpu = time.process_time() - start
+    stats = pstats.Stats(profiler)
+    print(f"# {machine()}\n\n{result.mesh.n_quads:,} quads, h = {size:.5g}, method {method}: ")
+    print(f"{cpu:.3f} s CPU under the profiler (load average {load:.1f} at the start)\n")
+    print("| " + " | ".join(PROFILED) + " |\n|" + "---|" * len(PROFILED))
+    cells = []
+    for where, function in PROFILED.values():
+        found = [v[3] for k, v in stats.stats.items() if k[0].endswith(where) and k[2] == function]
+        cells.append(f"{sum(found):.3f}")
+    print("| " + " | ".join(cells) + " |\n")
+    text = io.StringIO()
+    pstats.Stats(profiler, stream=text).sort_stats("tottime").print_stats(top)
+    print(text.getvalue().replace(str(ROOT) + "/", ""))
+
+
 def _child(args: list[str], timeout: float) -> dict:
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
     try:
@@ -212,7 +266,12 @@ def main(argv=None) -> int:
     parser.add_argument("--plot", type=Path, default=ROOT / "docs" / "images" / "bench_stages.png")
     parser.add_argument("--one-singularities", nargs=2, help=argparse.SUPPRESS)
     parser.add_argument("--one-mesh", nargs=2, help=argparse.SUPPRESS)
+    parser.add_argument("--profile", type=int, metavar="N", help="CPU profile at about N quads")
+    parser.add_argument("--method", default="auto", help="the method of --profile")
     args = parser.parse_args(argv)
+    if args.profile:
+        profile(args.profile, args.method)
+        return 0
     if args.one_singularities:
         n, method = args.one_singularities
         print(json.dumps(one_singularities(int(n), method)))
