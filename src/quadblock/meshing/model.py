@@ -13,9 +13,26 @@ from quadblock.errors import InternalError
 
 
 def _frozen(a, dtype) -> np.ndarray:
+    """``a`` as a read-only array of ``dtype``: itself when it is one already, over memory no
+    writable array shares (a mesh's own arrays passed to ``replace``), else a frozen copy.
+
+    Copying every array of every mesh made (``with_points`` after each smoothing step, say)
+    cost 0.26 s and a copy of the quads at 10^6 quads.
+    """
+    if isinstance(a, np.ndarray) and a.dtype == dtype and _read_only(a):
+        return a
     arr = np.array(a, dtype=dtype)
     arr.setflags(write=False)
     return arr
+
+
+def _read_only(a: np.ndarray) -> bool:
+    """Whether neither ``a`` nor any array it is a view of can be written."""
+    while isinstance(a, np.ndarray):
+        if a.flags.writeable:
+            return False
+        a = a.base
+    return a is None
 
 
 @dataclass(frozen=True, eq=False)
