@@ -28,11 +28,12 @@ def _frozen(a, dtype) -> np.ndarray:
 
 def _read_only(a: np.ndarray) -> bool:
     """Whether neither ``a`` nor any array it is a view of can be written."""
-    while isinstance(a, np.ndarray):
-        if a.flags.writeable:
+    view: object = a
+    while isinstance(view, np.ndarray):
+        if view.flags.writeable:
             return False
-        a = a.base
-    return a is None
+        view = view.base
+    return view is None
 
 
 @dataclass(frozen=True, eq=False)
