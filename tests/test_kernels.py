@@ -6,6 +6,11 @@ agree, to round-off, on the same quads, including inverted, flat and degenerate 
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -107,3 +112,21 @@ def test_grown_region_kernel_matches_the_ring_loop(limit):
     grown_region_kernel(quads, got, limit)
     np.testing.assert_array_equal(got, _grown_region(quads, near, limit))
     assert (got.sum() > near.sum()) == (limit > 1)  # limit 1: the first ring is enough
+
+
+def test_a_small_mesh_does_not_load_numba():
+    """numba's start costs more than a small mesh: below COMPILED_FROM quads it stays unloaded
+    (a fresh process: the suite's own has loaded it)."""
+    code = (
+        "import sys\n"
+        "from quadblock.geometry.build import build_domain, polygon_loop\n"
+        "from quadblock.pipeline import mesh\n"
+        "square = build_domain(polygon_loop([[0, 0], [1, 0], [1, 1], [0, 1]]))\n"
+        "assert mesh(square, method='ma', size=0.1).mesh.n_quads < 1000\n"
+        "print('numba' in sys.modules)\n"
+    )
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"))
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
+    )
+    assert done.stdout.strip() == "False"
