@@ -16,6 +16,7 @@ import pytest
 
 from quadblock.kernels import (
     as_mesh_arrays,
+    boundary_nodes_kernel,
     grown_region_kernel,
     quad_measures_kernel,
     scaled_jacobian_kernel,
@@ -28,6 +29,7 @@ from quadblock.quality import (
     COMPILED_FROM,
     aspect_ratio,
     min_angle,
+    node_valence,
     quad_quality,
     scaled_jacobian,
     signed_area,
@@ -100,6 +102,17 @@ def test_winslow_kernel_matches_numpy(tangled, delta, orthogonality):
     scale = np.abs(want_gradient).max()
     np.testing.assert_allclose(gradient, want_gradient, rtol=0, atol=1e-12 * scale)
     assert worst == jac.min()
+
+
+def test_boundary_nodes_kernel_matches_the_edge_count(tangled):
+    _, quads = tangled
+    quads = np.vstack([quads, [[7, 8, 7, 8]], quads[5:6]])  # a side thrice, a quad twice
+    n = int(quads.max()) + 3  # and nodes no quad has
+    valence, interior = node_valence(quads, n)
+    assert len(quads) < COMPILED_FROM  # node_valence counts edge keys by numpy here
+    got = boundary_nodes_kernel(quads, n)
+    np.testing.assert_array_equal((valence > 0) & ~got, interior)
+    assert got.any() and not got.all()
 
 
 @pytest.mark.parametrize("limit", [1, 30, 400, 10_000])

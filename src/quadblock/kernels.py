@@ -171,12 +171,10 @@ def quad_measures_kernel(points: np.ndarray, quads: np.ndarray):
 
 
 @njit(cache=True, nogil=True)
-def grown_region_kernel(quads: np.ndarray, near: np.ndarray, limit: int) -> None:
-    """Grow the nodes ``near`` ((n,) bool, in place) by rings of quads while the quads that
-    touch them are fewer than ``limit``: the loop of :func:`quadblock.meshing.smooth._optimised`
-    (``near |= nodes of the quads touching near``, then the count of those quads again), each
-    ring from its new quads and nodes only (a node-to-quads index, made by counting)."""
-    m, n = quads.shape[0], near.shape[0]
+def _node_quads(quads: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The quads around each node, by counting: those of node ``v`` are
+    ``around[start[v]:start[v + 1]]``, increasing (a quad that has ``v`` twice, twice)."""
+    m = quads.shape[0]
     start = np.zeros(n + 1, dtype=np.int64)
     for q in range(m):
         for k in range(4):
@@ -190,6 +188,42 @@ def grown_region_kernel(quads: np.ndarray, near: np.ndarray, limit: int) -> None
             v = quads[q, k]
             around[fill[v]] = q
             fill[v] += 1
+    return start, around
+
+
+@njit(cache=True, nogil=True)
+def boundary_nodes_kernel(quads: np.ndarray, n: int) -> np.ndarray:
+    """The nodes ((n,) bool) that end an edge only one quad side has, as
+    :func:`quadblock.quality.node_valence` finds them: each side ``a - b`` counted among the
+    sides of the quads around ``a``, in either direction."""
+    start, around = _node_quads(quads, n)
+    boundary = np.zeros(n, dtype=np.bool_)
+    for q in range(quads.shape[0]):
+        for k in range(4):
+            a, b = quads[q, k], quads[q, (k + 1) % 4]
+            count = 0
+            for j in range(start[a], start[a + 1]):
+                other = around[j]
+                if j > start[a] and around[j - 1] == other:
+                    continue  # a quad that has a twice is listed twice
+                for i in range(4):
+                    u, w = quads[other, i], quads[other, (i + 1) % 4]
+                    if (u == a and w == b) or (u == b and w == a):
+                        count += 1
+            if count == 1:
+                boundary[a] = True
+                boundary[b] = True
+    return boundary
+
+
+@njit(cache=True, nogil=True)
+def grown_region_kernel(quads: np.ndarray, near: np.ndarray, limit: int) -> None:
+    """Grow the nodes ``near`` ((n,) bool, in place) by rings of quads while the quads that
+    touch them are fewer than ``limit``: the loop of :func:`quadblock.meshing.smooth._optimised`
+    (``near |= nodes of the quads touching near``, then the count of those quads again), each
+    ring from its new quads and nodes only (a node-to-quads index, made by counting)."""
+    m, n = quads.shape[0], near.shape[0]
+    start, around = _node_quads(quads, n)
     active = np.zeros(m, dtype=np.bool_)
     ring = np.empty(m, dtype=np.int64)
     size = 0

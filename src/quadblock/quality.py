@@ -226,6 +226,12 @@ def node_valence(quads, n_points: int) -> tuple[np.ndarray, np.ndarray]:
     """
     quads = np.asarray(quads, dtype=np.int64).reshape(-1, 4)
     valence = np.bincount(quads.ravel(), minlength=n_points)
+    if len(quads) >= COMPILED_FROM:
+        from quadblock.kernels import boundary_nodes_kernel
+
+        # The sort of all edge keys below took 0.4 s at 10^6 quads; this is one pass.
+        on_boundary = boundary_nodes_kernel(np.ascontiguousarray(quads), int(n_points))
+        return valence, (valence > 0) & ~on_boundary
     edges = np.stack([quads, np.roll(quads, -1, axis=1)], axis=2).reshape(-1, 2)
     edges = np.sort(edges, axis=1)
     # One integer key per edge: np.unique on rows (axis=0) is some 20 times slower.
