@@ -41,7 +41,14 @@ import numpy as np
 
 from quadblock.errors import AttemptError, format_point
 from quadblock.geometry.domain import Domain, interior_angle
-from quadblock.layout.model import Block, BlockLayout, BoundaryPiece, LayoutEdge, LayoutVertex
+from quadblock.layout.model import (
+    Block,
+    BlockLayout,
+    BoundaryPiece,
+    LayoutEdge,
+    LayoutVertex,
+    VertexKind,
+)
 from quadblock.layout.model import SideRef as Ref
 
 #: The longest boundary piece and coarse-triangle edge, in element sizes h: the blocks stay a
@@ -151,11 +158,11 @@ class _Thickness:
             ring = np.concatenate([ring, ring[:1]]) if not np.allclose(ring[0], ring[-1]) else ring
             step = np.linalg.norm(np.diff(ring, axis=0), axis=1)
             # Extra samples so that no stretch between two is longer than h / 4.
-            dense = [ring[:1]]
+            runs = [ring[:1]]
             for a, b, d in zip(ring[:-1], ring[1:], step, strict=True):
                 k = max(1, math.ceil(4 * d / size))
-                dense.append(a + np.outer(np.arange(1, k + 1) / k, b - a))
-            dense = np.concatenate(dense)[:-1]
+                runs.append(a + np.outer(np.arange(1, k + 1) / k, b - a))
+            dense = np.concatenate(runs)[:-1]
             s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
             total = s[-1] + float(np.linalg.norm(dense[0] - dense[-1]))
             pts.append(dense)
@@ -277,8 +284,9 @@ class _Builder:
         self.next_on_boundary: dict[int, int] = {}  # a boundary vertex -> the next one
         self.blocks: list[Block] = []
 
-    def vertex(self, point, kind: str = "interior", n: int = 0) -> int:
-        self.vertices.append(LayoutVertex((float(point[0]), float(point[1])), kind, 0, n))
+    def vertex(self, point, kind: VertexKind | str = VertexKind.INTERIOR, n: int = 0) -> int:
+        where = (float(point[0]), float(point[1]))
+        self.vertices.append(LayoutVertex(where, VertexKind(kind), 0, n))
         return len(self.vertices) - 1
 
     def edge(self, a: int, b: int, points=None, boundary=(), patch=None) -> int:
@@ -297,7 +305,8 @@ class _Builder:
         return Ref(self.edge_of[(b, a)], False)
 
     def block(self, *sides) -> None:
-        self.blocks.append(Block(tuple(tuple(s) for s in sides)))
+        a, b, c, d = (tuple(s) for s in sides)  # a block has four sides
+        self.blocks.append(Block((a, b, c, d)))
 
 
 def _interior_angle(before: np.ndarray, at: np.ndarray, after: np.ndarray) -> tuple[float, float]:
@@ -310,6 +319,11 @@ def _interior_angle(before: np.ndarray, at: np.ndarray, after: np.ndarray) -> tu
     back = math.atan2(before[1] - at[1], before[0] - at[0])
     alpha = (back - out) % (2 * math.pi)
     return out, alpha if alpha > 0 else 2 * math.pi
+
+
+def _frozen(build: _Builder) -> tuple[tuple, tuple, tuple]:
+    """The builder's vertices, edges and blocks as the tuples a frozen layout holds."""
+    return tuple(build.vertices), tuple(build.edges), tuple(build.blocks)
 
 
 @dataclass
@@ -365,7 +379,8 @@ def _span_ends(pts: np.ndarray, thick: np.ndarray, piece: float) -> list[int]:
     step = np.hypot(*np.diff(pts, axis=0).T)
     arc = np.concatenate([[0.0], np.cumsum(step)])
     count = np.concatenate([[0.0], np.cumsum(np.maximum(1.0, np.round(step / (piece / 4))))])
-    ends, cur, last = [], 0, len(pts) - 1
+    ends: list[int] = []
+    cur, last = 0, len(pts) - 1
     while True:
         reach = int(np.searchsorted(arc, arc[cur] + piece, side="right")) - 1
         ks = np.arange(cur + 1, min(max(reach, cur + 1), last) + 1)
@@ -432,8 +447,8 @@ def _ring(build: _Builder, nodes: list[_Node], field: _Thickness, ray: np.ndarra
             )
         for k in range(1, n - 1):
             phi = out + (k + 0.5) * step
-            reach = thickness / max(math.cos(0.5 * step), 0.2)
-            fans[j].append(build.vertex(pts[j] + reach * np.array([math.cos(phi), math.sin(phi)])))
+            fan = thickness / max(math.cos(0.5 * step), 0.2)
+            fans[j].append(build.vertex(pts[j] + fan * np.array([math.cos(phi), math.sin(phi)])))
     inner: list[int] = []
     for j in range(m):
         # In the loop's direction a node's inner vertices run from its backward ray to its
@@ -819,7 +834,7 @@ def _delaunay(polygon, ring_ids: list[list[int]], ring_pts: np.ndarray, spacing:
                 return found
             # The interior points come after every ring point (old and new) in ``pts``.
             found = pts, tri, [list(ids) for ids in ring_ids], len(ring_pts)
-            budget = budget or REFINE_GROWTH * len(pts)
+            budget = budget or int(REFINE_GROWTH * len(pts))  # the same test on a count
             if len(pts) > budget:
                 return found
             centres, split = _refinement(polygon, pts, tri, ring_edges, spacing)
@@ -873,13 +888,13 @@ def _split_ring(ring_ids, ring_pts, interior, split, spacing: float):
         ids[:] = out
     if not added:
         return ring_pts, interior
-    added = np.asarray(added)
+    new_pts = np.asarray(added)
     if len(interior):
         from scipy.spatial import cKDTree
 
         # Interior points right by a new ring point would make slivers: drop them.
-        interior = interior[cKDTree(added).query(interior)[0] > 0.25 * spacing / 4]
-    return np.concatenate([ring_pts, added]), interior
+        interior = interior[cKDTree(new_pts).query(interior)[0] > 0.25 * spacing / 4]
+    return np.concatenate([ring_pts, new_pts]), interior
 
 
 def _refinement(polygon, pts: np.ndarray, tri: np.ndarray, ring_edges, spacing: float):
@@ -924,7 +939,9 @@ def _refinement(polygon, pts: np.ndarray, tri: np.ndarray, ring_edges, spacing: 
     keep = np.flatnonzero(~hit)
     keep = keep[np.argsort(-radius[keep], kind="stable")]
     chosen: list[int] = []
-    tree = cKDTree(centres[keep]) if len(keep) else None
+    if not len(keep):
+        return centres[chosen], split
+    tree = cKDTree(centres[keep])
     taken = np.zeros(len(centres), bool)
     for k in keep.tolist():
         if taken[k]:
@@ -1133,7 +1150,7 @@ def _finished(build: _Builder, method: str, notes) -> BlockLayout:
     A vertex's valence is its element count: one for each block it is a corner of, two for
     each block whose side runs through it (a ring edge's midpoint is on a ring block's side).
     """
-    layout = BlockLayout(build.domain, build.vertices, build.edges, build.blocks)
+    layout = BlockLayout(build.domain, *_frozen(build))
     valence = np.zeros(len(build.vertices), int)
     for b in range(len(build.blocks)):
         corners = set(layout.block_corners(b))
@@ -1142,12 +1159,13 @@ def _finished(build: _Builder, method: str, notes) -> BlockLayout:
                 valence[v] += 1 if v in corners else 2
     degree = valence
     vertices = [
-        LayoutVertex(v.point, "singularity", int(degree[k]) - 4)
+        LayoutVertex(v.point, VertexKind.SINGULARITY, int(degree[k]) - 4)
         if v.kind == "interior" and degree[k] != 4
         else v
         for k, v in enumerate(build.vertices)
     ]
-    return BlockLayout(build.domain, vertices, build.edges, build.blocks, method, tuple(notes))
+    _, edges, blocks = _frozen(build)
+    return BlockLayout(build.domain, tuple(vertices), edges, blocks, method, tuple(notes))
 
 
 def fallback_layout(domain: Domain, size: float, *, method: str, reason: str = "") -> BlockLayout:
