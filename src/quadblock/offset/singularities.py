@@ -85,6 +85,12 @@ STEP_NUDGE = 1e-6
 #: units of the distance from its centre to the domain's boundary (0.4: an O-grid's inner
 #: square for a disc, the medial-axis method's convention).
 O_GRID_RADIUS = 0.4
+#: The finest size the offsets are stepped at, as a fraction of the domain's diagonal. The
+#: singularities belong to the block layout, not to the element size: the partition lines are
+#: traced at no finer than diagonal / 500 either (``partition/trace.py``). Stepped at 0.5 h, a
+#: 10^6-quad mesh of the Fig. 27 plate took 439 offset steps (4-5 s of CPU, against 14 steps
+#: at 10^3 quads); at diagonal / 300 the default sizes (about diagonal / 30) are untouched.
+FINEST_SIZE_RELATIVE = 1.0 / 300.0
 #: Candidate directions closer than this (radians) are one.
 _SAME_DIRECTION = math.radians(20.0)
 
@@ -796,7 +802,8 @@ def offset_singularities(
     ----------
     domain : Domain
     size : float
-        Target element size h.
+        Target element size h; the offsets are stepped as for a size of at least
+        :data:`FINEST_SIZE_RELATIVE` of the diagonal (the layout does not depend on finer h).
     step : float, optional
         Offset step as a fraction of h (default 0.5): every step offsets by ``step * size``.
 
@@ -829,6 +836,7 @@ def offset_singularities(
     size = resolve_size(domain, size, within_domain=False)
     if not (0 < step <= 1):
         raise OptionError(f"step must be in (0, 1] (a fraction of h), got {step}")
+    size = max(size, FINEST_SIZE_RELATIVE * domain.tolerance.diagonal)
 
     tol = OffsetTolerance.of(domain)
     distance = step * size * (1.0 + STEP_NUDGE)
