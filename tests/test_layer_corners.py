@@ -2,9 +2,11 @@
 
 A C of layers ending on neighbour lines at 60° and 120° (a parallelogram channel), an
 L-shaped channel with layers on all its walls (five inside corners of 90°, one outside corner
-of 270°), a backward-facing step with layers on its floor and step, and a decagon whose inside
-corners of 144° are mitres: the first cell and the growth ratio within 5 % of the request along
-every layered wall, no inverted element, the mesh check passed, and the report has the layers.
+of 270°), a backward-facing step with layers on its floor and step, a decagon whose inside
+corners of 144° are mitres, and a hexagon (120°) and a triangle (60°) whose inside corners are
+rhombi of the two walls' layers: the first cell and the growth ratio within 5 % of the request
+along every layered wall (heights over the wall, on slanted grid lines too), no inverted
+element, the mesh check passed, and the report has the layers.
 """
 
 from __future__ import annotations
@@ -51,6 +53,16 @@ DOMAINS = {
     "decagon": (
         [[math.cos(a), math.sin(a)] for a in np.linspace(0, 2 * math.pi, 10, endpoint=False)],
         ["wall"] * 10,
+        "wall",
+    ),
+    "hexagon": (
+        [[math.cos(a), math.sin(a)] for a in np.linspace(0, 2 * math.pi, 6, endpoint=False)],
+        ["wall"] * 6,
+        "wall",
+    ),
+    "triangle": (
+        [[math.cos(a), math.sin(a)] for a in np.linspace(0, 2 * math.pi, 3, endpoint=False)],
+        ["wall"] * 3,
         "wall",
     ),
 }
@@ -148,7 +160,7 @@ def test_the_step_example_meshes_from_the_cli_with_its_layers_in_the_report(tmp_
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["l_channel", "step", "parallelogram"])
+@pytest.mark.parametrize("name", ["l_channel", "step", "parallelogram", "triangle"])
 def test_blockmesh_rebuilds_the_corner_blocks_and_slanted_ends(name, tmp_path):
     from test_boundary_layers import rebuilt_distances
 
@@ -166,3 +178,55 @@ def test_blockmesh_rebuilds_the_corner_blocks_and_slanted_ends(name, tmp_path):
     for b in band.wall_blocks:
         grid = result.mesh.block_nodes[b]
         assert np.max(distance[grid]) < 0.01 * LAYERS["first"], b
+
+
+@pytest.mark.parametrize("name", ["hexagon", "triangle"])
+def test_an_inside_corner_block_is_the_rhombus_of_both_walls_layers(name):
+    # Next to each corner of angle theta the node inside is a first cell over both walls:
+    # first / sin(theta) along their bisector's rhombus diagonal, on a layer of each.
+    points, names, patch = DOMAINS[name]
+    result = mesh(_polygon(points, names), method="ma", size=SIZE, layers={patch: LAYERS})
+    corners = np.array(points, dtype=float)
+    n = len(corners)
+    for k in range(n):
+        u_a = corners[k - 1] - corners[k]
+        u_b = corners[(k + 1) % n] - corners[k]
+        u_a, u_b = u_a / np.linalg.norm(u_a), u_b / np.linalg.norm(u_b)
+        sine = abs(u_a[0] * u_b[1] - u_a[1] * u_b[0])
+        node = corners[k] + LAYERS["first"] / sine * (u_a + u_b)
+        gap = np.min(np.linalg.norm(result.mesh.points - node, axis=1))
+        assert gap < 1e-6 * LAYERS["first"], (k, gap)
+
+
+SLANTED = {
+    # A C of 3 layers, its ends on neighbours at 45° and 90°, and at 60° and 120°.
+    "45_deg": [[0, 0], [4, 0], [4, 1], [1, 1]],
+    "60_and_120_deg": DOMAINS["parallelogram"][0],
+}
+FEW = {"first": 1e-3, "ratio": 1.2, "count": 3}
+
+
+@pytest.fixture(scope="module", params=sorted(SLANTED))
+def few_layers(request):
+    domain = _polygon(SLANTED[request.param], ["bottom", "outlet", "top", "inlet"])
+    return mesh(domain, method="ma", size=SIZE, layers={"bottom": FEW})
+
+
+def test_few_layers_at_a_slanted_c_end_keep_the_first_cell_and_the_ratio(few_layers):
+    (measure,) = layer_measures(few_layers.mesh, few_layers.layout)
+    assert measure.first_deviation < 0.05, measure.summary()
+    assert measure.ratio_deviation < 0.05, measure.summary()
+
+
+def test_the_nodes_of_a_slanted_c_end_are_at_the_layers_heights(few_layers):
+    # The floor is y = 0: every node of the band is at one of the layers' heights, the ones
+    # on the slanted end edges and next to them too.
+    heights = FEW["first"] * np.cumsum([1.0, 1.2, 1.44])
+    band = {
+        int(n)
+        for b in few_layers.layout.layers[0].blocks
+        for n in few_layers.mesh.block_nodes[b].ravel()
+    }
+    y = few_layers.mesh.points[sorted(band), 1]
+    off = np.min(np.abs(y[:, None] - np.concatenate([[0.0], heights])[None, :]), axis=1)
+    assert np.max(off) < 1e-12, np.max(off)

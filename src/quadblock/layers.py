@@ -329,16 +329,17 @@ def layer_measures(mesh: QuadMesh, layout: BlockLayout) -> tuple[LayerMeasure, .
     """What the mesh gives along every layered wall of ``layout`` (:attr:`BlockLayout.layers`).
 
     The band's wall blocks have the wall as their side 0 (``j = 0`` of their grid), so their
-    grid columns are the wall-normal grid lines: the first-cell height is the step from row 0
-    to row 1, the growth ratios those of consecutive steps.
+    grid columns are the wall-normal grid lines: the first-cell height is the height over the
+    wall (along its normal at the column's wall node) of row 1, the growth ratios those of
+    consecutive heights' steps. A column slanted to the wall (next to a C's end on a
+    neighbour at 60°, in an inside corner's block) is measured by height too, as asked.
     """
     out = []
     for band in layout.layers:
         firsts, ratios = [], []
         for b in band.wall_blocks:
             grid = mesh.block_nodes[b]
-            rows = mesh.points[grid[: band.count + 1]]  # (count + 1, ni + 1, 2)
-            steps = np.linalg.norm(np.diff(rows, axis=0), axis=2)
+            steps = _height_steps(mesh.points[grid[: band.count + 1]])
             firsts.append(steps[0])
             if len(steps) > 1:
                 ratios.append((steps[1:] / steps[:-1]).ravel())
@@ -357,3 +358,14 @@ def layer_measures(mesh: QuadMesh, layout: BlockLayout) -> tuple[LayerMeasure, .
             )
         )
     return tuple(out)
+
+
+def _height_steps(rows: np.ndarray) -> np.ndarray:
+    """The steps in height over the wall (row 0) of the rows of a band block's grid
+    ``(count + 1, ni + 1, 2)``: ``(count, ni + 1)``, positive into the band."""
+    tangent = np.gradient(rows[0], axis=0)
+    normal = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    heights = np.einsum("jik,ik->ji", rows - rows[0], normal)
+    heights *= np.sign(heights[-1])  # the band on either side of its wall's direction
+    return np.diff(heights, axis=0)

@@ -193,6 +193,7 @@ class Ring:
     span: tuple[float, float] = (0.0, 0.0)
     ends: tuple = ()
     walls: tuple[int, int] = (0, 0)
+    depth: _Depth | None = None
 
     def on_band(self, curve: int) -> bool:
         """Whether curve ``curve`` of the rest's loop is the band's (offset or fan)."""
@@ -426,7 +427,7 @@ def _ring(domain: Domain, k: int, spec: LayerSpec, depth: _Depth) -> Ring:
     curves, starts = _offset_run(domain, k, range(len(loop.curves)), depth, ring=True)
     name = loop_patch_name(k, loop.names[0])
     offset_loop = Loop(tuple(curves), (name,) * len(curves), f"the layers of {loop.label}")
-    return Ring(spec, k, offset_loop, tuple(starts))
+    return Ring(spec, k, offset_loop, tuple(starts), depth=depth)
 
 
 def _offset_run(domain: Domain, k: int, indices, depth: _Depth, *, ring: bool, ends=(None, None)):
@@ -499,9 +500,10 @@ def _join(domain: Domain, k: int, i: int, depth: _Depth) -> _Join:
     v = thickness * (n_a + n_b) / (1.0 + float(n_a @ n_b))
     if corner.n >= 2:  # 135° to 180°: the two sides' blocks share the bisector
         return _Join("mitre", angle, True, v, v)
-    # Under 135°: a corner block between the walls' normals through the crossing, its
-    # nodes graded from both walls (the layers merge there); the corner keeps its 1 element.
-    d = thickness / math.tan(0.5 * angle)
+    # Under 135°: a corner block, the rhombus between the walls and the two offsets, its
+    # nodes graded from both walls by height (the layers merge there: each of its grid lines
+    # is a layer of one wall); the corner keeps its 1 element.
+    d = thickness / math.sin(angle)
     for wall in (previous, curve):
         if d > 0.5 * wall.length:
             raise OptionError(
@@ -598,6 +600,7 @@ def _c_band(domain: Domain, k: int, first: int, last: int, spec: LayerSpec, dept
         (span[0], span[1]),
         ends,
         (first, last + 1),
+        depth,
     )
 
 
@@ -948,6 +951,7 @@ def _ring_blocks(ring: Ring, state: _RingState, domain: Domain, build: _Builder,
             foot_vertex[place] = build.vertex(point, "boundary")
     wall_edge: dict[float, SideRef] = {}
     graded = []  # a corner block's wall edges, from its corner: graded as wall-normal ones
+    graded_at = []  # their corners' wall places
     patch = ring.spec.patch
     for i, place in enumerate(feet_places if ring.closed else feet_places[:-1]):
         after = feet_places[(i + 1) % len(feet_places)]
@@ -958,11 +962,13 @@ def _ring_blocks(ring: Ring, state: _RingState, domain: Domain, build: _Builder,
             edge = LayoutEdge(foot_vertex[after], foot_vertex[place], pts[::-1], back, patch)
             wall_edge[place] = SideRef(build.edge(edge), False)
             graded.append(wall_edge[place].edge)
+            graded_at.append(after)
             continue
         edge = LayoutEdge(foot_vertex[place], foot_vertex[after], pts, pieces, patch)
         wall_edge[place] = SideRef(build.edge(edge), True)
         if place in kinks:
             graded.append(wall_edge[place].edge)
+            graded_at.append(place)
     rays = [(p, round(f, 12)) for p in range(count) for f in state.feet[p]]
     radial = {}
     for p, f in rays:
@@ -998,15 +1004,33 @@ def _ring_blocks(ring: Ring, state: _RingState, domain: Domain, build: _Builder,
             blocks.append(Block((tuple(wall), (up_b,), tuple(outer), (down_a,))))
             wall_blocks.append(len(blocks) - 1)
     spec = ring.spec
+    normal = [*(radial[r] for r in rays), *graded]
+    heights = [
+        *(_height(ring, loop, f) for _, f in rays),
+        *(_height(ring, loop, f) for f in graded_at),
+    ]
+    # An edge slanted to its wall is longer than the band's height: its first step too.
+    firsts = [spec.first * build.edges[e].length / h for e, h in zip(normal, heights, strict=True)]
     return WallLayers(
         spec.patch,
         spec.first,
         spec.ratio,
         spec.count,
-        (*(radial[r] for r in rays), *graded),
+        tuple(normal),
         tuple(range(first_block, len(blocks))),
         tuple(wall_blocks),
+        tuple(firsts),
     )
+
+
+def _height(ring: Ring, loop: Loop, place: float) -> float:
+    """The band's thickness at wall place ``place``: the height of its offset there."""
+    depth = ring.depth or _Depth(ring.spec.thickness)
+    m = len(loop.curves)
+    c, t = math.floor(place) % m, place - math.floor(place)
+    if t == 0.0 and c not in depth.profiles and (c - 1) % m in depth.profiles:
+        return float(depth.at((c - 1) % m, 1.0))  # a C's far end: its last curve's end
+    return float(depth.at(c, t))
 
 
 def _wall_chain(feet_places, wall_edge, fa, fb) -> list[SideRef]:

@@ -151,6 +151,11 @@ class WallLayers:
     wall_blocks : tuple of int
         The band's blocks along the wall (not the fans of its corners): side 0 on the wall,
         so that their grid columns are the wall-normal grid lines.
+    normal_firsts : tuple of float
+        The first step along each of :attr:`normal_edges` (empty: ``first`` on every one). An
+        edge slanted to its wall (a C's end along its neighbour, a ray at an inside corner)
+        is longer than the band's height there, and its first step is longer in proportion,
+        so that its nodes are at the layers' wall-normal heights.
     """
 
     patch: str
@@ -160,6 +165,7 @@ class WallLayers:
     normal_edges: tuple[int, ...]
     blocks: tuple[int, ...]
     wall_blocks: tuple[int, ...]
+    normal_firsts: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)

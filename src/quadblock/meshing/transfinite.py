@@ -193,17 +193,22 @@ def _interior_edge_nodes(edge: LayoutEdge, count: int, fractions=None) -> np.nda
 
 def _layer_columns(points: np.ndarray, grid: np.ndarray, first: float) -> np.ndarray:
     """The nodes of a band block whose side 0 is the wall: each column ``i`` straight from its
-    wall node to its node on side 2, graded from the wall by ``first``: ``(nj + 1, ni + 1, 2)``.
+    wall node to its node on side 2, graded from the wall by ``first`` in wall-normal height
+    (a column slanted to the wall, next to a C's end or an inside corner, is longer than its
+    height): ``(nj + 1, ni + 1, 2)``.
 
     The Coons patch of a curved band bends its columns, and its first cells along a circle
     of a sixth of a turn came out 3 % thinner than asked.
     """
     nj = grid.shape[0] - 1
     wall, top = points[grid[0]], points[grid[nj]]
+    tangent = np.gradient(wall, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    rise = top - wall
+    heights = np.abs(tangent[:, 0] * rise[:, 1] - tangent[:, 1] * rise[:, 0])
     out = np.empty((nj + 1, grid.shape[1], 2))
     for i in range(grid.shape[1]):
-        length = float(np.hypot(*(top[i] - wall[i])))
-        f = geometric_fractions(length, first, nj)
+        f = geometric_fractions(float(heights[i]), first, nj)
         out[:, i] = wall[i] + f[:, None] * (top[i] - wall[i])
     return out
 
@@ -340,10 +345,18 @@ def _edge_nodes(
 
     A boundary edge's nodes lie on its true curves, and so do its end vertices (placed by the
     first boundary edge that reaches them); the wall-normal edges of a band of layers grow
-    from the wall by its first cell.
+    from the wall by its first cell (by its first step along a slanted one, ``normal_firsts``).
     """
     domain = layout.domain
-    normal = {e: band.first for band in layout.layers for e in band.normal_edges}
+    normal = {
+        e: first
+        for band in layout.layers
+        for e, first in zip(
+            band.normal_edges,
+            band.normal_firsts or [band.first] * len(band.normal_edges),
+            strict=True,
+        )
+    }
     graded = field is not None and not field.uniform
     edge_ids: list[np.ndarray] = []
     straight: list[int] = []
