@@ -276,8 +276,8 @@ class LayerMeasure:
         What was asked.
     count : int
     first_min, first_max : float
-        The smallest and largest first-cell height along the wall: wall node to the next node
-        of its wall-normal grid line.
+        The smallest and largest first-cell height along the wall: the height over the wall
+        of the next node of each wall node's wall-normal grid line.
     ratio_min, ratio_max : float
         The smallest and largest ratio of consecutive spacings along those grid lines.
     """

@@ -23,10 +23,16 @@ edge of ~344°: two). A corner of class 2 (180° to 225°) has no fan: the two s
 share the bisector, and the offset loop turns at the mitre there. Under 180° (an inside
 corner, seen from the fluid) the two offsets cross on the bisector, ``thickness / cos(turn /
 2)`` out: from 135° (class 2) the two sides' blocks share that bisector (a mitre, the offsets'
-vectors blended to it); under 135° (class 1) a **corner block** fills the kite between the
-corner, the crossing and the walls' normals through it, ``thickness / tan(theta / 2)`` along
-each wall, with two sides on the walls graded from the corner, so that the layers of both
-walls merge in it and the corner keeps its one element.
+vectors blended to it); under 135° (class 1) a **corner block** fills the rhombus between
+the two walls and the two offsets, ``thickness / sin(theta)`` along each wall, with two sides
+on the walls graded from the corner, so that the layers of both walls merge in it (each of
+its grid lines is a layer of one wall) and the corner keeps its one element.
+
+Heights. An edge or grid line slanted to its wall (a C's end along its neighbour, a corner
+block's ray, a mitre) is graded by height over the wall, not by length along it: its first
+step is ``first`` times its length over the band's height there
+(:attr:`~quadblock.layout.model.WallLayers.normal_firsts`), so that its nodes are at the
+layers' heights and the growth ratio is the request's on it too.
 """
 
 from __future__ import annotations
@@ -473,7 +479,7 @@ def _join(domain: Domain, k: int, i: int, depth: _Depth) -> _Join:
     Raises
     ------
     OptionError
-        A concave corner whose corner block (its sides ``thickness / tan(theta / 2)`` along
+        A concave corner whose corner block (its sides ``thickness / sin(theta)`` along
         the walls) takes more than half of either wall curve.
     """
     loop = domain.loops[k]
