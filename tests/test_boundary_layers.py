@@ -202,25 +202,27 @@ def test_an_unknown_patch_is_refused_before_any_work():
         mesh(_circle_hole(), layers={"wing": {"first": 1e-3, "ratio": 1.2, "count": 3}})
 
 
-def test_a_c_on_a_line_nearly_tangent_to_its_neighbour_is_refused_naming_it():
-    # At 165 deg the C's end edge along the neighbour would be 3.9 thicknesses long.
-    turn = math.radians(15.0)
-    kink = [3 + 2 * math.cos(turn), 2 * math.sin(turn)]
-    (pentagon,) = domains_from_dict(
+def test_a_c_on_a_curve_at_90_deg_to_it_is_refused_naming_it():
+    # A half disc: its floor meets the arc at 90 deg, where a C's end would run along a curve.
+    (half_disc,) = domains_from_dict(
         {
             "outer": {
                 "curves": [
-                    {"type": "line", "points": [[0, 0], [3, 0]], "name": "bottom"},
-                    {"type": "line", "points": [[3, 0], kink], "name": "ramp"},
-                    {"type": "line", "points": [kink, [5, 2]], "name": "right"},
-                    {"type": "line", "points": [[5, 2], [0, 2]], "name": "top"},
-                    {"type": "line", "points": [[0, 2], [0, 0]], "name": "left"},
+                    {"type": "line", "points": [[-1, 0], [1, 0]], "name": "floor"},
+                    {
+                        "type": "arc",
+                        "center": [0, 0],
+                        "radius": 1,
+                        "start_deg": 0,
+                        "sweep_deg": 180,
+                        "name": "dome",
+                    },
                 ]
             }
         }
     )
-    with pytest.raises(OptionError, match=r"ends on lines at 30 to 150 deg .*line 2 .*165\.0 deg"):
-        mesh(pentagon, layers={"bottom": {"first": 1e-3, "ratio": 1.2, "count": 3}})
+    with pytest.raises(OptionError, match=r"ends on lines at 30 to 135 deg .*arc 2 .*90\.0 deg"):
+        mesh(half_disc, layers={"floor": {"first": 1e-3, "ratio": 1.2, "count": 3}})
 
 
 def test_a_band_with_no_room_for_one_layer_is_refused_naming_the_clearance():
@@ -332,3 +334,12 @@ def test_the_layers_are_checked_and_the_band_built_once_per_mesh_call(monkeypatc
     layers = {"hole1": {"first": 0.002, "ratio": 1.2, "count": 8}}
     mesh(_circle_hole(), method="auto", size=0.5, layers=layers)  # both methods
     assert calls == {"check": 1, "band": 1}
+
+
+def test_a_thin_ring_on_a_circle_keeps_its_first_cell_and_ratio():
+    # 3 layers, 0.0036 thick: the offset's edges sampled at the domain's tolerance (0.0017)
+    # sagged by half the band, and the first cells came out 33 % thin.
+    layers = {"hole1": {"first": 1e-3, "ratio": 1.2, "count": 3}}
+    result = mesh(_circle_hole(), method="ma", size=0.25, layers=layers)
+    (measure,) = layer_measures(result.mesh, result.layout)
+    assert measure.first_deviation < 0.05 and measure.ratio_deviation < 0.05, measure.summary()

@@ -87,12 +87,17 @@ def test_growth_ratio_within_5_percent(case):
     assert measure.ratio_deviation < 0.05, measure.summary()
 
 
-def test_no_inverted_element_and_the_mesh_check_passes(case):
-    _, result = case
+def assert_valid(result, size: float) -> None:
+    """No inverted element, and the mesh check passes."""
     assert result.quality.summary()["inverted"] == 0
     validate_mesh(
-        result.mesh, result.domain, layout_singularities(result.layout, result.mesh), size=SIZE
+        result.mesh, result.domain, layout_singularities(result.layout, result.mesh), size=size
     )
+
+
+def test_no_inverted_element_and_the_mesh_check_passes(case):
+    _, result = case
+    assert_valid(result, SIZE)
 
 
 def test_the_report_gives_the_layers(case):

@@ -335,13 +335,15 @@ def _first_meshing(
     partition_seconds = 0.0
     while True:
         t1 = time.perf_counter()
-        with stage(progress, "partition"):
-            layout, intervals, attempt = next(layouts)
-            if band is not None:  # its counts are assigned anew; no later repair of the rest
-                layout, intervals, attempt = band.layout(layout), None, None
-        layout = _noted(layout)
-        partition_seconds += time.perf_counter() - t1
         try:
+            with stage(progress, "partition"):
+                layout, intervals, attempt = next(layouts)
+                if band is not None:  # its counts are assigned anew; no later repair of the rest
+                    # (a rest layout that does not fit the band, a vertex on a C's step end,
+                    # gives way to the next)
+                    layout, intervals, attempt = band.layout(layout), None, None
+            layout = _noted(layout)
+            partition_seconds += time.perf_counter() - t1
             with stage(progress, "meshing", f"{len(layout.blocks)} blocks"):
                 layout, result = _mesh_attempt(
                     layout, field, smooth=smooth, intervals=intervals, progress=progress

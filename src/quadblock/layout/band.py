@@ -44,7 +44,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from quadblock.errors import InternalError, OptionError, QuadblockWarning, format_point
+from quadblock.errors import (
+    AttemptError,
+    InternalError,
+    OptionError,
+    QuadblockWarning,
+    format_point,
+)
 from quadblock.geometry.curves import CircularArc, Curve, LineSegment
 from quadblock.geometry.domain import Domain, Loop, elements_at_angle
 from quadblock.layers import LayerSpec
@@ -71,6 +77,10 @@ MIN_RADIALS = 4
 #: Points of a curve offset by interpolation, per sampling of its wall: enough that the fit
 #: follows the true offset within a small part of the last layer.
 _OFFSET_SAMPLES = 400
+#: The band's offset edges (interior, their nodes on their polylines) deviate from the
+#: offset by at most this share of the band's thickness: sampled at the domain's tolerance
+#: a circle's offset sagged by half a band of 3 layers, its first cells 33 % thin.
+_OFFSET_SAG = 0.01
 
 
 def _left_normal(tangent) -> np.ndarray:
@@ -534,9 +544,15 @@ def _join(domain: Domain, k: int, i: int, depth: _Depth) -> _Join:
 
 #: The fluid angles at which a C may end on its neighbour line: its end edge runs along the
 #: neighbour, thickness / sin(angle) long, and its end block has the angle's supplement at
-#: the offset; outside these that block is a sliver (under 30°) and the end edge over twice
-#: the thickness, its growth ratio far from the request.
-C_END_ANGLES = (math.radians(30.0), math.radians(150.0))
+#: the offset; under 30° that block is a sliver and the end edge over twice the thickness.
+#: The upper end is eq. (3)'s class 1: the end block is the corner's one element.
+C_END_ANGLES = (math.radians(30.0), math.radians(135.0))
+#: The fluid angles at which a C ends with a step instead, on a neighbour of any kind (nearly
+#: tangent, curved: a layered arc running on into a line): its end edge is the wall's normal
+#: at the junction, into the domain, and the rest has a corner of ``angle - 90°`` at its foot
+#: (45° to 120°: its one element and the band's end block are the corner's class 2) and of
+#: 270° at its top.
+C_STEP_ANGLES = (math.radians(135.0), math.radians(210.0))
 
 
 def _c_band(domain: Domain, k: int, first: int, last: int, spec: LayerSpec, depth: _Depth) -> Ring:
@@ -544,36 +560,15 @@ def _c_band(domain: Domain, k: int, first: int, last: int, spec: LayerSpec, dept
     loop = domain.loops[k]
     m = len(loop.curves)
     before, after = (first - 1) % m, (last + 1) % m
-    corners = {c.curve: c for c in domain.corners if c.loop == k}
-    along = []  # the end edges' lengths along the neighbours
-    for i, end in ((before, first), (after, after)):
-        corner, line = corners.get(end), loop.curves[i]
-        thickness = depth.at(first, 0.0) if i == before else depth.at(last, 1.0)
-        angle = corner.angle if corner is not None else math.pi
-        length = thickness / max(math.sin(angle), 1e-12)
-        if (
-            before == after
-            or not C_END_ANGLES[0] <= angle <= C_END_ANGLES[1]
-            or not isinstance(line, LineSegment)
-            or line.length <= length
-        ):
-            low, high = (round(math.degrees(x)) for x in C_END_ANGLES)
-            raise OptionError(
-                f"layers: {spec.patch!r}: a C of layers ends on lines at {low} to {high} deg "
-                f"to the patch, longer than its end edge ({length:.4g}); {line.kind} {i + 1} of "
-                f"{loop.label} at {format_point(line.start)} is not one (at "
-                f"{math.degrees(angle):.1f} deg)"
-            )
-        along.append(length)
-    cut_before = 1.0 - along[0] / loop.curves[before].length
-    cut_after = along[1] / loop.curves[after].length
-    # The C's ends slant along the neighbours: the offset vectors there (wall to offset).
-    slant = (
-        np.asarray(loop.curves[before].point(cut_before)) - loop.curves[first].start,
-        np.asarray(loop.curves[after].point(cut_after)) - loop.curves[last].end,
+    ends = (
+        _c_end(domain, k, spec, (before, first), depth.at(first, 0.0), alone=before == after),
+        _c_end(domain, k, spec, (after, after), depth.at(last, 1.0), alone=before == after),
     )
     indices = range(first, last + 1)
-    run, run_starts = _offset_run(domain, k, indices, depth, ring=False, ends=slant)
+    vectors = tuple(None if end.step else end.vector for end in ends)
+    run, run_starts = _offset_run(domain, k, indices, depth, ring=False, ends=vectors)
+    if ends[0].step:  # the offset's start is the top of a step, not on the neighbour
+        run_starts[0] = replace(run_starts[0], kind="step")
     curves: list[Curve] = []
     starts: list[_Start] = []
     origin: list[tuple[int, float, float] | None] = []
@@ -583,19 +578,28 @@ def _c_band(domain: Domain, k: int, first: int, last: int, spec: LayerSpec, dept
         if first <= i <= last:
             if i == first:
                 span[0] = float(len(curves))
-                curves += run
-                starts += run_starts
-                origin += [None] * len(run)
+                band = [*run]
+                band_starts = [*run_starts]
+                if ends[0].step:  # up the wall's normal from the junction to the offset
+                    band.insert(0, LineSegment(curve.start, run[0].start))
+                    band_starts.insert(0, _Start("foot", first, -1))
+                if ends[1].step:  # and down again at the other end
+                    band.append(LineSegment(run[-1].end, loop.curves[last].end))
+                    band_starts.append(_Start("step", last + 1, -1))
+                curves += band
+                starts += band_starts
+                origin += [None] * len(band)
             continue
-        a, b = (0.0, cut_before) if i == before else (cut_after, 1.0) if i == after else (0, 1)
+        a, b = (0.0, ends[0].cut) if i == before else (ends[1].cut, 1.0) if i == after else (0, 1)
         if i == after:
             span[1] = float(len(curves))
         curves.append(curve if (a, b) == (0, 1) else LineSegment(curve.point(a), curve.point(b)))
-        starts.append(_Start("end" if i == after else "outside", last + 1, -1))
+        kind = ("foot" if ends[1].step else "end") if i == after else "outside"
+        starts.append(_Start(kind, last + 1, -1))
         origin.append((i, float(a), float(b)))
     names = [loop.names[o[0]] if o is not None else loop.names[first] for o in origin]
     rest_loop = Loop(tuple(curves), tuple(names), loop.label)
-    ends = ((before, 1.0, cut_before), (after, 0.0, cut_after))
+    edges = ((before, 1.0, ends[0].cut), (after, 0.0, ends[1].cut))
     return Ring(
         spec,
         k,
@@ -604,9 +608,57 @@ def _c_band(domain: Domain, k: int, first: int, last: int, spec: LayerSpec, dept
         False,
         tuple(origin),
         (span[0], span[1]),
-        ends,
+        edges,
         (first, last + 1),
         depth,
+    )
+
+
+@dataclass(frozen=True)
+class _End:
+    """How a C ends on neighbour curve ``curve``: along it (``vector`` from the wall's end to
+    the offset's, the neighbour cut at parameter ``cut``) or, with ``step``, up the wall's
+    normal into the domain (the neighbour kept whole, ``cut`` its own end)."""
+
+    curve: int
+    step: bool
+    vector: np.ndarray | None
+    cut: float
+
+
+def _c_end(domain: Domain, k: int, spec: LayerSpec, where, thickness: float, *, alone) -> _End:
+    """The end of a C on neighbour ``i`` of loop ``k``, which meets the C at the start of
+    curve ``end`` (``where`` is ``(i, end)``; module docstring); ``alone``: the C's two
+    neighbours are one curve.
+
+    Raises
+    ------
+    OptionError
+        A neighbour at none of :data:`C_END_ANGLES` (a line long enough) and
+        :data:`C_STEP_ANGLES`, or a C whose two neighbours are one curve.
+    """
+    i, end = where
+    loop = domain.loops[k]
+    corner = next((c for c in domain.corners if c.loop == k and c.curve == end), None)
+    line = loop.curves[i]
+    angle = corner.angle if corner is not None else math.pi
+    length = thickness / max(math.sin(angle), 1e-12)
+    n = corner.n if corner is not None else 2
+    if not alone and n == 1 and C_END_ANGLES[0] <= angle:
+        if isinstance(line, LineSegment) and line.length > length:
+            before = i != end
+            cut = 1.0 - length / line.length if before else length / line.length
+            vector = np.asarray(line.point(cut)) - loop.curves[end].start
+            return _End(i, False, vector, cut)
+    elif not alone and n == 2 and angle <= C_STEP_ANGLES[1]:
+        return _End(i, True, None, 1.0 if i != end else 0.0)
+    low, high = (round(math.degrees(x)) for x in C_END_ANGLES)
+    step_low, step_high = (round(math.degrees(x)) for x in C_STEP_ANGLES)
+    raise OptionError(
+        f"layers: {spec.patch!r}: a C of layers ends on lines at {low} to {high} deg to the "
+        f"patch, longer than its end edge ({length:.4g}), or on curves at {step_low} to "
+        f"{step_high} deg (a step); {line.kind} {i + 1} of {loop.label} at "
+        f"{format_point(line.start)} is neither (at {math.degrees(angle):.1f} deg)"
     )
 
 
@@ -747,7 +799,7 @@ def _banded(band: Band, rest: BlockLayout) -> BlockLayout:
     blocks: list[Block] = []
     layers = []
     for ring in band.rings:
-        own, state = _ring_chains(ring, rest, build, dev)
+        own, state = _ring_chains(ring, rest, build, min(dev, _OFFSET_SAG * _least(ring)))
         chains.update(own)
         layers.append(_ring_blocks(ring, state, domain, build, blocks, dev))
     rest_blocks = []
@@ -792,6 +844,12 @@ def _banded(band: Band, rest: BlockLayout) -> BlockLayout:
     )
 
 
+def _least(ring: Ring) -> float:
+    """The band's least thickness along its wall."""
+    depth = ring.depth or _Depth(ring.spec.thickness)
+    return min([depth.thickness, *(float(np.min(d)) for _, d in depth.profiles.values())])
+
+
 def _original(ring: Ring, pieces) -> tuple[BoundaryPiece, ...]:
     """Pieces of the rest's loop of a C as pieces of the domain's loop (:attr:`Ring.origin`)."""
     out: list[BoundaryPiece] = []
@@ -810,7 +868,9 @@ class _RingState:
     vertices: list[int]
     feet: list[tuple[float, ...]]  # the wall places of its rays' feet: none, one, or a kink's two
     mids: list[bool]
-    edges: list[int]  # edge p runs from vertex p to vertex p + 1
+    edges: list[int]  # edge p runs from vertex p to vertex p + 1 (back, for a step's last)
+    feet_vertices: dict[float, int] = field(default_factory=dict)  # a step's foot's vertex
+    steps: dict[int, int] = field(default_factory=dict)  # a step's top: its ray, a loop edge
 
 
 def _ring_chains(ring: Ring, rest: BlockLayout, build: _Builder, dev: float):
@@ -848,20 +908,31 @@ def _ring_chains(ring: Ring, rest: BlockLayout, build: _Builder, dev: float):
         else:
             v = int(found_vertex)
             old = build.vertices[v]
-            # A C's ends are on the domain's boundary, on its neighbours.
-            kind = VertexKind.BOUNDARY if entry.get("kind") == "end" else VertexKind.INTERIOR
+            # A C's ends are on the domain's boundary, on its neighbours or at a step's foot.
+            on_wall = entry.get("kind") in ("end", "foot")
+            kind = VertexKind.BOUNDARY if on_wall else VertexKind.INTERIOR
             if old.kind != VertexKind.SINGULARITY:
                 build.vertices[v] = replace(old, kind=kind, n=0)
+        if entry.get("kind") == "foot":
+            state.feet_vertices[round(float(entry["wall"]), 12)] = v
         state.places.append(entry["place"])
         state.vertices.append(v)
         state.mids.append(entry.get("kind") == "mid")
         state.feet.append(_foot_place(ring, entry))
     count = len(order)
     loop_edges = state.edges
+    kinds = [entries[k].get("kind") for k in order]
+    ends = _step_ends(ring, state, kinds, last=rest.method.endswith("+fallback"))
     for p in range(count if ring.closed else count - 1):
         q = (p + 1) % count
         pts = _along(offset, state.places[p], state.places[q], dev)
-        loop_edges.append(build.edge(LayoutEdge(state.vertices[p], state.vertices[q], pts)))
+        if q in ends:  # a step's last ray runs from its foot, as every ray does
+            edge = LayoutEdge(state.vertices[q], state.vertices[p], pts[::-1])
+        else:
+            edge = LayoutEdge(state.vertices[p], state.vertices[q], pts)
+        loop_edges.append(build.edge(edge))
+    state.steps.update({p: loop_edges[min(p, q)] for q, p in ends.items()})
+    back = {loop_edges[min(p, q)] for q, p in ends.items() if q > p}
     position = {v: p for p, v in enumerate(state.vertices)}
     chains = {}
     for e, edge in enumerate(rest.edges):
@@ -872,22 +943,59 @@ def _ring_chains(ring: Ring, rest: BlockLayout, build: _Builder, dev: float):
         forward = piece.t1 > piece.t0 if piece.t1 != piece.t0 else True
         if forward:
             span = (b - a) % count or count
-            chains[e] = [SideRef(loop_edges[(a + i) % count], True) for i in range(span)]
+            refs = [loop_edges[(a + i) % count] for i in range(span)]
         else:
             span = (a - b) % count or count
-            chains[e] = [SideRef(loop_edges[(a - 1 - i) % count], False) for i in range(span)]
+            refs = [loop_edges[(a - 1 - i) % count] for i in range(span)]
+        chains[e] = [SideRef(r, forward != (r in back)) for r in refs]
     return chains, state
+
+
+def _step_ends(ring: Ring, state: _RingState, kinds: list, *, last: bool) -> dict[int, int]:
+    """A C's step ends: the foot's position on the offset loop to its top's (the ray between
+    them is a loop edge: the rest must have no vertex between).
+
+    Raises
+    ------
+    AttemptError
+        A rest vertex on a step: the next layout of the rest is tried.
+    OptionError
+        The same on the fallback decomposition, the ``last`` layout there is (a band much
+        thinner than the size: the rest's methods do not lay out its tiny step).
+    """
+    ends = {}
+    count = len(kinds)
+    for foot, top in ((0, 1), (count - 1, count - 2)):
+        if ring.closed or kinds[foot] != "foot":
+            continue
+        if kinds[top] == "step":
+            ends[foot] = top
+            continue
+        curve = ring.offset.curves[int(state.places[foot]) % len(ring.offset.curves)]
+        where = (
+            f"layers: {ring.spec.patch!r}: the rest of the domain has a vertex on the band's "
+            f"step end at {format_point(curve.start)}"
+        )
+        # The step's ray is one wall-normal edge of the band's count: a rest vertex on it
+        # would cut it in two.
+        if not last:
+            raise AttemptError(where)
+        raise OptionError(
+            f"{where} in every layout of it (a band {ring.spec.thickness:.4g} thick is too "
+            "thin a step for its methods): ask for a thicker band or a smaller size"
+        )
+    return ends
 
 
 def _foot_place(ring: Ring, entry: dict) -> tuple[float, ...]:
     """Where on the wall the rays of an offset-loop vertex land (wall places): none, one, or
     a concave corner block's two."""
     offset = ring.offset
-    if entry.get("kind") in ("ray", "end"):
+    if entry.get("kind") in ("ray", "end", "step"):
         return (float(entry["wall"]),)
     if entry.get("kind") == "kink":
         return tuple(entry["feet"])
-    if entry.get("kind") == "mid":
+    if entry.get("kind") in ("mid", "foot"):
         return ()
     place = entry["place"]
     j = math.floor(place + 1e-12) % len(offset.curves)
@@ -951,10 +1059,13 @@ def _ring_blocks(ring: Ring, state: _RingState, domain: Domain, build: _Builder,
         t = place - math.floor(place)
         point = loop.curves[c].point(t)
         corner = corners.get(c) if t == 0.0 else None
-        if corner is not None:
-            foot_vertex[place] = build.vertex(point, "corner", corner.n)
-        else:
-            foot_vertex[place] = build.vertex(point, "boundary")
+        kind, n = ("corner", corner.n) if corner is not None else ("boundary", 0)
+        known = state.feet_vertices.get(place)
+        if known is None:
+            foot_vertex[place] = build.vertex(point, kind, n)
+        else:  # a step's foot: the rest's vertex, at the wall's junction with the neighbour
+            foot_vertex[place] = known
+            build.vertices[known] = replace(build.vertices[known], kind=VertexKind(kind), n=n)
     wall_edge: dict[float, SideRef] = {}
     graded = []  # a corner block's wall edges, from its corner: graded as wall-normal ones
     graded_at = []  # their corners' wall places
@@ -978,6 +1089,9 @@ def _ring_blocks(ring: Ring, state: _RingState, domain: Domain, build: _Builder,
     rays = [(p, round(f, 12)) for p in range(count) for f in state.feet[p]]
     radial = {}
     for p, f in rays:
+        if p in state.steps:
+            radial[p, f] = state.steps[p]
+            continue
         foot = foot_vertex[f]
         start, end = build.vertices[foot].point, build.vertices[state.vertices[p]].point
         edge = LayoutEdge(foot, state.vertices[p], np.array([start, end]))
