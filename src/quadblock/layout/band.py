@@ -9,10 +9,15 @@ gets its layout by either method, unchanged. :meth:`Band.layout` then puts the b
 rest vertex on the offset loop is carried to the wall along the normal, and the band splits
 into four-sided blocks that share whole sides with the rest (T-junctions where a band vertex
 lands inside a rest side). A patch that is a run of a loop's curves gets a **C**, whose two
-ends lie on the neighbouring curves, lines at 30° to 150° to it (:data:`C_END_ANGLES`): the end
+ends lie on the neighbouring curves, lines at 30° to 135° to it (:data:`C_END_ANGLES`): the end
 edge runs along the neighbour, ``thickness / sin(angle)`` long, and the offset vectors of the
 run's first and last curves are blended linearly along them from that slant to the normal
-(:func:`offset_wall_curve`'s ``start`` and ``end``), so the rays tilt smoothly.
+(:func:`offset_wall_curve`'s ``start`` and ``end``), so the rays tilt smoothly. Where the
+neighbour, of any kind, runs on at 135° to 210° (:data:`C_STEP_ANGLES`: nearly tangent, a
+layered arc running on into a line) the C ends with a **step**: its end edge is the wall's
+normal at the junction, into the domain, and the rest's loop climbs it (a corner of
+``angle - 90°`` at its foot, of 270° at its top); that edge is one wall-normal edge of the
+band's count, so a rest layout with a vertex on it gives way to the next.
 
 Corners. A corner where the fluid angle ``theta`` is over 180° (a trailing edge, the outside
 of a square body) gets a fan of ``n - 2`` blocks, ``n`` its eq. (3) class, so that the corner
@@ -243,10 +248,10 @@ def banded_domain(domain: Domain, specs) -> Band:
     Raises
     ------
     OptionError
-        For a patch that is not a whole loop nor a run of curves between two lines at
-        :data:`C_END_ANGLES` to it (a C), an inside corner whose corner block does not fit
-        on its walls, or a band with no room for one layer in :data:`MAX_CLEARANCE_SHARE` of
-        the clearance to another wall.
+        For a patch that is not a whole loop nor a run of curves between two neighbours at
+        :data:`C_END_ANGLES` (lines) or :data:`C_STEP_ANGLES` to it (a C), an inside corner
+        whose corner block does not fit on its walls, or a band with no room for one layer
+        in :data:`MAX_CLEARANCE_SHARE` of the clearance to another wall.
     """
     loops = list(domain.loops)
     rings: list[Ring] = []
