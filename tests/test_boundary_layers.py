@@ -295,6 +295,18 @@ def rebuilt_distances(result, tmp_path) -> np.ndarray:
     return cKDTree(bottom).query(result.mesh.points)[0]
 
 
+def rebuilt_band_edges(result, tmp_path) -> np.ndarray:
+    """:func:`rebuilt_distances`, checking that blockMesh grades every band block's edges as
+    the mesh does (within a hundredth of the first cell)."""
+    distance = rebuilt_distances(result, tmp_path)
+    for band in result.layout.layers:
+        for b in band.blocks:
+            grid = result.mesh.block_nodes[b]
+            sides = np.concatenate([grid[0], grid[-1], grid[:, 0], grid[:, -1]])
+            assert np.max(distance[sides]) < 0.01 * band.first, b
+    return distance
+
+
 @pytest.mark.slow
 def test_blockmesh_rebuilds_the_layered_points(tmp_path):
     layers = {"hole1": {"first": 0.002, "ratio": 1.2, "count": 8}}

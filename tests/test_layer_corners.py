@@ -167,19 +167,15 @@ def test_the_step_example_meshes_from_the_cli_with_its_layers_in_the_report(tmp_
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["l_channel", "step", "parallelogram", "triangle"])
 def test_blockmesh_rebuilds_the_corner_blocks_and_slanted_ends(name, tmp_path):
-    from test_boundary_layers import rebuilt_distances
+    from test_boundary_layers import rebuilt_band_edges
 
     points, names, patch = DOMAINS[name]
     result = mesh(_polygon(points, names), method="ma", size=0.5, layers={patch: LAYERS})
-    distance = rebuilt_distances(result, tmp_path)
+    distance = rebuilt_band_edges(result, tmp_path)
     (band,) = result.layout.layers
     # blockMesh grades the band's block edges as the mesh does, and fills the straight-sided
     # wall blocks (the corner blocks among them, graded both ways) as the mesh does too; a
     # fan block's interior it blends its own way (a fifth of a first cell off, as before).
-    for b in band.blocks:
-        grid = result.mesh.block_nodes[b]
-        sides = np.concatenate([grid[0], grid[-1], grid[:, 0], grid[:, -1]])
-        assert np.max(distance[sides]) < 0.01 * LAYERS["first"], b
     for b in band.wall_blocks:
         grid = result.mesh.block_nodes[b]
         assert np.max(distance[grid]) < 0.01 * LAYERS["first"], b

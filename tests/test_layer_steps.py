@@ -121,18 +121,15 @@ def test_a_step_too_thin_for_the_rest_to_lay_out_is_refused_naming_it():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["line_at_165_deg", "arc_tangent_to_lines"])
 def test_blockmesh_rebuilds_the_band_at_a_step_end(name, tmp_path):
-    from test_boundary_layers import rebuilt_distances
+    from test_boundary_layers import rebuilt_band_edges
 
     curves, patch, _ = CASES[name]
     result = mesh(_domain(curves), method="ma", size=SIZE, layers={patch: LAYERS})
-    distance = rebuilt_distances(result, tmp_path)
+    distance = rebuilt_band_edges(result, tmp_path)  # its step ends among the band's edges
     (band,) = result.layout.layers
-    # The band's block edges, its step ends among them, as the mesh grades them; inside a
-    # curved block blockMesh blends its own way (as test_boundary_layers' ring): within 15 %
-    # of the wall-normal cell there.
+    # Inside a curved block blockMesh blends its own way (as test_boundary_layers' ring):
+    # within 15 % of the wall-normal cell there.
     for b in band.blocks:
         grid = result.mesh.block_nodes[b]
-        sides = np.concatenate([grid[0], grid[-1], grid[:, 0], grid[:, -1]])
-        assert np.max(distance[sides]) < 0.01 * LAYERS["first"], b
         step = np.linalg.norm(np.diff(result.mesh.points[grid], axis=0), axis=2)[:-1, 1:-1]
         assert np.max(distance[grid[1:-1, 1:-1]] / step) < 0.15, b
