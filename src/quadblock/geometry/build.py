@@ -80,14 +80,10 @@ def tolerance_of(loops: Sequence[Loop]) -> Tolerance:
 
 def tolerance_of_curves(curves: Sequence[Curve]) -> Tolerance:
     """The tolerance of a drawing's curves: a line's ends, 9 samples of any other curve."""
-    ends: list[np.ndarray] = []
-    samples: list[np.ndarray] = []
-    for curve in curves:
-        if isinstance(curve, LineSegment):
-            ends.extend((curve.p0, curve.p1))
-        else:
-            samples.append(curve.point(_T9))
-    return Tolerance.for_points(np.concatenate([np.reshape(ends, (-1, 2)), *samples]))
+    lines = [c for c in curves if isinstance(c, LineSegment)]
+    ends = [np.reshape([c.p0 for c in lines], (-1, 2)), np.reshape([c.p1 for c in lines], (-1, 2))]
+    samples = [c.point(_T9) for c in curves if not isinstance(c, LineSegment)]
+    return Tolerance.for_points(np.concatenate([*ends, *samples]))
 
 
 def endpoints(curve: Curve) -> tuple[np.ndarray, np.ndarray]:
@@ -128,7 +124,7 @@ def check_curve(curve: Curve, where: str) -> None:
     if isinstance(curve, LineSegment):
         (x0, y0), (x1, y1) = curve.p0.tolist(), curve.p1.tolist()
         largest = max(abs(x0), abs(y0), abs(x1), abs(y1))
-        if math.isfinite(x0 + y0 + x1 + y1) and largest <= _HUGE:
+        if math.isfinite(x0 + y0 + x1 + y1) and largest <= HUGE:
             return  # the common case, without numpy's per-call overhead
     try:
         with np.errstate(all="ignore"):
@@ -139,23 +135,71 @@ def check_curve(curve: Curve, where: str) -> None:
     if not np.all(np.isfinite(values)):
         raise InvalidGeometryError(f"{where}: non-finite coordinates")
     # Coordinates near the float limit overflow in every area and length computed later.
-    if values.max() > _HUGE:
+    if values.max() > HUGE:
         raise InvalidGeometryError(f"{where}: coordinates of magnitude {values.max():.3g}")
 
 
-#: Coordinates beyond this overflow when squared in a length or an area (sqrt of float max).
-_HUGE = 1e150
+#: Coordinates beyond this overflow when squared in a length or an area (sqrt of float max);
+#: :func:`check_curve` refuses them.
+HUGE = 1e150
 
 
 def _sentence(exc: Exception) -> str:
     return " ".join(str(exc).split()).rstrip(".") or type(exc).__name__
 
 
-def _check_finite(loop: Loop) -> None:
-    if not loop.curves:
-        raise InvalidGeometryError(f"{loop.label} has no curves")
-    for i, curve in enumerate(loop.curves):
-        check_curve(curve, f"{loop.label}, curve {i + 1}")
+@dataclass(frozen=True)
+class _Flat:
+    """Every curve of a list of loops, in order, with the arrays the checks share.
+
+    Attributes
+    ----------
+    curves : list of Curve
+    first, sizes : (loops,) int
+        Where each loop's curves begin in ``curves``, and how many it has.
+    is_line : (n,) bool
+    line_ends : (n, 2, 2) float
+        Start and end of each line (NaN for the other curves), read once for all lines.
+    """
+
+    curves: list[Curve]
+    first: np.ndarray
+    sizes: np.ndarray
+    is_line: np.ndarray
+    line_ends: np.ndarray
+
+    @classmethod
+    def of(cls, loops: Sequence[Loop]) -> _Flat:
+        curves = [c for loop in loops for c in loop.curves]
+        sizes = np.array([len(loop.curves) for loop in loops], dtype=int)
+        is_line = np.array([isinstance(c, LineSegment) for c in curves], dtype=bool)
+        ends = np.full((len(curves), 2, 2), np.nan)
+        lines = np.flatnonzero(is_line)
+        if len(lines):
+            ends[lines, 0] = [curves[i].p0 for i in lines]  # type: ignore[attr-defined]
+            ends[lines, 1] = [curves[i].p1 for i in lines]  # type: ignore[attr-defined]
+        return cls(curves, np.cumsum(sizes) - sizes, sizes, is_line, ends)
+
+    def loop_of(self) -> np.ndarray:
+        """``(n,)`` int: the loop of each curve."""
+        return np.repeat(np.arange(len(self.sizes)), self.sizes)
+
+
+def _check_finite(loops: Sequence[Loop], flat: _Flat) -> None:
+    """Refuse the first loop, in order, with no curves or a curve that is not one
+    (:func:`check_curve`); lines are checked as one array, other curves one by one."""
+    with np.errstate(invalid="ignore"):
+        magnitude = np.abs(flat.line_ends).max(axis=(1, 2))
+    fine = flat.is_line & (magnitude <= HUGE)  # False for NaN
+    empty = np.flatnonzero(flat.sizes == 0)
+    loop_of = flat.loop_of()
+    for i in np.flatnonzero(~fine).tolist():
+        k = int(loop_of[i])
+        if len(empty) and empty[0] < k:
+            break
+        check_curve(flat.curves[i], f"{loops[k].label}, curve {i - int(flat.first[k]) + 1}")
+    if len(empty):
+        raise InvalidGeometryError(f"{loops[int(empty[0])].label} has no curves")
 
 
 def _cleaned(loop: Loop, tol: Tolerance) -> Loop:
@@ -179,6 +223,28 @@ def _cleaned(loop: Loop, tol: Tolerance) -> Loop:
     return Loop(curves, names, loop.label)
 
 
+def _all_cleaned(loops: Sequence[Loop], flat: _Flat, tol: Tolerance) -> list[Loop]:
+    """:func:`_cleaned` of every loop, the same loops, the same first error.
+
+    Lengths and closing gaps are measured for all curves at once; only a loop that drops a
+    curve or has a gap goes through :func:`_cleaned` (which then raises or rebuilds it).
+    """
+    curves, first, sizes = flat.curves, flat.first, flat.sizes
+    line_ends = flat.line_ends
+    lengths = np.hypot(*(line_ends[:, 1] - line_ends[:, 0]).T)
+    ends = line_ends.copy()
+    for i in np.flatnonzero(~flat.is_line).tolist():
+        lengths[i] = curves[i].length
+        ends[i] = endpoints(curves[i])
+    loop_of = flat.loop_of()
+    following = first[loop_of] + (np.arange(len(curves)) - first[loop_of] + 1) % sizes[loop_of]
+    gaps = np.hypot(*(ends[following, 0] - ends[:, 1]).T)
+    suspect = np.zeros(len(loops), dtype=bool)
+    suspect[loop_of[(lengths <= tol.merge) | (gaps > tol.chain) | np.isnan(gaps)]] = True
+    flagged = suspect.tolist()
+    return [_cleaned(loop, tol) if bad else loop for loop, bad in zip(loops, flagged, strict=True)]
+
+
 _WHERE = re.compile(r"\[\s*([-+0-9.eE]+)\s+([-+0-9.eE]+)\s*\]")
 
 
@@ -192,6 +258,17 @@ def _where(reason: str, fallback) -> str:
 def _ring(loop: Loop, tol: Tolerance) -> np.ndarray:
     with np.errstate(all="ignore"):
         return loop.sample(tol.sample)
+
+
+def _rings(loops: Sequence[Loop], cleaned: list[Loop], flat: _Flat, tol: Tolerance):
+    """:func:`_ring` of each cleaned loop; a polygon's (a loop of lines that cleaning kept
+    whole) is a slice of the lines' starts, not a sampling."""
+    polygon = np.add.reduceat(flat.is_line.astype(int), flat.first) == flat.sizes
+    pieces = np.split(flat.line_ends[:, 0], flat.first[1:])
+    return [
+        piece if whole and loop is kept else _ring(kept, tol)
+        for loop, kept, piece, whole in zip(loops, cleaned, pieces, polygon.tolist(), strict=True)
+    ]
 
 
 @dataclass(frozen=True)
@@ -274,8 +351,30 @@ def _touching_pairs(geometries) -> np.ndarray:
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
 
 
-def _oriented(loop: Loop, area: float, ccw: bool) -> Loop:
-    return loop if (area > 0) == ccw else loop.reversed()
+def _oriented(loops: Sequence[Loop], areas: np.ndarray, ccw: Sequence[bool]) -> list[Loop]:
+    """Each loop counter-clockwise where ``ccw``, clockwise elsewhere (``areas`` signed).
+
+    The loops that turn are :meth:`Loop.reversed`; the lines of those that are polygons are
+    made in one call, not one by one (25,000 holes of a DXF plate: 1 s).
+    """
+    turn = [
+        k for k, (area, up) in enumerate(zip(areas.tolist(), ccw, strict=True)) if (area > 0) != up
+    ]
+    polygons = [k for k in turn if all(isinstance(c, LineSegment) for c in loops[k].curves)]
+    backward = [c for k in polygons for c in reversed(loops[k].curves)]
+    made = iter(
+        LineSegment.many(
+            [c.p1 for c in backward],  # type: ignore[attr-defined]
+            [c.p0 for c in backward],  # type: ignore[attr-defined]
+        )
+    )
+    out = list(loops)
+    for k in polygons:
+        curves = tuple(next(made) for _ in loops[k].curves)
+        out[k] = Loop(curves, tuple(reversed(loops[k].names)), loops[k].label)
+    for k in set(turn) - set(polygons):
+        out[k] = loops[k].reversed()
+    return out
 
 
 def _prepare(loops: Sequence[Loop], limits: Limits | None) -> tuple[list[Loop], _Rings, Tolerance]:
@@ -284,13 +383,17 @@ def _prepare(loops: Sequence[Loop], limits: Limits | None) -> tuple[list[Loop], 
     limits = limits or Limits()
     limits.check("closed loops", len(loops), "max_loops")
     limits.check("curves", sum(len(loop.curves) for loop in loops), "max_segments")
-    for loop in loops:
-        _check_finite(loop)
-    tol = tolerance_of(loops)
+    flat = _Flat.of(loops)
+    _check_finite(loops, flat)
+    # tolerance_of(loops), from the lines' ends read once.
+    samples = [flat.curves[i].point(_T9) for i in np.flatnonzero(~flat.is_line).tolist()]
+    tol = Tolerance.for_points(
+        np.concatenate([flat.line_ends[flat.is_line].reshape(-1, 2), *samples])
+    )
     if not math.isfinite(tol.diagonal) or tol.diagonal <= 0:
         raise InvalidGeometryError("the geometry has zero size")
-    cleaned = [_cleaned(loop, tol) for loop in loops]
-    rings = _Rings.of(cleaned, [_ring(loop, tol) for loop in cleaned])
+    cleaned = _all_cleaned(loops, flat, tol)
+    rings = _Rings.of(cleaned, _rings(loops, cleaned, flat, tol))
     _check_simple(cleaned, rings, tol)
     hit = _first_crossing(rings.lines)
     if hit is not None:
@@ -337,13 +440,9 @@ def build_domain(
         raise InvalidGeometryError(
             f"{loops[1 + i].label} overlaps {loops[1 + j].label} near {format_point(where)}"
         )
-    domain = Domain(
-        _oriented(loops[0], rings.areas[0], ccw=True),
-        tuple(_oriented(h, a, ccw=False) for h, a in zip(loops[1:], rings.areas[1:], strict=True)),
-        name=name,
-        _tolerance=tol,
-    )
-    check_meshable(domain)
+    oriented = _oriented(loops, rings.areas, [True] + [False] * len(holes))
+    domain = Domain(oriented[0], tuple(oriented[1:]), name=name, _tolerance=tol)
+    _check_meshable(domain, rings.lines)
     return domain
 
 
@@ -388,32 +487,39 @@ def domains_from_loops(
     loops, rings, tol = _prepare(loops, limits)
     polys = rings.polygons
     parents = _parents(polys)
-    depth: list[int] = []
-    for i in range(len(loops)):
-        d, p = 0, parents[i]
-        while p is not None:
-            d, p = d + 1, parents[p]
-        depth.append(d)
+    depth = _depths(parents)
     areas = shapely.area(polys)
     outers = sorted((i for i in range(len(loops)) if depth[i] % 2 == 0), key=lambda i: -areas[i])
     children: dict[int, list[int]] = {}
     for j, p in enumerate(parents):
         if p is not None:
             children.setdefault(p, []).append(j)
+    # A loop inside an even number of loops is an outer one, the others are holes.
+    oriented = _oriented(loops, rings.areas, [d % 2 == 0 for d in depth])
     domains = []
     for k, i in enumerate(outers):
         label = name if len(outers) == 1 else f"{name or 'region'} {k + 1}"
-        domains.append(
-            Domain(
-                _oriented(loops[i], rings.areas[i], ccw=True),
-                tuple(_oriented(loops[j], rings.areas[j], ccw=False) for j in children.get(i, [])),
-                name=label,
-                _tolerance=tol,
-            )
-        )
-    for domain in domains:
-        check_meshable(domain)
+        holes = tuple(oriented[j] for j in children.get(i, []))
+        domains.append(Domain(oriented[i], holes, name=label, _tolerance=tol))
+    for domain, i in zip(domains, outers, strict=True):
+        _check_meshable(domain, rings.lines[[i, *children.get(i, [])]])
     return domains
+
+
+def _depths(parents: list[int | None]) -> list[int]:
+    """How many loops contain each loop, from the nesting tree (each parent's depth once)."""
+    depth = [-1] * len(parents)  # -1: not known yet
+    for i in range(len(parents)):
+        path = []
+        p: int | None = i
+        while p is not None and depth[p] < 0:
+            path.append(p)
+            p = parents[p]
+        d = -1 if p is None else depth[p]
+        for q in reversed(path):
+            d += 1
+            depth[q] = d
+    return depth
 
 
 def polygon_loop(points, label: str = "loop", names: Sequence[str | None] | None = None) -> Loop:
@@ -431,219 +537,23 @@ def polygon_loop(points, label: str = "loop", names: Sequence[str | None] | None
     return Loop(tuple(curves), tuple(names) if names else (), label)
 
 
-@dataclass(frozen=True)
-class Chaining:
-    """Loose curves joined end to end: the loops they close and the curves left over.
-
-    Attributes
-    ----------
-    loops : list of Loop
-        Closed chains, each labelled ``"loop k"``; small gaps are bridged.
-    left_out : tuple of int
-        Indices of the curves that belong to no closed loop (a dangling construction line,
-        an open chain), in input order.
-    message : str
-        For ``left_out``: the first free end, the nearest other end and the gap between them.
-    """
-
-    loops: list[Loop]
-    left_out: tuple[int, ...]
-    message: str = ""
+def _sharpness(domain: Domain) -> np.ndarray:
+    """``(m,)`` float: how far each join's interior angle is from a zero angle (inf at a
+    join that is not a corner)."""
+    angle = domain.joins.angle
+    return np.where(domain.joins.corner, np.minimum(angle, 2 * math.pi - angle), np.inf)
 
 
-def chain_loops(
-    curves: Sequence[Curve],
-    names: Sequence[str | None],
-    sources: Sequence[str],
-    *,
-    radius: float,
-) -> Chaining:
-    """Join curves whose ends are within ``radius`` into closed loops, keeping what is left.
-
-    Ends within ``radius`` of each other are one node. Curves with a free end (a node no other
-    curve reaches) are pruned repeatedly, so that a construction line touching an outline
-    cannot pull the chain off it; what remains is walked into loops. Gaps larger than the
-    merge distance are bridged (:func:`_bridged`).
-    """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
-
-    n = len(curves)
-    ends = np.array([endpoints(c) for c in curves], dtype=float).reshape(-1, 2)
-    tree = cKDTree(ends)
-    pairs = tree.query_pairs(radius, output_type="ndarray")
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(2 * n, 2 * n))
-    _, node = connected_components(graph, directed=False)
-    start_node, end_node = node[0::2], node[1::2]
-    alone = [i for i in range(n) if start_node[i] == end_node[i]]
-    graph_curves = [i for i in range(n) if start_node[i] != end_node[i]]
-    at_node: dict[int, set[int]] = {}
-    for i in graph_curves:
-        at_node.setdefault(int(start_node[i]), set()).add(i)
-        at_node.setdefault(int(end_node[i]), set()).add(i)
-    free_ends = [(i, k) for i in graph_curves for k in (0, 1) if len(at_node[node[2 * i + k]]) == 1]
-    pruned = _prune(graph_curves, at_node, start_node, end_node)
-    loops = [[(i, False)] for i in alone]
-    stuck: list[int] = []
-    used = set(pruned)
-    for i in graph_curves:
-        if i in used:
-            continue
-        chain = _walk(i, at_node, start_node, end_node, used)
-        if chain is None:
-            stuck.append(i)
-        else:
-            loops.append(chain)
-    result: list[Loop] = []
-    for chain in sorted(loops, key=lambda ch: ch[0][0]):
-        oriented = [curves[i].reversed() if flip else curves[i] for i, flip in chain]
-        loop_curves, loop_names = _bridged(oriented, [names[i] for i, _ in chain], radius)
-        result.append(Loop(loop_curves, loop_names, f"loop {len(result) + 1}"))
-    left_out = tuple(sorted({*pruned, *stuck}))
-    message = _open_message(sources, free_ends, ends, node, radius) if left_out else ""
-    return Chaining(result, left_out, message)
-
-
-def _prune(graph_curves, at_node, start_node, end_node) -> set[int]:
-    """Remove, repeatedly, every curve with an end no other curve reaches."""
-    pruned: set[int] = set()
-    queue = [
-        i for i in graph_curves if min(len(at_node[start_node[i]]), len(at_node[end_node[i]])) == 1
-    ]
-    while queue:
-        i = queue.pop()
-        if i in pruned:
-            continue
-        pruned.add(i)
-        for nd in (int(start_node[i]), int(end_node[i])):
-            at_node[nd].discard(i)
-            if len(at_node[nd]) == 1:
-                queue.extend(at_node[nd])
-    return pruned
-
-
-def _walk(first, at_node, start_node, end_node, used) -> list[tuple[int, bool]] | None:
-    """Follow unused curves from ``first`` until the chain is back at its start node."""
-    used.add(first)
-    chain = [(first, False)]
-    origin, tip = int(start_node[first]), int(end_node[first])
-    while tip != origin:
-        following = next((j for j in sorted(at_node[tip]) if j not in used), None)
-        if following is None:
-            return None
-        used.add(following)
-        flip = int(end_node[following]) == tip
-        chain.append((following, flip))
-        tip = int(start_node[following] if flip else end_node[following])
-    return chain
-
-
-def _bridged(curves: list[Curve], names: list, radius: float):
-    """The chain with the gaps between consecutive curves closed.
-
-    A line's end is moved onto its neighbour's (no new corner); between two curves a short
-    line is inserted, as a renderer would draw it.
-    """
-    out_c: list[Curve] = []
-    out_n: list = []
-    count = len(curves)
-    curves = list(curves)
-    for k in range(count):
-        nxt = (k + 1) % count
-        end, start = endpoints(curves[k])[1], endpoints(curves[nxt])[0]
-        out_c.append(curves[k])
-        out_n.append(names[k])
-        if count == 1 or (end[0] == start[0] and end[1] == start[1]):
-            continue
-        here, there = curves[k], curves[nxt]
-        if isinstance(here, LineSegment) and k + 1 < count:
-            out_c[-1] = LineSegment(here.p0, start)
-        elif isinstance(there, LineSegment) and nxt != 0:
-            curves[nxt] = LineSegment(end, there.p1)
-        elif isinstance(curves[nxt], LineSegment) and isinstance(out_c[0], LineSegment):
-            out_c[0] = LineSegment(end, out_c[0].p1)
-        elif math.hypot(start[0] - end[0], start[1] - end[1]) > 1e-9 * radius:
-            out_c.append(LineSegment(end, start))
-            out_n.append(names[k])
-    return tuple(out_c), tuple(out_n)
-
-
-def _open_message(sources, free_ends, ends, node, radius) -> str:
-    """Name the first free end, the nearest other free end and the gap between them."""
-    if not free_ends:
-        return "curves that cross or branch close no loop"
-    # A chain is followed forward, so its loose end is where the message starts.
-    i, k = next(((j, m) for j, m in free_ends if m == 1), free_ends[0])
-    point = ends[2 * i + k]
-    where = "ends" if k == 1 else "starts"
-    text = f"open chain: {sources[i]} {where} at {format_point(point)} and nothing continues it"
-    others = [2 * j + m for j, m in free_ends if node[2 * j + m] != node[2 * i + k]]
-    if others:
-        gaps = np.hypot(*(ends[others] - point).T)
-        best = others[int(np.argmin(gaps))]
-        text += (
-            f"; the nearest free end is {format_point(ends[best])} of {sources[best // 2]},"
-            f" {float(gaps.min()):.3g} away (curve ends closer than {radius:.3g} are joined)"
-        )
-    return text
-
-
-def chain_curves(
-    curves: Sequence[Curve],
-    names: Sequence[str | None],
-    sources: Sequence[str],
-    tolerance: Tolerance | None = None,
-    *,
-    radius: float | None = None,
-) -> list[Loop]:
-    """Join loose curves end to end into closed loops (DXF entities, SVG subpaths).
-
-    Curves are reversed where needed. A curve that is closed by itself (a circle) is a loop.
-
-    Parameters
-    ----------
-    curves : sequence of Curve
-    names : sequence of (str or None)
-        The patch name of each curve.
-    sources : sequence of str
-        How messages name each curve (``"LINE #2A on layer 'wall'"``).
-    tolerance : Tolerance, optional
-        The drawing's tolerance (default: from the curves' extent).
-    radius : float, optional
-        Ends closer than this are joined (default: the tolerance's chain distance).
-
-    Raises
-    ------
-    InvalidGeometryError
-        When a chain does not close, naming the loose end, the nearest other end and the gap.
-    """
-    if not curves:
-        return []
-    tol = tolerance or Tolerance.for_points(
-        np.concatenate([c.point(np.linspace(0, 1, 5)) for c in curves])
-    )
-    keep = [i for i, c in enumerate(curves) if length_of(c) > tol.merge]
-    result = chain_loops(
-        [curves[i] for i in keep],
-        [names[i] for i in keep],
-        [sources[i] for i in keep],
-        radius=radius if radius is not None else max(tol.chain, tol.merge),
-    )
-    if result.left_out:
-        raise InvalidGeometryError(result.message)
-    return result.loops
-
-
-def _check_corner_crossings(domain: Domain) -> None:
+def _check_corner_crossings(domain: Domain, sharpness: np.ndarray) -> None:
     """Refuse two curves that meet at a near-cusp corner and cross each other beside it, in a
     lens too thin for the sampled simplicity check (:data:`NEAR_CUSP_ANGLE`)."""
     import shapely
 
     tol, loops = domain.tolerance, domain.loops
-    for corner in domain.corners:
+    for k in np.flatnonzero(sharpness < NEAR_CUSP_ANGLE).tolist():
+        corner = domain.corner_at(k)
         theta = min(corner.angle, 2 * math.pi - corner.angle)
-        if theta >= NEAR_CUSP_ANGLE or len(loops[corner.loop].curves) < 2:
+        if len(loops[corner.loop].curves) < 2:
             continue
         curves = loops[corner.loop].curves
         before, after = curves[corner.curve - 1], curves[corner.curve]
@@ -670,21 +580,29 @@ def check_meshable(domain: Domain) -> None:
         Naming the loops or the corner and the place.
     """
     import shapely
+
+    rings = [loop.sample(domain.tolerance.sample) for loop in domain.loops]
+    index = np.repeat(np.arange(len(rings)), [len(r) for r in rings])
+    _check_meshable(domain, shapely.linearrings(np.concatenate(rings), indices=index))
+
+
+def _check_meshable(domain: Domain, coarse: np.ndarray) -> None:
+    """:func:`check_meshable` with the loops' rings at the tolerance's sampling (either way
+    round: they only find the pairs of loops to measure) made already."""
+    import shapely
     import shapely.ops
 
     tol = domain.tolerance
-    for corner in domain.corners:
-        if min(corner.angle, 2 * math.pi - corner.angle) < CUSP_ANGLE:
-            label = domain.loops[corner.loop].label
-            raise InvalidGeometryError(
-                f"{label} has a {corner.angle_deg:.0f}° cusp near {format_point(corner.point)}: "
-                "no quad mesh fits a zero angle (round the tip or cut it off)"
-            )
-    _check_corner_crossings(domain)
+    sharpness = _sharpness(domain)
+    for k in np.flatnonzero(sharpness < CUSP_ANGLE)[:1].tolist():
+        corner = domain.corner_at(k)
+        label = domain.loops[corner.loop].label
+        raise InvalidGeometryError(
+            f"{label} has a {corner.angle_deg:.0f}° cusp near {format_point(corner.point)}: "
+            "no quad mesh fits a zero angle (round the tip or cut it off)"
+        )
+    _check_corner_crossings(domain, sharpness)
     loops = domain.loops
-    rings = [loop.sample(tol.sample) for loop in loops]
-    index = np.repeat(np.arange(len(rings)), [len(r) for r in rings])
-    coarse = shapely.linearrings(np.concatenate(rings), indices=index)
     tree = shapely.STRtree(coarse)
     near = 2.5 * tol.sample + tol.merge
     pairs = tree.query(coarse, predicate="dwithin", distance=near)

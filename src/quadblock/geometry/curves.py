@@ -244,6 +244,26 @@ class LineSegment(Curve):
         object.__setattr__(self, "p0", _as_point(self.p0))
         object.__setattr__(self, "p1", _as_point(self.p1))
 
+    @classmethod
+    def many(cls, starts, ends) -> list[LineSegment]:
+        """The segments from each row of ``starts`` to the same row of ``ends`` ((m, 2) float).
+
+        The same segments as ``LineSegment(s, e)`` row by row, their ends read-only rows of
+        two arrays: one conversion for all instead of two per segment, five times cheaper
+        for the 92,000 lines of a large DXF (bench/bench_readers.py).
+        """
+        p0, p1 = _frozen(starts).reshape(-1, 2), _frozen(ends).reshape(-1, 2)
+        if len(p0) != len(p1):
+            raise ValueError(f"{len(p0)} starts but {len(p1)} ends")
+        segments = []
+        new, assign = object.__new__, object.__setattr__
+        for a, b in zip(p0, p1, strict=True):
+            segment = new(cls)
+            assign(segment, "p0", a)
+            assign(segment, "p1", b)
+            segments.append(segment)
+        return segments
+
     def point(self, t):
         t = np.asarray(t, dtype=float)
         return self.p0 + t[..., None] * (self.p1 - self.p0)

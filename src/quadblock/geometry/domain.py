@@ -202,6 +202,15 @@ def interior_angle(incoming: np.ndarray, outgoing: np.ndarray) -> float:
     return math.pi - turn
 
 
+def interior_angles(incoming: np.ndarray, outgoing: np.ndarray) -> np.ndarray:
+    """:func:`interior_angle` of each row of ``incoming`` and ``outgoing`` ((m, 2) float),
+    to the bit: the same products, ``np.vecdot`` for ``np.dot`` and ``math.atan2``."""
+    cross = incoming[:, 0] * outgoing[:, 1] - incoming[:, 1] * outgoing[:, 0]
+    dot = np.vecdot(incoming, outgoing)
+    turn = [math.atan2(y, x) for y, x in zip(cross.tolist(), dot.tolist(), strict=True)]
+    return math.pi - np.array(turn, dtype=float)
+
+
 def _tangents(curves: Sequence[Curve]) -> tuple[np.ndarray, np.ndarray]:
     """Unit tangents leaving the start and arriving at the end of each curve: ``(m, 2)`` each.
 
@@ -223,6 +232,29 @@ def _tangents(curves: Sequence[Curve]) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclass(frozen=True, eq=False)
+class Joins:
+    """Every join of two consecutive curves of a domain's loops: ``(m,)`` arrays, one entry
+    per curve, at the curve's start (as :class:`Corner` says where a corner is).
+
+    Attributes
+    ----------
+    loop, curve : (m,) int
+    angle : (m,) float
+        Interior angle, radians.
+    n : (m,) int
+        ``max(1, eq. 3)``.
+    corner : (m,) bool
+        The join is a corner: not tangent-continuous.
+    """
+
+    loop: np.ndarray
+    curve: np.ndarray
+    angle: np.ndarray
+    n: np.ndarray
+    corner: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
 class Domain:
     """A planar region: an outer loop (CCW) and holes (CW). Build it with ``build_domain``.
 
@@ -232,6 +264,8 @@ class Domain:
         Euler characteristic, ``1 - len(holes)``.
     corners : tuple of Corner
         Every non-smooth join, outer loop first, with ``n = max(1, eq. 3)``.
+    joins : Joins
+        Every join, corner or not, as arrays (what a check of 100,000 joins reads).
     n_r : int
         Net number of singularities, eq. (1), over those n.
     """
@@ -262,7 +296,8 @@ class Domain:
         return 1 - len(self.holes)
 
     @cached_property
-    def corners(self) -> tuple[Corner, ...]:
+    def joins(self) -> Joins:
+        """Every join of two consecutive curves, as arrays (the corners are some of them)."""
         loops = self.loops
         curves = [c for loop in loops for c in loop.curves]
         sizes = np.array([len(loop.curves) for loop in loops])
@@ -274,24 +309,24 @@ class Domain:
         # Tangents and eq. (3) for all joins at once: a drawing of 25,000 loops has 100,000
         # joins, and per-join cached tangents and numpy calls took seconds.
         starts, ends = _tangents(curves)
-        theta = np.array(
-            [interior_angle(a, b) for a, b in zip(ends[previous], starts, strict=True)]
-        )
+        theta = interior_angles(ends[previous], starts)
         # max(1, eq. 3): a sharp tip is the corner of one element (see Corner).
         n = np.maximum(1, elements_at_angle(theta, snap=self.tolerance.critical_angle))
-        found = []
-        for i in np.flatnonzero(np.abs(theta - math.pi) > self.tolerance.smooth_angle).tolist():
-            p = curves[i].start
-            found.append(
-                Corner(
-                    int(loop_of[i]),
-                    int(position[i]),
-                    (float(p[0]), float(p[1])),
-                    float(theta[i]),
-                    int(n[i]),
-                )
-            )
-        return tuple(found)
+        corner = np.abs(theta - math.pi) > self.tolerance.smooth_angle
+        return Joins(loop_of, position, theta, np.asarray(n, dtype=int), corner)
+
+    @cached_property
+    def corners(self) -> tuple[Corner, ...]:
+        return tuple(self.corner_at(int(i)) for i in np.flatnonzero(self.joins.corner))
+
+    def corner_at(self, join: int) -> Corner:
+        """The :class:`Corner` of join ``join`` (an index into :attr:`joins`)."""
+        joins = self.joins
+        loop, curve = int(joins.loop[join]), int(joins.curve[join])
+        p = self.loops[loop].curves[curve].start
+        return Corner(
+            loop, curve, (float(p[0]), float(p[1])), float(joins.angle[join]), int(joins.n[join])
+        )
 
     @property
     def n_r(self) -> int:

@@ -50,7 +50,8 @@ from quadblock.errors import (
     ReadError,
     UnsupportedEntityError,
 )
-from quadblock.geometry.build import Limits, chain_curves, domains_from_loops
+from quadblock.geometry.build import Limits, domains_from_loops
+from quadblock.geometry.chaining import chain_curves
 from quadblock.geometry.curves import (
     BezierCurve,
     BSplineCurve,

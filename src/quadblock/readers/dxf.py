@@ -24,7 +24,7 @@ INSERT, MINSERT         the block's entities, placed where the reference puts th
 Every curve is named after its entity's layer (the patch name); ``layers=`` reads only some
 layers. Closed entities (CIRCLE, closed polylines and splines, full ellipses) are loops by
 themselves; all other curves are chained end to end into loops
-(:func:`~quadblock.geometry.build.chain_loops`), ends closer than ``snap`` times the drawing's
+(:func:`~quadblock.geometry.chaining.chain_loops`), ends closer than ``snap`` times the drawing's
 diagonal (:data:`~quadblock.tolerance.SNAP_RELATIVE` by default) joined and the gap bridged.
 Loops are then grouped into domains by nesting.
 
@@ -63,14 +63,13 @@ from quadblock.errors import (
     UnsupportedEntityError,
 )
 from quadblock.geometry.build import (
-    Chaining,
+    HUGE,
     Limits,
-    chain_loops,
     check_curve,
     domains_from_loops,
-    length_of,
     tolerance_of_curves,
 )
+from quadblock.geometry.chaining import Chaining, chain_loops, curve_ends, curve_lengths
 from quadblock.geometry.curves import BSplineCurve, CircularArc, Curve, LineSegment, elliptical_arc
 from quadblock.geometry.domain import Domain, Loop
 from quadblock.tolerance import MERGE_RELATIVE, SNAP_RELATIVE
@@ -139,7 +138,12 @@ class _Unusable(Exception):
 class _Drawing:
     """What the walk over modelspace collects."""
 
-    loose: list[tuple[Curve, str, str]] = field(default_factory=list)
+    #: (curve, layer, source) of the curves to chain; a LINE's curve is None until
+    #: :meth:`made_lines` makes all lines at once from ``line_ends``.
+    loose: list[tuple[Curve | None, str, str]] = field(default_factory=list)
+    #: (x0, y0, x1, y1) of each LINE, in the order of its slot in ``loose``.
+    line_ends: list[tuple[float, float, float, float]] = field(default_factory=list)
+    line_slots: list[int] = field(default_factory=list)
     loops: list[Loop] = field(default_factory=list)
     #: (curves of one boundary path, layer, source)
     hatches: list[tuple[list[Curve], str, str]] = field(default_factory=list)
@@ -147,6 +151,17 @@ class _Drawing:
     unusable: list[tuple[UnsupportedEntityError, str]] = field(default_factory=list)
     layers_seen: set[str] = field(default_factory=set)
     layers_all: set[str] = field(default_factory=set)
+
+    def made_lines(self) -> None:
+        """Put the LINEs' segments in their slots of ``loose``, made in one call."""
+        if not self.line_ends:
+            return
+        ends = np.array(self.line_ends, dtype=float)
+        segments = LineSegment.many(ends[:, :2], ends[:, 2:])
+        for slot, segment in zip(self.line_slots, segments, strict=True):
+            _, layer, source = self.loose[slot]
+            self.loose[slot] = (segment, layer, source)
+        self.line_ends, self.line_slots = [], []
 
 
 def _fmt(values) -> str:
@@ -210,13 +225,14 @@ def _arc(matrix: np.ndarray, center, radius: float, start: float, sweep: float) 
     return CircularArc(c, radius, math.atan2(direction[1], direction[0]), det * sweep)
 
 
-def _line(entity) -> tuple[list[Curve], bool]:
+def _line(entity) -> tuple[float, float, float, float]:
+    """``(x0, y0, x1, y1)`` of a LINE (its segment is made with all others at the end)."""
     start, end = entity.dxf.start, entity.dxf.end
     if start.z == end.z and math.isfinite(start.x + start.y + end.x + end.y + end.z):
         # The common case (a line in a plane z = const), without numpy's per-call overhead.
-        return [LineSegment((start.x, start.y), (end.x, end.y))], False
+        return start.x, start.y, end.x, end.y
     pts = _require_flat([start, end], "end points")
-    return [LineSegment(pts[0], pts[1])], False
+    return float(pts[0, 0]), float(pts[0, 1]), float(pts[1, 0]), float(pts[1, 1])
 
 
 def _positive_radius(entity) -> float:
@@ -432,7 +448,6 @@ def _spline_edge(edge, matrix: np.ndarray) -> BSplineCurve:
 
 
 _HANDLERS = {
-    "LINE": _line,
     "ARC": _arc_entity,
     "CIRCLE": _circle,
     "ELLIPSE": _ellipse,
@@ -491,6 +506,9 @@ class _Walker:
             if kind in ("HATCH", "MPOLYGON"):
                 self.hatch(entity, layer, source)
                 continue
+            if kind == "LINE":
+                self.line(entity, layer, source)
+                continue
             handler = _HANDLERS.get(kind)
             if handler is None:
                 reason = _REFUSED.get(kind, f"quadblock does not read {kind} entities")
@@ -508,6 +526,19 @@ class _Walker:
                 self.drawing.loops.append(Loop(tuple(curves), (layer,) * len(curves), source))
             else:
                 self.drawing.loose.extend((c, layer, source) for c in curves)
+
+    def line(self, entity, layer: str, source: str) -> None:
+        """A LINE's ends, kept for :meth:`_Drawing.made_lines` (one call for all lines)."""
+        try:
+            ends = _line(entity)
+        except _Unusable as exc:
+            self.drawing.unusable.append((self.unusable(source, str(exc)), layer))
+            return
+        if not max(map(abs, ends)) <= HUGE:
+            check_curve(LineSegment(ends[:2], ends[2:]), f"{self.path}: entity {source}")
+        self.drawing.line_slots.append(len(self.drawing.loose))
+        self.drawing.line_ends.append(ends)
+        self.drawing.loose.append((None, layer, source))
 
     def hatch(self, entity, layer: str, source: str) -> None:
         """Each boundary path of a HATCH (or MPOLYGON) as curves to chain into a loop."""
@@ -683,11 +714,13 @@ def _layer_list(layers: Iterable[str]) -> str:
 
 def _chained(drawing: _Drawing, radius: float, merge: float) -> tuple[list[Loop], Chaining]:
     """Loose curves chained into loops; the chaining says what it left out."""
-    loose = [(c, n, s) for c, n, s in drawing.loose if length_of(c) > merge]
+    ends = curve_ends([c for c, _, _ in drawing.loose])
+    kept = np.flatnonzero(curve_lengths([c for c, _, _ in drawing.loose], ends) > merge)
+    loose = [drawing.loose[i] for i in kept.tolist()]
     if not loose:
         return [], Chaining([], ())
     curves, names, sources = zip(*loose, strict=True)
-    chaining = chain_loops(curves, names, sources, radius=radius)
+    chaining = chain_loops(curves, names, sources, radius=radius, ends=ends[kept])
     origin = {id(c): s for c, s in zip(curves, sources, strict=True)}
     loops = []
     for loop in chaining.loops:
@@ -799,6 +832,7 @@ def domains_of(
         walker = _Walker(path, doc, layers, limits)
         walker.walk(doc.modelspace())
     drawing = walker.drawing
+    drawing.made_lines()
     if layers is not None and not drawing.layers_seen:
         raise InvalidGeometryError(
             f"{path}: no entity on layer(s) {_layer_list(layers)} (the drawing's entities are"

@@ -72,7 +72,8 @@ from svgelements import (
 )
 
 from quadblock.errors import InvalidGeometryError, QuadblockWarning, ReadError, format_point
-from quadblock.geometry.build import Limits, chain_curves
+from quadblock.geometry.build import Limits
+from quadblock.geometry.chaining import chain_curves
 from quadblock.geometry.curves import BezierCurve, Curve, LineSegment, elliptical_arc
 from quadblock.geometry.domain import Domain, Loop
 from quadblock.readers.svg_fill import (
