@@ -446,21 +446,26 @@ def build_domain(
     return domain
 
 
-def _parents(polys) -> list[int | None]:
+def _parents(polys, rings: np.ndarray) -> list[int | None]:
     """For each polygon, the smallest other polygon that contains it (None at the top).
 
-    The rings do not cross, so containment is a nesting tree; an STRtree gives the candidate
-    containers instead of testing all pairs.
+    The rings (``rings``, each polygon's) neither cross nor touch (checked before), so
+    containment is a nesting tree, and a polygon holds another exactly when it holds one of
+    its points: one point-in-polygon test per candidate pair (an STRtree of the points gives
+    the pairs), not a polygon-in-polygon test.
     """
     import shapely
 
-    tree = shapely.STRtree(polys)
-    inner, outer = tree.query(polys, predicate="within")
+    points = shapely.get_point(rings, 0)
+    outer, inner = shapely.STRtree(points).query(polys, predicate="contains_properly")
     areas = shapely.area(polys)
     parents: list[int | None] = [None] * len(polys)
-    for i, j in zip(inner.tolist(), outer.tolist(), strict=True):
-        if i != j and (parents[i] is None or areas[j] < areas[parents[i]]):
-            parents[i] = j
+    # For each inner polygon the smallest container: the pairs by inner, then by area.
+    order = np.lexsort((areas[outer], inner))
+    inner, outer = inner[order], outer[order]
+    first = np.flatnonzero(np.r_[True, inner[1:] != inner[:-1]]) if len(inner) else inner
+    for i, j in zip(inner[first].tolist(), outer[first].tolist(), strict=True):
+        parents[i] = j
     return parents
 
 
@@ -486,7 +491,7 @@ def domains_from_loops(
 
     loops, rings, tol = _prepare(loops, limits)
     polys = rings.polygons
-    parents = _parents(polys)
+    parents = _parents(polys, rings.lines)
     depth = _depths(parents)
     areas = shapely.area(polys)
     outers = sorted((i for i in range(len(loops)) if depth[i] % 2 == 0), key=lambda i: -areas[i])

@@ -204,9 +204,12 @@ def _walk(first: int, graph: _Graph, used: bytearray) -> _Chain | None:
     used[first] = 1
     chain = [(first, False)]
     origin, tip = graph.start[first], graph.end[first]
+    incident, offsets = graph.incident, graph.offsets
     while tip != origin:
-        following = next((j for j in graph.at(tip) if not used[j]), None)
-        if following is None:
+        for following in incident[offsets[tip] : offsets[tip + 1]]:
+            if not used[following]:
+                break
+        else:
             return None
         used[following] = 1
         flip = graph.end[following] == tip

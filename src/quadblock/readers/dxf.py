@@ -205,12 +205,18 @@ def _extrusion_sign(entity) -> float:
     return 1.0 if ez[2] > 0 else -1.0
 
 
+_Z = (0.0, 0.0, 1.0)
+_IDENTITY = np.eye(2)
+_IDENTITY.setflags(write=False)
+
+
 def _ocs_matrix(entity) -> np.ndarray:
     """The 2x2 map from the entity's OCS x, y to WCS x, y: the identity or a mirror in x.
 
     With the extrusion along -Z the arbitrary axis algorithm makes OCS x the WCS -x axis.
     """
-    _extrusion_sign(entity)
+    if _extrusion_sign(entity) > 0 and tuple(entity.dxf.get("extrusion", _Z)) == _Z:
+        return _IDENTITY  # the usual case, without building the OCS
     ocs = entity.ocs()
     ux, uy = ocs.ux, ocs.uy
     return np.array([[ux.x, uy.x], [ux.y, uy.y]], dtype=float)
@@ -221,7 +227,7 @@ def _arc(matrix: np.ndarray, center, radius: float, start: float, sweep: float) 
     c = matrix @ np.asarray(center, dtype=float)[:2]
     direction = matrix @ np.array([math.cos(start), math.sin(start)])
     # A mirror (determinant -1) turns a counter-clockwise sweep clockwise.
-    det = float(np.sign(np.linalg.det(matrix)))
+    det = math.copysign(1.0, matrix[0, 0] * matrix[1, 1] - matrix[0, 1] * matrix[1, 0])
     return CircularArc(c, radius, math.atan2(direction[1], direction[0]), det * sweep)
 
 
