@@ -153,6 +153,20 @@ def test_hatch_only_boundaries_become_loops(tmp_path):
     _check_area(path, [domain])
 
 
+def test_hatch_edge_paths_of_ellipses_and_splines_keep_their_curves(tmp_path):
+    doc, msp = _new()
+    hatch = msp.add_hatch()
+    edges = hatch.paths.add_edge_path()
+    # A half ellipse over (0, 0)-(4, 0), closed below by a spline through (2, -1).
+    edges.add_ellipse((2, 0), major_axis=(2, 0), ratio=0.5, start_angle=0, end_angle=180)
+    edges.add_spline(fit_points=[(0, 0), (2, -1), (4, 0)])
+    path = _save(doc, tmp_path)
+    (domain,) = read(path)
+    assert sorted(c.kind for c in domain.outer.curves) == ["bspline", "elliptical_arc"]
+    assert not domain.holes and domain.outer.signed_area > 0
+    _check_area(path, [domain])
+
+
 def test_hatch_beside_its_drawn_outline_adds_nothing(tmp_path):
     doc, msp = _new()
     _rectangle(msp, 0, 0, 4, 2)

@@ -42,15 +42,24 @@ FLAGS = {
 def flagged(message: str) -> str:
     """``message`` of the library with its parameter names turned into the CLI's flags.
 
-    The parameter that starts the message is the one it is about; a name with an underscore
-    cannot be an ordinary word, so it is turned wherever it stands.
+    The parameter that starts the message is the one it is about (not a file named like one,
+    ``layers.dxf: ...``); a name with an underscore cannot be an ordinary word, so it is
+    turned wherever it stands, and so is a keyword given a value (``face=7``).
 
     >>> flagged("size 0.001 would make 7e+06 quads, more than max_elements 5e+06")
     '--size 0.001 would make 7e+06 quads, more than --max-elements 5e+06'
     >>> flagged("size must be a positive number, not 0")
     '--size must be a positive number, not 0'
+    >>> flagged("box.brep: face=7, but the model has 6 face(s)")
+    'box.brep: --face 7, but the model has 6 face(s)'
+    >>> flagged("snap=-0.5: must be a fraction of the diagonal in [0, 1)")
+    '--snap -0.5: must be a fraction of the diagonal in [0, 1)'
+    >>> flagged("size.json: no closed loop found")
+    'size.json: no closed loop found'
     """
-    first = re.match(r"(\w+)\b", message)
+    for name, flag in FLAGS.items():
+        message = re.sub(rf"(?<![-\w.]){name}=([^\s,:;()]+)", rf"{flag} \1", message)
+    first = re.match(r"(\w+)\b(?!\.)", message)
     if first and first.group(1) in FLAGS:
         message = FLAGS[first.group(1)] + message[first.end() :]
     for name, flag in FLAGS.items():
