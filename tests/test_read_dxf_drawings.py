@@ -117,6 +117,18 @@ def test_gap_of_4e_4_in_a_drawing_of_ten_is_snapped_by_default(tmp_path):
     assert len(domain.outer.curves) == 4
 
 
+def test_a_loop_whose_gap_is_bridged_is_named_after_its_first_entity(tmp_path):
+    # Bridging moves the first line's start onto the last line's end: the loop was then
+    # named "the loop through loop 1", after its own number.
+    doc, msp = _new()
+    first = msp.add_line((0, 0), (10, 0))
+    msp.add_line((10, 0), (10, 5))
+    msp.add_line((10, 5), (0, 5))
+    msp.add_line((0, 5), (0, 4e-4))
+    (domain,) = read(_save(doc, tmp_path))
+    assert domain.outer.label == f"the loop through LINE #{first.dxf.handle} on layer '0'"
+
+
 def test_gap_of_4e_4_needs_snap_and_the_error_gives_the_gap(tmp_path):
     doc, msp = _new()
     diagonal = 5.0**0.5

@@ -78,12 +78,14 @@ def tolerance_of(loops: Sequence[Loop]) -> Tolerance:
     return tolerance_of_curves([curve for loop in loops for curve in loop.curves])
 
 
-def tolerance_of_curves(curves: Sequence[Curve]) -> Tolerance:
-    """The tolerance of a drawing's curves: a line's ends, 9 samples of any other curve."""
+def tolerance_of_curves(curves: Sequence[Curve], *, points=None) -> Tolerance:
+    """The tolerance of a drawing's curves: a line's ends, 9 samples of any other curve,
+    and ``points`` ((m, 2) float; a DXF's LINEs' ends, read once) when given."""
     lines = [c for c in curves if isinstance(c, LineSegment)]
     ends = [np.reshape([c.p0 for c in lines], (-1, 2)), np.reshape([c.p1 for c in lines], (-1, 2))]
     samples = [c.point(_T9) for c in curves if not isinstance(c, LineSegment)]
-    return Tolerance.for_points(np.concatenate([*ends, *samples]))
+    given = [] if points is None else [np.reshape(points, (-1, 2))]
+    return Tolerance.for_points(np.concatenate([*ends, *samples, *given]))
 
 
 def endpoints(curve: Curve) -> tuple[np.ndarray, np.ndarray]:

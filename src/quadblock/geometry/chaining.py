@@ -16,7 +16,7 @@ few tenths of a second (bench/bench_readers.py).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -131,6 +131,7 @@ def chain_loops(
     *,
     radius: float,
     ends: np.ndarray | None = None,
+    label: Callable[[int], str] | None = None,
 ) -> Chaining:
     """Join curves whose ends are within ``radius`` into closed loops, keeping what is left.
 
@@ -145,6 +146,9 @@ def chain_loops(
         Ends closer than this are one node.
     ends : (n, 2, 2) float, optional
         :func:`curve_ends` of ``curves``, when the caller has them already.
+    label : callable, optional
+        A loop's label from the index of its first curve (never reversed); by default
+        ``"loop k"``, ``k`` counting the loops.
 
     Returns
     -------
@@ -176,7 +180,7 @@ def chain_loops(
         else:
             chains.append(chain)
     chains.sort(key=lambda ch: ch[0][0])
-    loops = _closed(curves, names, chains, ends=ends, radius=radius)
+    loops = _closed(curves, names, chains, ends=ends, radius=radius, label=label)
     left_out = tuple(sorted({*pruned, *stuck}))
     message = _open_message(sources, free_ends, ends, node, radius) if left_out else ""
     return Chaining(loops, left_out, message)
@@ -219,7 +223,13 @@ def _walk(first: int, graph: _Graph, used: bytearray) -> _Chain | None:
 
 
 def _closed(
-    curves: Sequence[Curve], names, chains: list[_Chain], *, ends: np.ndarray, radius: float
+    curves: Sequence[Curve],
+    names,
+    chains: list[_Chain],
+    *,
+    ends: np.ndarray,
+    radius: float,
+    label: Callable[[int], str] | None,
 ) -> list[Loop]:
     """The loops of ``chains``, each curve the way its chain runs, the gaps bridged.
 
@@ -240,7 +250,8 @@ def _closed(
             loop_curves, loop_names = tuple(oriented), tuple(chain_names)
         else:
             loop_curves, loop_names = _bridged(oriented, chain_names, radius)
-        result.append(Loop(loop_curves, loop_names, f"loop {len(result) + 1}"))
+        text = label(chain[0][0]) if label else f"loop {len(result) + 1}"
+        result.append(Loop(loop_curves, loop_names, text))
     return result
 
 

@@ -67,9 +67,10 @@ from quadblock.geometry.build import (
     Limits,
     check_curve,
     domains_from_loops,
+    endpoints,
     tolerance_of_curves,
 )
-from quadblock.geometry.chaining import Chaining, chain_loops, curve_ends, curve_lengths
+from quadblock.geometry.chaining import Chaining, chain_loops, curve_lengths
 from quadblock.geometry.curves import BSplineCurve, CircularArc, Curve, LineSegment, elliptical_arc
 from quadblock.geometry.domain import Domain, Loop
 from quadblock.tolerance import MERGE_RELATIVE, SNAP_RELATIVE
@@ -152,16 +153,24 @@ class _Drawing:
     layers_seen: set[str] = field(default_factory=set)
     layers_all: set[str] = field(default_factory=set)
 
-    def made_lines(self) -> None:
-        """Put the LINEs' segments in their slots of ``loose``, made in one call."""
-        if not self.line_ends:
-            return
-        ends = np.array(self.line_ends, dtype=float)
-        segments = LineSegment.many(ends[:, :2], ends[:, 2:])
+    def made_lines(self) -> np.ndarray:
+        """Put the LINEs' segments in their slots of ``loose``, made in one call; the
+        :func:`~quadblock.geometry.chaining.curve_ends` of ``loose``, the lines' read from
+        the numbers they were made of."""
+        lines = np.array(self.line_ends, dtype=float).reshape(-1, 2, 2)
+        segments = LineSegment.many(lines[:, 0], lines[:, 1])
         for slot, segment in zip(self.line_slots, segments, strict=True):
             _, layer, source = self.loose[slot]
             self.loose[slot] = (segment, layer, source)
+        ends = np.empty((len(self.loose), 2, 2))
+        ends[self.line_slots] = lines
+        others = set(range(len(self.loose))) - set(self.line_slots)
+        for i in sorted(others):
+            curve = self.loose[i][0]
+            assert curve is not None
+            ends[i] = endpoints(curve)
         self.line_ends, self.line_slots = [], []
+        return ends
 
 
 def _fmt(values) -> str:
@@ -718,21 +727,25 @@ def _layer_list(layers: Iterable[str]) -> str:
     return shown + (f" and {len(names) - 5} more" if len(names) > 5 else "")
 
 
-def _chained(drawing: _Drawing, radius: float, merge: float) -> tuple[list[Loop], Chaining]:
-    """Loose curves chained into loops; the chaining says what it left out."""
-    ends = curve_ends([c for c, _, _ in drawing.loose])
+def _chained(
+    drawing: _Drawing, ends: np.ndarray, *, radius: float, merge: float
+) -> tuple[list[Loop], Chaining]:
+    """Loose curves (``ends``: their ``curve_ends``) chained into loops, each named after
+    its first curve; the chaining says what it left out."""
     kept = np.flatnonzero(curve_lengths([c for c, _, _ in drawing.loose], ends) > merge)
     loose = [drawing.loose[i] for i in kept.tolist()]
     if not loose:
         return [], Chaining([], ())
     curves, names, sources = zip(*loose, strict=True)
-    chaining = chain_loops(curves, names, sources, radius=radius, ends=ends[kept])
-    origin = {id(c): s for c, s in zip(curves, sources, strict=True)}
-    loops = []
-    for loop in chaining.loops:
-        # The first curve of a chain is never reversed: it names the loop.
-        first = origin.get(id(loop.curves[0]), loop.label)
-        loops.append(loop.relabelled(f"the loop through {first}"))
+    chaining = chain_loops(
+        curves,
+        names,
+        sources,
+        radius=radius,
+        ends=ends[kept],
+        label=lambda first: f"the loop through {sources[first]}",
+    )
+    loops = chaining.loops
     left = [loose[i] for i in chaining.left_out]
     drawing.loose = left
     return loops, chaining
@@ -838,24 +851,29 @@ def domains_of(
         walker = _Walker(path, doc, layers, limits)
         walker.walk(doc.modelspace())
     drawing = walker.drawing
-    drawing.made_lines()
+    ends = drawing.made_lines()
     if layers is not None and not drawing.layers_seen:
         raise InvalidGeometryError(
             f"{path}: no entity on layer(s) {_layer_list(layers)} (the drawing's entities are"
             f" on {_layer_list(drawing.layers_all) or 'no layer'})"
         )
-    every_curve = [c for c, _, _ in drawing.loose] + [c for lp in drawing.loops for c in lp.curves]
-    every_curve += [c for curves, _, _ in drawing.hatches for c in curves]
-    if not every_curve:
+    is_line = np.array([isinstance(c, LineSegment) for c, _, _ in drawing.loose], dtype=bool)
+    others = [
+        c for (c, _, _), line in zip(drawing.loose, is_line.tolist(), strict=True) if not line
+    ]
+    others += [c for lp in drawing.loops for c in lp.curves]
+    others += [c for curves, _, _ in drawing.hatches for c in curves]
+    count = int(is_line.sum()) + len(others)
+    if not count:
         if drawing.unusable:
             raise drawing.unusable[0][0]
         raise InvalidGeometryError(f"{path}: no boundary curves found")
-    limits.check(f"{path}: curves", len(every_curve), "max_segments")
+    limits.check(f"{path}: curves", count, "max_segments")
     # One tolerance for the whole drawing, so that chaining is relative to its size.
-    tolerance = tolerance_of_curves(every_curve)
+    tolerance = tolerance_of_curves(others, points=ends[is_line].reshape(-1, 2))
     radius = max(tolerance.diagonal * (SNAP_RELATIVE if snap is None else snap), tolerance.merge)
     try:
-        chained, chaining = _chained(drawing, radius, tolerance.merge)
+        chained, chaining = _chained(drawing, ends, radius=radius, merge=tolerance.merge)
         loops = [*drawing.loops, *chained] or _hatch_loops(drawing, radius)
         if not loops:
             if chaining.left_out:
