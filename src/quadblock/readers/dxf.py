@@ -45,7 +45,7 @@ import gc
 import logging
 import math
 import warnings
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -140,8 +140,9 @@ class _Drawing:
     """What the walk over modelspace collects."""
 
     #: (curve, layer, source) of the curves to chain; a LINE's curve is None until
-    #: :meth:`made_lines` makes all lines at once from ``line_ends``.
-    loose: list[tuple[Curve | None, str, str]] = field(default_factory=list)
+    #: :meth:`made_lines` makes all lines at once from ``line_ends``, and its source may be
+    #: ``(entity, context)``, described when needed (:class:`_Sources`).
+    loose: list[tuple[Curve | None, str, object]] = field(default_factory=list)
     #: (x0, y0, x1, y1) of each LINE, in the order of its slot in ``loose``.
     line_ends: list[tuple[float, float, float, float]] = field(default_factory=list)
     line_slots: list[int] = field(default_factory=list)
@@ -472,6 +473,21 @@ _HANDLERS = {
 }
 
 
+class _Sources(Sequence[str]):
+    """How messages name each of ``loose``'s curves: a LINE's ``(entity, context)`` is
+    described when it is asked for (a loop's first line, a line left out), not 92,000 times."""
+
+    def __init__(self, loose: list[tuple]):
+        self._loose = loose
+
+    def __len__(self) -> int:
+        return len(self._loose)
+
+    def __getitem__(self, i):  # type: ignore[override]
+        _, layer, source = self._loose[i]
+        return source if isinstance(source, str) else _describe(source[0], layer, source[1])
+
+
 def _describe(entity, layer: str, context: str) -> str:
     """How messages name an entity: ``LINE #2A on layer 'outline'``."""
     handle = entity.dxf.get("handle")
@@ -510,19 +526,19 @@ class _Walker:
             if inherited is not None and layer == "0":
                 # DXF convention: block content on layer 0 belongs to the reference's layer.
                 layer = inherited
-            source = _describe(entity, layer, context)
             self.drawing.layers_all.add(layer)
             if kind == "INSERT":
-                self.insert(entity, layer, source, context, blocks)
+                self.insert(entity, layer, _describe(entity, layer, context), context, blocks)
                 continue
             if self.layers is not None and layer.casefold() not in self.layers:
                 continue
             self.drawing.layers_seen.add(layer)
+            if kind == "LINE":
+                self.line(entity, layer, context)
+                continue
+            source = _describe(entity, layer, context)
             if kind in ("HATCH", "MPOLYGON"):
                 self.hatch(entity, layer, source)
-                continue
-            if kind == "LINE":
-                self.line(entity, layer, source)
                 continue
             handler = _HANDLERS.get(kind)
             if handler is None:
@@ -542,17 +558,23 @@ class _Walker:
             else:
                 self.drawing.loose.extend((c, layer, source) for c in curves)
 
-    def line(self, entity, layer: str, source: str) -> None:
-        """A LINE's ends, kept for :meth:`_Drawing.made_lines` (one call for all lines)."""
+    def line(self, entity, layer: str, context: str) -> None:
+        """A LINE's ends, kept for :meth:`_Drawing.made_lines` (one call for all lines);
+        its description is left to the messages and labels that need it (:class:`_Sources`)."""
         try:
             ends = _line(entity)
         except _Unusable as exc:
+            source = _describe(entity, layer, context)
             self.drawing.unusable.append((self.unusable(source, str(exc)), layer))
             return
         if not max(map(abs, ends)) <= HUGE:
-            check_curve(LineSegment(ends[:2], ends[2:]), f"{self.path}: entity {source}")
+            where = f"{self.path}: entity {_describe(entity, layer, context)}"
+            check_curve(LineSegment(ends[:2], ends[2:]), where)
         self.drawing.line_slots.append(len(self.drawing.loose))
         self.drawing.line_ends.append(ends)
+        # A modelspace entity lives as long as the document; a block's copy is made for this
+        # walk, and is described now rather than kept (2,000,000 of them are allowed).
+        source = (entity, context) if not context else f"LINE on layer '{layer}'{context}"
         self.drawing.loose.append((None, layer, source))
 
     def hatch(self, entity, layer: str, source: str) -> None:
@@ -736,7 +758,8 @@ def _chained(
     loose = [drawing.loose[i] for i in kept.tolist()]
     if not loose:
         return [], Chaining([], ())
-    curves, names, sources = zip(*loose, strict=True)
+    curves, names, _ = zip(*loose, strict=True)
+    sources = _Sources(loose)
     chaining = chain_loops(
         curves,
         names,
@@ -770,7 +793,8 @@ def _hatch_loops(drawing: _Drawing, radius: float) -> list[Loop]:
 
 def _left_out_warnings(path: Path, drawing: _Drawing) -> None:
     if drawing.loose:
-        count = len({s for _, _, s in drawing.loose})
+        sources = _Sources(drawing.loose)
+        count = len({sources[i] for i in range(len(sources))})
         what = "entity that belongs" if count == 1 else "entities that belong"
         warnings.warn(
             f"{path}: left out {count} {what} to no closed loop, on layer(s)"
