@@ -13,7 +13,7 @@ from quadblock.errors import InvalidGeometryError
 from quadblock.geometry.build import domains_from_loops, polygon_loop
 from quadblock.geometry.chaining import chain_loops
 from quadblock.geometry.curves import CircularArc, LineSegment
-from quadblock.geometry.domain import Loop, signed_area
+from quadblock.geometry.domain import Loop, interior_angle, interior_angles, signed_area
 
 
 def _polygon(cx: float, cy: float, sides: int, radius: float = 1.0) -> list[tuple]:
@@ -137,3 +137,12 @@ def test_a_loop_whose_chain_does_not_close_is_named_among_loops_that_do():
     )
     with pytest.raises(InvalidGeometryError, match=r"^broken does not close: curve 3 ends at"):
         domains_from_loops([good, broken])
+
+
+def test_interior_angles_are_the_scalar_ones_to_the_bit():
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(size=(2, 20_000, 2))
+    a /= np.hypot(*a.T)[:, None]
+    b /= np.hypot(*b.T)[:, None]
+    one_by_one = [interior_angle(x, y) for x, y in zip(a, b, strict=True)]
+    assert interior_angles(a, b).tolist() == one_by_one

@@ -204,9 +204,11 @@ def interior_angle(incoming: np.ndarray, outgoing: np.ndarray) -> float:
 
 def interior_angles(incoming: np.ndarray, outgoing: np.ndarray) -> np.ndarray:
     """:func:`interior_angle` of each row of ``incoming`` and ``outgoing`` ((m, 2) float),
-    to the bit: the same products, ``np.vecdot`` for ``np.dot`` and ``math.atan2``."""
+    to the bit: the same products, and ``math.atan2``; the dot products by ``np.matmul`` of
+    rows and columns, which rounds as ``np.dot`` does (``a0 b0 + a1 b1`` in two ufuncs does
+    not: a quarter of 200,000 random pairs differ in the last bit)."""
     cross = incoming[:, 0] * outgoing[:, 1] - incoming[:, 1] * outgoing[:, 0]
-    dot = np.vecdot(incoming, outgoing)
+    dot = np.matmul(incoming[:, None, :], outgoing[:, :, None])[:, 0, 0]
     turn = [math.atan2(y, x) for y, x in zip(cross.tolist(), dot.tolist(), strict=True)]
     return math.pi - np.array(turn, dtype=float)
 
