@@ -117,6 +117,18 @@ def test_gap_of_4e_4_in_a_drawing_of_ten_is_snapped_by_default(tmp_path):
     assert len(domain.outer.curves) == 4
 
 
+def test_a_loop_whose_gap_is_bridged_is_named_after_its_first_entity(tmp_path):
+    # Bridging moves the first line's start onto the last line's end: the loop was then
+    # named "the loop through loop 1", after its own number.
+    doc, msp = _new()
+    first = msp.add_line((0, 0), (10, 0))
+    msp.add_line((10, 0), (10, 5))
+    msp.add_line((10, 5), (0, 5))
+    msp.add_line((0, 5), (0, 4e-4))
+    (domain,) = read(_save(doc, tmp_path))
+    assert domain.outer.label == f"the loop through LINE #{first.dxf.handle} on layer '0'"
+
+
 def test_gap_of_4e_4_needs_snap_and_the_error_gives_the_gap(tmp_path):
     doc, msp = _new()
     diagonal = 5.0**0.5
@@ -150,6 +162,20 @@ def test_hatch_only_boundaries_become_loops(tmp_path):
     assert len(domain.holes) == 1
     assert sorted(c.kind for c in domain.holes[0].curves) == ["arc", "line", "line", "line"]
     assert domain.area == pytest.approx(12.0 - 1.0 - 0.5 * 3.141592653589793 * 0.25)
+    _check_area(path, [domain])
+
+
+def test_hatch_edge_paths_of_ellipses_and_splines_keep_their_curves(tmp_path):
+    doc, msp = _new()
+    hatch = msp.add_hatch()
+    edges = hatch.paths.add_edge_path()
+    # A half ellipse over (0, 0)-(4, 0), closed below by a spline through (2, -1).
+    edges.add_ellipse((2, 0), major_axis=(2, 0), ratio=0.5, start_angle=0, end_angle=180)
+    edges.add_spline(fit_points=[(0, 0), (2, -1), (4, 0)])
+    path = _save(doc, tmp_path)
+    (domain,) = read(path)
+    assert sorted(c.kind for c in domain.outer.curves) == ["bspline", "elliptical_arc"]
+    assert not domain.holes and domain.outer.signed_area > 0
     _check_area(path, [domain])
 
 

@@ -24,7 +24,7 @@ INSERT, MINSERT         the block's entities, placed where the reference puts th
 Every curve is named after its entity's layer (the patch name); ``layers=`` reads only some
 layers. Closed entities (CIRCLE, closed polylines and splines, full ellipses) are loops by
 themselves; all other curves are chained end to end into loops
-(:func:`~quadblock.geometry.build.chain_loops`), ends closer than ``snap`` times the drawing's
+(:func:`~quadblock.geometry.chaining.chain_loops`), ends closer than ``snap`` times the drawing's
 diagonal (:data:`~quadblock.tolerance.SNAP_RELATIVE` by default) joined and the gap bridged.
 Loops are then grouped into domains by nesting.
 
@@ -45,7 +45,7 @@ import gc
 import logging
 import math
 import warnings
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -63,14 +63,14 @@ from quadblock.errors import (
     UnsupportedEntityError,
 )
 from quadblock.geometry.build import (
-    Chaining,
+    HUGE,
     Limits,
-    chain_loops,
     check_curve,
     domains_from_loops,
-    length_of,
+    endpoints,
     tolerance_of_curves,
 )
+from quadblock.geometry.chaining import Chaining, chain_loops, curve_lengths
 from quadblock.geometry.curves import BSplineCurve, CircularArc, Curve, LineSegment, elliptical_arc
 from quadblock.geometry.domain import Domain, Loop
 from quadblock.tolerance import MERGE_RELATIVE, SNAP_RELATIVE
@@ -139,7 +139,13 @@ class _Unusable(Exception):
 class _Drawing:
     """What the walk over modelspace collects."""
 
-    loose: list[tuple[Curve, str, str]] = field(default_factory=list)
+    #: (curve, layer, source) of the curves to chain; a LINE's curve is None until
+    #: :meth:`made_lines` makes all lines at once from ``line_ends``, and its source may be
+    #: ``(entity, context)``, described when needed (:class:`_Sources`).
+    loose: list[tuple[Curve | None, str, object]] = field(default_factory=list)
+    #: (x0, y0, x1, y1) of each LINE, in the order of its slot in ``loose``.
+    line_ends: list[tuple[float, float, float, float]] = field(default_factory=list)
+    line_slots: list[int] = field(default_factory=list)
     loops: list[Loop] = field(default_factory=list)
     #: (curves of one boundary path, layer, source)
     hatches: list[tuple[list[Curve], str, str]] = field(default_factory=list)
@@ -147,6 +153,25 @@ class _Drawing:
     unusable: list[tuple[UnsupportedEntityError, str]] = field(default_factory=list)
     layers_seen: set[str] = field(default_factory=set)
     layers_all: set[str] = field(default_factory=set)
+
+    def made_lines(self) -> np.ndarray:
+        """Put the LINEs' segments in their slots of ``loose``, made in one call; the
+        :func:`~quadblock.geometry.chaining.curve_ends` of ``loose``, the lines' read from
+        the numbers they were made of."""
+        lines = np.array(self.line_ends, dtype=float).reshape(-1, 2, 2)
+        segments = LineSegment.many(lines[:, 0], lines[:, 1])
+        for slot, segment in zip(self.line_slots, segments, strict=True):
+            _, layer, source = self.loose[slot]
+            self.loose[slot] = (segment, layer, source)
+        ends = np.empty((len(self.loose), 2, 2))
+        ends[self.line_slots] = lines
+        others = set(range(len(self.loose))) - set(self.line_slots)
+        for i in sorted(others):
+            curve = self.loose[i][0]
+            assert curve is not None
+            ends[i] = endpoints(curve)
+        self.line_ends, self.line_slots = [], []
+        return ends
 
 
 def _fmt(values) -> str:
@@ -190,12 +215,18 @@ def _extrusion_sign(entity) -> float:
     return 1.0 if ez[2] > 0 else -1.0
 
 
+_Z = (0.0, 0.0, 1.0)
+_IDENTITY = np.eye(2)
+_IDENTITY.setflags(write=False)
+
+
 def _ocs_matrix(entity) -> np.ndarray:
     """The 2x2 map from the entity's OCS x, y to WCS x, y: the identity or a mirror in x.
 
     With the extrusion along -Z the arbitrary axis algorithm makes OCS x the WCS -x axis.
     """
-    _extrusion_sign(entity)
+    if _extrusion_sign(entity) > 0 and tuple(entity.dxf.get("extrusion", _Z)) == _Z:
+        return _IDENTITY  # the usual case, without building the OCS
     ocs = entity.ocs()
     ux, uy = ocs.ux, ocs.uy
     return np.array([[ux.x, uy.x], [ux.y, uy.y]], dtype=float)
@@ -206,17 +237,18 @@ def _arc(matrix: np.ndarray, center, radius: float, start: float, sweep: float) 
     c = matrix @ np.asarray(center, dtype=float)[:2]
     direction = matrix @ np.array([math.cos(start), math.sin(start)])
     # A mirror (determinant -1) turns a counter-clockwise sweep clockwise.
-    det = float(np.sign(np.linalg.det(matrix)))
+    det = math.copysign(1.0, matrix[0, 0] * matrix[1, 1] - matrix[0, 1] * matrix[1, 0])
     return CircularArc(c, radius, math.atan2(direction[1], direction[0]), det * sweep)
 
 
-def _line(entity) -> tuple[list[Curve], bool]:
+def _line(entity) -> tuple[float, float, float, float]:
+    """``(x0, y0, x1, y1)`` of a LINE (its segment is made with all others at the end)."""
     start, end = entity.dxf.start, entity.dxf.end
     if start.z == end.z and math.isfinite(start.x + start.y + end.x + end.y + end.z):
         # The common case (a line in a plane z = const), without numpy's per-call overhead.
-        return [LineSegment((start.x, start.y), (end.x, end.y))], False
+        return start.x, start.y, end.x, end.y
     pts = _require_flat([start, end], "end points")
-    return [LineSegment(pts[0], pts[1])], False
+    return float(pts[0, 0]), float(pts[0, 1]), float(pts[1, 0]), float(pts[1, 1])
 
 
 def _positive_radius(entity) -> float:
@@ -432,7 +464,6 @@ def _spline_edge(edge, matrix: np.ndarray) -> BSplineCurve:
 
 
 _HANDLERS = {
-    "LINE": _line,
     "ARC": _arc_entity,
     "CIRCLE": _circle,
     "ELLIPSE": _ellipse,
@@ -440,6 +471,21 @@ _HANDLERS = {
     "POLYLINE": _polyline,
     "SPLINE": _spline,
 }
+
+
+class _Sources(Sequence[str]):
+    """How messages name each of ``loose``'s curves: a LINE's ``(entity, context)`` is
+    described when it is asked for (a loop's first line, a line left out), not 92,000 times."""
+
+    def __init__(self, loose: list[tuple]):
+        self._loose = loose
+
+    def __len__(self) -> int:
+        return len(self._loose)
+
+    def __getitem__(self, i):  # type: ignore[override]
+        _, layer, source = self._loose[i]
+        return source if isinstance(source, str) else _describe(source[0], layer, source[1])
 
 
 def _describe(entity, layer: str, context: str) -> str:
@@ -480,14 +526,17 @@ class _Walker:
             if inherited is not None and layer == "0":
                 # DXF convention: block content on layer 0 belongs to the reference's layer.
                 layer = inherited
-            source = _describe(entity, layer, context)
             self.drawing.layers_all.add(layer)
             if kind == "INSERT":
-                self.insert(entity, layer, source, context, blocks)
+                self.insert(entity, layer, _describe(entity, layer, context), context, blocks)
                 continue
             if self.layers is not None and layer.casefold() not in self.layers:
                 continue
             self.drawing.layers_seen.add(layer)
+            if kind == "LINE":
+                self.line(entity, layer, context)
+                continue
+            source = _describe(entity, layer, context)
             if kind in ("HATCH", "MPOLYGON"):
                 self.hatch(entity, layer, source)
                 continue
@@ -508,6 +557,25 @@ class _Walker:
                 self.drawing.loops.append(Loop(tuple(curves), (layer,) * len(curves), source))
             else:
                 self.drawing.loose.extend((c, layer, source) for c in curves)
+
+    def line(self, entity, layer: str, context: str) -> None:
+        """A LINE's ends, kept for :meth:`_Drawing.made_lines` (one call for all lines);
+        its description is left to the messages and labels that need it (:class:`_Sources`)."""
+        try:
+            ends = _line(entity)
+        except _Unusable as exc:
+            source = _describe(entity, layer, context)
+            self.drawing.unusable.append((self.unusable(source, str(exc)), layer))
+            return
+        if not max(map(abs, ends)) <= HUGE:
+            where = f"{self.path}: entity {_describe(entity, layer, context)}"
+            check_curve(LineSegment(ends[:2], ends[2:]), where)
+        self.drawing.line_slots.append(len(self.drawing.loose))
+        self.drawing.line_ends.append(ends)
+        # A modelspace entity lives as long as the document; a block's copy is made for this
+        # walk, and is described now rather than kept (2,000,000 of them are allowed).
+        source = (entity, context) if not context else f"LINE on layer '{layer}'{context}"
+        self.drawing.loose.append((None, layer, source))
 
     def hatch(self, entity, layer: str, source: str) -> None:
         """Each boundary path of a HATCH (or MPOLYGON) as curves to chain into a loop."""
@@ -681,19 +749,26 @@ def _layer_list(layers: Iterable[str]) -> str:
     return shown + (f" and {len(names) - 5} more" if len(names) > 5 else "")
 
 
-def _chained(drawing: _Drawing, radius: float, merge: float) -> tuple[list[Loop], Chaining]:
-    """Loose curves chained into loops; the chaining says what it left out."""
-    loose = [(c, n, s) for c, n, s in drawing.loose if length_of(c) > merge]
+def _chained(
+    drawing: _Drawing, ends: np.ndarray, *, radius: float, merge: float
+) -> tuple[list[Loop], Chaining]:
+    """Loose curves (``ends``: their ``curve_ends``) chained into loops, each named after
+    its first curve; the chaining says what it left out."""
+    kept = np.flatnonzero(curve_lengths([c for c, _, _ in drawing.loose], ends) > merge)
+    loose = [drawing.loose[i] for i in kept.tolist()]
     if not loose:
         return [], Chaining([], ())
-    curves, names, sources = zip(*loose, strict=True)
-    chaining = chain_loops(curves, names, sources, radius=radius)
-    origin = {id(c): s for c, s in zip(curves, sources, strict=True)}
-    loops = []
-    for loop in chaining.loops:
-        # The first curve of a chain is never reversed: it names the loop.
-        first = origin.get(id(loop.curves[0]), loop.label)
-        loops.append(loop.relabelled(f"the loop through {first}"))
+    curves, names, _ = zip(*loose, strict=True)
+    sources = _Sources(loose)
+    chaining = chain_loops(
+        curves,
+        names,
+        sources,
+        radius=radius,
+        ends=ends[kept],
+        label=lambda first: f"the loop through {sources[first]}",
+    )
+    loops = chaining.loops
     left = [loose[i] for i in chaining.left_out]
     drawing.loose = left
     return loops, chaining
@@ -718,7 +793,8 @@ def _hatch_loops(drawing: _Drawing, radius: float) -> list[Loop]:
 
 def _left_out_warnings(path: Path, drawing: _Drawing) -> None:
     if drawing.loose:
-        count = len({s for _, _, s in drawing.loose})
+        sources = _Sources(drawing.loose)
+        count = len({sources[i] for i in range(len(sources))})
         what = "entity that belongs" if count == 1 else "entities that belong"
         warnings.warn(
             f"{path}: left out {count} {what} to no closed loop, on layer(s)"
@@ -799,23 +875,29 @@ def domains_of(
         walker = _Walker(path, doc, layers, limits)
         walker.walk(doc.modelspace())
     drawing = walker.drawing
+    ends = drawing.made_lines()
     if layers is not None and not drawing.layers_seen:
         raise InvalidGeometryError(
             f"{path}: no entity on layer(s) {_layer_list(layers)} (the drawing's entities are"
             f" on {_layer_list(drawing.layers_all) or 'no layer'})"
         )
-    every_curve = [c for c, _, _ in drawing.loose] + [c for lp in drawing.loops for c in lp.curves]
-    every_curve += [c for curves, _, _ in drawing.hatches for c in curves]
-    if not every_curve:
+    is_line = np.array([isinstance(c, LineSegment) for c, _, _ in drawing.loose], dtype=bool)
+    others = [
+        c for (c, _, _), line in zip(drawing.loose, is_line.tolist(), strict=True) if not line
+    ]
+    others += [c for lp in drawing.loops for c in lp.curves]
+    others += [c for curves, _, _ in drawing.hatches for c in curves]
+    count = int(is_line.sum()) + len(others)
+    if not count:
         if drawing.unusable:
             raise drawing.unusable[0][0]
         raise InvalidGeometryError(f"{path}: no boundary curves found")
-    limits.check(f"{path}: curves", len(every_curve), "max_segments")
+    limits.check(f"{path}: curves", count, "max_segments")
     # One tolerance for the whole drawing, so that chaining is relative to its size.
-    tolerance = tolerance_of_curves(every_curve)
+    tolerance = tolerance_of_curves(others, points=ends[is_line].reshape(-1, 2))
     radius = max(tolerance.diagonal * (SNAP_RELATIVE if snap is None else snap), tolerance.merge)
     try:
-        chained, chaining = _chained(drawing, radius, tolerance.merge)
+        chained, chaining = _chained(drawing, ends, radius=radius, merge=tolerance.merge)
         loops = [*drawing.loops, *chained] or _hatch_loops(drawing, radius)
         if not loops:
             if chaining.left_out:
