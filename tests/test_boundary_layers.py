@@ -355,3 +355,35 @@ def test_a_thin_ring_on_a_circle_keeps_its_first_cell_and_ratio():
     result = mesh(_circle_hole(), method="ma", size=0.25, layers=layers)
     (measure,) = layer_measures(result.mesh, result.layout)
     assert measure.first_deviation < 0.05 and measure.ratio_deviation < 0.05, measure.summary()
+
+
+def test_a_fallback_made_again_finer_keeps_the_layers(monkeypatch):
+    # The fallback of a layered domain whose mesh fails at h is made again at the finer sizes
+    # of FALLBACK_FINER; that remake once laid out the whole domain without the band, and the
+    # mesh came out with no layers and no warning.
+    import quadblock.meshing.pipeline as meshing
+    from quadblock.errors import AttemptError
+    from quadblock.layout.band import banded_domain
+    from quadblock.layout.fallback import fallback_layout
+    from quadblock.pipeline import _mesh_attempt
+    from quadblock.sizing import SizeField
+
+    spec = LayerSpec("hole1", first=0.01, ratio=1.2, count=4)
+    band = banded_domain(_circle_hole(), [spec])
+    layout = band.layout(fallback_layout(band.rest, 0.4, method="ma"))
+    real, calls = meshing.mesh_layout, []
+
+    def failing_at_h(lay, size, **kw):
+        calls.append(size)
+        if size == 0.4:  # smoothed and unsmoothed at h: the fold that sends it finer
+            raise AttemptError("a block folds")
+        return real(lay, size, **kw)
+
+    monkeypatch.setattr(meshing, "mesh_layout", failing_at_h)
+    field = SizeField.of(band.domain, 0.4, None, 1.2)
+    again, result = _mesh_attempt(layout, field, smooth="laplace", intervals=None, band=band)
+    assert calls[:2] == [0.4, 0.4] and calls[2] < 0.4
+    assert again.layers and "made again" in again.notes[-1]
+    (measure,) = layer_measures(result.mesh, again)
+    assert measure.count == 4
+    assert 0.95 * 0.01 < measure.first_min <= measure.first_max < 1.05 * 0.01

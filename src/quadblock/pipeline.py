@@ -79,10 +79,6 @@ def decompose(
     >>> len(decompose(l_shape).blocks)
     3
     """
-    from quadblock.layout import block_layout
-    from quadblock.meshing.intervals import assign_intervals
-    from quadblock.singularities import locate_singularities
-
     check_options(method=method, size=size)
     specs = check_layers(layers)
     h = resolve_size(domain, size)
@@ -91,16 +87,20 @@ def decompose(
         with frame.active():
             local = decompose(frame.local, method, h, layers=specs, progress=progress)
             return frame.layout(local)
-    if specs:
-        (band,) = _check_layer_patches(specs, [domain])
-        return _noted(band.layout(decompose(band.rest, method, h, progress=progress)))
-    with stage(progress, "singularities"):
-        found = locate_singularities(domain, method=method, size=h)
+    band = _check_layer_patches(specs, [domain])[0] if specs else None
+    # The layouts that mesh() tries, in its order: a method that cannot locate the
+    # singularities gives the fallback, and a rest layout the band does not fit (a vertex on
+    # a C's step end) gives way to the next.
+    _, layouts = _attempts(domain if band is None else band.rest, h, method, progress)
     with stage(progress, "partition"):
-        layout = block_layout(
-            domain, found.singularities, h, method=method, assign=assign_intervals
-        )
-        return _noted(layout)
+        for layout, *_ in layouts:
+            if band is None:
+                return _noted(layout)
+            try:
+                return _noted(band.layout(layout))
+            except AttemptError:
+                continue
+    raise InternalError("no layout of the rest fits the band, not even the fallback's")
 
 
 def mesh(
@@ -346,7 +346,7 @@ def _first_meshing(
             partition_seconds += time.perf_counter() - t1
             with stage(progress, "meshing", f"{len(layout.blocks)} blocks"):
                 layout, result = _mesh_attempt(
-                    layout, field, smooth=smooth, intervals=intervals, progress=progress
+                    layout, field, smooth=smooth, intervals=intervals, band=band, progress=progress
                 )
         except AttemptError as exc:
             first_error = first_error or exc
@@ -529,12 +529,21 @@ def _attempts(domain: Domain, size: float, method: str, progress):
 FALLBACK_FINER = (0.8, 0.5)
 
 
-def _mesh_attempt(layout: BlockLayout, field: SizeField, *, smooth: str, intervals, progress=None):
+def _mesh_attempt(
+    layout: BlockLayout,
+    field: SizeField,
+    *,
+    smooth: str,
+    intervals,
+    band: Band | None = None,
+    progress=None,
+):
     """``(layout, result)`` of :func:`~quadblock.meshing.pipeline.mesh_layout`.
 
     On the fallback layout, a mesh that fails after smoothing is made again without it; one
     that still fails is decomposed again at the finer sizes of :data:`FALLBACK_FINER` (the
-    returned layout's note says which), and one that fails at all of them is a bug.
+    returned layout's note says which), and one that fails at all of them is a bug. With
+    ``band``, ``layout`` is the band's round the fallback of its rest, and so is the remade one.
     """
     from quadblock.meshing.pipeline import mesh_layout
 
@@ -554,13 +563,16 @@ def _mesh_attempt(layout: BlockLayout, field: SizeField, *, smooth: str, interva
         else:
             note = f"the smoothed mesh of the fallback failed ({first}); it is left unsmoothed"
             return replace(layout, notes=(*layout.notes, note)), result
-    return _finer_fallback(layout, size, smooth=smooth, failure=first, progress=progress)
+    return _finer_fallback(layout, size, smooth=smooth, failure=first, band=band, progress=progress)
 
 
-def _finer_fallback(layout: BlockLayout, size: float, *, smooth: str, failure, progress):
+def _finer_fallback(
+    layout: BlockLayout, size: float, *, smooth: str, failure, band: Band | None, progress
+):
     """The fallback decomposition of ``layout.domain`` made again at the sizes of
     :data:`FALLBACK_FINER` (uniform: a size field is not followed there), the first that
-    meshes; ``InternalError`` when none does."""
+    meshes; ``InternalError`` when none does. With ``band``, the rest of the domain is
+    decomposed again and the band put back round it: the layers are never dropped here."""
     from quadblock.layout.fallback import fallback_layout
     from quadblock.meshing.pipeline import mesh_layout
 
@@ -568,7 +580,10 @@ def _finer_fallback(layout: BlockLayout, size: float, *, smooth: str, failure, p
     for fraction in FALLBACK_FINER:
         finer = size * fraction
         try:
-            again = fallback_layout(layout.domain, finer, method=method)
+            if band is None:
+                again = fallback_layout(layout.domain, finer, method=method)
+            else:
+                again = band.layout(fallback_layout(band.rest, finer, method=method))
             result = mesh_layout(again, finer, smooth=smooth, progress=progress)
         except AttemptError:
             continue
