@@ -23,7 +23,8 @@ irregular interior nodes (Gmsh's), and the domain's smallest corner angle. The t
 
 ``--json`` writes every row (JSON lines) as it comes; ``--summary FILE`` tables such a file
 (of a run stopped early, too); ``--only`` takes a subset of the sets, ``--limit`` the first
-domains of each. To measure another tree, put its ``src`` first: ``PYTHONPATH=/tmp/x/src``.
+domains of each, ``--names`` the domains whose names hold one of the strings given. To
+measure another tree, put its ``src`` first: ``PYTHONPATH=/tmp/x/src``.
 """
 
 from __future__ import annotations
@@ -274,6 +275,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="+", choices=SETS, default=list(SETS))
     parser.add_argument("--limit", type=int, help="the first domains of each set only")
+    parser.add_argument("--names", nargs="+", help="only the domains whose name holds one of these")
     parser.add_argument("--generated", type=int, default=3, help="shapes per generated family")
     parser.add_argument("--quads", type=float, default=800.0, help="h = sqrt(area / this)")
     parser.add_argument("--max-tries", type=int, default=5, help="Gmsh meshes to match a count")
@@ -297,6 +299,7 @@ def main(argv=None) -> int:
         todo = [
             t | {"quads": args.quads, "timeout": args.timeout, "max_tries": args.max_tries}
             for t in _interleaved(tasks(args.only, limit=args.limit, generated=args.generated))
+            if not args.names or any(part in t["name"] for part in args.names)
         ]
         start, runs = time.monotonic(), []
         # Every row is written as it comes, so that a long run stopped early keeps its rows.
