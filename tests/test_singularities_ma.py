@@ -114,26 +114,29 @@ def test_shapes_that_need_no_singularity_get_none(shape):
     assert len(locate_singularities(shape.domain())) == 0
 
 
-def test_thin_triangle_has_one_negative_at_its_incentre_not_at_its_tip():
+def test_thin_triangle_has_one_negative_a_third_of_the_way_to_its_incentre():
     """The 20 deg tip is one element (eq. 3 gives 0): its axis end counts -1, carried inward.
 
     Eq. (13) at the tip's end: one in-sample at 160 deg (n = 2) and the corner's 2 - 1:
-    -4 + (4 - 2) + 1 = -1. The branch point at the far end of the tip's edge (the incentre)
-    holds it, as the centre of an equilateral triangle does: three blocks.
+    -4 + (4 - 2) + 1 = -1. It goes a third of the way along the tip's medial edge, not to the
+    branch point at its far end (the incentre), where the block from the tip to it was sheared
+    throughout (42 % of the elements above scaled Jacobian 0.95 at h = diagonal / 40).
     """
     result = locate_singularities(THIN_TRIANGLE.domain())
     (s,) = result.singularities
-    assert s.index == -1 and s.source == "vertex" and len(s.radii) == 3
+    assert s.index == -1 and s.source == "track"
     # The incentre: on the axis of symmetry, at the inradius r = area / semi-perimeter.
     domain = THIN_TRIANGLE.domain()
     r = domain.area / (0.5 * domain.outer.length)
-    assert s.point == pytest.approx((r / math.sin(math.radians(10.0)), 0.0), abs=1e-6)
+    incentre = r / math.sin(math.radians(10.0))
+    assert s.point[0] == pytest.approx(incentre / 3, abs=result.size)
+    assert abs(s.point[1]) < 1e-6
     tracks = result.details.tracks
     axis = tracks.axis
     (tip,) = np.flatnonzero(axis.vertex_corner == 0)
     tip_track = tracks.cluster_track[tracks.vertex_cluster[tip]]
     assert track_indices(tracks)[tip_track] == -1  # eq. (13) as counted
-    assert result.details.track_index[tip_track] == 0  # carried to the incentre
+    assert result.details.track_index[tip_track] == 0  # carried along the tip's edge
 
 
 def test_a_lens_carries_each_tip_a_third_of_the_way_along_its_axis():

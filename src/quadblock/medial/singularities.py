@@ -28,9 +28,8 @@ The corner term uses the domain's ``n = max(1, eq. 3)``. At a corner under 45° 
 elements, meshed as 1) the axis end has a medial angle above 135° (n = 2), so its vertex track
 counts ``-4 + (4 - 2) + (2 - 1) = -1``: the one element at a sharp tip needs a valence-3 node.
 It is not placed at the tip, which is on the boundary, but carried along the tip's medial edge
-(:func:`carry_sharp_ends`): to the branch point at its far end (a thin triangle's incentre, the
-three-block layout of any triangle), or, when the far end is no branch point, to the edge
-track a third of the way from the tip.
+(:func:`carry_sharp_ends`) to the edge track a third of the way from the tip (not to the branch
+point at its far end, a thin triangle's incentre, whose tip block would be sheared throughout).
 
 Summed over all tracks these terms give exactly eq. (1) of the domain: the samples contribute 4
 each and the tracks -4 each, which is ``-4 chi`` because the axis is a retract of the domain,
@@ -191,9 +190,13 @@ def carry_sharp_ends(tracks: Tracks, counts: np.ndarray) -> np.ndarray:
 
     A corner under 45° (:attr:`~quadblock.geometry.domain.Corner.sharp`) is meshed as one
     element although eq. (3) gives 0; the -1 this adds lands in the vertex track of the axis end
-    at the corner, whose vertex is the corner itself. It goes to the track of the branch point at
-    the far end of the end's edge, or, when that end is no branch point (a lens: both ends are
-    tips), to the edge track nearest a third of the way from the tip. The sum is unchanged.
+    at the corner, whose vertex is the corner itself. It goes to the edge track of the end's
+    edge nearest a third of the way from the tip, or, when that edge has no track between
+    samples, to the track of the branch point at its far end. Not to the branch point when
+    there is one: the block between the tip and the -1 is meshed as one patch with the tip's
+    angle at a corner, and its elements are sheared all the way to the -1 (the thin triangle by
+    ma, the -1 at its incentre: 42 % of the elements above scaled Jacobian 0.95; a third of
+    the way from the tip: 94 %, as the offset method's -1 near the tip). The sum is unchanged.
     """
     axis = tracks.axis
     corners = axis.domain.corners
@@ -209,16 +212,16 @@ def carry_sharp_ends(tracks: Tracks, counts: np.ndarray) -> np.ndarray:
         edge = int(tracks.samples.edge[sample])
         # tau < 0: the end is at the edge's start, the far end at its finish.
         far = int(axis.edge_vertices[edge, 1 if tau < 0 else 0])
-        if far >= 0 and axis.vertex_degree[far] >= 3:
-            target = int(tracks.cluster_track[tracks.vertex_cluster[far]])
-        else:
-            along = np.flatnonzero(tracks.edge == edge)
-            if along.size == 0:
-                continue
+        along = np.flatnonzero(tracks.edge == edge)
+        if along.size:
             length = float(axis.edge_length[edge])
             aim = length / 3 if tau < 0 else 2 * length / 3
             middle = 0.5 * (tracks.s_lo[along] + tracks.s_hi[along])
             target = int(along[np.argmin(np.abs(middle - aim))])
+        elif far >= 0 and axis.vertex_degree[far] >= 3:
+            target = int(tracks.cluster_track[tracks.vertex_cluster[far]])
+        else:
+            continue
         if target != t:
             counts[target] += counts[t]
             counts[t] = 0
