@@ -341,7 +341,8 @@ def _star(points: int, inner: float) -> dict:
 def test_a_pair_added_in_the_long_block_of_a_g_glyph_meshes_squarer():
     """The paper's Fig. 31 remark: a +/- pair where a block is strongly distorted, kept by
     the result. The 'G' has no singularity at all; its long curved stroke is one block 16
-    times longer than wide, meshed 65 % above SJ 0.95; with the pair, 89 %."""
+    times longer than wide, meshed 65 % above SJ 0.95; with the pair, 89 %, and with a second
+    pair in the most distorted block after it, 93 %."""
     from corpus.make_corpus import glyph_domains
     from quadblock.readers.json_format import domains_from_dict
 
@@ -352,7 +353,8 @@ def test_a_pair_added_in_the_long_block_of_a_g_glyph_meshes_squarer():
     report = plain.report()
     assert report["singularities"] == []  # the located set: N_R = 0, none
     valences = sorted(node["valence"] for node in report["mesh_singular_nodes"])
-    assert valences == [3, 5]  # the mesh: the pair, and nothing else
+    # the mesh: the pairs, and nothing else
+    assert set(valences) == {3, 5} and valences.count(3) == valences.count(5)
     assert report["quality"]["scaled_jacobian_pct_above_0.95"] > 80.0
     assert report["quality"]["scaled_jacobian_min"] > 0.5
 

@@ -361,10 +361,8 @@ def _bettered(
     first: _Meshing, found: SingularitySet, *, field: SizeField, smooth: str, progress
 ) -> _Meshing:
     """``first`` or a better layout made from the same tracing choices: its sliver sheets
-    collapsed, the located +/- pairs kept, a +/- pair added in a distorted block; each is
+    collapsed, the located +/- pairs kept, +/- pairs added in distorted blocks; each is
     kept only when it meshes better (:func:`better_method`'s rule)."""
-    from quadblock.quality import mesh_quality
-
     attempt = first.attempt
     if attempt is None:
         return first
@@ -380,15 +378,11 @@ def _bettered(
         # When the kept pairs won, their layout has slivers of its own.
         layout, result = _slivers_collapsed_if_better(layout, result, size=h, smooth=smooth)
     quality = None
-    target = _distorted_block(layout, result.intervals)
-    if target is not None and attempt.field == "harmonic":
-        # The layout says a pair may help; the mesh says whether there is anything to win.
-        quality = mesh_quality(result.mesh)
-        if quality.summary()["scaled_jacobian_pct_above_0.95"] < PAIR_WORTH_BELOW:
-            with stage(progress, "meshing", "a +/- pair added"):
-                layout, result, quality = _pair_added_if_better(
-                    layout, result, quality, attempt, target, size=h, smooth=smooth
-                )
+    if attempt.field == "harmonic":
+        # The pairs' partition lines are the smooth field's separatrices.
+        layout, result, quality = _pairs_added(
+            layout, result, attempt, size=h, smooth=smooth, progress=progress
+        )
     return replace(first, layout=layout, result=result, quality=quality)
 
 
@@ -750,6 +744,15 @@ PAIR_DEVIATION_DEG = 30.0
 PAIR_WORTH_BELOW = 90.0
 #: The added pair's two singularities lie this many block widths apart along its length.
 PAIR_SPACING = 1.0
+#: Pairs are added one at a time, each in the most distorted block of the layout before it,
+#: while one is kept and the share stays under PAIR_WORTH_BELOW: at most this many (glyph B:
+#: a pair in each bowl, 67.4 % -> 86.9 % -> 99.1 % above 0.95). Each after the first must also
+#: keep the minimum scaled Jacobian.
+PAIRS_ADDED = 3
+#: Blocks tried in all: where no pair is kept in the most distorted block (none meshes, or
+#: none better), the next one is tried (glyph g: the first has no interval assignment with
+#: a pair, the second and third take one each, 86.2 % -> 96.3 % above 0.95).
+PAIR_TRIES = 5
 
 
 @dataclass(frozen=True)
@@ -778,14 +781,16 @@ class DistortedBlock:
         return _at_fractions(self.middle, 0.5 + offsets)
 
 
-def _distorted_block(layout: BlockLayout, intervals) -> DistortedBlock | None:
-    """The most distorted block of ``layout`` by its measures, or None when none is."""
+def _distorted_block(layout: BlockLayout, intervals, *, skip=frozenset()) -> DistortedBlock | None:
+    """The most distorted block of ``layout`` by its measures, not one of ``skip``, or None
+    when none is."""
     from quadblock.layout.measures import layout_measures
 
     if layout.method.endswith("+fallback") or not layout.blocks:
         return None
     measures = layout_measures(layout, intervals)
-    ratios = np.asarray(measures.block_aspect_ratios)
+    ratios = np.array(measures.block_aspect_ratios, dtype=float)
+    ratios[list(skip)] = 0.0
     b = int(np.argmax(ratios))
     reason = f"block {b} is {ratios[b]:.1f} times longer than wide"
     if ratios[b] < PAIR_ASPECT_RATIO:
@@ -793,6 +798,8 @@ def _distorted_block(layout: BlockLayout, intervals) -> DistortedBlock | None:
         if worst is None or worst.deviation_deg < PAIR_DEVIATION_DEG:
             return None
         b = _block_at(layout, worst.vertex, ratios)
+        if b in skip:
+            return None
         reason = f"the sectors at {format_point(worst.point)} depart {worst.deviation_deg:.0f} deg"
     sides = [layout.side_points(b, k) for k in range(4)]
     lengths = [float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) for p in sides]
@@ -825,12 +832,63 @@ def _block_at(layout: BlockLayout, vertex: int, ratios) -> int:
     return max(touching, key=lambda b: ratios[b], default=int(ratios.argmax()))
 
 
+def _pairs_added(
+    layout: BlockLayout,
+    result: MeshResult,
+    attempt: LayoutAttempt,
+    *,
+    size: float,
+    smooth: str,
+    progress: ProgressCallback | None,
+) -> tuple[BlockLayout, MeshResult, QualityReport | None]:
+    """``(layout, result, quality)`` with +/- pairs added one at a time where they help
+    (:data:`PAIRS_ADDED`, :data:`PAIR_TRIES`); ``quality`` is None when no mesh was measured.
+    """
+    from quadblock.quality import mesh_quality
+
+    quality, first = None, result
+    skip: set[int] = set()
+    added = 0
+    for _ in range(PAIR_TRIES):
+        target = _distorted_block(layout, result.intervals, skip=skip)
+        if target is None:
+            break
+        # The layout says a pair may help; the mesh says whether there is anything to win.
+        quality = mesh_quality(result.mesh) if quality is None else quality
+        if quality.summary()["scaled_jacobian_pct_above_0.95"] >= PAIR_WORTH_BELOW:
+            break
+        # A pair after the first may not lower the worst element: the share it gains would
+        # be paid for by it (glyph C's third pair: 63.6 -> 79.3 % above 0.95, min 0.62 -> 0.50).
+        floor = quality.summary()["scaled_jacobian_min"] if result is not first else None
+        with stage(progress, "meshing", "a +/- pair added"):
+            before = result
+            layout, result, quality = _pair_added_if_better(
+                layout, result, quality, attempt, target, size=size, smooth=smooth, floor=floor
+            )
+        if result is before:  # no pair kept: the next most distorted block is tried
+            skip.add(target.block)
+            continue
+        skip, added = set(), added + 1
+        if added == PAIRS_ADDED:
+            break
+    return layout, result, quality
+
+
 def _pair_added_if_better(
-    layout, result, quality, attempt, target: DistortedBlock, *, size: float, smooth: str
+    layout,
+    result,
+    quality,
+    attempt,
+    target: DistortedBlock,
+    *,
+    size: float,
+    smooth: str,
+    floor: float | None = None,
 ):
     """``(layout, result, quality)``: as they came, or with a +/- pair added in the ``target``
     block (either way round along it: at most two more meshings), whichever meshes best by
-    :func:`better_method`'s rule (:func:`_mesh_rank`). The note says what was tried.
+    :func:`better_method`'s rule (:func:`_mesh_rank`) and, given a ``floor``, has a minimum
+    scaled Jacobian no lower than it. The note says what was tried.
     """
     from quadblock.layout import layout_attempt
     from quadblock.meshing.intervals import assign_intervals
@@ -871,7 +929,7 @@ def _pair_added_if_better(
             f"{theirs['scaled_jacobian_pct_above_0.95']:.1f} % above 0.95"
         )
         rank = _mesh_rank(other, theirs)
-        if rank > best[0]:
+        if rank > best[0] and (floor is None or theirs["scaled_jacobian_min"] >= floor):
             best = (rank, other, other_result, other_quality)
     figures = (
         f"against {mine['scaled_jacobian_min']:.3f} and "
@@ -880,6 +938,8 @@ def _pair_added_if_better(
     _, chosen, chosen_result, chosen_quality = best
     if chosen is layout:
         note = f"a +/- pair in block {target.block} ({target.reason}) meshes no better, {figures}"
+        if floor is not None:
+            note += f" (a pair after the first must keep the minimum, {floor:.3f})"
     else:
         note = f"a +/- pair is added in block {target.block} ({target.reason}): {figures}"
     return replace(chosen, notes=(*layout.notes, note)), chosen_result, chosen_quality
