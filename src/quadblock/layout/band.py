@@ -1053,86 +1053,32 @@ def _add_radials(ring: Ring, entries: dict, key) -> None:
 def _ring_blocks(ring: Ring, state: _RingState, domain: Domain, build: _Builder, blocks, dev):
     """The band's blocks between consecutive rays, their wall and wall-normal edges."""
     loop = domain.loops[ring.loop]
-    corners = {c.curve: c for c in domain.corners if c.loop == ring.loop}
-    count = len(state.vertices)
     # A concave corner block's corner is a wall vertex without a ray.
     kinks = {float(start.wall) for start in ring.starts if start.kind == "kink"}
     feet_places = sorted({round(f, 12) for feet in state.feet for f in feet} | kinks)
-    foot_vertex = {}
-    for place in feet_places:
-        c = math.floor(place) % len(loop.curves)
-        t = place - math.floor(place)
-        point = loop.curves[c].point(t)
-        corner = corners.get(c) if t == 0.0 else None
-        kind, n = ("corner", corner.n) if corner is not None else ("boundary", 0)
-        known = state.feet_vertices.get(place)
-        if known is None:
-            foot_vertex[place] = build.vertex(point, kind, n)
-        else:  # a step's foot: the rest's vertex, at the wall's junction with the neighbour
-            foot_vertex[place] = known
-            build.vertices[known] = replace(build.vertices[known], kind=VertexKind(kind), n=n)
-    wall_edge: dict[float, SideRef] = {}
-    graded = []  # a corner block's wall edges, from its corner: graded as wall-normal ones
-    graded_at = []  # their corners' wall places
-    patch = ring.spec.patch
-    for i, place in enumerate(feet_places if ring.closed else feet_places[:-1]):
-        after = feet_places[(i + 1) % len(feet_places)]
-        pts = _along(loop, place, after, dev)
-        pieces = _pieces(ring.loop, loop, place, after)
-        if after in kinks:  # run from the corner, so that its nodes grow from it
-            back = tuple(BoundaryPiece(p.loop, p.curve, p.t1, p.t0) for p in pieces[::-1])
-            edge = LayoutEdge(foot_vertex[after], foot_vertex[place], pts[::-1], back, patch)
-            wall_edge[place] = SideRef(build.edge(edge), False)
-            graded.append(wall_edge[place].edge)
-            graded_at.append(after)
-            continue
-        edge = LayoutEdge(foot_vertex[place], foot_vertex[after], pts, pieces, patch)
-        wall_edge[place] = SideRef(build.edge(edge), True)
-        if place in kinks:
-            graded.append(wall_edge[place].edge)
-            graded_at.append(place)
-    rays = [(p, round(f, 12)) for p in range(count) for f in state.feet[p]]
-    radial = {}
-    for p, f in rays:
-        if p in state.steps:
-            radial[p, f] = state.steps[p]
-            continue
-        foot = foot_vertex[f]
-        start, end = build.vertices[foot].point, build.vertices[state.vertices[p]].point
-        edge = LayoutEdge(foot, state.vertices[p], np.array([start, end]))
-        if not ring.closed and p in (0, count - 1):  # a C's end: on the neighbour, outward
-            curve, t0, t1 = ring.ends[0 if p == 0 else 1]
-            name = loop_patch_name(ring.loop, loop.names[curve])
-            edge = replace(edge, boundary=(BoundaryPiece(ring.loop, curve, t0, t1),), patch=name)
-        radial[p, f] = build.edge(edge)
+    foot_vertex = _foot_vertices(ring, state, domain, build, places=feet_places)
+    wall_edge, graded_at = _wall_edges(
+        ring, loop, build, places=feet_places, kinks=kinks, foot_vertex=foot_vertex, dev=dev
+    )
+    rays = [(p, round(f, 12)) for p in range(len(state.vertices)) for f in state.feet[p]]
+    radial = _radial_edges(ring, state, loop, build, rays=rays, foot_vertex=foot_vertex)
     first_block = len(blocks)
-    wall_blocks = []
-    for i, (a, fa) in enumerate(rays if ring.closed else rays[:-1]):
-        b, fb = rays[(i + 1) % len(rays)]
-        up_b, down_a = SideRef(radial[b, fb], True), SideRef(radial[a, fa], False)
-        if a == b:  # a concave corner block: two sides on the walls, from the corner out
-            wall = _wall_chain(feet_places, wall_edge, fa, fb)
-            blocks.append(Block(((wall[0],), (wall[1],), (up_b,), (down_a,))))
-            wall_blocks.append(len(blocks) - 1)
-            continue
-        span = (b - a) % count or count
-        outer = [SideRef(state.edges[(b - 1 - k) % count], False) for k in range(span)]
-        if fa == fb:  # a fan block: its outer side turns at the kite's corner
-            mids = [k for k in range(span) if state.mids[(b - k) % count]]
-            if len(mids) != 1 or mids[0] == 0:
-                at = format_point(build.vertices[foot_vertex[fa]].point)
-                raise InternalError(f"the fan of the layers on {patch!r} at {at} did not close")
-            cut = mids[0]
-            blocks.append(Block(((up_b,), tuple(outer[:cut]), tuple(outer[cut:]), (down_a,))))
-        else:
-            wall = _wall_chain(feet_places, wall_edge, fa, fb)
-            blocks.append(Block((tuple(wall), (up_b,), tuple(outer), (down_a,))))
-            wall_blocks.append(len(blocks) - 1)
+    wall_blocks = _band_blocks(
+        ring,
+        state,
+        build,
+        blocks,
+        rays=rays,
+        radial=radial,
+        places=feet_places,
+        wall_edge=wall_edge,
+        foot_vertex=foot_vertex,
+    )
     spec = ring.spec
-    normal = [*(radial[r] for r in rays), *graded]
+    normal = [*(radial[r] for r in rays), *(edge for edge, _ in graded_at)]
     heights = [
         *(_height(ring, loop, f) for _, f in rays),
-        *(_height(ring, loop, f) for f in graded_at),
+        *(_height(ring, loop, f) for _, f in graded_at),
     ]
     # An edge slanted to its wall is longer than the band's height: its first step too.
     firsts = [spec.first * build.edges[e].length / h for e, h in zip(normal, heights, strict=True)]
@@ -1146,6 +1092,111 @@ def _ring_blocks(ring: Ring, state: _RingState, domain: Domain, build: _Builder,
         tuple(wall_blocks),
         tuple(firsts),
     )
+
+
+def _foot_vertices(ring: Ring, state: _RingState, domain: Domain, build: _Builder, *, places):
+    """The wall vertex at each foot place: new ones, or the rest's at a step's foot."""
+    loop = domain.loops[ring.loop]
+    corners = {c.curve: c for c in domain.corners if c.loop == ring.loop}
+    foot_vertex = {}
+    for place in places:
+        c = math.floor(place) % len(loop.curves)
+        t = place - math.floor(place)
+        point = loop.curves[c].point(t)
+        corner = corners.get(c) if t == 0.0 else None
+        kind, n = ("corner", corner.n) if corner is not None else ("boundary", 0)
+        known = state.feet_vertices.get(place)
+        if known is None:
+            foot_vertex[place] = build.vertex(point, kind, n)
+        else:  # a step's foot: the rest's vertex, at the wall's junction with the neighbour
+            foot_vertex[place] = known
+            build.vertices[known] = replace(build.vertices[known], kind=VertexKind(kind), n=n)
+    return foot_vertex
+
+
+def _wall_edges(ring: Ring, loop, build: _Builder, *, places, kinks, foot_vertex, dev):
+    """``(wall edge from each foot place, [(edge, corner place)])``: the second are a corner
+    block's wall edges, run from its corner and graded as wall-normal ones."""
+    wall_edge: dict[float, SideRef] = {}
+    graded_at = []
+    patch = ring.spec.patch
+    for i, place in enumerate(places if ring.closed else places[:-1]):
+        after = places[(i + 1) % len(places)]
+        pts = _along(loop, place, after, dev)
+        pieces = _pieces(ring.loop, loop, place, after)
+        if after in kinks:  # run from the corner, so that its nodes grow from it
+            back = tuple(BoundaryPiece(p.loop, p.curve, p.t1, p.t0) for p in pieces[::-1])
+            edge = LayoutEdge(foot_vertex[after], foot_vertex[place], pts[::-1], back, patch)
+            wall_edge[place] = SideRef(build.edge(edge), False)
+            graded_at.append((wall_edge[place].edge, after))
+            continue
+        edge = LayoutEdge(foot_vertex[place], foot_vertex[after], pts, pieces, patch)
+        wall_edge[place] = SideRef(build.edge(edge), True)
+        if place in kinks:
+            graded_at.append((wall_edge[place].edge, place))
+    return wall_edge, graded_at
+
+
+def _radial_edges(ring: Ring, state: _RingState, loop, build: _Builder, *, rays, foot_vertex):
+    """The wall-normal edge of each ray ``(ring vertex, foot place)``; a C's end edges lie on
+    its neighbours and carry their patch."""
+    count = len(state.vertices)
+    radial = {}
+    for p, f in rays:
+        if p in state.steps:
+            radial[p, f] = state.steps[p]
+            continue
+        foot = foot_vertex[f]
+        start, end = build.vertices[foot].point, build.vertices[state.vertices[p]].point
+        edge = LayoutEdge(foot, state.vertices[p], np.array([start, end]))
+        if not ring.closed and p in (0, count - 1):  # a C's end: on the neighbour, outward
+            curve, t0, t1 = ring.ends[0 if p == 0 else 1]
+            name = loop_patch_name(ring.loop, loop.names[curve])
+            edge = replace(edge, boundary=(BoundaryPiece(ring.loop, curve, t0, t1),), patch=name)
+        radial[p, f] = build.edge(edge)
+    return radial
+
+
+def _band_blocks(
+    ring: Ring,
+    state: _RingState,
+    build: _Builder,
+    blocks,
+    *,
+    rays,
+    radial,
+    places,
+    wall_edge,
+    foot_vertex,
+) -> list[int]:
+    """Append the band's blocks between consecutive rays to ``blocks``; return those with a
+    side on the wall (a fan block has only a corner there)."""
+    count = len(state.vertices)
+    wall_blocks = []
+    for i, (a, fa) in enumerate(rays if ring.closed else rays[:-1]):
+        b, fb = rays[(i + 1) % len(rays)]
+        up_b, down_a = SideRef(radial[b, fb], True), SideRef(radial[a, fa], False)
+        if a == b:  # a concave corner block: two sides on the walls, from the corner out
+            wall = _wall_chain(places, wall_edge, fa, fb)
+            blocks.append(Block(((wall[0],), (wall[1],), (up_b,), (down_a,))))
+            wall_blocks.append(len(blocks) - 1)
+            continue
+        span = (b - a) % count or count
+        outer = [SideRef(state.edges[(b - 1 - k) % count], False) for k in range(span)]
+        if fa == fb:  # a fan block: its outer side turns at the kite's corner
+            mids = [k for k in range(span) if state.mids[(b - k) % count]]
+            if len(mids) != 1 or mids[0] == 0:
+                at = format_point(build.vertices[foot_vertex[fa]].point)
+                raise InternalError(
+                    f"the fan of the layers on {ring.spec.patch!r} at {at} did not close"
+                )
+            cut = mids[0]
+            blocks.append(Block(((up_b,), tuple(outer[:cut]), tuple(outer[cut:]), (down_a,))))
+        else:
+            wall = _wall_chain(places, wall_edge, fa, fb)
+            blocks.append(Block((tuple(wall), (up_b,), tuple(outer), (down_a,))))
+            wall_blocks.append(len(blocks) - 1)
+    return wall_blocks
 
 
 def _height(ring: Ring, loop: Loop, place: float) -> float:

@@ -261,12 +261,7 @@ def _face_domains(gmsh, path: Path, face: int, name: str, limits: Limits) -> lis
             " bound regions"
         )
     tol = Tolerance.for_points(project(edge_points))
-    curves, names, sources = [], [], []
-    for tag in boundary:
-        curves.append(_curve(gmsh, tag, samples[tag], project, tol))
-        names.append(_entity_name(gmsh, 1, tag))
-        sources.append(f"face {face}, curve {tag} ({model.getType(1, tag)})")
-    loops = chain_curves(curves, names, sources)
+    loops = _chained(gmsh, boundary, samples, project, tol, where=f"face {face}, ")
     loops = [loop.relabelled(f"face {face}, loop {k + 1}") for k, loop in enumerate(loops)]
     return domains_from_loops(loops, name, limits=limits)
 
@@ -280,13 +275,19 @@ def _wire_domains(gmsh, path: Path, tags: list[int], limits: Limits) -> list[Dom
             f"{path}: the curves do not lie in one plane; only planar wires bound regions"
         )
     tol = Tolerance.for_points(project(points))
+    loops = _chained(gmsh, tags, samples, project, tol, where="")
+    return domains_from_loops(loops, limits=limits)
+
+
+def _chained(gmsh, tags: list[int], samples: dict, project, tol, *, where: str) -> list:
+    """The loops of the curves ``tags``, each named from the file and told as ``where``
+    (a face's, or nothing for a wire) and its gmsh curve tag and type."""
     curves, names, sources = [], [], []
     for tag in tags:
         curves.append(_curve(gmsh, tag, samples[tag], project, tol))
         names.append(_entity_name(gmsh, 1, tag))
-        sources.append(f"curve {tag} ({gmsh.model.getType(1, tag)})")
-    loops = chain_curves(curves, names, sources)
-    return domains_from_loops(loops, limits=limits)
+        sources.append(f"{where}curve {tag} ({gmsh.model.getType(1, tag)})")
+    return chain_curves(curves, names, sources)
 
 
 _DEFAULT_NAMES = re.compile(

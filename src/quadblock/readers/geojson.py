@@ -70,16 +70,10 @@ def read_geojson(path: str | os.PathLike, *, limits: Limits | None = None) -> li
         No polygon at all, malformed coordinates, or a polygon that is not a valid region
         (a self-crossing ring, a hole outside its shell, overlapping holes).
     """
+    from quadblock.readers.json_format import parsed_json
+
     path = Path(path)
-    try:
-        data = json.loads(_text(path))
-    except json.JSONDecodeError as exc:
-        raise ReadError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from exc
-    except RecursionError as exc:
-        raise ReadError(f"{path}: not readable JSON (nested too deeply)") from exc
-    except ValueError as exc:
-        # Python refuses to convert integers of more than 4,300 digits (CVE-2020-10735).
-        raise ReadError(f"{path}: not readable JSON ({' '.join(str(exc).split()[:8])})") from exc
+    data = parsed_json(path, _text(path))
     return domains_from_geojson(path, data, limits=limits)
 
 

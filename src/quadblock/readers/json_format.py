@@ -114,6 +114,19 @@ _GEOJSON_TYPES = frozenset(
 )
 
 
+def parsed_json(path, text: str):
+    """``text`` (of the file ``path``) parsed as JSON; ReadError naming the file and why not."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ReadError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from exc
+    except RecursionError as exc:
+        raise ReadError(f"{path}: not readable JSON (nested too deeply)") from exc
+    except ValueError as exc:
+        # Python refuses to convert integers of more than 4,300 digits (CVE-2020-10735).
+        raise ReadError(f"{path}: not readable JSON ({' '.join(str(exc).split()[:8])})") from exc
+
+
 def read_json(path: Path, *, limits: Limits | None = None) -> list[Domain]:
     """Read a quadblock JSON file (or a GeoJSON object saved as ``.json``).
 
@@ -132,16 +145,10 @@ def read_json(path: Path, *, limits: Limits | None = None) -> list[Domain]:
     """
     try:
         # utf-8-sig: files saved by Windows tools start with a byte-order mark.
-        data = json.loads(Path(path).read_text(encoding="utf-8-sig"))
+        text = Path(path).read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as exc:
         raise ReadError(f"{path}: not a text file") from exc
-    except json.JSONDecodeError as exc:
-        raise ReadError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from exc
-    except RecursionError as exc:
-        raise ReadError(f"{path}: not readable JSON (nested too deeply)") from exc
-    except ValueError as exc:
-        # Python refuses to convert integers of more than 4,300 digits (CVE-2020-10735).
-        raise ReadError(f"{path}: not readable JSON ({' '.join(str(exc).split()[:8])})") from exc
+    data = parsed_json(path, text)
     if isinstance(data, dict) and data.get("type") in _GEOJSON_TYPES and "outer" not in data:
         from quadblock.readers.geojson import domains_from_geojson
 
