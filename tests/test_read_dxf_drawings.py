@@ -10,9 +10,8 @@ from pathlib import Path
 
 import ezdxf
 import pytest
-import shapely
-from ezdxf import path as ezpath
 
+from independent_areas import dxf_area
 from quadblock.errors import InputError, InvalidGeometryError, QuadblockWarning
 from quadblock.readers import read
 
@@ -28,29 +27,8 @@ def _save(doc, tmp_path: Path, name: str = "drawing.dxf") -> Path:
     return path
 
 
-def _flattened_area(path: Path, layers=None) -> float:
-    """The drawing's region as ezdxf flattens its entities and shapely builds the area."""
-    doc = ezdxf.readfile(path)
-    lines = []
-    for entity in doc.modelspace():
-        if layers is not None and entity.dxf.layer not in layers:
-            continue
-        try:
-            if entity.dxftype() == "HATCH":
-                paths = list(ezpath.from_hatch(entity))
-            else:
-                paths = [ezpath.make_path(entity)]
-        except TypeError:
-            continue
-        for p in paths:
-            points = [(v.x, v.y) for v in p.flattening(1e-5)]
-            if len(points) >= 2:
-                lines.append(shapely.LineString(points))
-    return shapely.build_area(shapely.union_all(lines, grid_size=1e-9)).area
-
-
 def _check_area(path: Path, domains, layers=None) -> None:
-    expected = _flattened_area(path, layers)
+    expected = dxf_area(path, layers)
     assert sum(d.area for d in domains) == pytest.approx(expected, rel=1e-3)
 
 
