@@ -197,6 +197,9 @@ def carry_sharp_ends(tracks: Tracks, counts: np.ndarray) -> np.ndarray:
     angle at a corner, and its elements are sheared all the way to the -1 (the thin triangle by
     ma, the -1 at its incentre: 42 % of the elements above scaled Jacobian 0.95; a third of
     the way from the tip: 94 %, as the offset method's -1 near the tip). The sum is unchanged.
+
+    On its way it meets a count of the other sign near the tip, on the end's edge
+    (:func:`_opposite_along`), and the two cancel there.
     """
     axis = tracks.axis
     corners = axis.domain.corners
@@ -212,8 +215,11 @@ def carry_sharp_ends(tracks: Tracks, counts: np.ndarray) -> np.ndarray:
         edge = int(tracks.samples.edge[sample])
         # tau < 0: the end is at the edge's start, the far end at its finish.
         far = int(axis.edge_vertices[edge, 1 if tau < 0 else 0])
+        meets = _opposite_along(tracks, counts, edge, from_start=tau < 0, sign=counts[t])
         along = np.flatnonzero(tracks.edge == edge)
-        if along.size:
+        if meets is not None:
+            target = meets
+        elif along.size:
             length = float(axis.edge_length[edge])
             aim = length / 3 if tau < 0 else 2 * length / 3
             middle = 0.5 * (tracks.s_lo[along] + tracks.s_hi[along])
@@ -226,6 +232,25 @@ def carry_sharp_ends(tracks: Tracks, counts: np.ndarray) -> np.ndarray:
             counts[target] += counts[t]
             counts[t] = 0
     return counts
+
+
+def _opposite_along(
+    tracks: Tracks, counts: np.ndarray, edge: int, *, from_start: bool, sign: int
+) -> int | None:
+    """The track of medial edge ``edge`` nearest the tip (at the edge's start when
+    ``from_start``) whose count has the opposite sign of ``sign``, or None.
+
+    Curved sides bend the axis of a sharp tip so that the medial angle crosses 135° near it:
+    that edge track counts +1 a sample or two from the tip, against the tip's -1 (arc-star+holes
+    2, a 38° tip between a convex and a concave arc: the -1 carried to the branch point at the
+    far end left the +1 0.35 h from both sides, and its five lines made a 3-cornered face in
+    every layout attempt). Together they count 0: the tip's element fits between the arcs.
+    """
+    along = np.flatnonzero((tracks.edge == edge) & (np.sign(counts) == -np.sign(sign)))
+    if along.size == 0:
+        return None
+    middle = 0.5 * (tracks.s_lo[along] + tracks.s_hi[along])
+    return int(along[np.argmin(middle) if from_start else np.argmax(middle)])
 
 
 def _radii_at(tracks: Tracks, edge: int, s: float) -> tuple[tuple[float, float], ...]:

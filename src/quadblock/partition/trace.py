@@ -944,7 +944,7 @@ def trace_partition_lines(
     connections = _direct_connections(sources, polygon) if field is boundary else []
     raw = [_direct_trajectory(sources, *c) for c in connections]
     joined = {arm for i, a, j, b in connections for arm in ((i, a), (j, b))}
-    traced = _traced_arms(sources, tracing, joined, size=size)
+    traced = _traced_arms(sources, tracing, joined, size=size, polygon=polygon)
     claimed = {t.arrival for t in traced.values() if t.arrival is not None}
     if join_near_misses:
         traced = _join_near_misses(traced, sources, polygon, claimed | joined, size)
@@ -962,12 +962,14 @@ def _direct_trajectory(sources: Sequence[Source], i: int, a: int, j: int, b: int
 
 
 def _traced_arms(
-    sources: Sequence[Source], tracing: _Tracing, joined: set, *, size: float
+    sources: Sequence[Source], tracing: _Tracing, joined: set, *, size: float, polygon
 ) -> dict[tuple[int, int], _Trajectory]:
     """The trajectory of every arm not ``joined`` directly, each arm of a source taking at
     most one arriving line: the closest pass keeps it and the others are traced again past it.
     Direct joins hold their arms already; an orbit passing an arm within the near-miss
-    distance of ``size`` takes it (:func:`_orbit_arrivals`)."""
+    distance of ``size`` takes it (:func:`_orbit_arrivals`); of two lines between two sources
+    that enclose nothing of the domain ``polygon`` lacks, one is traced again
+    (:func:`_empty_digons`)."""
     keys = [
         (k, arm)
         for k, src in enumerate(sources)
@@ -986,19 +988,57 @@ def _traced_arms(
                 back = traced.get(target)
                 mutual = back is not None and back.arrival == key
                 claims.setdefault(target, []).append((not mutual, t.offset, key))
-        retrace = []
+        retrace = _empty_digons(traced, sources, excluded, polygon)
         for arm_key, claimants in claims.items():
             claimants.sort()
             keep = 1 if arm_key not in joined else 0
             for _, _, key in claimants[keep:]:
                 excluded[key].add(arm_key)
-                retrace.append(key)
+                if key not in retrace:
+                    retrace.append(key)
         # An orbit takes the arm it passes before the claimant settled above gives it up.
         retrace = retrace or _orbit_arrivals(traced, sources, excluded, size)
         if not retrace:
             break
         traced.update(_trace_many(retrace, sources, tracing, excluded))
     return traced
+
+
+def _empty_digons(traced: dict, sources: Sequence[Source], excluded: dict, polygon) -> list:
+    """The lines to trace again, past their target, because another line joins the same
+    two sources round nothing; each is excluded from every arm of that target.
+
+    Two lines between two sources bound a face with two corners unless a hole or another
+    source lies between them (then the lines go round it, and the faces are made of more).
+    A -1 singularity 0.27 h from a hole's 225-degree corner (arc-star+holes 0 by the offsets,
+    h = sqrt(area / 800)) sent two of its arms into the corner's two, and every attempt
+    failed with a ten-cornered face. The line that misses its arm the least keeps it.
+    """
+    import shapely
+
+    lines: dict[frozenset, list] = {}
+    for key, t in traced.items():
+        if t.end_source is not None and t.end_source != key[0]:
+            back = traced.get(t.arrival)
+            if back is None or back.arrival != key or key < t.arrival:  # one path once
+                lines.setdefault(frozenset((key[0], t.end_source)), []).append((t.offset, key))
+    retrace = []
+    for ends, found in lines.items():
+        found.sort()
+        best = np.asarray(traced[found[0][1]].points, float)
+        others = [np.asarray(s.point, float) for k, s in enumerate(sources) if k not in ends]
+        for _, key in found[1:]:
+            ring = np.vstack([best, np.asarray(traced[key].points, float)[::-1]])
+            digon = shapely.Polygon(ring).buffer(0)  # empty when the two lines coincide
+            if not digon.is_empty and (
+                not polygon.buffer(1e-9 * polygon.length).covers(digon)  # round a hole
+                or (others and shapely.contains_xy(digon, *np.transpose(others)).any())
+            ):
+                continue
+            target = traced[key].end_source
+            excluded[key] |= {(target, m) for m in range(len(sources[target].directions))}
+            retrace.append(key)
+    return retrace
 
 
 def _without_reversed(raw: list[_Trajectory], *, direct: int):
