@@ -10,6 +10,7 @@ layout attempt is a valid, feasible layout.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 
@@ -22,8 +23,9 @@ from quadblock.singularities import locate_singularities
 
 #: The benchmark's size: about this many quads.
 QUADS = 800
+CORPUS = Path(__file__).parent / "corpus"
 
-# Each root cause, with its run (generated family and seed, method).
+# Each root cause, with its run (generated family and seed, or a file; method).
 CASES = [
     # A -1 singularity 0.27 h from a hole's 225-degree corner sent two of its arms into that
     # corner's two: two lines between the same two points, round nothing, and the face beside
@@ -34,10 +36,21 @@ CASES = [
     # the bent axis crosses 135 degrees, stayed 0.35 h from both sides; its five lines made a
     # 3-cornered face in every attempt. The two counts now cancel on the tip's medial edge.
     pytest.param("arc-star+holes", 2, "ma", id="sharp-tip-arc-star+holes-2-ma"),
+    # A corpus file (tests/corpus/, seed None), by both methods.
+    # The 'Q' glyph has no singularity (N_R = 0). The arm of the tail's left concave corner
+    # along the ring runs round the hole and passes the right corner 1.58 h off, along the arm
+    # that corner sends into the tail, and on (an orbit); cut on that corner's other line,
+    # it ended as a T-junction beside it and the ring's chord did not close ("the side
+    # equalities of blocks 0, 3") in every attempt (corner_snap = 1.5 h missed it by
+    # 0.08 h). The orbit takes the corner's arm: one line across the tail's mouth.
+    pytest.param("glyph_Q.json", None, "ma", id="corner-orbit-glyph_Q-ma"),
+    pytest.param("glyph_Q.json", None, "offset", id="corner-orbit-glyph_Q-offset"),
 ]
 
 
-def _domain(family: str, seed: int):
+def _domain(family: str, seed: int | None = None):
+    if seed is None:
+        return quadblock.read(CORPUS / family)[0]
     (domain,) = domains_from_dict(shape(family, seed))
     return domain
 

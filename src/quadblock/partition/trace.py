@@ -679,7 +679,10 @@ def _orbit_target(
     passes none along an arm not ``excluded``, or the arm is free: then its own line runs
     back along the orbit, and the orbit is left to :func:`_join_near_misses` and the
     motorcycle graph, as before the rule (which otherwise acted on about half the
-    plate+circle seeds by each method).
+    plate+circle seeds by each method). A concave corner's arm is taken free or held: its
+    own line runs straight into the boundary, never back along the orbit, and no near-miss
+    join takes a corner (the 'Q' glyph: the orbit of one tail corner passes the other 1.58 h
+    off, along the arm that corner sends into the tail; one line across the tail's mouth).
 
     Of the passes within the near-miss distance, those about as close as the closest
     (:data:`~quadblock.tolerance.ORBIT_PASS_TIE`) are taken in order along the line: the first
@@ -692,7 +695,7 @@ def _orbit_target(
     """
     passes = []
     for k, src in enumerate(sources):
-        if k == origin or src.kind != SOURCE_SINGULARITY:
+        if k == origin or src.kind == SOURCE_BOUNDARY:
             continue
         separation = float(np.hypot(*(np.asarray(src.point, float) - points[0])))
         reach = min(NEAR_MISS_RELATIVE * separation, NEAR_MISS_SIZES * size)
@@ -704,14 +707,14 @@ def _orbit_target(
         return None
     closest = min(miss for _, miss, _, _ in passes)
     vertex, _, k, m = min(p for p in passes if p[1] <= ORBIT_PASS_TIE * closest)
-    return (vertex, k, m) if (k, m) in held else None
+    return (vertex, k, m) if (k, m) in held or sources[k].kind == SOURCE_CORNER else None
 
 
 def _orbit_arrivals(traced: dict, sources: Sequence[Source], excluded: dict, size: float) -> list:
-    """End each orbit at the first singularity it passes along an arm; return the lines to
-    trace again.
+    """End each orbit at the first singularity or concave corner it passes along an arm;
+    return the lines to trace again.
 
-    A singularity's line that reaches neither a source nor the boundary circles a hole (the
+    A source's line that reaches neither a source nor the boundary circles a hole (the
     smooth field runs round it). Its arm's separatrix was meant for a singularity it passes
     within the near-miss distance (:data:`~quadblock.tolerance.NEAR_MISS_SIZES` h, at most
     :data:`~quadblock.tolerance.NEAR_MISS_RELATIVE` of the distance), but a line from a
@@ -723,7 +726,7 @@ def _orbit_arrivals(traced: dict, sources: Sequence[Source], excluded: dict, siz
     """
     retrace = []
     for key, t in list(traced.items()):
-        if t.end is not None or sources[key[0]].kind != SOURCE_SINGULARITY:
+        if t.end is not None or sources[key[0]].kind == SOURCE_BOUNDARY:
             continue
         points = np.asarray(t.points, float)
         held = {u.arrival for other, u in traced.items() if other != key}
