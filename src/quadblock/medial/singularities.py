@@ -234,23 +234,36 @@ def carry_sharp_ends(tracks: Tracks, counts: np.ndarray) -> np.ndarray:
     return counts
 
 
+#: A sharp tip's -1 cancels a +1 in this many edge tracks nearest the tip (a sample or two,
+#: about 2 h): the bent axis's +1 lay in the first or second on arc-star 4, 10 and arc-star+holes
+#: 2, 5, 8 (0.4-0.9 from the tip at h 0.42-0.82), each of which needed the fallback without
+#: the cancel at one size or another; a +1 farther on (3.2 h or more: star 7, arc-star 7,
+#: star+holes 7) belongs to the far end, and cancelled there it left star 7's mesh worse (min
+#: SJ 0.687 -> 0.413).
+TIP_TRACKS = 2
+
+
 def _opposite_along(
     tracks: Tracks, counts: np.ndarray, edge: int, *, from_start: bool, sign: int
 ) -> int | None:
-    """The track of medial edge ``edge`` nearest the tip (at the edge's start when
-    ``from_start``) whose count has the opposite sign of ``sign``, or None.
+    """The first of the :data:`TIP_TRACKS` tracks of medial edge ``edge`` nearest the tip (at
+    the edge's start when ``from_start``) whose count has the opposite sign of ``sign``, or
+    None.
 
     Curved sides bend the axis of a sharp tip so that the medial angle crosses 135° near it:
     that edge track counts +1 a sample or two from the tip, against the tip's -1 (arc-star+holes
     2, a 38° tip between a convex and a concave arc: the -1 carried to the branch point at the
     far end left the +1 0.35 h from both sides, and its five lines made a 3-cornered face in
     every layout attempt). Together they count 0: the tip's element fits between the arcs.
+    A count farther along belongs to the far end's part of the domain, not to the tip.
     """
-    along = np.flatnonzero((tracks.edge == edge) & (np.sign(counts) == -np.sign(sign)))
-    if along.size == 0:
-        return None
+    along = np.flatnonzero(tracks.edge == edge)
     middle = 0.5 * (tracks.s_lo[along] + tracks.s_hi[along])
-    return int(along[np.argmin(middle) if from_start else np.argmax(middle)])
+    nearest = along[np.argsort(middle if from_start else -middle, kind="stable")]
+    for t in nearest[:TIP_TRACKS]:
+        if np.sign(counts[t]) == -np.sign(sign):
+            return int(t)
+    return None
 
 
 def _radii_at(tracks: Tracks, edge: int, s: float) -> tuple[tuple[float, float], ...]:
