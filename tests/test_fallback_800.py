@@ -32,9 +32,11 @@ CASES = [
     # them had ten corners in every attempt. One of the two is traced again past the corner.
     pytest.param("arc-star+holes", 0, "offset", id="digon-arc-star+holes-0-offset"),
     # A 38-degree tip between a convex and a concave arc: its -1 (one element at a sharp
-    # corner) was carried to the far branch point, and the +1 a sample from the tip, where
-    # the bent axis crosses 135 degrees, stayed 0.35 h from both sides; its five lines made a
-    # 3-cornered face in every attempt. The two counts now cancel on the tip's medial edge.
+    # corner) was carried away along the tip's medial edge (to the far branch point; a third
+    # of the way since 4b7655f), and the +1 a sample from the tip, where the bent axis crosses
+    # 135 degrees, stayed 0.35 h from both sides; its five lines made a 3-cornered face in
+    # every attempt (the fallback at 5b242ad, a later attempt since 4b7655f). The two counts
+    # now cancel on the tip's medial edge.
     pytest.param("arc-star+holes", 2, "ma", id="sharp-tip-arc-star+holes-2-ma"),
     # A corpus file (tests/corpus/, seed None), by both methods.
     # The 'Q' glyph has no singularity (N_R = 0). The arm of the tail's left concave corner
