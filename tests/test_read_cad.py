@@ -43,6 +43,9 @@ def _write(tmp_path, name, build, formats=("step", "iges")):
     gmsh.initialize(readConfigFiles=False, interruptible=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
+        # What a read with unit="M" left in OpenCASCADE (its unit outlives gmsh.finalize)
+        # would scale the file written here: the models are in millimetres.
+        gmsh.option.setString("Geometry.OCCTargetUnit", "MM")
         gmsh.model.add(name)
         result = build(gmsh)
         gmsh.model.occ.synchronize()
