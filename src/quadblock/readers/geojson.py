@@ -35,7 +35,7 @@ from quadblock.errors import (
 )
 from quadblock.geometry.build import Limits, build_domain, polygon_loop
 from quadblock.geometry.domain import Domain, Loop
-from quadblock.readers.documents import document_depth
+from quadblock.readers.documents import document_depth, parsed_json
 
 _GEOMETRY_TYPES = (
     "Point",
@@ -70,8 +70,6 @@ def read_geojson(path: str | os.PathLike, *, limits: Limits | None = None) -> li
         No polygon at all, malformed coordinates, or a polygon that is not a valid region
         (a self-crossing ring, a hole outside its shell, overlapping holes).
     """
-    from quadblock.readers.json_format import parsed_json
-
     path = Path(path)
     data = parsed_json(path, _text(path))
     return domains_from_geojson(path, data, limits=limits)

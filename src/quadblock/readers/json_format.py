@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from quadblock.errors import InputError, InvalidGeometryError, ReadError, UnsupportedEntityError
@@ -10,7 +9,7 @@ from quadblock.geometry.build import Limits, build_domain, polygon_loop
 from quadblock.geometry.curves import CURVE_KINDS, curve_from_dict
 from quadblock.geometry.domain import Domain, Loop
 from quadblock.readers.airfoil import airfoils_entry_domain
-from quadblock.readers.documents import document_depth
+from quadblock.readers.documents import document_depth, parsed_json
 
 
 def _loop(data, label: str) -> Loop:
@@ -112,19 +111,6 @@ def domains_from_dict(data, base: Path = Path(), *, limits: Limits | None = None
 _GEOJSON_TYPES = frozenset(
     {"Feature", "FeatureCollection", "Polygon", "MultiPolygon", "GeometryCollection"}
 )
-
-
-def parsed_json(path, text: str):
-    """``text`` (of the file ``path``) parsed as JSON; ReadError naming the file and why not."""
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ReadError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from exc
-    except RecursionError as exc:
-        raise ReadError(f"{path}: not readable JSON (nested too deeply)") from exc
-    except ValueError as exc:
-        # Python refuses to convert integers of more than 4,300 digits (CVE-2020-10735).
-        raise ReadError(f"{path}: not readable JSON ({' '.join(str(exc).split()[:8])})") from exc
 
 
 def read_json(path: Path, *, limits: Limits | None = None) -> list[Domain]:
