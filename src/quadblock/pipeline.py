@@ -388,10 +388,10 @@ def _bettered(
 
 def _band(domain: Domain, options: _MeshOptions) -> Band | None:
     """The band of ``options.layers`` on ``domain``: the one the check built when it was on
-    this domain, else built here (a region centred by its frame)."""
-    built = options.bands[0] if len(options.bands) == 1 else None
-    if built is not None and built.domain is domain:
-        return built
+    this domain (of one region or several), else built here (a region centred by its frame)."""
+    for built in options.bands:
+        if built is not None and built.domain is domain:
+            return built
     return banded_domain(domain, options.layers) if options.layers else None
 
 
